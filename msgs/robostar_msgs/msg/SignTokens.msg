@@ -1,0 +1,29 @@
+# Multi-scale, part-wise FSQ motion tokens for one sentence (paper sec. 3.1-3.2).
+#
+# Published by robostar_generator on /robostar/sign_tokens. The token pyramid has one
+# scale per temporal divisor d_m, coarse to fine; at every scale the three part streams
+# (body incl. face, left hand, right hand) have the same length L_m. Each part array holds
+# all scales concatenated coarse -> fine, so scale m occupies
+# [sum(scale_lengths[:m]), sum(scale_lengths[:m+1])).
+#
+# Streaming: the generator may publish the same utterance several times while the finest
+# scale is being produced. Every coarser scale is then complete, the finest scale holds
+# only its first `finest_available` tokens, and `complete` is false. The last message of
+# an utterance has complete = true and finest_available = finest_length.
+
+std_msgs/Header header        # stamp: when this message was produced [ROS time]; frame_id unused
+string utterance_id           # id of the sentence, unique per generator run (e.g. "gen-0007")
+string text                   # the source sentence, as received on /robostar/text
+string model_id               # checkpoint that produced the tokens (name + short sha256)
+float32 motion_fps            # frame rate of the motion the tokens decode to [frames/s]
+uint16 frames_per_token       # motion frames per finest-scale token (tokenizer compression, 4)
+uint16 body_vocab_size        # number of body codes K_B (96 for FSQ levels 4,4,6)
+uint16 hand_vocab_size        # number of codes per hand K_H (192 for FSQ levels 4,6,8)
+uint16[] scale_divisors       # d_m per scale, coarse -> fine, e.g. [8, 4, 2, 1]
+uint32[] scale_lengths        # L_m = max(1, ceil(L_M / d_m)) per scale, coarse -> fine [tokens]
+uint32 finest_length          # L_M, the (predicted or requested) finest-scale length [tokens]
+uint32 finest_available       # finest-scale tokens present in this message (<= finest_length)
+bool complete                 # true on the last message of the utterance
+uint16[] body_tokens          # body code ids in [0, body_vocab_size), all scales concatenated
+uint16[] left_hand_tokens     # left-hand code ids in [0, hand_vocab_size), same layout
+uint16[] right_hand_tokens    # right-hand code ids in [0, hand_vocab_size), same layout

@@ -1,0 +1,3 @@
+"""robostar_asr: speech -> text (embedded pocketsphinx default, Granite Speech backend)."""
+
+__all__: list[str] = []
