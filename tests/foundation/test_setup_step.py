@@ -53,7 +53,9 @@ def msgs_copy(tmp_path: Path):
     if manifest.exists():
         for line in manifest.read_text().splitlines():
             Path(line).unlink(missing_ok=True)
-    shutil.rmtree(VENV / "lib" / "python3.11" / "site-packages" / PKG, ignore_errors=True)
+    site = VENV / "lib" / "python3.11" / "site-packages"
+    for leftover in [site / PKG, *site.glob(f"{PKG}-*.egg-info")]:
+        shutil.rmtree(leftover, ignore_errors=True)
     (VENV / ".robostar" / f"msgs-{PKG}.stamp").unlink(missing_ok=True)
 
 
