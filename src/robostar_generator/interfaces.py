@@ -1,0 +1,291 @@
+"""Conversions between ROS messages and the library types, with validation.
+
+The nodes are thin: they call these functions and nothing else touches message fields.
+Every ``*_from_msg`` validates what it receives and raises :class:`InvalidMessageError`
+(with the offending field named) instead of passing garbage on; a node logs the error and
+drops the message. numpy only; the message classes are imported lazily.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from robostar_generator.motion import layout
+
+__all__ = [
+    "InvalidMessageError",
+    "JointSample",
+    "TokenPyramid",
+    "joint_sample_from_msg",
+    "joint_state_msg",
+    "motion_clip_msg",
+    "motion_from_clip_msg",
+    "pyramid_from_msg",
+    "pyramid_msg",
+    "stamp_to_seconds",
+]
+
+PARTS = layout.PARTS
+MSG_PART_FIELDS = {"body": "body_tokens", "left_hand": "left_hand_tokens",
+                   "right_hand": "right_hand_tokens"}  # fmt: skip
+MAX_FRAMES = 24 * 600  # 10 minutes at 24 fps: anything longer is a malformed clip
+
+
+class InvalidMessageError(ValueError):
+    """A received message is malformed; the message names the field and the problem."""
+
+
+@dataclass
+class TokenPyramid:
+    """The multi-scale part-wise token pyramid of one utterance (paper sec. 3.1-3.2).
+
+    ``tokens[part]`` holds all scales concatenated coarse -> fine, as in SignTokens: scale
+    ``m`` occupies ``[offsets[m], offsets[m + 1])``. While streaming, the finest scale holds
+    only its first ``finest_available`` tokens.
+    """
+
+    divisors: tuple[int, ...]  # temporal divisor d_m per scale, coarse -> fine
+    scale_lengths: tuple[int, ...]  # L_m per scale [tokens]
+    tokens: dict[str, np.ndarray]  # part -> (sum of present lengths,) int64 code ids
+    vocab_sizes: dict[str, int]  # part -> K_p
+    motion_fps: float = layout.DEFAULT_FPS  # [frames/s]
+    frames_per_token: int = 4  # tokenizer temporal compression
+    finest_available: int | None = None  # None = complete
+    utterance_id: str = ""
+    text: str = ""
+    model_id: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.finest_available is None:
+            self.finest_available = self.scale_lengths[-1]
+        self.validate()
+
+    @property
+    def finest_length(self) -> int:
+        return self.scale_lengths[-1]
+
+    @property
+    def complete(self) -> bool:
+        return self.finest_available == self.finest_length
+
+    @property
+    def offsets(self) -> list[int]:
+        out = [0]
+        for n in self.scale_lengths:
+            out.append(out[-1] + n)
+        return out
+
+    def scale(self, m: int) -> dict[str, np.ndarray]:
+        """Tokens of scale ``m`` (0 = coarsest) per part; the finest may be a prefix."""
+        o = self.offsets
+        return {p: self.tokens[p][o[m] : o[m + 1]] for p in PARTS}
+
+    def finest(self) -> dict[str, np.ndarray]:
+        """The finest-scale tokens available so far, per part: (finest_available,)."""
+        return self.scale(len(self.scale_lengths) - 1)
+
+    def validate(self) -> None:
+        """Raise InvalidMessageError if lengths, divisors or ids are inconsistent."""
+        M = len(self.scale_lengths)
+        if M == 0 or len(self.divisors) != M:
+            raise InvalidMessageError(
+                f"scale_divisors {list(self.divisors)} and scale_lengths "
+                f"{list(self.scale_lengths)} must be non-empty and of equal length"
+            )
+        L = self.scale_lengths[-1]
+        if L < 1:
+            raise InvalidMessageError(f"finest_length must be >= 1, got {L}")
+        for d, n in zip(self.divisors, self.scale_lengths, strict=True):
+            if d < 1 or n != max(1, math.ceil(L / d)):
+                raise InvalidMessageError(
+                    f"scale length {n} for divisor {d} != max(1, ceil({L}/{d}))"
+                )
+        if not 0 <= self.finest_available <= L:
+            raise InvalidMessageError(f"finest_available {self.finest_available} not in [0, {L}]")
+        expected = sum(self.scale_lengths[:-1]) + self.finest_available
+        for p in PARTS:
+            if p not in self.tokens:
+                raise InvalidMessageError(f"missing token stream {p!r}")
+            t = self.tokens[p]
+            if t.ndim != 1 or t.shape[0] != expected:
+                raise InvalidMessageError(
+                    f"{MSG_PART_FIELDS[p]} has {t.shape[0] if t.ndim == 1 else t.shape} tokens, "
+                    f"expected {expected} (coarse scales + {self.finest_available} finest)"
+                )
+            K = self.vocab_sizes[p]
+            if t.size and (t.min() < 0 or t.max() >= K):
+                raise InvalidMessageError(
+                    f"{MSG_PART_FIELDS[p]} holds ids outside [0, {K}): "
+                    f"min {int(t.min())}, max {int(t.max())}"
+                )
+
+
+def pyramid_msg(pyr: TokenPyramid, *, stamp: Any = None) -> Any:
+    """TokenPyramid -> robostar_msgs/SignTokens."""
+    from robostar_msgs.msg import SignTokens
+
+    msg = SignTokens()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.utterance_id = pyr.utterance_id
+    msg.text = pyr.text
+    msg.model_id = pyr.model_id
+    msg.motion_fps = float(pyr.motion_fps)
+    msg.frames_per_token = int(pyr.frames_per_token)
+    msg.body_vocab_size = int(pyr.vocab_sizes["body"])
+    msg.hand_vocab_size = int(pyr.vocab_sizes["left_hand"])
+    msg.scale_divisors = [int(d) for d in pyr.divisors]
+    msg.scale_lengths = [int(n) for n in pyr.scale_lengths]
+    msg.finest_length = int(pyr.finest_length)
+    msg.finest_available = int(pyr.finest_available)
+    msg.complete = bool(pyr.complete)
+    for p, f in MSG_PART_FIELDS.items():
+        setattr(msg, f, pyr.tokens[p].astype(np.uint16).tolist())
+    return msg
+
+
+def pyramid_from_msg(msg: Any) -> TokenPyramid:
+    """robostar_msgs/SignTokens -> TokenPyramid (validated)."""
+    if not msg.motion_fps > 0 or not math.isfinite(msg.motion_fps):
+        raise InvalidMessageError(f"motion_fps must be finite and > 0, got {msg.motion_fps}")
+    if msg.frames_per_token < 1:
+        raise InvalidMessageError(f"frames_per_token must be >= 1, got {msg.frames_per_token}")
+    if msg.body_vocab_size < 1 or msg.hand_vocab_size < 1:
+        raise InvalidMessageError("vocab sizes must be >= 1")
+    if msg.finest_length != (msg.scale_lengths[-1] if len(msg.scale_lengths) else 0):
+        raise InvalidMessageError(
+            f"finest_length {msg.finest_length} != last scale length {list(msg.scale_lengths)}"
+        )
+    pyr = TokenPyramid(
+        divisors=tuple(int(d) for d in msg.scale_divisors),
+        scale_lengths=tuple(int(n) for n in msg.scale_lengths),
+        tokens={p: np.asarray(getattr(msg, f), dtype=np.int64) for p, f in MSG_PART_FIELDS.items()},
+        vocab_sizes={
+            "body": int(msg.body_vocab_size),
+            "left_hand": int(msg.hand_vocab_size),
+            "right_hand": int(msg.hand_vocab_size),
+        },
+        motion_fps=float(msg.motion_fps),
+        frames_per_token=int(msg.frames_per_token),
+        finest_available=int(msg.finest_available),
+        utterance_id=msg.utterance_id,
+        text=msg.text,
+        model_id=msg.model_id,
+    )
+    if bool(msg.complete) != pyr.complete:
+        raise InvalidMessageError(
+            f"complete={msg.complete} but finest_available={msg.finest_available} of "
+            f"{msg.finest_length}"
+        )
+    return pyr
+
+
+def motion_clip_msg(data: np.ndarray, fps: float, *, utterance_id: str = "", text: str = "",
+                    stamp: Any = None) -> Any:  # fmt: skip
+    """(T, 133) motion -> robostar_msgs/MotionClip."""
+    from robostar_msgs.msg import MotionClip
+
+    data = np.asarray(data, dtype=np.float32)
+    if data.ndim != 2 or data.shape[1] != layout.DIM:
+        raise InvalidMessageError(f"motion must be (T, {layout.DIM}), got {data.shape}")
+    msg = MotionClip()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.utterance_id = utterance_id
+    msg.text = text
+    msg.fps = float(fps)
+    msg.num_frames = int(data.shape[0])
+    msg.dim = layout.DIM
+    msg.data = data.reshape(-1).tolist()
+    return msg
+
+
+def motion_from_clip_msg(msg: Any) -> tuple[np.ndarray, float]:
+    """robostar_msgs/MotionClip -> ((T, 133) float32 [rad], fps), validated."""
+    if msg.dim != layout.DIM:
+        raise InvalidMessageError(f"MotionClip.dim must be {layout.DIM}, got {msg.dim}")
+    if not (msg.fps > 0 and math.isfinite(msg.fps)):
+        raise InvalidMessageError(f"MotionClip.fps must be finite and > 0, got {msg.fps}")
+    if not 1 <= msg.num_frames <= MAX_FRAMES:
+        raise InvalidMessageError(
+            f"MotionClip.num_frames {msg.num_frames} not in [1, {MAX_FRAMES}]"
+        )
+    data = np.asarray(msg.data, dtype=np.float32)
+    if data.size != msg.num_frames * msg.dim:
+        raise InvalidMessageError(
+            f"MotionClip.data has {data.size} values, expected num_frames*dim = "
+            f"{msg.num_frames * msg.dim}"
+        )
+    data = data.reshape(msg.num_frames, msg.dim)
+    if not np.isfinite(data).all():
+        bad = np.unique(np.nonzero(~np.isfinite(data))[0])
+        raise InvalidMessageError(f"MotionClip.data has non-finite values in frames {bad[:10]}")
+    return data, float(msg.fps)
+
+
+@dataclass(frozen=True)
+class JointSample:
+    """One joint-state sample: names with positions [rad] and optional velocities [rad/s]."""
+
+    stamp: float  # [s], ROS time
+    names: tuple[str, ...]
+    positions: np.ndarray  # (n,)
+    velocities: np.ndarray | None  # (n,) or None
+    efforts: np.ndarray | None = None  # (n,) [N m] or None
+
+
+def stamp_to_seconds(stamp: Any) -> float:
+    """builtin_interfaces/Time -> seconds."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def joint_sample_from_msg(msg: Any, *, known: Sequence[str] | None = None) -> JointSample:
+    """sensor_msgs/JointState -> JointSample, validated (lengths, finiteness, names)."""
+    names = tuple(msg.name)
+    n = len(names)
+    if n == 0:
+        raise InvalidMessageError("JointState has no joint names")
+    if len(set(names)) != n:
+        raise InvalidMessageError("JointState has duplicate joint names")
+    pos = np.asarray(msg.position, dtype=np.float64)
+    if pos.shape != (n,):
+        raise InvalidMessageError(f"JointState.position has {pos.size} values for {n} names")
+    vel = np.asarray(msg.velocity, dtype=np.float64) if len(msg.velocity) else None
+    if vel is not None and vel.shape != (n,):
+        raise InvalidMessageError(f"JointState.velocity has {vel.size} values for {n} names")
+    eff = np.asarray(msg.effort, dtype=np.float64) if len(msg.effort) else None
+    if eff is not None and eff.shape != (n,):
+        raise InvalidMessageError(f"JointState.effort has {eff.size} values for {n} names")
+    for label, arr in (("position", pos), ("velocity", vel), ("effort", eff)):
+        if arr is not None and not np.isfinite(arr).all():
+            raise InvalidMessageError(f"JointState.{label} has non-finite values")
+    if known is not None:
+        unknown = sorted(set(names) - set(known))
+        if unknown:
+            raise InvalidMessageError(f"JointState names unknown to this robot: {unknown[:8]}")
+    return JointSample(stamp_to_seconds(msg.header.stamp), names, pos, vel, eff)
+
+
+def joint_state_msg(names: Sequence[str], positions: np.ndarray,
+                    velocities: np.ndarray | None = None, efforts: np.ndarray | None = None,
+                    *, stamp: Any = None, frame_id: str = "") -> Any:  # fmt: skip
+    """Arrays -> sensor_msgs/JointState."""
+    from sensor_msgs.msg import JointState
+
+    msg = JointState()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.name = list(names)
+    msg.position = np.asarray(positions, dtype=np.float64).tolist()
+    if velocities is not None:
+        msg.velocity = np.asarray(velocities, dtype=np.float64).tolist()
+    if efforts is not None:
+        msg.effort = np.asarray(efforts, dtype=np.float64).tolist()
+    return msg
