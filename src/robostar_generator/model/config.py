@@ -1,0 +1,151 @@
+"""Configuration of the next-scale generator (paper sec. 3.2, appendix A.1-A.3).
+
+Every number defaults to the paper's value; the embedded default shrinks only the sizes
+(model width, depth) so it trains on a CPU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from robostar_generator.model.exceptions import GeneratorConfigError
+
+PARTS: tuple[str, ...] = ("body", "left_hand", "right_hand")
+PAPER_DIVISORS: tuple[int, ...] = (8, 4, 2, 1)
+
+
+@dataclass
+class BackboneConfig:
+    """Which language backbone encodes the prompt (and, for HF families, decodes motion).
+
+    Attributes:
+        kind: ``"minilm"`` (the embedded pretrained all-MiniLM-L6-v2 encoder + our decoder),
+            ``"scratch"`` (a randomly initialised byte-level transformer encoder + our decoder)
+            or ``"hf"`` (an mT5 / T5 / Flan-T5 / mBART encoder-decoder from ``path``; its own
+            decoder stack reads the motion-token embeddings).
+        path: local checkpoint directory for ``"hf"`` (and optionally ``"minilm"``; default
+            is the wheel's folder).
+        max_length: prompt length limit [backbone tokens]; longer prompts are truncated with
+            a warning.
+        pretrained: load the checkpoint weights (``False`` builds the architecture only; a
+            saved generator restores its own weights).
+        scratch_width, scratch_layers, scratch_heads: the from-scratch encoder's size.
+    """
+
+    kind: str = "minilm"
+    path: str | None = None
+    max_length: int = 256
+    pretrained: bool = True
+    scratch_width: int = 256
+    scratch_layers: int = 4
+    scratch_heads: int = 4
+
+
+@dataclass
+class GeneratorConfig:
+    """The generator network and its training-time options.
+
+    Attributes:
+        divisors: temporal divisors, coarse to fine, the last one 1 (paper: (8, 4, 2, 1);
+            (1,) is the single-scale ablation).
+        vocab_sizes: FSQ codebook size per part (body 96, hands 192).
+        d_model: decoder width D (for ``backbone.kind == "hf"`` the backbone's d_model wins).
+        n_layers, n_heads, d_ff, dropout: our decoder's size (ignored for HF decoders).
+        max_tokens: largest finest-scale length L_M; the length classifier has this many
+            classes (paper: 100).
+        length_label_smoothing: epsilon of the length target (paper: 0.02).
+        scale_weights: raw per-scale CE weights; ``None`` = :func:`losses.default_scale_weights`.
+        part_weights: CE weight per part (paper: 1.0, 0.625, 0.625).
+        length_weight, contrastive_weight: lambda_len = 0.20, lambda_con = 0.03.
+        contrastive_tau: InfoNCE temperature (0.07).
+        contrastive_part_weights: motion embedding mix of part token embeddings (0.2, 0.4, 0.4).
+        self_conditioning, context_corruption: switch SC / GCC on (Table 5 ablation).
+        sc_max, sc_warmup, sc_ramp: SC schedule rho(s; 0.15, 2000, 6000) [optimizer updates].
+        gcc_max, gcc_warmup, gcc_ramp: GCC schedule rho(s; 0.12, 1000, 5000).
+        retrieval: serialise retrieved dictionary prototypes into the prompt (Table A).
+        retrieval_top_k, retrieval_tokens: K = 3 prototypes, 10 tokens per part each.
+        retrieval_dropout: per-sample probability of dropping the cues in training (0.10).
+        fps: frame rate of decoded motion [frames/s].
+        backbone: see :class:`BackboneConfig`.
+    """
+
+    divisors: tuple[int, ...] = PAPER_DIVISORS
+    vocab_sizes: dict[str, int] = field(
+        default_factory=lambda: {"body": 96, "left_hand": 192, "right_hand": 192}
+    )
+    d_model: int = 256
+    n_layers: int = 4
+    n_heads: int = 4
+    d_ff: int = 1024
+    dropout: float = 0.1
+    max_tokens: int = 100
+    length_label_smoothing: float = 0.02
+    scale_weights: tuple[float, ...] | None = None
+    part_weights: tuple[float, float, float] = (1.0, 0.625, 0.625)
+    length_weight: float = 0.20
+    contrastive_weight: float = 0.03
+    contrastive_tau: float = 0.07
+    contrastive_part_weights: tuple[float, float, float] = (0.2, 0.4, 0.4)
+    self_conditioning: bool = True
+    context_corruption: bool = True
+    sc_max: float = 0.15
+    sc_warmup: int = 2000
+    sc_ramp: int = 6000
+    gcc_max: float = 0.12
+    gcc_warmup: int = 1000
+    gcc_ramp: int = 5000
+    retrieval: bool = True
+    retrieval_top_k: int = 3
+    retrieval_tokens: int = 10
+    retrieval_dropout: float = 0.10
+    fps: float = 24.0
+    backbone: BackboneConfig = field(default_factory=BackboneConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.backbone, dict):
+            self.backbone = BackboneConfig(**self.backbone)
+        self.divisors = tuple(int(d) for d in self.divisors)
+        if self.scale_weights is not None:
+            self.scale_weights = tuple(float(w) for w in self.scale_weights)
+        self.part_weights = tuple(float(w) for w in self.part_weights)
+        self.contrastive_part_weights = tuple(float(w) for w in self.contrastive_part_weights)
+        self.validate()
+
+    @property
+    def num_scales(self) -> int:
+        """M, the number of temporal scales."""
+        return len(self.divisors)
+
+    def validate(self) -> None:
+        """Raise :class:`GeneratorConfigError` naming the first inconsistent value."""
+        d = self.divisors
+        if not d or any(x < 1 for x in d):
+            raise GeneratorConfigError(f"divisors must be positive integers, got {d}")
+        if d[-1] != 1:
+            raise GeneratorConfigError(f"the finest divisor must be 1, got divisors {d}")
+        if any(a <= b for a, b in zip(d, d[1:], strict=False)):
+            raise GeneratorConfigError(f"divisors must be strictly decreasing, got {d}")
+        if sorted(self.vocab_sizes) != sorted(PARTS) or min(self.vocab_sizes.values()) < 2:
+            raise GeneratorConfigError(f"vocab_sizes must give >= 2 codes for {PARTS}")
+        if self.scale_weights is not None and len(self.scale_weights) != len(d):
+            raise GeneratorConfigError(
+                f"scale_weights {self.scale_weights} must have one weight per divisor {d}"
+            )
+        if self.d_model % self.n_heads:
+            raise GeneratorConfigError(f"d_model={self.d_model} not divisible by {self.n_heads}")
+        if not 1 <= self.max_tokens <= 10000:
+            raise GeneratorConfigError(f"max_tokens={self.max_tokens} outside [1, 10000]")
+        for name in ("sc_max", "gcc_max", "retrieval_dropout", "dropout"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise GeneratorConfigError(f"{name}={getattr(self, name)} outside [0, 1]")
+        if self.backbone.kind not in ("minilm", "scratch", "hf"):
+            raise GeneratorConfigError(
+                f"backbone.kind={self.backbone.kind!r}; expected 'minilm', 'scratch' or 'hf'"
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable dict (round trip: ``GeneratorConfig(**cfg.to_dict())``)."""
+        out = asdict(self)
+        out["divisors"] = list(self.divisors)
+        return out

@@ -1,0 +1,258 @@
+"""The next-scale autoregressive generator network (paper sec. 3.2, eq. 5).
+
+p(Z | x) = prod_m prod_tau prod_p p_p(z_tau^(m,p) | C_x, Z^(<m), Z_<tau^(m))
+
+Per scale m (coarse to fine), the decoder input at position tau is
+
+    x_tau = [BOS_m if tau == 0 else sum_p Emb_p(z_{tau-1}^(m,p))] + scale_m + pos_tau + H_m[tau]
+
+(disjoint part embeddings 96 / 192 / 192; H_m the cross-scale context of the preceding
+scales). Self-attention is causal and sees only the current scale; text enters through
+cross-attention. One shared hidden state feeds three part heads in parallel.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+
+from robostar_generator.model.backbone import EncodedText, LanguageBackbone
+from robostar_generator.model.config import PARTS, GeneratorConfig
+from robostar_generator.model.corruption import ContextCorruption
+from robostar_generator.model.cross_scale import CrossScaleContext
+from robostar_generator.model.exceptions import TokenRangeError
+from robostar_generator.model.length import LengthPredictor, check_lengths, masked_mean
+from robostar_generator.model.losses import (
+    default_scale_weights,
+    masked_token_ce,
+    symmetric_info_nce,
+    total_loss,
+)
+
+Tokens = dict[str, torch.Tensor]  # {part: (B, L)} long
+
+
+def scale_lengths(L_M: torch.Tensor, divisors: tuple[int, ...]) -> list[torch.Tensor]:
+    """L_m = max(1, ceil(L_M / d_m)) per scale, each (B,)."""
+    return [torch.clamp(-torch.div(-L_M, d, rounding_mode="floor"), min=1) for d in divisors]
+
+
+@dataclass
+class LossOutput:
+    """Training losses of one batch (all scalars)."""
+
+    total: torch.Tensor
+    token_ce: list[dict[str, torch.Tensor]]
+    length: torch.Tensor
+    contrastive: torch.Tensor
+    accuracy: list[dict[str, torch.Tensor]] = field(default_factory=list)
+
+
+@dataclass
+class DecodeStep:
+    """One decoded position: scale m, position tau, the three tokens (B,) each."""
+
+    scale: int
+    position: int
+    tokens: Tokens
+
+
+class NextScaleGenerator(nn.Module):
+    """Backbone + motion decoder + part embeddings / heads + cross-scale context + length."""
+
+    def __init__(self, config: GeneratorConfig, backbone: LanguageBackbone) -> None:
+        super().__init__()
+        self.config = config
+        self.backbone = backbone
+        D = backbone.decoder_width or config.d_model
+        M = config.num_scales
+        self.d_model = D
+        self.decoder = backbone.build_decoder(config)
+        self.token_embed = nn.ModuleDict({p: nn.Embedding(config.vocab_sizes[p], D) for p in PARTS})
+        self.bos = nn.Parameter(torch.randn(M, D) * 0.02)
+        self.scale_embed = nn.Embedding(M, D)
+        self.pos_embed = nn.Embedding(config.max_tokens, D)
+        self.cross_scale = CrossScaleContext(M, D)
+        self.heads = nn.ModuleDict({p: nn.Linear(D, config.vocab_sizes[p]) for p in PARTS})
+        self.length = LengthPredictor(backbone.hidden_size, D, config.max_tokens)
+        self.text_proj = nn.Linear(backbone.hidden_size, D)  # contrastive text embedding
+        self.corruption = ContextCorruption(
+            config.self_conditioning, config.context_corruption, config.sc_max,
+            config.sc_warmup, config.sc_ramp, config.gcc_max, config.gcc_warmup, config.gcc_ramp,
+        )  # fmt: skip
+        self.scale_weights = config.scale_weights or default_scale_weights(M)
+        for emb in [*self.token_embed.values(), self.scale_embed, self.pos_embed]:
+            nn.init.normal_(emb.weight, std=0.02)
+
+    # --- building blocks --------------------------------------------------------------
+    def new_parameters(self) -> list[nn.Parameter]:
+        """Everything not from a pretrained checkpoint (trained at the higher lr)."""
+        pre = {id(p) for p in self.backbone.pretrained_parameters()}
+        return [p for p in self.parameters() if id(p) not in pre]
+
+    def embed_tokens(self, tokens: Tokens) -> torch.Tensor:
+        """sum_p Emb_p(z^(p)): {part: (B, L)} -> (B, L, D)."""
+        return sum(self.token_embed[p](tokens[p]) for p in PARTS)
+
+    def decoder_inputs(self, m: int, tokens: Tokens, H_m: torch.Tensor) -> torch.Tensor:
+        """Teacher-forced inputs of scale m: shifted embeddings + scale + pos + H_m, (B, L, D)."""
+        B, L, _ = H_m.shape
+        prev = self.embed_tokens({p: t[:, : L - 1] for p, t in tokens.items()})  # (B, L-1, D)
+        x = torch.cat([self.bos[m].expand(B, 1, -1), prev], dim=1)
+        return x + self.scale_embed.weight[m] + self.pos_embed.weight[:L] + H_m
+
+    def step_input(self, m: int, t: int, prev: Tokens | None, H_m: torch.Tensor) -> torch.Tensor:
+        """Input of position t alone, (B, 1, D); ``prev`` = tokens of t - 1 ({part: (B,)})."""
+        B = H_m.shape[0]
+        x = self.bos[m].expand(B, -1) if prev is None else self.embed_tokens(prev)
+        return (x + self.scale_embed.weight[m] + self.pos_embed.weight[t] + H_m[:, t])[:, None]
+
+    def part_logits(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Shared hidden state (B, L, D) -> {part: (B, L, K_p)} in parallel."""
+        return {p: self.heads[p](h) for p in PARTS}
+
+    def check_tokens(self, scales: list[Tokens], lengths: torch.Tensor) -> None:
+        """Raise :class:`TokenRangeError` for a wrong number of scales, shape or id."""
+        if len(scales) != self.config.num_scales:
+            raise TokenRangeError(
+                f"got {len(scales)} scales, divisors {self.config.divisors} need "
+                f"{self.config.num_scales}"
+            )
+        check_lengths(lengths, self.config.max_tokens)
+        for m, (tok, L) in enumerate(zip(scales, scale_lengths(lengths, self.config.divisors),
+                                          strict=True)):  # fmt: skip
+            for p in PARTS:
+                t = tok[p]
+                if t.ndim != 2 or t.shape[0] != lengths.shape[0] or t.shape[1] < int(L.max()):
+                    raise TokenRangeError(
+                        f"scale {m} part {p!r} tokens have shape {tuple(t.shape)}; need "
+                        f"(B={lengths.shape[0]}, >= {int(L.max())})"
+                    )
+                if t.numel() and (int(t.min()) < 0 or int(t.max()) >= self.config.vocab_sizes[p]):
+                    raise TokenRangeError(
+                        f"scale {m} part {p!r} has ids in [{int(t.min())}, {int(t.max())}], "
+                        f"vocabulary is [0, {self.config.vocab_sizes[p]})"
+                    )
+
+    # --- training ---------------------------------------------------------------------
+    def forward(
+        self,
+        text: EncodedText,
+        scales: list[Tokens],
+        lengths: torch.Tensor,
+        *,
+        step: int = 0,
+        generator: torch.Generator | None = None,
+    ) -> LossOutput:
+        """Teacher-forced losses of appendix A.3.
+
+        Args:
+            text: encoded prompts (B, S, H).
+            scales: ground-truth pyramid, coarse to fine, {part: (B, L_m_pad)} long each
+                (padding positions may hold any valid id).
+            lengths: (B,) finest-scale lengths L_M.
+            step: optimizer update (SC / GCC schedules; applied only in ``train()`` mode).
+        """
+        self.check_tokens(scales, lengths)
+        cfg = self.config
+        lens = scale_lengths(lengths, cfg.divisors)
+        contexts: list[torch.Tensor] = []
+        ce: list[dict[str, torch.Tensor]] = []
+        acc: list[dict[str, torch.Tensor]] = []
+        for m in range(cfg.num_scales):
+            width = int(lens[m].max())
+            tok = {p: scales[m][p][:, :width] for p in PARTS}
+            valid = torch.arange(width, device=lengths.device)[None] < lens[m][:, None]
+            H_m = self.cross_scale(m, contexts, lens[:m], lens[m], width)
+            h, _ = self.decoder(self.decoder_inputs(m, tok, H_m), text.hidden, text.mask)
+            logits = self.part_logits(h)
+            ce.append({p: masked_token_ce(logits[p], tok[p], valid) for p in PARTS})
+            pred = {p: logits[p].detach().argmax(-1) for p in PARTS}
+            vf = valid.float()
+            acc.append({p: ((pred[p] == tok[p]).float() * vf).sum() / vf.sum() for p in PARTS})
+            if m + 1 < cfg.num_scales:
+                ctx = tok
+                if self.training:
+                    ctx = self.corruption(tok, pred, valid, cfg.vocab_sizes, step, generator)
+                contexts.append(self.embed_tokens(ctx))
+        pooled = masked_mean(text.hidden, text.mask)
+        len_loss = self.length.loss(
+            self.length(pooled), lengths, smoothing=cfg.length_label_smoothing
+        )
+        con_loss = symmetric_info_nce(
+            self.text_proj(pooled), self.motion_embedding(scales[-1], lengths), cfg.contrastive_tau
+        )
+        total = total_loss(
+            ce, scale_weights=self.scale_weights,
+            part_weights=dict(zip(PARTS, cfg.part_weights, strict=True)),
+            length_loss=len_loss, contrastive_loss=con_loss,
+            length_weight=cfg.length_weight, contrastive_weight=cfg.contrastive_weight,
+        )  # fmt: skip
+        return LossOutput(total, ce, len_loss, con_loss, acc)
+
+    def motion_embedding(self, finest: Tokens, lengths: torch.Tensor) -> torch.Tensor:
+        """Contrastive motion embedding: part embeddings mixed 0.2/0.4/0.4, mean-pooled, (B, D)."""
+        width = finest[PARTS[0]].shape[1]
+        w = self.config.contrastive_part_weights
+        e = sum(wp * self.token_embed[p](finest[p]) for wp, p in zip(w, PARTS, strict=True))
+        valid = torch.arange(width, device=lengths.device)[None] < lengths[:, None]
+        return masked_mean(e, valid)
+
+    # --- inference --------------------------------------------------------------------
+    @torch.no_grad()
+    def predict_lengths(self, text: EncodedText) -> torch.Tensor:
+        """Argmax finest-scale length (B,) in [1, max_tokens]."""
+        return self.length.predict(self.length(masked_mean(text.hidden, text.mask)))
+
+    @torch.no_grad()
+    def iter_decode(
+        self, text: EncodedText, lengths: torch.Tensor, *, use_cache: bool = True
+    ) -> Iterator[DecodeStep]:
+        """Greedy argmax decoding, scale by scale, yielding every position as it is decoded.
+
+        All samples of the batch decode up to the batch's longest L_m; positions past a
+        sample's own L_m are padding (causal attention keeps them from affecting valid ones).
+        With ``use_cache`` each scale keeps a KV cache; otherwise every step re-runs the
+        whole prefix (the reference the cache must reproduce token for token).
+        """
+        check_lengths(lengths, self.config.max_tokens)
+        lens = scale_lengths(lengths, self.config.divisors)
+        contexts: list[torch.Tensor] = []
+        for m in range(self.config.num_scales):
+            width = int(lens[m].max())
+            H_m = self.cross_scale(m, contexts, lens[:m], lens[m], width)
+            out = {p: torch.zeros(len(lengths), width, dtype=torch.long, device=lengths.device)
+                   for p in PARTS}  # fmt: skip
+            cache, prev, inputs = None, None, []
+            for t in range(width):
+                x_t = self.step_input(m, t, prev, H_m)  # (B, 1, D)
+                if use_cache:
+                    h, cache = self.decoder(x_t, text.hidden, text.mask, cache, use_cache=True)
+                else:
+                    inputs.append(x_t)
+                    h, _ = self.decoder(torch.cat(inputs, 1), text.hidden, text.mask)
+                logits = self.part_logits(h[:, -1])
+                prev = {p: logits[p].argmax(-1) for p in PARTS}
+                for p in PARTS:
+                    out[p][:, t] = prev[p]
+                yield DecodeStep(m, t, prev)
+            if m + 1 < self.config.num_scales:
+                contexts.append(self.embed_tokens(out))
+
+    @torch.no_grad()
+    def decode(
+        self, text: EncodedText, lengths: torch.Tensor, *, use_cache: bool = True
+    ) -> list[Tokens]:
+        """All scales, coarse to fine, {part: (B, L_m_pad)} each (see :meth:`iter_decode`)."""
+        lens = scale_lengths(lengths, self.config.divisors)
+        out = [
+            {p: torch.zeros(len(lengths), int(L.max()), dtype=torch.long) for p in PARTS}
+            for L in lens
+        ]
+        for s in self.iter_decode(text, lengths, use_cache=use_cache):
+            for p in PARTS:
+                out[s.scale][p][:, s.position] = s.tokens[p].cpu()
+        return out
