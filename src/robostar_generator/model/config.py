@@ -6,6 +6,7 @@ Every number defaults to the paper's value; the embedded default shrinks only th
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -124,7 +125,7 @@ class GeneratorConfig:
             raise GeneratorConfigError(f"divisors must be positive integers, got {d}")
         if d[-1] != 1:
             raise GeneratorConfigError(f"the finest divisor must be 1, got divisors {d}")
-        if any(a <= b for a, b in zip(d, d[1:], strict=False)):
+        if any(a <= b for a, b in itertools.pairwise(d)):
             raise GeneratorConfigError(f"divisors must be strictly decreasing, got {d}")
         if sorted(self.vocab_sizes) != sorted(PARTS) or min(self.vocab_sizes.values()) < 2:
             raise GeneratorConfigError(f"vocab_sizes must give >= 2 codes for {PARTS}")

@@ -28,10 +28,7 @@ def default_scale_weights(num_scales: int) -> tuple[float, ...]:
     if num_scales == 1:
         return (1.0,)
     inner = num_scales - 2
-    if inner == 1:
-        mids = [1.10]
-    else:
-        mids = [1.10 - 0.10 * i / (inner - 1) for i in range(inner)]
+    mids = [1.1] if inner == 1 else [1.1 - 0.1 * i / (inner - 1) for i in range(inner)]
     return (1.25, *[round(x, 10) for x in mids], 1.25)
 
 
