@@ -1,0 +1,38 @@
+"""Errors raised by :mod:`robostar_generator.motion` (one base class, named subclasses)."""
+
+from __future__ import annotations
+
+
+class MotionError(Exception):
+    """Base class of every error raised by the motion package."""
+
+
+class MotionShapeError(MotionError, ValueError):
+    """An array does not have the expected shape (e.g. last dimension 133)."""
+
+
+class NonFiniteMotionError(MotionError, ValueError):
+    """An array holds NaN or infinite values."""
+
+
+class InvalidFpsError(MotionError, ValueError):
+    """A frame rate is not a finite positive number."""
+
+
+class EmptyMotionError(MotionError, ValueError):
+    """A motion or a list of motions has no frames."""
+
+
+class UnknownJointError(MotionError, KeyError):
+    """A joint or landmark name is not part of the skeleton."""
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return str(self.args[0]) if self.args else ""
+
+
+class NormalizerError(MotionError, ValueError):
+    """Normalisation statistics are missing, inconsistent or used with the wrong shape."""
+
+
+class SkeletonModelError(MotionError, RuntimeError):
+    """A body model backend cannot be built (missing package or model files)."""

@@ -1,0 +1,423 @@
+"""Forward kinematics of 133-D motion to 3-D joints, landmarks, wrist and torso frames.
+
+Two backends share one interface, ``skeleton.forward(data: (T, 133)) -> FKResult``:
+
+* :class:`BuiltinSkeleton` (default, no licensed files): the SMPL-X kinematic tree (55
+  joints, parents of ``smplx/joint_names.py``) with the neutral betas = 0 rest joints
+  (:mod:`skeleton_rest`), plus 15 landmark points rigidly attached to their joint.
+* :class:`SmplxSkeleton`: the ``smplx`` package with the user's SMPL-X model files, with the
+  comparison systems' flags (``use_pca=False``, ``flat_hand_mean=False``, zero root, fixed
+  betas, no translation); landmarks are the model's mesh vertices.
+
+Both output the SMPL-X body frame (+y up, +x body-left, +z forward) translated so that the
+pelvis joint is at the origin. The root and body joints 1-11 (hips, spine, legs) are zero.
+
+How the built-in skeleton differs from SMPL-X:
+
+1. Hand mean. With ``flat_hand_mean=False`` SMPL-X adds MANO's mean hand pose to the hand
+   dims, so all-zero hand dims are a relaxed, curled hand. MANO's mean needs licensed files;
+   the built-in skeleton adds :data:`hand.BUILTIN_HAND_MEAN` instead, a hand-authored
+   relaxed curl (MCP 0.30-0.45, PIP 0.45-0.50, DIP 0.20-0.22 rad, thumb opposed 0.35 rad).
+   Zero hand dims therefore give a similar, not identical, hand: expect finger keypoint
+   differences of the order of 1-2 cm between the backends on the same 133-D data.
+2. No mesh: landmarks are fixed offsets (estimates, see :data:`LANDMARKS`) on the head
+   and on each distal finger joint, not skinned vertices; no pose correctives, no shape.
+3. Expression coefficients do not move any point; the jaw rotates only the jaw joint.
+
+Landmark estimates (rest pose, SMPL-X frame, absolute [m]): nose tip (0, 0.280, 0.110);
+vertex eyes (+-0.031, 0.311, 0.075), i.e. on the eye surface 13 mm in front of the eyeball
+centre joints 23/24; ears (+-0.072, 0.300, 0.000) at the lateral extremes of the head;
+fingertips at ``joint3 + L * unit(joint3 - joint2)`` with distal phalanx lengths L =
+thumb 24, index 22, middle 24, ring 23, pinky 20 mm. These are anthropometric estimates for
+an adult neutral head/hand of SMPL-X size, not measured from the SMPL-X mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Final, Literal, Protocol
+
+import numpy as np
+
+from robostar_generator.motion import layout
+from robostar_generator.motion.errors import SkeletonModelError, UnknownJointError
+from robostar_generator.motion.hand import BUILTIN_HAND_MEAN
+from robostar_generator.motion.motion import check_motion_array
+from robostar_generator.motion.rotation import axis_angle_to_matrix
+from robostar_generator.motion.skeleton_rest import (
+    SMPLX_JOINT_NAMES,
+    SMPLX_PARENTS,
+    SMPLX_REST_JOINTS,
+)
+
+Side = Literal["left", "right"]
+_FINGER_ORDER: Final = ("thumb", "index", "middle", "ring", "pinky")
+_TIP_LENGTH: Final = {
+    "thumb": 0.024,
+    "index": 0.022,
+    "middle": 0.024,
+    "ring": 0.023,
+    "pinky": 0.020,
+}
+_HEAD: Final = SMPLX_JOINT_NAMES.index("head")
+
+# Landmark name -> (parent joint name, absolute rest position [m] in the SMPL-X model frame).
+_FACE_LANDMARKS_REST: Final = {
+    "nose": ("head", (0.0, 0.280, 0.110)),
+    "right_eye": ("head", (-0.031, 0.311, 0.075)),
+    "left_eye": ("head", (0.031, 0.311, 0.075)),
+    "right_ear": ("head", (-0.072, 0.300, 0.000)),
+    "left_ear": ("head", (0.072, 0.300, 0.000)),
+}
+
+
+def _fingertip_rest(side: str, finger: str) -> tuple[float, float, float]:
+    j2 = SMPLX_REST_JOINTS[SMPLX_JOINT_NAMES.index(f"{side}_{finger}2")]
+    j3 = SMPLX_REST_JOINTS[SMPLX_JOINT_NAMES.index(f"{side}_{finger}3")]
+    d = (j3 - j2) / np.linalg.norm(j3 - j2)
+    return tuple(float(v) for v in j3 + _TIP_LENGTH[finger] * d)  # type: ignore[return-value]
+
+
+LANDMARKS: Final[dict[str, tuple[str, tuple[float, float, float]]]] = {
+    **_FACE_LANDMARKS_REST,
+    **{
+        f"{s}_{f}_tip": (f"{s}_{f}3", _fingertip_rest(s, f))
+        for s in ("left", "right")
+        for f in _FINGER_ORDER
+    },
+}
+"""Landmark name -> (joint it is rigidly attached to, absolute rest position [m])."""
+
+SKELETON_JOINT_NAMES: Final[tuple[str, ...]] = (*SMPLX_JOINT_NAMES, *LANDMARKS)
+"""All points an :class:`FKResult` holds (55 SMPL-X joints, then 15 landmarks): the names
+available e.g. for Procrustes fitting of another skeleton onto this one."""
+
+METRIC_BODY_NAMES: Final = (
+    "neck",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+    "left_ear",
+    "right_ear",
+    "left_eye",
+    "right_eye",
+    "nose",
+)
+"""The 12 upper-body metric joints (K_B = 12) in :meth:`FKResult.metric_body` order."""
+
+
+def hand_keypoint_names(side: Side) -> tuple[str, ...]:
+    """The 21 hand keypoints: wrist, then thumb, index, middle, ring, pinky (joint 1-3 + tip)."""
+    _check_side(side)
+    names = [f"{side}_wrist"]
+    for f in _FINGER_ORDER:
+        names += [f"{side}_{f}1", f"{side}_{f}2", f"{side}_{f}3", f"{side}_{f}_tip"]
+    return tuple(names)
+
+
+def _check_side(side: str) -> None:
+    if side not in ("left", "right"):
+        raise UnknownJointError(f"side must be 'left' or 'right', got {side!r}")
+
+
+@dataclass
+class FKResult:
+    """Forward-kinematics output for T frames and J points.
+
+    Attributes:
+        positions: (T, J, 3) point positions [m], SMPL-X body frame, pelvis at the origin.
+        rotations: (T, J, 3, 3) world-from-joint rotations (a landmark has its joint's).
+        names: the J point names (:data:`SKELETON_JOINT_NAMES` for both backends).
+    """
+
+    positions: np.ndarray
+    rotations: np.ndarray
+    names: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        self._index = {n: i for i, n in enumerate(self.names)}
+
+    def index(self, name: str) -> int:
+        """Index of point ``name`` in ``names``; raises :class:`UnknownJointError`."""
+        try:
+            return self._index[name]
+        except KeyError:
+            raise UnknownJointError(
+                f"unknown joint {name!r}; available: {', '.join(self.names)}"
+            ) from None
+
+    def joint(self, name: str) -> np.ndarray:
+        """(T, 3) position of one joint or landmark [m]."""
+        return self.positions[:, self.index(name)]
+
+    def _gather(self, names: tuple[str, ...]) -> np.ndarray:
+        return self.positions[:, [self.index(n) for n in names]]
+
+    def metric_body(self) -> np.ndarray:
+        """(T, 12, 3) the metric body joints in :data:`METRIC_BODY_NAMES` order [m]."""
+        return self._gather(METRIC_BODY_NAMES)
+
+    def hand_keypoints(self, side: Side) -> np.ndarray:
+        """(T, 21, 3) wrist + (3 joints + tip) x thumb, index, middle, ring, pinky [m]."""
+        return self._gather(hand_keypoint_names(side))
+
+    def wrist_rotation(self, side: Side) -> np.ndarray:
+        """(T, 3, 3) world-from-wrist rotation of ``side``."""
+        _check_side(side)
+        return self.rotations[:, self.index(f"{side}_wrist")]
+
+    def torso_frame(self) -> np.ndarray:
+        """(T, 4, 4) homogeneous world-from-torso transform (torso = spine3 joint) [m]."""
+        i = self.index("spine3")
+        T = self.positions.shape[0]
+        out = np.zeros((T, 4, 4))
+        out[:, :3, :3] = self.rotations[:, i]
+        out[:, :3, 3] = self.positions[:, i]
+        out[:, 3, 3] = 1.0
+        return out
+
+
+class Skeleton(Protocol):
+    """What every FK backend provides."""
+
+    names: tuple[str, ...]
+
+    def forward(self, data: np.ndarray) -> FKResult:
+        """(T, 133) motion -> :class:`FKResult`."""
+        ...
+
+
+def full_pose_from_motion(data: np.ndarray, *, add_hand_mean: bool = True) -> np.ndarray:
+    """(T, 133) motion -> (T, 55, 3) local axis-angle of all SMPL-X joints [rad].
+
+    Root, joints 1-11 and the eyes are zero. With ``add_hand_mean`` the built-in approximate
+    mean hand (:data:`hand.BUILTIN_HAND_MEAN`) is added to the hand dims, as smplx does with
+    MANO's mean for ``flat_hand_mean=False``.
+    """
+    T = data.shape[0]
+    pose = np.zeros((T, 55, 3))
+    pose[:, list(layout.BODY_JOINT_SMPLX_IDS)] = data[:, layout.BODY_JOINTS].reshape(T, 10, 3)
+    pose[:, layout.JAW_SMPLX_ID] = data[:, layout.JAW]
+    left = data[:, layout.LEFT_HAND].astype(np.float64)
+    right = data[:, layout.RIGHT_HAND].astype(np.float64)
+    if add_hand_mean:
+        left = left + BUILTIN_HAND_MEAN["left"]
+        right = right + BUILTIN_HAND_MEAN["right"]
+    pose[:, list(layout.LEFT_HAND_SMPLX_IDS)] = left.reshape(T, 15, 3)
+    pose[:, list(layout.RIGHT_HAND_SMPLX_IDS)] = right.reshape(T, 15, 3)
+    return pose
+
+
+def chain_rotations(local: np.ndarray, parents: tuple[int, ...]) -> np.ndarray:
+    """Compose (T, J, 3, 3) local rotations down a tree into world-from-joint rotations.
+
+    ``parents[j] < j`` is required (topological order); ``parents[0] == -1``.
+    """
+    world = np.empty_like(local)
+    for j, p in enumerate(parents):
+        world[:, j] = local[:, j] if p < 0 else world[:, p] @ local[:, j]
+    return world
+
+
+class BuiltinSkeleton:
+    """SMPL-X topology and neutral rest joints, no licensed files (see the module docstring).
+
+    Args:
+        rest_joints: optional (55, 3) absolute rest positions [m] to use instead of the SMPL-X
+            neutral ones (e.g. a scaled skeleton); the landmarks are moved rigidly with their
+            joint's rest offset.
+        hand_mean: add :data:`hand.BUILTIN_HAND_MEAN` to the hand dims (default True, the
+            133-D convention); False treats the hand dims as relative to the flat hand.
+    """
+
+    def __init__(self, *, rest_joints: np.ndarray | None = None, hand_mean: bool = True) -> None:
+        rest = SMPLX_REST_JOINTS if rest_joints is None else np.asarray(rest_joints, float)
+        if rest.shape != (55, 3) or not np.isfinite(rest).all():
+            raise SkeletonModelError(f"rest_joints must be finite (55, 3), got {rest.shape}")
+        self.names: tuple[str, ...] = SKELETON_JOINT_NAMES
+        self.parents: tuple[int, ...] = SMPLX_PARENTS
+        self.hand_mean = bool(hand_mean)
+        self.rest_joints = rest - rest[0]  # pelvis at the origin
+        # offsets of each joint from its parent at rest [m], (55, 3)
+        self._offsets = np.array(
+            [
+                self.rest_joints[j] - (self.rest_joints[p] if p >= 0 else 0)
+                for j, p in enumerate(self.parents)
+            ]
+        )
+        lm_parent = []
+        lm_offset = []
+        for parent_name, pos in LANDMARKS.values():
+            pj = SMPLX_JOINT_NAMES.index(parent_name)
+            lm_parent.append(pj)
+            # keep the estimate's offset from its SMPL-X neutral joint
+            lm_offset.append(np.asarray(pos) - SMPLX_REST_JOINTS[pj])
+        self._lm_parent = np.array(lm_parent)
+        self._lm_offset = np.array(lm_offset)  # (15, 3)
+
+    def rest_positions(self) -> np.ndarray:
+        """(J, 3) rest positions of all points (joints + landmarks) [m], pelvis at the origin."""
+        return self.forward(np.zeros((1, layout.DIM), np.float32), _hand_mean=False).positions[0]
+
+    def forward(self, data: np.ndarray, *, _hand_mean: bool | None = None) -> FKResult:
+        """(T, 133) motion -> :class:`FKResult` with J = 70 points.
+
+        Raises the :mod:`motion.errors` shape/finite errors on bad input.
+        """
+        data = check_motion_array(data, what="FK input")
+        add_mean = self.hand_mean if _hand_mean is None else _hand_mean
+        local = axis_angle_to_matrix(full_pose_from_motion(data, add_hand_mean=add_mean))
+        world = chain_rotations(local, self.parents)  # (T, 55, 3, 3)
+        T = data.shape[0]
+        pos = np.empty((T, 55, 3))
+        pos[:, 0] = self._offsets[0]
+        for j, p in enumerate(self.parents[1:], start=1):
+            pos[:, j] = pos[:, p] + world[:, p] @ self._offsets[j]
+        lm_rot = world[:, self._lm_parent]  # (T, 15, 3, 3)
+        lm_pos = pos[:, self._lm_parent] + np.einsum("tlij,lj->tli", lm_rot, self._lm_offset)
+        return FKResult(
+            positions=np.concatenate([pos, lm_pos], axis=1),
+            rotations=np.concatenate([world, lm_rot], axis=1),
+            names=self.names,
+        )
+
+
+# smplx output indices of the landmarks (vertex_joint_selector order, see kinematics.md 1.5)
+_SMPLX_LANDMARK_OUTPUT_INDEX: Final = {
+    "nose": 55,
+    "right_eye": 56,
+    "left_eye": 57,
+    "right_ear": 58,
+    "left_ear": 59,
+    **{f"left_{f}_tip": 66 + i for i, f in enumerate(_FINGER_ORDER)},
+    **{f"right_{f}_tip": 71 + i for i, f in enumerate(_FINGER_ORDER)},
+}
+
+
+class SmplxSkeleton:
+    """FK through the ``smplx`` package and the user's SMPL-X model files.
+
+    Args:
+        model_dir: folder holding ``SMPLX_{GENDER}.{ext}`` (or its parent with a ``smplx/``
+            subfolder), or the model file itself.
+        gender: "neutral", "male" or "female".
+        betas: optional (10,) fixed shape coefficients (default zeros).
+        ext: model file extension, "npz" or "pkl".
+        batch_size: frames per smplx forward call (memory bound).
+
+    Uses ``use_pca=False, flat_hand_mean=False``, zero root orientation and translation.
+    Positions are translated so that the pelvis joint is at the origin; rotations are the
+    composed local rotations (including the model's MANO hand mean).
+    Raises :class:`SkeletonModelError` when torch/smplx or the model file are missing.
+    """
+
+    def __init__(
+        self,
+        model_dir: str | Path,
+        *,
+        gender: str = "neutral",
+        betas: np.ndarray | None = None,
+        ext: str = "npz",
+        batch_size: int = 512,
+    ) -> None:
+        try:
+            import smplx
+            import torch
+        except ImportError as exc:
+            raise SkeletonModelError(
+                f"SmplxSkeleton needs the optional packages torch and smplx ({exc})"
+            ) from None
+        path = Path(model_dir)
+        fname = f"SMPLX_{gender.upper()}.{ext}"
+        if path.is_dir() and not (path / fname).exists() and (path / "smplx" / fname).exists():
+            path = path / "smplx"
+        target = path / fname if path.is_dir() else path
+        if not target.exists():
+            raise SkeletonModelError(f"SMPL-X model file not found: {target}")
+        self._torch = torch
+        self.batch_size = int(batch_size)
+        try:
+            self._model = smplx.SMPLX(
+                str(path),
+                gender=gender,
+                ext=ext,
+                use_pca=False,
+                flat_hand_mean=False,
+                num_betas=10,
+                num_expression_coeffs=10,
+                use_face_contour=False,
+                batch_size=1,
+            )
+        except Exception as exc:  # smplx raises assorted errors on bad files
+            raise SkeletonModelError(f"cannot load SMPL-X model {target}: {exc}") from None
+        self._model.eval()
+        b = np.zeros(10, np.float32) if betas is None else np.asarray(betas, np.float32)
+        if b.shape != (10,):
+            raise SkeletonModelError(f"betas must have shape (10,), got {b.shape}")
+        self.betas = b
+        self.parents = tuple(int(p) for p in self._model.parents.numpy())
+        self.parents = (-1, *self.parents[1:])
+        self.names: tuple[str, ...] = SKELETON_JOINT_NAMES
+        self._hand_mean = {
+            "left": self._model.left_hand_mean.detach().numpy().astype(np.float64),
+            "right": self._model.right_hand_mean.detach().numpy().astype(np.float64),
+        }
+        self._lm_index = [_SMPLX_LANDMARK_OUTPUT_INDEX[n] for n in LANDMARKS]
+        self._lm_parent = [SMPLX_JOINT_NAMES.index(p) for p, _ in LANDMARKS.values()]
+
+    def forward(self, data: np.ndarray) -> FKResult:
+        """(T, 133) motion -> :class:`FKResult` with J = 70 points (55 joints + 15 vertices)."""
+        torch = self._torch
+        data = check_motion_array(data, what="FK input")
+        T = data.shape[0]
+        params = layout.to_smplx_params(data)
+        joints = np.empty((T, 55 + len(LANDMARKS), 3))
+        with torch.no_grad():
+            for s in range(0, T, self.batch_size):
+                e = min(T, s + self.batch_size)
+                n = e - s
+
+                def t(a: np.ndarray, n: int = n, s: int = s, e: int = e) -> object:
+                    return torch.as_tensor(np.ascontiguousarray(a[s:e]), dtype=torch.float32)
+
+                out = self._model(
+                    global_orient=torch.zeros(n, 3),
+                    body_pose=t(params["body_pose"]),
+                    left_hand_pose=t(params["lhand_pose"]),
+                    right_hand_pose=t(params["rhand_pose"]),
+                    jaw_pose=t(params["jaw_pose"]),
+                    leye_pose=torch.zeros(n, 3),
+                    reye_pose=torch.zeros(n, 3),
+                    expression=t(params["expression"]),
+                    betas=torch.as_tensor(self.betas).expand(n, 10),
+                    transl=torch.zeros(n, 3),
+                    return_verts=True,
+                )
+                j = out.joints.detach().numpy().astype(np.float64)
+                joints[s:e, :55] = j[:, :55]
+                joints[s:e, 55:] = j[:, self._lm_index]
+        joints -= joints[:, :1]  # pelvis at the origin
+        pose = full_pose_from_motion(data, add_hand_mean=False)
+        pose[:, list(layout.LEFT_HAND_SMPLX_IDS)] += self._hand_mean["left"].reshape(15, 3)
+        pose[:, list(layout.RIGHT_HAND_SMPLX_IDS)] += self._hand_mean["right"].reshape(15, 3)
+        world = chain_rotations(axis_angle_to_matrix(pose), self.parents)
+        rot = np.concatenate([world, world[:, self._lm_parent]], axis=1)
+        return FKResult(positions=joints, rotations=rot, names=self.names)
+
+
+__all__ = [
+    "LANDMARKS",
+    "METRIC_BODY_NAMES",
+    "SKELETON_JOINT_NAMES",
+    "BuiltinSkeleton",
+    "FKResult",
+    "Skeleton",
+    "SmplxSkeleton",
+    "chain_rotations",
+    "full_pose_from_motion",
+    "hand_keypoint_names",
+]
