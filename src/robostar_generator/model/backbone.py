@@ -79,9 +79,12 @@ class LanguageBackbone(nn.Module):
                 stacklevel=3,
             )
         enc = self.tokenizer(
-            list(texts), padding=True, truncation=True, max_length=self.max_length,
+            list(texts),
+            padding=True,
+            truncation=True,
+            max_length=self.max_length,
             return_tensors="pt",
-        )  # fmt: skip
+        )
         return enc["input_ids"].to(device), enc["attention_mask"].to(device).bool(), truncated
 
     def encode(self, texts: list[str]) -> EncodedText:
@@ -96,9 +99,13 @@ class LanguageBackbone(nn.Module):
     def build_decoder(self, config: GeneratorConfig) -> nn.Module:
         """The motion decoder that goes with this backbone."""
         return TransformerMotionDecoder(
-            d_model=config.d_model, n_heads=config.n_heads, d_ff=config.d_ff,
-            n_layers=config.n_layers, memory_dim=self.hidden_size, dropout=config.dropout,
-        )  # fmt: skip
+            d_model=config.d_model,
+            n_heads=config.n_heads,
+            d_ff=config.d_ff,
+            n_layers=config.n_layers,
+            memory_dim=self.hidden_size,
+            dropout=config.dropout,
+        )
 
     @property
     def decoder_width(self) -> int | None:
@@ -156,9 +163,14 @@ class ScratchEncoderBackbone(LanguageBackbone):
     kind = "scratch"
 
     def __init__(
-        self, *, width: int = 256, layers: int = 4, heads: int = 4, max_length: int = 512,
+        self,
+        *,
+        width: int = 256,
+        layers: int = 4,
+        heads: int = 4,
+        max_length: int = 512,
         dropout: float = 0.1,
-    ) -> None:  # fmt: skip
+    ) -> None:
         from transformers import ByT5Tokenizer
 
         tok = ByT5Tokenizer()
@@ -236,9 +248,11 @@ def build_backbone(cfg: BackboneConfig, *, assets: Path | None = None) -> Langua
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     if cfg.kind == "scratch":
         return ScratchEncoderBackbone(
-            width=cfg.scratch_width, layers=cfg.scratch_layers, heads=cfg.scratch_heads,
+            width=cfg.scratch_width,
+            layers=cfg.scratch_layers,
+            heads=cfg.scratch_heads,
             max_length=cfg.max_length,
-        )  # fmt: skip
+        )
     from transformers import AutoConfig, AutoModel, AutoTokenizer
 
     if assets is not None:

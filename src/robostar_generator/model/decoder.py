@@ -118,9 +118,15 @@ class TransformerMotionDecoder(nn.Module):
     """
 
     def __init__(
-        self, *, d_model: int, n_heads: int, d_ff: int, n_layers: int, memory_dim: int,
+        self,
+        *,
+        d_model: int,
+        n_heads: int,
+        d_ff: int,
+        n_layers: int,
+        memory_dim: int,
         dropout: float = 0.1,
-    ) -> None:  # fmt: skip
+    ) -> None:
         super().__init__()
         self.d_model = d_model
         self.layers = nn.ModuleList(

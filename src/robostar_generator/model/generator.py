@@ -80,9 +80,15 @@ class NextScaleGenerator(nn.Module):
         self.length = LengthPredictor(backbone.hidden_size, D, config.max_tokens)
         self.text_proj = nn.Linear(backbone.hidden_size, D)  # contrastive text embedding
         self.corruption = ContextCorruption(
-            config.self_conditioning, config.context_corruption, config.sc_max,
-            config.sc_warmup, config.sc_ramp, config.gcc_max, config.gcc_warmup, config.gcc_ramp,
-        )  # fmt: skip
+            config.self_conditioning,
+            config.context_corruption,
+            config.sc_max,
+            config.sc_warmup,
+            config.sc_ramp,
+            config.gcc_max,
+            config.gcc_warmup,
+            config.gcc_ramp,
+        )
         self.scale_weights = config.scale_weights or default_scale_weights(M)
         for emb in [*self.token_embed.values(), self.scale_embed, self.pos_embed]:
             nn.init.normal_(emb.weight, std=0.02)
@@ -122,8 +128,9 @@ class NextScaleGenerator(nn.Module):
                 f"{self.config.num_scales}"
             )
         check_lengths(lengths, self.config.max_tokens)
-        for m, (tok, L) in enumerate(zip(scales, scale_lengths(lengths, self.config.divisors),
-                                          strict=True)):  # fmt: skip
+        for m, (tok, L) in enumerate(
+            zip(scales, scale_lengths(lengths, self.config.divisors), strict=True)
+        ):
             for p in PARTS:
                 t = tok[p]
                 if t.ndim != 2 or t.shape[0] != lengths.shape[0] or t.shape[1] < int(L.max()):
@@ -186,11 +193,14 @@ class NextScaleGenerator(nn.Module):
             self.text_proj(pooled), self.motion_embedding(scales[-1], lengths), cfg.contrastive_tau
         )
         total = total_loss(
-            ce, scale_weights=self.scale_weights,
+            ce,
+            scale_weights=self.scale_weights,
             part_weights=dict(zip(PARTS, cfg.part_weights, strict=True)),
-            length_loss=len_loss, contrastive_loss=con_loss,
-            length_weight=cfg.length_weight, contrastive_weight=cfg.contrastive_weight,
-        )  # fmt: skip
+            length_loss=len_loss,
+            contrastive_loss=con_loss,
+            length_weight=cfg.length_weight,
+            contrastive_weight=cfg.contrastive_weight,
+        )
         return LossOutput(total, ce, len_loss, con_loss, acc)
 
     def motion_embedding(self, finest: Tokens, lengths: torch.Tensor) -> torch.Tensor:
@@ -224,8 +234,10 @@ class NextScaleGenerator(nn.Module):
         for m in range(self.config.num_scales):
             width = int(lens[m].max())
             H_m = self.cross_scale(m, contexts, lens[:m], lens[m], width)
-            out = {p: torch.zeros(len(lengths), width, dtype=torch.long, device=lengths.device)
-                   for p in PARTS}  # fmt: skip
+            out = {
+                p: torch.zeros(len(lengths), width, dtype=torch.long, device=lengths.device)
+                for p in PARTS
+            }
             cache, prev, inputs = None, None, []
             for t in range(width):
                 x_t = self.step_input(m, t, prev, H_m)  # (B, 1, D)

@@ -1,0 +1,199 @@
+"""Lexical sign retrieval (appendix A.2, following SOKE).
+
+A dictionary maps words to isolated-sign instances. For each word the instance with the
+lowest tokenizer reconstruction MAE is its *prototype*; its body / left / right FSQ codes are
+normalised to 10 tokens per part by zero-order index resampling (position t takes code
+floor(t L / 10), which shrinks and stretches alike). Retrieval is lookup, not embedding search:
+
+1. the sentence is split on whitespace; each word becomes its uppercase alphanumeric form
+   (``"don't," -> "DONT"``);
+2. a word missing from the dictionary falls back to suffix lemmas (``-IES -> -Y``, ``-ING``,
+   ``-ED``, ``-ES``, ``-S``, doubled final consonants, ...), first hit wins;
+3. matches are kept in sentence order, duplicates removed, the first K = 3 kept.
+
+The cues are serialised into the text prompt (``serialise``); in training they are dropped per
+sample with p = 0.10, never at validation or inference.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from robostar_generator.model.config import PARTS
+from robostar_generator.model.exceptions import TokenRangeError
+
+_NON_ALNUM = re.compile(r"[^A-Z0-9]")
+# (suffix, replacement) tried in order for the lemma fallback; uppercase forms.
+SUFFIX_RULES: tuple[tuple[str, str], ...] = (
+    ("IES", "Y"),
+    ("IED", "Y"),
+    ("ING", ""),
+    ("ING", "E"),
+    ("ED", ""),
+    ("ED", "E"),
+    ("ES", ""),
+    ("S", ""),
+    ("ER", ""),
+    ("EST", ""),
+    ("LY", ""),
+)
+SEPARATOR = " [SIGNS]"
+
+
+def normalise_word(word: str) -> str:
+    """Uppercase alphanumeric form of a word (non-ASCII letters and punctuation dropped)."""
+    return _NON_ALNUM.sub("", word.upper())
+
+
+def lemma_candidates(word: str) -> list[str]:
+    """Suffix-stripped candidates of a normalised word, most specific first.
+
+    A doubled final consonant left by stripping (``RUNNING -> RUNN``) also yields the
+    single-consonant form (``RUN``). Candidates shorter than 2 characters are skipped.
+    """
+    out: list[str] = []
+    for suffix, repl in SUFFIX_RULES:
+        if word.endswith(suffix) and len(word) > len(suffix) + 1:
+            stem = word[: -len(suffix)] + repl
+            if len(stem) >= 2:
+                out.append(stem)
+            if not repl and len(stem) >= 3 and stem[-1] == stem[-2] and stem[-1] not in "AEIOU":
+                out.append(stem[:-1])
+    return list(dict.fromkeys(out))
+
+
+def resample_codes(codes: np.ndarray, n: int) -> np.ndarray:
+    """Zero-order index resampling of a (L,) code sequence to (n,): out[t] = codes[floor(tL/n)]."""
+    codes = np.asarray(codes)
+    if codes.ndim != 1 or codes.size == 0:
+        raise TokenRangeError(f"prototype codes must be a non-empty (L,) array, got {codes.shape}")
+    idx = (np.arange(n) * codes.size) // n
+    return codes[idx].astype(np.int64)
+
+
+@dataclass(frozen=True)
+class RetrievedSign:
+    """One retrieved dictionary entry: the matched word and its prototype {part: (10,)}."""
+
+    word: str
+    tokens: dict[str, np.ndarray]
+
+
+class SignRetriever:
+    """Dictionary lookup of sign prototypes and their serialisation into the prompt.
+
+    Args:
+        prototypes: {normalised word: {part: code sequence}}; each sequence is resampled to
+            ``tokens_per_part`` codes.
+        top_k: K, the most prototypes per sentence (paper: 3).
+        tokens_per_part: codes per part and prototype (paper: 10).
+    """
+
+    def __init__(
+        self,
+        prototypes: Mapping[str, Mapping[str, Sequence[int] | np.ndarray]],
+        *,
+        top_k: int = 3,
+        tokens_per_part: int = 10,
+    ) -> None:
+        self.top_k = int(top_k)
+        self.tokens_per_part = int(tokens_per_part)
+        self.prototypes: dict[str, dict[str, np.ndarray]] = {}
+        for word, parts in prototypes.items():
+            key = normalise_word(word)
+            missing = [p for p in PARTS if p not in parts]
+            if missing or not key:
+                raise TokenRangeError(f"prototype {word!r} lacks parts {missing} or is empty")
+            self.prototypes[key] = {
+                p: resample_codes(np.asarray(parts[p]), self.tokens_per_part) for p in PARTS
+            }
+
+    def __len__(self) -> int:
+        return len(self.prototypes)
+
+    def lookup(self, word: str) -> str | None:
+        """Dictionary key for one raw word (exact form, then lemma fallback) or ``None``."""
+        w = normalise_word(word)
+        if not w:
+            return None
+        if w in self.prototypes:
+            return w
+        return next((c for c in lemma_candidates(w) if c in self.prototypes), None)
+
+    def match(self, text: str) -> list[str]:
+        """Matched dictionary keys in sentence order, deduplicated, at most ``top_k``."""
+        out: list[str] = []
+        for word in text.split():
+            key = self.lookup(word)
+            if key is not None and key not in out:
+                out.append(key)
+                if len(out) == self.top_k:
+                    break
+        return out
+
+    def retrieve(self, text: str) -> list[RetrievedSign]:
+        """The prototypes of :meth:`match`."""
+        return [RetrievedSign(k, self.prototypes[k]) for k in self.match(text)]
+
+    @staticmethod
+    def serialise(signs: Sequence[RetrievedSign]) -> str:
+        """Text form of the cues: ``" [SIGNS] HELLO B 3 17 ... L ... R ... | WORLD ..."``."""
+        if not signs:
+            return ""
+        tag = {"body": "B", "left_hand": "L", "right_hand": "R"}
+        items = [
+            s.word + " " + " ".join(f"{tag[p]} " + " ".join(map(str, s.tokens[p])) for p in PARTS)
+            for s in signs
+        ]
+        return SEPARATOR + " " + " | ".join(items)
+
+    def prompt(self, text: str) -> str:
+        """The conditioning prompt C_x: the sentence followed by its serialised cues."""
+        return text + self.serialise(self.retrieve(text))
+
+    # --- building and persistence ------------------------------------------------------
+    @classmethod
+    def build(
+        cls,
+        dictionary: Mapping[str, Sequence[object]],
+        encode: Callable[[object], dict[str, np.ndarray]],
+        reconstruction_error: Callable[[object], float],
+        **kwargs,
+    ) -> SignRetriever:
+        """Pick each word's prototype: the instance with the lowest reconstruction error.
+
+        Args:
+            dictionary: word -> instances (e.g. ``Motion`` clips).
+            encode: instance -> finest codes {part: (L,)} (the generator's tokenizer).
+            reconstruction_error: instance -> tokenizer reconstruction MAE.
+        """
+        protos: dict[str, dict[str, np.ndarray]] = {}
+        for word, instances in dictionary.items():
+            if not instances:
+                continue
+            errors = [float(reconstruction_error(x)) for x in instances]
+            protos[word] = encode(instances[int(np.argmin(errors))])
+        return cls(protos, **kwargs)
+
+    def save(self, path: str | Path) -> None:
+        """Write the prototypes as JSON."""
+        data = {
+            "top_k": self.top_k,
+            "tokens_per_part": self.tokens_per_part,
+            "prototypes": {
+                w: {p: v.tolist() for p, v in d.items()} for w, d in self.prototypes.items()
+            },
+        }
+        Path(path).write_text(json.dumps(data))
+
+    @classmethod
+    def load(cls, path: str | Path) -> SignRetriever:
+        """Inverse of :meth:`save`."""
+        data = json.loads(Path(path).read_text())
+        return cls(data["prototypes"], top_k=data["top_k"], tokens_per_part=data["tokens_per_part"])

@@ -1,0 +1,296 @@
+"""The product API: text in, multi-scale sign tokens and decoded motion out.
+
+``SignGenerator`` bundles the network (:class:`NextScaleGenerator`), the part-wise motion
+tokenizer that decodes the finest scale into (T, 133) motion, and the sign retriever that
+builds the prompt. See docs/architecture.md for the contract:
+
+    gen = SignGenerator.load(path, device="cpu")
+    [g] = gen.generate(["hello, how are you?"])         # g.scales, g.divisors, g.motion
+    for chunk in gen.generate_stream("thank you"): ...   # finest-scale tokens as produced
+
+Lengths are finest-scale token counts L_M (each token covers the tokenizer's temporal
+compression, 4 frames in the paper); ``None`` lets the length predictor choose.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from robostar_generator.model.backbone import build_backbone, write_backbone_manifest
+from robostar_generator.model.config import PARTS, GeneratorConfig
+from robostar_generator.model.exceptions import (
+    CheckpointError,
+    EmptyTextError,
+    LengthRangeError,
+)
+from robostar_generator.model.generator import NextScaleGenerator, scale_lengths
+from robostar_generator.model.retrieval import SignRetriever
+from robostar_generator.motion import Motion
+
+FORMAT_VERSION = 1
+
+
+@dataclass
+class Generation:
+    """One generated sentence.
+
+    Attributes:
+        text: the input sentence (stripped).
+        scales: per scale, coarse to fine, ``{part: np.ndarray (L_m,) int64}``.
+        divisors: the temporal divisors of ``scales``.
+        motion: the finest scale decoded to (T, 133) motion at the config's fps.
+        length: the finest-scale length L_M used; ``length_predicted`` says whether the length
+            predictor chose it (else the caller did).
+        prompt: the conditioning prompt (sentence + serialised retrieval cues).
+        retrieved: the dictionary words whose prototypes were in the prompt.
+        truncated: whether the prompt was cut to the backbone's limit.
+    """
+
+    text: str
+    scales: list[dict[str, np.ndarray]]
+    divisors: tuple[int, ...]
+    motion: Motion
+    length: int
+    length_predicted: bool
+    prompt: str = ""
+    retrieved: list[str] = field(default_factory=list)
+    truncated: bool = False
+
+
+@dataclass
+class TokenChunk:
+    """Finest-scale tokens ``[start, start + n)`` as produced by :meth:`generate_stream`.
+
+    Attributes:
+        start: first finest-scale position of the chunk.
+        tokens: {part: np.ndarray (n,) int64}.
+        length: the sentence's total finest-scale length L_M.
+        final: True on the last chunk.
+    """
+
+    start: int
+    tokens: dict[str, np.ndarray]
+    length: int
+    final: bool
+
+
+def clean_texts(texts: Sequence[str]) -> list[str]:
+    """Strip and whitespace-normalise; :class:`EmptyTextError` names an empty entry."""
+    if isinstance(texts, str):
+        raise TypeError("texts must be a list of strings, got a single str; wrap it in a list")
+    out = []
+    for i, t in enumerate(texts):
+        if not isinstance(t, str):
+            raise TypeError(f"texts[{i}] is {type(t).__name__}, expected str")
+        s = " ".join(t.split())
+        if not s:
+            raise EmptyTextError(f"texts[{i}]={t!r} is empty or whitespace only")
+        out.append(s)
+    if not out:
+        raise EmptyTextError("texts is an empty list")
+    return out
+
+
+class SignGenerator:
+    """Network + motion tokenizer + retriever; greedy, deterministic, batched generation.
+
+    Args:
+        network: the :class:`NextScaleGenerator`.
+        tokenizer: a motion tokenizer with ``decode({part: LongTensor (B, L)}) -> (B, T, 133)``
+            (``robostar_generator.tokenizer.MotionTokenizer``) and ``save(path)``.
+        retriever: the :class:`SignRetriever` (``None``: prompts carry no cues).
+        use_cache: decode with the per-scale KV cache (default; identical tokens, faster).
+    """
+
+    def __init__(
+        self,
+        network: NextScaleGenerator,
+        tokenizer: Any,
+        retriever: SignRetriever | None = None,
+        *,
+        use_cache: bool = True,
+    ) -> None:
+        self.network = network
+        self.tokenizer = tokenizer
+        self.retriever = retriever
+        self.use_cache = use_cache
+
+    @property
+    def config(self) -> GeneratorConfig:
+        return self.network.config
+
+    @property
+    def device(self) -> torch.device:
+        return next(self.network.parameters()).device
+
+    @classmethod
+    def build(
+        cls, config: GeneratorConfig, tokenizer: Any, retriever: SignRetriever | None = None
+    ) -> SignGenerator:
+        """A freshly initialised generator (backbone weights per ``config.backbone``)."""
+        return cls(
+            NextScaleGenerator(config, build_backbone(config.backbone)), tokenizer, retriever
+        )
+
+    # --- prompts ----------------------------------------------------------------------
+    def prompt(self, text: str, *, retrieval: bool = True) -> tuple[str, list[str]]:
+        """C_x for one sentence and the matched words (no cues if retrieval is off)."""
+        if not (retrieval and self.config.retrieval and self.retriever is not None):
+            return text, []
+        signs = self.retriever.retrieve(text)
+        return text + self.retriever.serialise(signs), [s.word for s in signs]
+
+    def _lengths(self, lengths: Sequence[int | None] | None, n: int) -> list[int | None]:
+        if lengths is None:
+            return [None] * n
+        if len(lengths) != n:
+            raise LengthRangeError(f"{len(lengths)} lengths given for {n} texts")
+        out: list[int | None] = []
+        for i, L in enumerate(lengths):
+            if L is not None and not 1 <= int(L) <= self.config.max_tokens:
+                raise LengthRangeError(
+                    f"lengths[{i}]={L} outside [1, {self.config.max_tokens}] finest-scale tokens"
+                )
+            out.append(None if L is None else int(L))
+        return out
+
+    def _encode(self, texts: list[str], lengths: list[int | None]):
+        prompts, words = zip(*(self.prompt(t) for t in texts), strict=True)
+        net = self.network.eval()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            enc = net.backbone.encode(list(prompts))
+        for w in caught:
+            warnings.warn(w.message, w.category, stacklevel=3)
+        predicted = net.predict_lengths(enc).cpu()
+        L = torch.tensor(
+            [p if u is None else u for p, u in zip(predicted.tolist(), lengths, strict=True)]
+        )
+        return enc, L.to(self.device), list(prompts), list(words)
+
+    # --- generation -------------------------------------------------------------------
+    @torch.no_grad()
+    def generate(
+        self, texts: Sequence[str], *, lengths: Sequence[int | None] | None = None
+    ) -> list[Generation]:
+        """Generate every scale and the decoded motion for a batch of sentences.
+
+        Args:
+            texts: sentences (any Unicode; empty/whitespace raises :class:`EmptyTextError`;
+                over-long prompts are truncated with a warning).
+            lengths: optional finest-scale lengths per sentence (``None`` entries predicted).
+        """
+        texts = clean_texts(texts)
+        user = self._lengths(lengths, len(texts))
+        enc, L, prompts, words = self._encode(texts, user)
+        scales = self.network.decode(enc, L, use_cache=self.use_cache)
+        per_scale = scale_lengths(L.cpu(), self.config.divisors)
+        out = []
+        for b, text in enumerate(texts):
+            tok = [
+                {p: s[p][b, : int(n[b])].numpy().copy() for p in PARTS}
+                for s, n in zip(scales, per_scale, strict=True)
+            ]
+            out.append(
+                Generation(
+                    text=text,
+                    scales=tok,
+                    divisors=self.config.divisors,
+                    motion=self.decode_motion(tok[-1], text=text),
+                    length=int(L[b]),
+                    length_predicted=user[b] is None,
+                    prompt=prompts[b],
+                    retrieved=words[b],
+                    truncated=enc.truncated[b],
+                )
+            )
+        return out
+
+    @torch.no_grad()
+    def generate_stream(
+        self, text: str, *, length: int | None = None, chunk_tokens: int = 1
+    ) -> Iterator[TokenChunk]:
+        """Yield finest-scale token chunks as they are decoded (coarser scales run first).
+
+        Args:
+            text: one sentence.
+            length: optional finest-scale length L_M.
+            chunk_tokens: tokens per chunk (>= 1); the last chunk may be shorter.
+        """
+        if chunk_tokens < 1:
+            raise LengthRangeError(f"chunk_tokens={chunk_tokens} must be >= 1")
+        [text] = clean_texts([text])
+        enc, L, _, _ = self._encode([text], self._lengths([length], 1))
+        L_M, finest = int(L[0]), self.config.num_scales - 1
+        buf: dict[str, list[int]] = {p: [] for p in PARTS}
+        start = 0
+        for s in self.network.iter_decode(enc, L, use_cache=self.use_cache):
+            if s.scale != finest:
+                continue
+            for p in PARTS:
+                buf[p].append(int(s.tokens[p][0]))
+            done = s.position + 1 == L_M
+            if len(buf["body"]) == chunk_tokens or done:
+                n = len(buf["body"])
+                yield TokenChunk(
+                    start, {p: np.array(v, dtype=np.int64) for p, v in buf.items()}, L_M, done
+                )
+                start += n
+                buf = {p: [] for p in PARTS}
+            if done:
+                return
+
+    def decode_motion(self, finest: dict[str, np.ndarray], *, text: str = "") -> Motion:
+        """Decode finest-scale tokens {part: (L,)} to a :class:`Motion` (T = tokenizer's 4L)."""
+        tok = {p: torch.as_tensor(finest[p], dtype=torch.long)[None] for p in PARTS}
+        data = self.tokenizer.decode(tok)
+        data = data.detach().cpu().numpy() if torch.is_tensor(data) else np.asarray(data)
+        return Motion(data[0].astype(np.float32), fps=self.config.fps, text=text)
+
+    # --- persistence ------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Write a self-contained checkpoint directory (config, weights, backbone assets,
+        tokenizer, retrieval prototypes)."""
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        meta = {"format": FORMAT_VERSION, "config": self.config.to_dict()}
+        (path / "generator.json").write_text(json.dumps(meta, indent=1))
+        torch.save(self.network.state_dict(), path / "weights.pt")
+        if self.config.backbone.kind != "scratch":
+            write_backbone_manifest(self.network.backbone, path / "backbone")
+        self.tokenizer.save(path / "tokenizer")
+        if self.retriever is not None:
+            self.retriever.save(path / "retrieval.json")
+
+    @classmethod
+    def load(cls, path: str | Path, device: str | torch.device = "cpu") -> SignGenerator:
+        """Inverse of :meth:`save`; needs no network and no original backbone directory."""
+        path = Path(path)
+        meta_file = path / "generator.json"
+        if not meta_file.is_file():
+            raise CheckpointError(f"{path} is not a generator checkpoint (no generator.json)")
+        meta = json.loads(meta_file.read_text())
+        if meta.get("format") != FORMAT_VERSION:
+            raise CheckpointError(f"{path}: format {meta.get('format')} != {FORMAT_VERSION}")
+        config = GeneratorConfig(**meta["config"])
+        assets = None if config.backbone.kind == "scratch" else path / "backbone"
+        network = NextScaleGenerator(config, build_backbone(config.backbone, assets=assets))
+        state = torch.load(path / "weights.pt", map_location="cpu", weights_only=True)
+        network.load_state_dict(state)
+        network.to(device).eval()
+        from robostar_generator.tokenizer import MotionTokenizer
+
+        tokenizer = MotionTokenizer.load(path / "tokenizer")
+        if hasattr(tokenizer, "to"):
+            tokenizer = tokenizer.to(device)
+        retr = path / "retrieval.json"
+        retriever = SignRetriever.load(retr) if retr.is_file() else None
+        return cls(network, tokenizer, retriever)
