@@ -1,0 +1,426 @@
+"""Joint-reference following and torque PD, shared by the simulator and the hardware bridge.
+
+Two pieces, both plain numpy and both working on the robot's joint vector in a fixed name order:
+
+* :class:`JointReferenceFollower` turns a stream of timestamped joint references (names +
+  positions [rad] + optional velocities [rad/s]) into a desired pose at the control rate:
+  interpolation, joint-limit clamping, a velocity-limited ramp from the current pose to the first
+  reference of a sentence, per-step velocity clamping, and the staleness behaviour (reference
+  stream ran dry for longer than a timeout -> hold the last pose, then ramp the stiffness down to a
+  damped stop).
+* :class:`TorquePD` turns desired and measured joint states into saturated joint torques [N·m].
+
+Time is any monotonic clock in seconds [s] (simulation time in the simulator, wall clock on
+hardware); reference stamps must use the same clock.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError, UnknownJointError
+from robostar_sim.joints import group_values
+
+__all__ = [
+    "FollowerCommand",
+    "FollowerConfig",
+    "FollowerState",
+    "JointReferenceFollower",
+    "TorquePD",
+]
+
+
+class FollowerState(enum.Enum):
+    """What the follower is doing."""
+
+    IDLE = "idle"  # no reference yet: hold the pose measured at start-up
+    RAMP_IN = "ramp_in"  # velocity-limited move from the current pose to a sentence's first frame
+    TRACKING = "tracking"  # following the reference stream
+    HOLD = "hold"  # stream stale: hold the last commanded pose at full stiffness
+    STOPPING = "stopping"  # stiffness ramps to zero, damping stays
+    STOPPED = "stopped"  # damping only
+
+
+@dataclass(frozen=True)
+class FollowerConfig:
+    """Options of :class:`JointReferenceFollower`.
+
+    Attributes:
+        reference_timeout_s: The stream counts as stale once playback has run this long past the
+            newest reference [s]; a gap this long between two references starts a new sentence.
+        hold_s: How long a stale stream holds the last pose at full stiffness [s].
+        stop_ramp_s: Duration of the stiffness ramp from full to zero after the hold [s].
+        ramp_in_velocity: Joint speed of the ramp to a sentence's first frame [rad/s].
+        playback_delay_s: Playback runs this far behind the newest stamps so that there is always a
+            next sample to interpolate towards (about two reference periods) [s].
+        ramp_in_tolerance: Ramp-in ends when every joint is this close to the first frame [rad].
+    """
+
+    reference_timeout_s: float = 0.25
+    hold_s: float = 0.5
+    stop_ramp_s: float = 1.0
+    ramp_in_velocity: float = 0.5
+    playback_delay_s: float = 0.08
+    ramp_in_tolerance: float = 1e-4
+
+    def __post_init__(self) -> None:
+        for field in ("reference_timeout_s", "hold_s", "stop_ramp_s", "playback_delay_s"):
+            value = getattr(self, field)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"FollowerConfig.{field} must be finite and >= 0, got {value!r}")
+        if not np.isfinite(self.ramp_in_velocity) or self.ramp_in_velocity <= 0:
+            raise ValueError(
+                "FollowerConfig.ramp_in_velocity must be > 0 [rad/s], "
+                f"got {self.ramp_in_velocity!r}"
+            )
+
+
+@dataclass(frozen=True)
+class FollowerCommand:
+    """Desired joint state for one control step.
+
+    Attributes:
+        q: Desired positions [rad], shape (n,), always inside the joint limits.
+        dq: Desired velocities [rad/s], shape (n,), within the velocity limits.
+        kp_scale: Multiplier of the stiffness gains, in [0, 1].
+        kd_scale: Multiplier of the damping gains, in [0, 1].
+        state: The follower state that produced this command.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    kp_scale: float
+    kd_scale: float
+    state: FollowerState
+
+
+@dataclass
+class _Sample:
+    stamp: float  # [s]
+    q: np.ndarray  # (n,) [rad], NaN where the first frame of a sentence left a joint unnamed
+    dq: np.ndarray | None  # (n,) [rad/s] or None
+
+
+class JointReferenceFollower:
+    """Interpolates a timestamped joint-reference stream at the control rate, safely.
+
+    Args:
+        names: Robot joint names, in the order of every vector this class takes and returns.
+        lower: Lower position limits [rad], shape (n,).
+        upper: Upper position limits [rad], shape (n,).
+        max_velocity: Velocity limits [rad/s], shape (n,); default: the per-group values of
+            :mod:`robostar_sim.joints`.
+        config: Timing and ramp options.
+
+    A *sentence* is a run of references without a gap longer than the timeout. Its first frame is
+    reached by a velocity-limited ramp from the current pose; playback of the sentence starts only
+    when the ramp is done, so no frame is skipped. References may name a subset of the joints; the
+    others keep their previous reference (on a sentence's first frame: the current pose).
+    """
+
+    def __init__(
+        self,
+        names: Sequence[str],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        *,
+        max_velocity: np.ndarray | None = None,
+        config: FollowerConfig | None = None,
+    ) -> None:
+        self.names = tuple(names)
+        n = len(self.names)
+        if len(set(self.names)) != n:
+            raise ShapeMismatchError(f"joint names must be unique, got {list(self.names)}")
+        self.lower = _vector(lower, n, "lower", allow_inf=True)
+        self.upper = _vector(upper, n, "upper", allow_inf=True)
+        if np.any(self.lower > self.upper):
+            bad = self.names[int(np.argmax(self.lower > self.upper))]
+            raise ShapeMismatchError(f"lower limit above upper limit for joint {bad!r}")
+        vmax = group_values(self.names, "max_velocity") if max_velocity is None else max_velocity
+        self.max_velocity = _vector(vmax, n, "max_velocity")
+        self.config = config or FollowerConfig()
+        self._index = {name: i for i, name in enumerate(self.names)}
+        self._buffer: deque[_Sample] = deque()
+        self._state = FollowerState.IDLE
+        self._q_cmd: np.ndarray | None = None  # last commanded position (n,)
+        self._t_last: float | None = None  # time of the last update [s]
+        self._offset = 0.0  # playback time = now - offset
+        self._ramp_target: np.ndarray | None = None
+        self._stale_since: float | None = None
+        self._new_sentence = False
+        self.clamped_entries = 0  # reference entries clamped into the joint limits so far
+
+    # ------------------------------------------------------------------ input
+    @property
+    def state(self) -> FollowerState:
+        """Current state."""
+        return self._state
+
+    def playback_time(self, now: float) -> float | None:
+        """Reference-stream time being played at `now` [s]; None unless tracking."""
+        if self._state is not FollowerState.TRACKING:
+            return None
+        return now - self._offset
+
+    def add_reference(
+        self,
+        stamp: float,
+        names: Sequence[str],
+        positions: Sequence[float] | np.ndarray,
+        velocities: Sequence[float] | np.ndarray | None = None,
+    ) -> None:
+        """Add one reference frame.
+
+        Args:
+            stamp: Time at which the robot should be at this pose [s] (same clock as `update`).
+            names: Joint names of the entries (any subset of the robot's joints, any order).
+            positions: Positions [rad], shape (len(names),); clamped into the joint limits.
+            velocities: Optional velocities [rad/s], shape (len(names),); clamped to the limits.
+
+        Raises:
+            UnknownJointError: A name is not a robot joint.
+            ShapeMismatchError: Lengths disagree, or a name repeats.
+            InvalidReferenceError: Non-finite values or stamp, or a stamp not after the previous.
+        """
+        names = list(names)
+        q_in = np.asarray(positions, dtype=np.float64).reshape(-1)
+        if q_in.shape[0] != len(names):
+            raise ShapeMismatchError(f"{len(names)} names but {q_in.shape[0]} positions")
+        if len(set(names)) != len(names):
+            raise ShapeMismatchError(f"repeated joint names in reference: {names}")
+        dq_in = None
+        if velocities is not None and len(velocities) > 0:
+            dq_in = np.asarray(velocities, dtype=np.float64).reshape(-1)
+            if dq_in.shape[0] != len(names):
+                raise ShapeMismatchError(f"{len(names)} names but {dq_in.shape[0]} velocities")
+            if not np.all(np.isfinite(dq_in)):
+                raise InvalidReferenceError(f"non-finite velocity in reference: {dq_in.tolist()}")
+        if not np.all(np.isfinite(q_in)):
+            raise InvalidReferenceError(f"non-finite position in reference: {q_in.tolist()}")
+        if not np.isfinite(stamp):
+            raise InvalidReferenceError(f"non-finite reference stamp {stamp!r}")
+        idx = np.array([self._lookup(name) for name in names], dtype=np.int64)
+
+        starts_sentence = (
+            self._state
+            in (
+                FollowerState.IDLE,
+                FollowerState.HOLD,
+                FollowerState.STOPPING,
+                FollowerState.STOPPED,
+            )
+            and not self._new_sentence
+        )
+        if self._buffer and not starts_sentence:
+            last = self._buffer[-1]
+            if stamp <= last.stamp:
+                raise InvalidReferenceError(
+                    f"reference stamp {stamp!r} is not after the previous one {last.stamp!r}"
+                )
+            if stamp - last.stamp > self.config.reference_timeout_s:
+                starts_sentence = True
+        if starts_sentence:
+            self._buffer.clear()
+            self._new_sentence = True
+            base = np.full(len(self.names), np.nan)
+        elif self._buffer:
+            base = self._buffer[-1].q.copy()
+        else:
+            base = np.full(len(self.names), np.nan)
+
+        clamped = np.clip(q_in, self.lower[idx], self.upper[idx])
+        self.clamped_entries += int(np.count_nonzero(clamped != q_in))
+        q = base
+        q[idx] = clamped
+        dq = None
+        if dq_in is not None:
+            dq = np.zeros(len(self.names))
+            dq[idx] = np.clip(dq_in, -self.max_velocity[idx], self.max_velocity[idx])
+        self._buffer.append(_Sample(float(stamp), q, dq))
+
+    # ----------------------------------------------------------------- output
+    def update(self, now: float, q_measured: np.ndarray) -> FollowerCommand:
+        """Desired joint state at time `now` [s], given the measured positions (n,) [rad]."""
+        q_meas = _vector(q_measured, len(self.names), "q_measured")
+        if self._q_cmd is None:
+            self._q_cmd = np.clip(q_meas, self.lower, self.upper)
+        dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
+        self._t_last = now
+
+        if self._new_sentence:
+            self._start_ramp_in(q_meas)
+        if self._state is FollowerState.IDLE:
+            return self._command(self._q_cmd, np.zeros_like(self._q_cmd), 1.0)
+        if self._state is FollowerState.RAMP_IN:
+            return self._ramp_in(now, dt)
+        if self._state is FollowerState.TRACKING:
+            t_play = now - self._offset
+            if t_play - self._buffer[-1].stamp > self.config.reference_timeout_s:
+                self._state = FollowerState.HOLD
+                self._stale_since = now
+            else:
+                q_des, dq_des = self._interpolate(t_play)
+                return self._limited(q_des, dq_des, dt, 1.0)
+        return self._stale(now)
+
+    # ---------------------------------------------------------------- helpers
+    def _lookup(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            raise UnknownJointError(name, self.names) from None
+
+    def _start_ramp_in(self, q_meas: np.ndarray) -> None:
+        self._new_sentence = False
+        first = self._buffer[0]
+        fill = np.isnan(first.q)
+        assert self._q_cmd is not None
+        current = self._q_cmd
+        if self._state in (FollowerState.STOPPING, FollowerState.STOPPED):
+            current = np.clip(q_meas, self.lower, self.upper)  # the arm may have moved meanwhile
+        for sample in self._buffer:  # unnamed joints of the first frame keep the current pose
+            sample.q[fill] = current[fill]
+        self._q_cmd = current.copy()
+        self._ramp_target = first.q.copy()
+        self._state = FollowerState.RAMP_IN
+
+    def _ramp_in(self, now: float, dt: float) -> FollowerCommand:
+        assert self._ramp_target is not None and self._q_cmd is not None
+        step = self.config.ramp_in_velocity * dt
+        delta = np.clip(self._ramp_target - self._q_cmd, -step, step)
+        q = self._q_cmd + delta
+        dq = delta / dt if dt > 0 else np.zeros_like(q)
+        if np.max(np.abs(self._ramp_target - q)) <= self.config.ramp_in_tolerance:
+            q = self._ramp_target.copy()
+            self._state = FollowerState.TRACKING
+            self._offset = now - self._buffer[0].stamp  # playback starts at the first frame
+        self._q_cmd = q
+        return self._command(q, dq, 1.0)
+
+    def _interpolate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reference at playback time t: cubic Hermite if both ends have velocities, else linear."""
+        buf = self._buffer
+        while len(buf) >= 2 and buf[1].stamp <= t:
+            buf.popleft()  # keep the sample at or before t as the first
+        a = buf[0]
+        if len(buf) == 1 or t <= a.stamp:  # before the first / after the last sample: hold it
+            return a.q.copy(), np.zeros_like(a.q)
+        b = buf[1]
+        h = b.stamp - a.stamp
+        s = (t - a.stamp) / h
+        if a.dq is not None and b.dq is not None:
+            h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+            h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+            q = h00 * a.q + h10 * h * a.dq + h01 * b.q + h11 * h * b.dq
+            d00, d10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
+            d01, d11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+            dq = (d00 * a.q + d10 * h * a.dq + d01 * b.q + d11 * h * b.dq) / h
+        else:
+            q = (1 - s) * a.q + s * b.q
+            dq = (b.q - a.q) / h
+        return q, dq
+
+    def _limited(
+        self, q_des: np.ndarray, dq_des: np.ndarray, dt: float, kp_scale: float
+    ) -> FollowerCommand:
+        assert self._q_cmd is not None
+        q_des = np.clip(q_des, self.lower, self.upper)
+        if dt > 0:
+            step = self.max_velocity * dt
+            q_des = self._q_cmd + np.clip(q_des - self._q_cmd, -step, step)
+        dq_des = np.clip(dq_des, -self.max_velocity, self.max_velocity)
+        self._q_cmd = q_des
+        return self._command(q_des, dq_des, kp_scale)
+
+    def _stale(self, now: float) -> FollowerCommand:
+        assert self._q_cmd is not None and self._stale_since is not None
+        elapsed = now - self._stale_since
+        cfg = self.config
+        if elapsed < cfg.hold_s:
+            self._state = FollowerState.HOLD
+            kp_scale = 1.0
+        elif cfg.stop_ramp_s > 0 and elapsed < cfg.hold_s + cfg.stop_ramp_s:
+            self._state = FollowerState.STOPPING
+            kp_scale = 1.0 - (elapsed - cfg.hold_s) / cfg.stop_ramp_s
+        else:
+            self._state = FollowerState.STOPPED
+            kp_scale = 0.0
+        return self._command(self._q_cmd, np.zeros_like(self._q_cmd), kp_scale)
+
+    def _command(self, q: np.ndarray, dq: np.ndarray, kp_scale: float) -> FollowerCommand:
+        return FollowerCommand(
+            q=np.clip(q, self.lower, self.upper),
+            dq=np.clip(dq, -self.max_velocity, self.max_velocity),
+            kp_scale=float(np.clip(kp_scale, 0.0, 1.0)),
+            kd_scale=1.0,
+            state=self._state,
+        )
+
+
+class TorquePD:
+    """Joint-space PD with optional feed-forward (gravity compensation) and torque saturation.
+
+    tau = clip(tau_ff + kp_scale·kp·(q* - q) + kd_scale·kd·(dq* - dq), -tau_max, tau_max)
+
+    Args:
+        kp: Stiffness per joint [N·m/rad], shape (n,).
+        kd: Damping per joint [N·m·s/rad], shape (n,).
+        torque_limit: Symmetric torque limit per joint [N·m], shape (n,), > 0.
+    """
+
+    def __init__(self, kp: np.ndarray, kd: np.ndarray, torque_limit: np.ndarray) -> None:
+        self.kp = np.asarray(kp, dtype=np.float64).reshape(-1)
+        n = self.kp.shape[0]
+        self.kd = _vector(kd, n, "kd")
+        self.torque_limit = _vector(torque_limit, n, "torque_limit")
+        if np.any(self.kp < 0) or np.any(self.kd < 0):
+            raise ValueError("gains must be >= 0")
+        if np.any(self.torque_limit <= 0):
+            raise ValueError(f"torque limits must be > 0, got {self.torque_limit.tolist()}")
+
+    @classmethod
+    def from_names(
+        cls,
+        names: Sequence[str],
+        torque_limit: np.ndarray,
+        *,
+        kp_scale: float = 1.0,
+        kd_scale: float = 1.0,
+    ) -> TorquePD:
+        """PD with the per-group default gains of :mod:`robostar_sim.joints`, scaled."""
+        return cls(
+            kp_scale * group_values(names, "kp"), kd_scale * group_values(names, "kd"), torque_limit
+        )
+
+    def compute(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_des: np.ndarray,
+        dq_des: np.ndarray,
+        *,
+        kp_scale: float = 1.0,
+        kd_scale: float = 1.0,
+        tau_ff: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Saturated joint torques [N·m], shape (n,)."""
+        tau = kp_scale * self.kp * (q_des - q) + kd_scale * self.kd * (dq_des - dq)
+        if tau_ff is not None:
+            tau = tau + tau_ff
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
+
+
+def _vector(
+    value: np.ndarray | Sequence[float], n: int, what: str, *, allow_inf: bool = False
+) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.shape != (n,):
+        raise ShapeMismatchError(f"{what} must have shape ({n},), got {arr.shape}")
+    if np.any(np.isnan(arr)) or (not allow_inf and not np.all(np.isfinite(arr))):
+        raise InvalidReferenceError(f"{what} has non-finite entries: {arr.tolist()}")
+    return arr

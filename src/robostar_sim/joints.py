@@ -1,0 +1,129 @@
+"""Joint groups of the G1 + Wuji-hand robot, and the per-group defaults that go with them.
+
+Every joint is handled BY NAME: the group of a joint is read from its name (Unitree / MuJoCo
+Menagerie G1 naming `left_shoulder_pitch_joint`, ...; Wuji naming
+`{side}_finger{1..5}_joint{1..4}`).
+
+Sources of the numbers (also in `/work/shared/notes/facts.md` and `kinematics.md`):
+
+* Torque limits [N·m]: G1 rev 1.0 motor limits as in MuJoCo Menagerie `unitree_g1` (hip 88,
+  knee 139, ankle 50, waist yaw 88, waist roll/pitch 50, shoulder/elbow/wrist roll 25, wrist
+  pitch/yaw 5); Wuji hand: the smallest `actuatorfrcrange` over the five fingers for each joint
+  index in the vendor MJCF (so a default never exceeds any finger's real limit). These are only
+  fallbacks: a model's own `actuatorfrcrange` always wins.
+* Gains: see :data:`DEFAULT_GAINS`.
+* Velocity limits [rad/s]: Wuji hand from the vendor URDF (joint1 8.2, joint2 8.1, joint3 12.86,
+  joint4 13.58, the smaller of thumb / finger values). G1: Unitree publishes no per-joint velocity
+  limit in the MJCF; the values below are a conservative project choice (well under the motors'
+  no-load speed), not a vendor number.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from robostar_sim.exceptions import UnknownJointError
+
+__all__ = [
+    "DEFAULT_GAINS",
+    "GROUPS",
+    "GroupDefaults",
+    "default_torque_limit",
+    "group_of",
+    "group_values",
+]
+
+
+@dataclass(frozen=True)
+class GroupDefaults:
+    """Defaults of one joint group.
+
+    Attributes:
+        kp: Proportional gain [N·m/rad].
+        kd: Derivative gain [N·m·s/rad].
+        torque_limit: Fallback torque limit [N·m] when the model has no actuatorfrcrange.
+        max_velocity: Command velocity limit [rad/s].
+        min_armature: Smallest armature [kg·m²] the simulator allows (reflected rotor inertia; keeps
+            the explicit 500 Hz PD loop stable on light links).
+    """
+
+    kp: float
+    kd: float
+    torque_limit: float
+    max_velocity: float
+    min_armature: float
+
+
+# Gains, with their reasoning:
+# * shoulder / elbow: kp 60, kd 1.5 — Unitree's G1 `arm_sdk` examples (unitree_sdk2) use exactly
+#   these for the arm joints; with about 0.1 kg·m² of arm inertia about the shoulder this is a
+#   ~4 Hz loop, fast enough for signing (hands move at 1-3 Hz) and gentle on hardware.
+# * wrist roll: kp 40, kd 1.0 — Unitree's G1 low-level example arm gains (40 / 1).
+# * wrist pitch / yaw: kp 20, kd 0.5 — the motors saturate at 5 N·m, so kp 20 reaches the limit at
+#   0.25 rad error; with the ~0.003 kg·m² hand about the wrist this is close to critically damped.
+# * waist: kp 60 / kd 1 (yaw) and kp 40 / kd 1 (roll, pitch) — Unitree's G1 low-level example.
+# * legs: kp 100, kd 2 — Unitree's G1 low-level example knee/hip values; with the fixed pelvis the
+#   legs only need to hang still.
+# * fingers: kp 0.6 / kd 0.02 (joints 1-2) and kp 0.3 / kd 0.01 (joints 3-4) — the vendor's Wuji
+#   MJCF position servos span kp 0.18-0.69, kv 0.008-0.031; we take the upper end for the
+#   proximal joints (they carry the finger) and the middle for the distal ones.
+_G = GroupDefaults  # columns: kp, kd, torque_limit, max_velocity, min_armature
+DEFAULT_GAINS: dict[str, GroupDefaults] = {
+    "hip": _G(100.0, 2.0, 88.0, 5.0, 0.01),
+    "knee": _G(100.0, 2.0, 139.0, 5.0, 0.01),
+    "ankle": _G(40.0, 1.0, 50.0, 5.0, 0.01),
+    "waist_yaw": _G(60.0, 1.0, 88.0, 3.0, 0.01),
+    "waist_roll_pitch": _G(40.0, 1.0, 50.0, 3.0, 0.01),
+    "shoulder": _G(60.0, 1.5, 25.0, 10.0, 0.01),
+    "elbow": _G(60.0, 1.5, 25.0, 10.0, 0.01),
+    "wrist_roll": _G(40.0, 1.0, 25.0, 12.0, 0.005),
+    "wrist_pitch_yaw": _G(20.0, 0.5, 5.0, 12.0, 0.005),
+    "finger_joint1": _G(0.6, 0.02, 0.4452, 8.2, 0.0005),
+    "finger_joint2": _G(0.6, 0.02, 0.1798, 8.1, 0.0002),
+    "finger_joint3": _G(0.3, 0.01, 0.1888, 12.86, 0.0002),
+    "finger_joint4": _G(0.3, 0.01, 0.1468, 13.58, 0.0002),
+}
+
+# (pattern, group) checked in order; the first match wins.
+_GROUP_PATTERNS: tuple[tuple[re.Pattern[str], str], ...] = (
+    (re.compile(r"finger\d_joint1"), "finger_joint1"),
+    (re.compile(r"finger\d_joint2"), "finger_joint2"),
+    (re.compile(r"finger\d_joint3"), "finger_joint3"),
+    (re.compile(r"finger\d_joint4"), "finger_joint4"),
+    (re.compile(r"hip_(pitch|roll|yaw)"), "hip"),
+    (re.compile(r"knee"), "knee"),
+    (re.compile(r"ankle"), "ankle"),
+    (re.compile(r"waist_yaw"), "waist_yaw"),
+    (re.compile(r"waist_(roll|pitch)"), "waist_roll_pitch"),
+    (re.compile(r"shoulder"), "shoulder"),
+    (re.compile(r"elbow"), "elbow"),
+    (re.compile(r"wrist_roll"), "wrist_roll"),
+    (re.compile(r"wrist_(pitch|yaw)"), "wrist_pitch_yaw"),
+)
+
+GROUPS: tuple[str, ...] = tuple(DEFAULT_GAINS)
+
+
+def group_of(name: str) -> str:
+    """Joint group of a joint, read from its name (e.g. ``"left_elbow_joint" -> "elbow"``).
+
+    Raises:
+        UnknownJointError: The name matches no G1 / Wuji joint pattern.
+    """
+    for pattern, group in _GROUP_PATTERNS:
+        if pattern.search(name):
+            return group
+    raise UnknownJointError(name, GROUPS)
+
+
+def group_values(names: list[str] | tuple[str, ...], field: str) -> np.ndarray:
+    """One :class:`GroupDefaults` field for each joint name, shape (n,)."""
+    return np.array([getattr(DEFAULT_GAINS[group_of(n)], field) for n in names], dtype=np.float64)
+
+
+def default_torque_limit(name: str) -> float:
+    """Fallback torque limit [N·m] of a joint, by name."""
+    return DEFAULT_GAINS[group_of(name)].torque_limit

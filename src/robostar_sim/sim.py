@@ -1,0 +1,287 @@
+"""`G1Sim`: the G1 + hands in MuJoCo under torque-PD control at 500 Hz, following joint references.
+
+The simulator is the stand-in for the real robot behind the same controller interface as the
+hardware bridge (:mod:`robostar_sim.bridge`): references go in by joint name through
+:meth:`G1Sim.add_reference`, :meth:`G1Sim.step` runs one 500 Hz control period, and
+:meth:`G1Sim.joint_state` returns the measured joint state. Time is simulation time [s].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from robostar_sim.controller import (
+    FollowerConfig,
+    FollowerState,
+    JointReferenceFollower,
+    TorquePD,
+)
+from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError
+from robostar_sim.model import SimModel, SimModelConfig, build_sim_model
+
+__all__ = ["G1Sim", "JointStateSample", "SimConfig", "TrackingResult"]
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Options of :class:`G1Sim`.
+
+    Attributes:
+        control_rate_hz: Rate of the follower + PD loop [Hz]; the physics step must divide the
+            control period.
+        kp_scale: Multiplier on every default stiffness gain.
+        kd_scale: Multiplier on every default damping gain.
+        gravity_compensation: Add MuJoCo's bias force (gravity + Coriolis, `qfrc_bias`, computed at
+            the current state by `mj_step1`) as feed-forward torque, inside the torque limits.
+        model: How the MJCF is turned into the simulation model.
+        follower: Reference-following options (timeouts, ramps).
+    """
+
+    control_rate_hz: float = 500.0
+    kp_scale: float = 1.0
+    kd_scale: float = 1.0
+    gravity_compensation: bool = True
+    model: SimModelConfig = field(default_factory=SimModelConfig)
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+
+
+@dataclass(frozen=True)
+class JointStateSample:
+    """Measured joint state.
+
+    Attributes:
+        stamp: Simulation time [s].
+        names: Joint names.
+        position: [rad], shape (n,).
+        velocity: [rad/s], shape (n,).
+        effort: Applied joint torque [N·m], shape (n,).
+    """
+
+    stamp: float
+    names: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+@dataclass(frozen=True)
+class TrackingResult:
+    """A reference trajectory and what the simulator executed at the same frame times.
+
+    Attributes:
+        names: Joint names of the columns.
+        reference: Commanded positions [rad], shape (T, n) (after joint-limit clamping).
+        executed: Simulated positions at the frame times [rad], shape (T, n).
+        fps: Frame rate [Hz].
+        max_torque_ratio: Largest |tau| / torque limit seen during the run (<= 1 by construction).
+    """
+
+    names: tuple[str, ...]
+    reference: np.ndarray
+    executed: np.ndarray
+    fps: float
+    max_torque_ratio: float
+
+
+class G1Sim:
+    """MuJoCo torque-PD simulation of the robot, following a joint-reference stream.
+
+    Args:
+        source: Robot MJCF path, or an `mujoco.MjSpec` (edited), or an already built `SimModel`.
+        config: Control, gain, gravity-compensation, model and follower options.
+        initial_positions: Joint name -> start position [rad]; unnamed joints start at 0 (clamped
+            into their limits).
+    """
+
+    def __init__(
+        self,
+        source: str | Path | mujoco.MjSpec | SimModel,
+        *,
+        config: SimConfig | None = None,
+        initial_positions: Mapping[str, float] | None = None,
+    ) -> None:
+        self.config = config or SimConfig()
+        self.sim_model = (
+            source
+            if isinstance(source, SimModel)
+            else build_sim_model(source, config=self.config.model)
+        )
+        self.model = self.sim_model.model
+        self.data = mujoco.MjData(self.model)
+        period = 1.0 / self.config.control_rate_hz
+        substeps = period / self.model.opt.timestep
+        if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
+            raise ValueError(
+                f"control period {period} s is not a multiple of the physics step "
+                f"{self.model.opt.timestep} s"
+            )
+        self.substeps = round(substeps)
+        self.control_period = period
+        sm = self.sim_model
+        self.pd = TorquePD.from_names(
+            sm.names,
+            sm.torque_limit,
+            kp_scale=self.config.kp_scale,
+            kd_scale=self.config.kd_scale,
+        )
+        self._qadr = sm.qpos_adr
+        self._dadr = sm.dof_adr
+        self._tau = np.zeros(len(sm.names))
+        self.max_torque_ratio = 0.0
+        self.reset(initial_positions)
+
+    # ----------------------------------------------------------------- access
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Actuated joint names, in the order of every vector."""
+        return self.sim_model.names
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    @property
+    def state(self) -> FollowerState:
+        """State of the reference follower."""
+        return self.follower.state
+
+    def reset(self, positions: Mapping[str, float] | None = None) -> None:
+        """Reset time to 0, velocities to 0, joints to `positions` (others 0), fresh follower."""
+        mujoco.mj_resetData(self.model, self.data)
+        sm = self.sim_model
+        q = np.clip(np.zeros(len(sm.names)), sm.lower, sm.upper)
+        for name, value in (positions or {}).items():
+            if not np.isfinite(value):
+                raise InvalidReferenceError(f"initial position of {name!r} is {value!r}")
+            i = sm.index(name)
+            q[i] = np.clip(value, sm.lower[i], sm.upper[i])
+        self.data.qpos[self._qadr] = q
+        mujoco.mj_forward(self.model, self.data)
+        self.follower = JointReferenceFollower(
+            sm.names, sm.lower, sm.upper, config=self.config.follower
+        )
+        self._tau[:] = 0.0
+        self.max_torque_ratio = 0.0
+
+    # ------------------------------------------------------------------ loop
+    def add_reference(
+        self,
+        stamp: float,
+        names: Sequence[str],
+        positions: Sequence[float] | np.ndarray,
+        velocities: Sequence[float] | np.ndarray | None = None,
+    ) -> None:
+        """Queue a joint reference (see :meth:`JointReferenceFollower.add_reference`)."""
+        self.follower.add_reference(stamp, names, positions, velocities)
+
+    def step(self) -> None:
+        """Advance one control period: follower, torque PD, `substeps` physics steps."""
+        m, d = self.model, self.data
+        for k in range(self.substeps):
+            mujoco.mj_step1(m, d)  # positions/velocities-dependent terms at the current state
+            if k == 0:
+                q = d.qpos[self._qadr]
+                dq = d.qvel[self._dadr]
+                cmd = self.follower.update(d.time, q)
+                tau_ff = d.qfrc_bias[self._dadr] if self.config.gravity_compensation else None
+                self._tau = self.pd.compute(
+                    q,
+                    dq,
+                    cmd.q,
+                    cmd.dq,
+                    kp_scale=cmd.kp_scale,
+                    kd_scale=cmd.kd_scale,
+                    tau_ff=tau_ff,
+                )
+                d.ctrl[:] = self._tau
+                ratio = float(np.max(np.abs(self._tau) / self.pd.torque_limit))
+                self.max_torque_ratio = max(self.max_torque_ratio, ratio)
+            mujoco.mj_step2(m, d)
+
+    def run(self, duration: float) -> None:
+        """Run control periods for `duration` [s] of simulation time."""
+        for _ in range(round(duration / self.control_period)):
+            self.step()
+
+    def joint_state(self) -> JointStateSample:
+        """Measured joint state now."""
+        return JointStateSample(
+            stamp=self.time,
+            names=self.names,
+            position=self.data.qpos[self._qadr].copy(),
+            velocity=self.data.qvel[self._dadr].copy(),
+            effort=self._tau.copy(),
+        )
+
+    # ------------------------------------------------------------- offline use
+    def track(
+        self,
+        names: Sequence[str],
+        positions: np.ndarray,
+        fps: float,
+        velocities: np.ndarray | None = None,
+    ) -> TrackingResult:
+        """Execute a whole reference trajectory from its first frame and record what happened.
+
+        The simulator is reset to the first frame (so no ramp-in is needed), every frame is
+        queued with stamp i/fps, and the executed joint positions are read at the frame times.
+
+        Args:
+            names: Joint names of the columns (a subset of the robot's joints, any order).
+            positions: Reference positions [rad], shape (T, len(names)), T >= 2.
+            fps: Frame rate [Hz], > 0.
+            velocities: Optional reference velocities [rad/s], same shape.
+
+        Raises:
+            ShapeMismatchError, InvalidReferenceError, UnknownJointError: on bad input.
+        """
+        names = list(names)
+        ref = np.asarray(positions, dtype=np.float64)
+        if ref.ndim != 2 or ref.shape[1] != len(names) or ref.shape[0] < 2:
+            raise ShapeMismatchError(
+                f"positions must have shape (T >= 2, {len(names)}), got {ref.shape}"
+            )
+        if not np.isfinite(fps) or fps <= 0:
+            raise InvalidReferenceError(f"fps must be > 0, got {fps!r}")
+        if not np.all(np.isfinite(ref)):
+            raise InvalidReferenceError("reference trajectory has non-finite entries")
+        idx = np.array([self.sim_model.index(n) for n in names])
+        sm = self.sim_model
+        ref = np.clip(ref, sm.lower[idx], sm.upper[idx])
+        self.reset(dict(zip(names, ref[0], strict=True)))
+        for i in range(ref.shape[0]):
+            vel = None if velocities is None else velocities[i]
+            self.add_reference(i / fps, names, ref[i], vel)
+        n_frames = ref.shape[0]
+        times = np.arange(n_frames) / fps
+        play_t: list[float] = []
+        play_q: list[np.ndarray] = []
+        end = times[-1] + 2 * self.control_period
+        self.step()  # the ramp-in to the (already reached) first frame ends on the first update
+        while True:
+            t_play = self.follower.playback_time(self.time)
+            if t_play is None:
+                raise InvalidReferenceError(f"follower left tracking ({self.follower.state})")
+            play_t.append(t_play)
+            play_q.append(self.data.qpos[sm.qpos_adr[idx]].copy())
+            if t_play >= end:
+                break
+            self.step()
+        pt = np.asarray(play_t)
+        pq = np.asarray(play_q)  # (S, n)
+        executed = np.empty_like(ref)
+        for j in range(len(names)):
+            executed[:, j] = np.interp(times, pt, pq[:, j])
+        return TrackingResult(
+            names=tuple(names),
+            reference=ref,
+            executed=executed,
+            fps=float(fps),
+            max_torque_ratio=self.max_torque_ratio,
+        )
