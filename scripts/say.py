@@ -57,8 +57,17 @@ def main(argv: list[str] | None = None) -> int:
         if ev.text == args.text or (events and ev.utterance_id == events[-1].utterance_id):
             events.append(ev)
             if args.json:
-                print(json.dumps({"stage": ev.stage, "state": ev.state, "id": ev.utterance_id,
-                                  "detail": ev.detail}), flush=True)  # fmt: skip
+                print(
+                    json.dumps(
+                        {
+                            "stage": ev.stage,
+                            "state": ev.state,
+                            "id": ev.utterance_id,
+                            "detail": ev.detail,
+                        }
+                    ),
+                    flush=True,
+                )
 
     def on_joints(js: JointState) -> None:
         v = np.abs(np.asarray(js.velocity)) if len(js.velocity) else np.zeros(1)
@@ -69,15 +78,17 @@ def main(argv: list[str] | None = None) -> int:
     pub = node.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
     if args.wait:
         node.create_subscription(PipelineEvent, T.EVENTS, on_event, T.qos_profile(T.EVENTS))
-        node.create_subscription(JointState, T.JOINT_STATES, on_joints,
-                                 T.qos_profile(T.JOINT_STATES))  # fmt: skip
+        node.create_subscription(
+            JointState, T.JOINT_STATES, on_joints, T.qos_profile(T.JOINT_STATES)
+        )
     try:
         t_disc = time.monotonic() + args.discovery_timeout
         while pub.get_subscription_count() == 0 and time.monotonic() < t_disc:
             rclpy.spin_once(node, timeout_sec=0.05)
         if pub.get_subscription_count() == 0:
-            print("say: nobody subscribes to /robostar/text (is the graph running?)",
-                  file=sys.stderr)  # fmt: skip
+            print(
+                "say: nobody subscribes to /robostar/text (is the graph running?)", file=sys.stderr
+            )
             return 2
         time.sleep(0.2)  # let the matched subscription settle before publishing
         pub.publish(String(data=args.text))
@@ -91,8 +102,11 @@ def main(argv: list[str] | None = None) -> int:
             rclpy.spin_once(node, timeout_sec=0.05)
             for ev in events:
                 if ev.state in (PipelineEvent.FAILED, PipelineEvent.DROPPED):
-                    print(f"say: {ev.stage} {'failed' if ev.state == 3 else 'dropped'} the "
-                          f"sentence: {ev.detail}", file=sys.stderr)  # fmt: skip
+                    print(
+                        f"say: {ev.stage} {'failed' if ev.state == 3 else 'dropped'} the "
+                        f"sentence: {ev.detail}",
+                        file=sys.stderr,
+                    )
                     return 1
                 if ev.stage == "retarget" and ev.state == PipelineEvent.FINISHED:
                     streamed = True

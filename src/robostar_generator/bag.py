@@ -118,8 +118,9 @@ class BagRecorder:
     metadata.yaml; a bag that was never closed is not readable.
     """
 
-    def __init__(self, node: Any, path: str | Path, topics: Iterable[str], *,
-                 storage: str = "mcap") -> None:  # fmt: skip
+    def __init__(
+        self, node: Any, path: str | Path, topics: Iterable[str], *, storage: str = "mcap"
+    ) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
 
         plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
@@ -204,8 +205,9 @@ def read_bag(path: str | Path, *, topics: Iterable[str] | None = None) -> Iterat
     with Reader(path) as reader:
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for conn, t_ns, raw in reader.messages(connections=conns):
-            yield BagMessage(conn.topic, conn.msgtype, t_ns, bytes(raw),
-                             ts.deserialize_cdr(raw, conn.msgtype))  # fmt: skip
+            yield BagMessage(
+                conn.topic, conn.msgtype, t_ns, bytes(raw), ts.deserialize_cdr(raw, conn.msgtype)
+            )
 
 
 class BagPlayer:
@@ -218,8 +220,9 @@ class BagPlayer:
         topics: only these topics (default: all in the bag).
     """
 
-    def __init__(self, node: Any, path: str | Path, *, rate: float = 1.0,
-                 topics: Iterable[str] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, node: Any, path: str | Path, *, rate: float = 1.0, topics: Iterable[str] | None = None
+    ) -> None:
         if not rate > 0:
             raise BagError(f"rate must be > 0, got {rate}")
         self._node = node
@@ -231,8 +234,9 @@ class BagPlayer:
                 qos = T.qos_profile(m.topic) if m.topic in T.TOPICS else 10
                 self._pubs[m.topic] = node.create_publisher(msg_class(m.msgtype), m.topic, qos)
 
-    def play(self, *, stop: threading.Event | None = None, wait_for_subscribers: float = 2.0
-             ) -> int:  # fmt: skip
+    def play(
+        self, *, stop: threading.Event | None = None, wait_for_subscribers: float = 2.0
+    ) -> int:
         """Publish everything; returns the number of messages published."""
         deadline = time.monotonic() + wait_for_subscribers
         while time.monotonic() < deadline and not all(

@@ -20,7 +20,7 @@ from robostar_generator.motion import layout
 __all__ = [
     "InvalidMessageError",
     "JointSample",
-    "TokenPyramid",
+    "UtteranceTokens",
     "joint_sample_from_msg",
     "joint_state_msg",
     "motion_clip_msg",
@@ -31,8 +31,11 @@ __all__ = [
 ]
 
 PARTS = layout.PARTS
-MSG_PART_FIELDS = {"body": "body_tokens", "left_hand": "left_hand_tokens",
-                   "right_hand": "right_hand_tokens"}  # fmt: skip
+MSG_PART_FIELDS = {
+    "body": "body_tokens",
+    "left_hand": "left_hand_tokens",
+    "right_hand": "right_hand_tokens",
+}
 MAX_FRAMES = 24 * 600  # 10 minutes at 24 fps: anything longer is a malformed clip
 
 
@@ -41,8 +44,8 @@ class InvalidMessageError(ValueError):
 
 
 @dataclass
-class TokenPyramid:
-    """The multi-scale part-wise token pyramid of one utterance (paper sec. 3.1-3.2).
+class UtteranceTokens:
+    """The token pyramid of one utterance as it travels in SignTokens (paper sec. 3.1-3.2).
 
     ``tokens[part]`` holds all scales concatenated coarse -> fine, as in SignTokens: scale
     ``m`` occupies ``[offsets[m], offsets[m + 1])``. While streaming, the finest scale holds
@@ -126,8 +129,8 @@ class TokenPyramid:
                 )
 
 
-def pyramid_msg(pyr: TokenPyramid, *, stamp: Any = None) -> Any:
-    """TokenPyramid -> robostar_msgs/SignTokens."""
+def pyramid_msg(pyr: UtteranceTokens, *, stamp: Any = None) -> Any:
+    """UtteranceTokens -> robostar_msgs/SignTokens."""
     from robostar_msgs.msg import SignTokens
 
     msg = SignTokens()
@@ -150,8 +153,8 @@ def pyramid_msg(pyr: TokenPyramid, *, stamp: Any = None) -> Any:
     return msg
 
 
-def pyramid_from_msg(msg: Any) -> TokenPyramid:
-    """robostar_msgs/SignTokens -> TokenPyramid (validated)."""
+def pyramid_from_msg(msg: Any) -> UtteranceTokens:
+    """robostar_msgs/SignTokens -> UtteranceTokens (validated)."""
     if not msg.motion_fps > 0 or not math.isfinite(msg.motion_fps):
         raise InvalidMessageError(f"motion_fps must be finite and > 0, got {msg.motion_fps}")
     if msg.frames_per_token < 1:
@@ -162,7 +165,7 @@ def pyramid_from_msg(msg: Any) -> TokenPyramid:
         raise InvalidMessageError(
             f"finest_length {msg.finest_length} != last scale length {list(msg.scale_lengths)}"
         )
-    pyr = TokenPyramid(
+    pyr = UtteranceTokens(
         divisors=tuple(int(d) for d in msg.scale_divisors),
         scale_lengths=tuple(int(n) for n in msg.scale_lengths),
         tokens={p: np.asarray(getattr(msg, f), dtype=np.int64) for p, f in MSG_PART_FIELDS.items()},
@@ -186,8 +189,9 @@ def pyramid_from_msg(msg: Any) -> TokenPyramid:
     return pyr
 
 
-def motion_clip_msg(data: np.ndarray, fps: float, *, utterance_id: str = "", text: str = "",
-                    stamp: Any = None) -> Any:  # fmt: skip
+def motion_clip_msg(
+    data: np.ndarray, fps: float, *, utterance_id: str = "", text: str = "", stamp: Any = None
+) -> Any:
     """(T, 133) motion -> robostar_msgs/MotionClip."""
     from robostar_msgs.msg import MotionClip
 
@@ -272,9 +276,15 @@ def joint_sample_from_msg(msg: Any, *, known: Sequence[str] | None = None) -> Jo
     return JointSample(stamp_to_seconds(msg.header.stamp), names, pos, vel, eff)
 
 
-def joint_state_msg(names: Sequence[str], positions: np.ndarray,
-                    velocities: np.ndarray | None = None, efforts: np.ndarray | None = None,
-                    *, stamp: Any = None, frame_id: str = "") -> Any:  # fmt: skip
+def joint_state_msg(
+    names: Sequence[str],
+    positions: np.ndarray,
+    velocities: np.ndarray | None = None,
+    efforts: np.ndarray | None = None,
+    *,
+    stamp: Any = None,
+    frame_id: str = "",
+) -> Any:
     """Arrays -> sensor_msgs/JointState."""
     from sensor_msgs.msg import JointState
 

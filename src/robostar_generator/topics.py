@@ -41,24 +41,72 @@ class Topic:
 TOPICS: dict[str, Topic] = {
     t.name: t
     for t in (
-        Topic("/robostar/audio", "robostar_msgs/msg/AudioChunk", True, 50,
-              "microphone / replay", "PCM audio for the ASR node"),
-        Topic("/robostar/text", "std_msgs/msg/String", True, 10,
-              "robostar_asr, say.py", "one sentence per message"),
-        Topic("/robostar/sign_tokens", "robostar_msgs/msg/SignTokens", True, 10,
-              "robostar_generator", "multi-scale part-wise FSQ tokens (streamed chunks)"),
-        Topic("/robostar/motion", "robostar_msgs/msg/MotionClip", True, 5,
-              "user / replay", "a 133-D motion clip to play on the robot without the generator"),
-        Topic("/robostar/motion_decoded", "robostar_msgs/msg/MotionClip", True, 5,
-              "robostar_retarget", "the 133-D motion decoded from tokens (what the robot follows)"),
-        Topic("/robostar/joint_reference", "sensor_msgs/msg/JointState", True, 100,
-              "robostar_retarget", "robot joint references at the motion fps [rad, rad/s]"),
-        Topic("/joint_states", "sensor_msgs/msg/JointState", True, 10,
-              "robostar_sim / hardware bridge", "measured joint states [rad, rad/s, N m]"),
-        Topic("/robostar/events", "robostar_msgs/msg/PipelineEvent", True, 50,
-              "every stage", "progress of each utterance through the graph"),
+        Topic(
+            "/robostar/audio",
+            "robostar_msgs/msg/AudioChunk",
+            True,
+            50,
+            "microphone / replay",
+            "PCM audio for the ASR node",
+        ),
+        Topic(
+            "/robostar/text",
+            "std_msgs/msg/String",
+            True,
+            10,
+            "robostar_asr, say.py",
+            "one sentence per message",
+        ),
+        Topic(
+            "/robostar/sign_tokens",
+            "robostar_msgs/msg/SignTokens",
+            True,
+            10,
+            "robostar_generator",
+            "multi-scale part-wise FSQ tokens (streamed chunks)",
+        ),
+        Topic(
+            "/robostar/motion",
+            "robostar_msgs/msg/MotionClip",
+            True,
+            5,
+            "user / replay",
+            "a 133-D motion clip to play on the robot without the generator",
+        ),
+        Topic(
+            "/robostar/motion_decoded",
+            "robostar_msgs/msg/MotionClip",
+            True,
+            5,
+            "robostar_retarget",
+            "the 133-D motion decoded from tokens (what the robot follows)",
+        ),
+        Topic(
+            "/robostar/joint_reference",
+            "sensor_msgs/msg/JointState",
+            True,
+            100,
+            "robostar_retarget",
+            "robot joint references at the motion fps [rad, rad/s]",
+        ),
+        Topic(
+            "/joint_states",
+            "sensor_msgs/msg/JointState",
+            True,
+            10,
+            "robostar_sim / hardware bridge",
+            "measured joint states [rad, rad/s, N m]",
+        ),
+        Topic(
+            "/robostar/events",
+            "robostar_msgs/msg/PipelineEvent",
+            True,
+            50,
+            "every stage",
+            "progress of each utterance through the graph",
+        ),
     )
-}  # fmt: skip
+}
 
 TEXT = "/robostar/text"
 AUDIO = "/robostar/audio"
