@@ -1,0 +1,75 @@
+"""ReferenceScheduler: stamps at the motion rate, ordering, stalls, last-frame flag."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robostar_retarget.schedule import ReferenceScheduler, ScheduleError
+
+
+def frames(k: int, n: int = 3, start: float = 0.0) -> np.ndarray:
+    return start + np.arange(k)[:, None] * 0.1 * np.ones((1, n))
+
+
+def drain(s: ReferenceScheduler, t0: float, t1: float, dt: float = 0.01):
+    out, t = [], t0
+    while t <= t1:
+        out += s.due(t)
+        t += dt
+    return out
+
+
+def test_stamps_are_evenly_spaced_and_released_lead_early() -> None:
+    s = ReferenceScheduler(24.0, lead=0.25)
+    t0 = s.begin("a", now=10.0)
+    assert t0 == pytest.approx(10.25)
+    s.push("a", frames(10), now=10.0)
+    s.end("a", now=10.0)
+    assert s.due(10.0 - 1e-6) == []
+    out = drain(s, 10.0, 11.0)
+    stamps = [f.stamp for f in out]
+    np.testing.assert_allclose(np.diff(stamps), 1 / 24.0)
+    assert [f.last for f in out] == [False] * 9 + [True]
+    np.testing.assert_allclose(out[3].velocities, 0.1 * 24.0)
+    assert out[0].velocities.tolist() == [0.0, 0.0, 0.0]
+
+
+def test_utterances_never_overlap_and_keep_order() -> None:
+    s = ReferenceScheduler(10.0, lead=0.1, gap=0.5)
+    s.begin("a", now=0.0)
+    s.push("a", frames(10), now=0.0)
+    s.end("a", now=0.0)
+    s.begin("b", now=0.0)
+    s.push("b", frames(5), now=0.0)
+    s.end("b", now=0.0)
+    out = drain(s, 0.0, 5.0)
+    assert [f.utterance_id for f in out] == ["a"] * 10 + ["b"] * 5
+    a_end = out[9].stamp
+    assert out[10].stamp >= a_end + 1 / 10.0 + 0.5 - 1e-9
+
+
+def test_late_frames_stall_instead_of_jumping() -> None:
+    s = ReferenceScheduler(10.0, lead=0.1)
+    s.begin("a", now=0.0)
+    s.push("a", frames(3), now=0.0)
+    out = drain(s, 0.0, 0.3)
+    # the decoder falls behind: the next frames arrive 2 s late
+    s.push("a", frames(3, start=1.0), now=2.0)
+    s.end("a", now=2.0)
+    out += drain(s, 2.0, 3.0)
+    stamps = np.array([f.stamp for f in out])
+    assert np.all(np.diff(stamps) >= 1 / 10.0 - 1e-9)
+    assert stamps[3] >= 2.0  # rescheduled after the stall, not in the past
+    np.testing.assert_allclose(np.diff(stamps[3:]), 0.1)
+
+
+def test_protocol_errors() -> None:
+    s = ReferenceScheduler(24.0, max_frames=5)
+    with pytest.raises(ScheduleError, match="not open"):
+        s.push("x", frames(1), now=0.0)
+    s.begin("x", now=0.0)
+    with pytest.raises(ScheduleError, match="already open"):
+        s.begin("x", now=0.0)
+    with pytest.raises(ScheduleError, match="buffer full"):
+        s.push("x", frames(6), now=0.0)
