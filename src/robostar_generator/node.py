@@ -1,0 +1,163 @@
+"""robostar_generator node: /robostar/text -> /robostar/sign_tokens (+ /robostar/events).
+
+Thin ROS shell over :class:`robostar_generator.service.GeneratorService` (queue policy) and
+:class:`robostar_generator.model.SignGenerator` (the model). Run::
+
+    .venv/bin/python -m robostar_generator.node --ros-args -p checkpoint:=/path/to/gen
+
+Parameters (all declared, with descriptions):
+    checkpoint (str): generator checkpoint directory; "" = the embedded default model.
+    device (str): torch device, "cpu" or "cuda[:n]".
+    max_length (int): cap on the finest-scale length L_M [tokens]; 0 = the model's maximum.
+    retrieval (bool): serialise dictionary sign cues into the prompt (paper appendix A.2).
+    queue_size (int): sentences allowed to wait (see the service's queue policy).
+    max_chars (int): longer sentences are truncated at a word boundary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from robostar_msgs.msg import PipelineEvent, SignTokens
+from std_msgs.msg import String
+
+from robostar_generator import topics as T
+from robostar_generator.interfaces import UtteranceTokens, pyramid_msg
+from robostar_generator.service import EventState, GeneratorService
+
+__all__ = ["GeneratorNode", "default_checkpoint", "main", "token_stream"]
+
+
+def default_checkpoint() -> Path:
+    """The embedded default generator checkpoint shipped with the package."""
+    return Path(__file__).resolve().parent / "assets" / "default" / "generator"
+
+
+def model_id(path: Path) -> str:
+    """'<dir name>@<sha256 of generator.json + weights.pt, 12 hex>'."""
+    h = hashlib.sha256()
+    for f in ("generator.json", "weights.pt"):
+        p = path / f
+        if p.is_file():
+            h.update(p.read_bytes())
+    return f"{path.name}@{h.hexdigest()[:12]}"
+
+
+def token_stream(
+    generator: Any, text: str, *, max_length: int = 0, model: str = ""
+) -> Iterator[UtteranceTokens]:
+    """Generate one sentence and yield it as UtteranceTokens (the last one complete).
+
+    A predicted length above ``max_length`` (> 0) is capped: the sentence is generated
+    again with ``L_M = max_length``.
+    """
+    [g] = generator.generate([text])
+    if 0 < max_length < g.length:
+        [g] = generator.generate([text], lengths=[max_length])
+    cfg = generator.config
+    parts = ("body", "left_hand", "right_hand")
+    tokens = {p: np.concatenate([s[p] for s in g.scales]).astype(np.int64) for p in parts}
+    yield UtteranceTokens(
+        divisors=tuple(g.divisors),
+        scale_lengths=tuple(len(s["body"]) for s in g.scales),
+        tokens=tokens,
+        vocab_sizes=dict(cfg.vocab_sizes),
+        motion_fps=float(cfg.fps),
+        frames_per_token=int(getattr(generator.tokenizer, "frames_per_token", 4)),
+        model_id=model,
+    )
+
+
+class GeneratorNode(Node):
+    """Subscribe to sentences, publish their token pyramids and pipeline events."""
+
+    def __init__(self) -> None:
+        super().__init__("robostar_generator")
+        d = ParameterDescriptor
+        self.declare_parameter("checkpoint", "", d(description="generator checkpoint dir"))
+        self.declare_parameter("device", "cpu", d(description="torch device"))
+        self.declare_parameter("max_length", 0, d(description="cap on L_M [tokens], 0 = none"))
+        self.declare_parameter("retrieval", True, d(description="dictionary sign cues"))
+        self.declare_parameter("queue_size", 8, d(description="sentences allowed to wait"))
+        self.declare_parameter("max_chars", 1000, d(description="truncate longer text"))
+        p = {
+            n: self.get_parameter(n).value
+            for n in ("checkpoint", "device", "max_length", "retrieval", "queue_size", "max_chars")
+        }
+
+        from robostar_generator.model import SignGenerator
+
+        ckpt = Path(p["checkpoint"]) if p["checkpoint"] else default_checkpoint()
+        self.generator = SignGenerator.load(ckpt, device=p["device"])
+        if not p["retrieval"]:
+            self.generator.retriever = None  # prompts carry no dictionary cues
+        self.model_id = model_id(ckpt)
+        self.get_logger().info(f"loaded generator {self.model_id} from {ckpt}")
+
+        self._pub_tokens = self.create_publisher(
+            SignTokens, T.SIGN_TOKENS, T.qos_profile(T.SIGN_TOKENS)
+        )
+        self._pub_events = self.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
+
+        def stream(text: str) -> Iterator[UtteranceTokens]:
+            return token_stream(
+                self.generator, text, max_length=int(p["max_length"]), model=self.model_id
+            )
+
+        self.service = GeneratorService(
+            stream,
+            on_tokens=self._publish_tokens,
+            on_event=self._publish_event,
+            queue_size=int(p["queue_size"]),
+            max_chars=int(p["max_chars"]),
+            id_prefix="gen",
+        )
+        self.service.start()
+        self.create_subscription(String, T.TEXT, self._on_text, T.qos_profile(T.TEXT))
+
+    def _on_text(self, msg: String) -> None:
+        uid = self.service.submit(msg.data)
+        if uid is not None:
+            self.get_logger().info(f"{uid}: queued {msg.data[:80]!r}")
+
+    def _publish_tokens(self, pyr: UtteranceTokens) -> None:
+        self._pub_tokens.publish(pyramid_msg(pyr, stamp=self.get_clock().now().to_msg()))
+
+    def _publish_event(self, state: EventState, uid: str, text: str, detail: str) -> None:
+        ev = PipelineEvent(
+            utterance_id=uid, stage="generator", state=int(state), text=text, detail=detail
+        )
+        ev.header.stamp = self.get_clock().now().to_msg()
+        self._pub_events.publish(ev)
+        log = self.get_logger().warn if state >= EventState.FAILED else self.get_logger().info
+        log(f"{uid}: {state.name} {detail}")
+
+    def destroy_node(self) -> None:
+        self.service.stop()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = GeneratorNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
