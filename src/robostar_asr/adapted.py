@@ -1,0 +1,165 @@
+"""The domain-adapted recognition model: Kneser-Ney LM + pronunciation dictionary files.
+
+``build_adapted_model(sentences, out_dir)`` writes
+
+- ``adapted.arpa``: interpolated Kneser-Ney trigram of the corpus sentences whose unigram
+  level keeps ``open_weight`` of the mass for the ``open_vocab_size`` most probable words of
+  the wheel's generic en-us LM (the open-speech fallback, see ``lm``);
+- ``adapted.dict``: pronunciations of every LM word (CMUdict; espeak-ng for the rest);
+- ``meta.json``: the config, corpus size and which words got espeak-ng pronunciations.
+
+``default_adapted_model()`` builds it from SynthSign TRAIN sentences (+ its lexicon words)
+on first use into a cache directory (``$ROBOSTAR_CACHE_DIR/asr/<hash>/``, default
+``~/.cache/robostar``), keyed by a hash of the sentences and the config, so later calls
+only read the files (about 1 MB with the default 20k open vocabulary).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from robostar_asr.exceptions import CorpusUnavailableError, LanguageModelError
+from robostar_asr.lexicon import build_dictionary, load_dictionary, write_dictionary
+from robostar_asr.lm import EOS, KneserNeyLM, generic_unigrams
+from robostar_asr.text import words as normalized_words
+
+__all__ = [
+    "AdaptedModel",
+    "AdaptedModelConfig",
+    "build_adapted_model",
+    "cache_dir",
+    "corpus_sentences",
+    "default_adapted_model",
+]
+
+
+@dataclass(frozen=True)
+class AdaptedModelConfig:
+    """How the adapted LM is built."""
+
+    order: int = 3  # n-gram order
+    open_weight: float = 0.05  # unigram mass of the generic open vocabulary (0 = closed)
+    open_vocab_size: int = 20000  # most probable generic words kept for open speech
+    voice: str = "en-us"  # espeak-ng voice for pronunciations of words missing in CMUdict
+
+
+@dataclass(frozen=True)
+class AdaptedModel:
+    """Paths of a built adapted model."""
+
+    lm_path: Path  # ARPA file
+    dict_path: Path  # Sphinx pronunciation dictionary
+    n_generated: int  # words whose pronunciation came from espeak-ng
+
+
+def cache_dir() -> Path:
+    """``$ROBOSTAR_CACHE_DIR`` or ``~/.cache/robostar``."""
+    return Path(os.environ.get("ROBOSTAR_CACHE_DIR", Path.home() / ".cache" / "robostar"))
+
+
+def corpus_sentences(split: str = "train", *, seed: int = 0) -> tuple[list[str], list[str]]:
+    """SynthSign sentences of ``split`` and its lexicon words: ``(sentences, lexicon_words)``.
+
+    Raises ``CorpusUnavailableError`` if ``robostar_generator.data.synth`` is not present.
+    """
+    try:
+        from robostar_generator.data.synth import SynthSign
+    except ImportError as exc:
+        raise CorpusUnavailableError(
+            f"SynthSign corpus (robostar_generator.data.synth) is not importable: {exc}"
+        ) from None
+    corpus = SynthSign(seed=seed)
+    sentences = [str(s) for s in corpus.sentences(split)]
+    lexicon = corpus.lexicon
+    words = list(lexicon.keys()) if hasattr(lexicon, "keys") else [str(w) for w in lexicon]
+    return sentences, words
+
+
+def build_adapted_model(
+    sentences: Sequence[str],
+    out_dir: str | Path,
+    *,
+    extra_words: Iterable[str] = (),
+    config: AdaptedModelConfig | None = None,
+) -> AdaptedModel:
+    """Write ``adapted.arpa``, ``adapted.dict`` and ``meta.json`` into ``out_dir``."""
+    cfg = config or AdaptedModelConfig()
+    if cfg.open_vocab_size < 0:
+        raise LanguageModelError(f"open_vocab_size must be >= 0, got {cfg.open_vocab_size}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    extra = list(extra_words)
+    cmu = load_dictionary()
+    open_uni: dict[str, float] = {}
+    if cfg.open_weight > 0 and cfg.open_vocab_size > 0:
+        open_uni = generic_unigrams(cmu.keys(), top_k=cfg.open_vocab_size)
+    lm = KneserNeyLM.fit(
+        sentences,
+        order=cfg.order,
+        extra_words=extra,
+        open_unigrams=open_uni or None,
+        open_weight=cfg.open_weight if open_uni else 0.0,
+    )
+    vocab = sorted(lm.vocabulary - {EOS})
+    entries, generated = build_dictionary(vocab, base=cmu, voice=cfg.voice)
+    lm_path = lm.write_arpa(out / "adapted.arpa")
+    dict_path = out / "adapted.dict"
+    write_dictionary(dict_path, entries)
+    meta = {
+        "config": asdict(cfg),
+        "n_sentences": len(sentences),
+        "n_words": len(vocab),
+        "discounts": lm.discounts,
+        "espeak_words": generated,
+    }
+    (out / "meta.json").write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
+    return AdaptedModel(lm_path, dict_path, len(generated))
+
+
+def _digest(sentences: Sequence[str], extra: Sequence[str], cfg: AdaptedModelConfig) -> str:
+    h = hashlib.sha256(json.dumps(asdict(cfg), sort_keys=True).encode())
+    for s in sentences:
+        h.update(b"\0" + " ".join(normalized_words(s)).encode())
+    h.update(b"\1" + " ".join(sorted(extra)).encode())
+    return h.hexdigest()[:16]
+
+
+def default_adapted_model(
+    *,
+    sentences: Sequence[str] | None = None,
+    extra_words: Sequence[str] = (),
+    config: AdaptedModelConfig | None = None,
+    root: str | Path | None = None,
+) -> AdaptedModel:
+    """The cached adapted model for ``sentences`` (default: SynthSign train + lexicon).
+
+    Built on first use into ``<root or cache_dir()>/asr/<hash>/``; reused afterwards.
+    """
+    cfg = config or AdaptedModelConfig()
+    if sentences is None:
+        sentences, extra_words = corpus_sentences("train")
+    d = Path(root or cache_dir()) / "asr" / _digest(sentences, extra_words, cfg)
+    lm_path, dict_path, meta = d / "adapted.arpa", d / "adapted.dict", d / "meta.json"
+    if lm_path.is_file() and dict_path.is_file() and meta.is_file():
+        n = len(json.loads(meta.read_text(encoding="utf-8")).get("espeak_words", []))
+        return AdaptedModel(lm_path, dict_path, n)
+    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=d.parent if d.parent.exists() else None))
+    try:
+        built = build_adapted_model(sentences, tmp, extra_words=extra_words, config=cfg)
+        d.parent.mkdir(parents=True, exist_ok=True)
+        with contextlib.suppress(OSError):  # another builder won the race: use theirs
+            tmp.rename(d)  # atomic
+        if not lm_path.is_file():
+            return built
+        return AdaptedModel(lm_path, dict_path, built.n_generated)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)

@@ -1,0 +1,145 @@
+"""The embedded default recogniser: pocketsphinx (CMU Sphinx) with the wheel's en-us model.
+
+``PocketsphinxRecognizer.generic()`` decodes with the wheel's generic en-us trigram LM;
+``PocketsphinxRecognizer.adapted(model)`` with the project's domain-adapted LM and
+dictionary (``adapted.AdaptedModel``; the default is built from SynthSign TRAIN sentences
+on first use). The adapted LM keeps the generic vocabulary's most probable words at
+unigram level, so open speech is still transcribed (see ``lm``).
+
+The recogniser is streaming: ``start`` / ``feed`` / ``finish`` run pocketsphinx's first
+pass while audio arrives; ``finish`` runs the remaining passes (fwdflat, bestpath). It is
+not thread-safe: one utterance at a time per instance.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robostar_asr.adapted import AdaptedModel, default_adapted_model
+from robostar_asr.audio import SAMPLE_RATE, float_to_int16
+from robostar_asr.exceptions import CheckpointError, RecognizerError
+from robostar_asr.recognizer import Timing, Transcript, WordSegment, check_audio
+
+__all__ = ["PocketsphinxRecognizer"]
+
+_FRAME_RATE = 100.0  # pocketsphinx feature frames per second [1/s]
+_FILLERS = {"<s>", "</s>", "<sil>", "[NOISE]", "<unk>"}
+
+
+class PocketsphinxRecognizer:
+    """pocketsphinx decoder over 16 kHz mono audio.
+
+    Args:
+        lm_path: ARPA or binary n-gram LM; None = the wheel's generic ``en-us.lm.bin``.
+        dict_path: pronunciation dictionary; None = the wheel's ``cmudict-en-us.dict``.
+        hmm_path: acoustic model directory; None = the wheel's en-us model.
+        options: further pocketsphinx config values (e.g. ``{"beam": 1e-60}``).
+    """
+
+    def __init__(
+        self,
+        *,
+        lm_path: str | Path | None = None,
+        dict_path: str | Path | None = None,
+        hmm_path: str | Path | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> None:
+        import pocketsphinx as ps
+
+        kwargs: dict[str, Any] = {"samprate": SAMPLE_RATE, "loglevel": "FATAL"}
+        for key, path in (("lm", lm_path), ("dict", dict_path), ("hmm", hmm_path)):
+            if path is not None:
+                if not Path(path).exists():
+                    raise CheckpointError(f"pocketsphinx {key} file {str(path)!r} does not exist")
+                kwargs[key] = str(path)
+        kwargs.update(options or {})
+        try:
+            self._decoder = ps.Decoder(**kwargs)
+        except (RuntimeError, ValueError, KeyError) as exc:
+            raise RecognizerError(f"pocketsphinx could not load {kwargs}: {exc}") from None
+        self.lm_path = Path(self._decoder.config["lm"])
+        self._active = False
+        self._n_samples = 0
+        self._decode_s = 0.0
+
+    @classmethod
+    def generic(cls, **kwargs: Any) -> PocketsphinxRecognizer:
+        """The wheel's generic en-us LM and CMUdict."""
+        return cls(**kwargs)
+
+    @classmethod
+    def adapted(cls, model: AdaptedModel | None = None, **kwargs: Any) -> PocketsphinxRecognizer:
+        """The domain-adapted LM (default: built from SynthSign TRAIN, cached)."""
+        model = model or default_adapted_model()
+        return cls(lm_path=model.lm_path, dict_path=model.dict_path, **kwargs)
+
+    # --- streaming ----------------------------------------------------------------------
+    def start(self) -> None:
+        """Begin an utterance (an unfinished one is discarded)."""
+        if self._active:
+            self._decoder.end_utt()
+        self._decoder.start_utt()
+        self._active = True
+        self._n_samples = 0
+        self._decode_s = 0.0
+
+    def feed(self, audio: np.ndarray) -> None:
+        """Decode more (N,) float32 16 kHz audio of the current utterance (first pass)."""
+        if not self._active:
+            raise RecognizerError("feed() called before start()")
+        x = check_audio(audio)
+        if x.size == 0:
+            return
+        t0 = time.perf_counter()
+        self._decoder.process_raw(float_to_int16(x).tobytes(), no_search=False, full_utt=False)
+        self._decode_s += time.perf_counter() - t0
+        self._n_samples += x.size
+
+    def finish(self) -> Transcript:
+        """End the utterance: run the final passes and return the transcript."""
+        if not self._active:
+            raise RecognizerError("finish() called before start()")
+        t0 = time.perf_counter()
+        self._decoder.end_utt()
+        self._active = False
+        hyp = self._decoder.hyp()
+        words: list[WordSegment] = []
+        if hyp is not None:
+            for seg in self._decoder.seg():
+                if seg.word in _FILLERS or seg.word.startswith("["):
+                    continue
+                word = seg.word.split("(")[0]  # pronunciation variants: word(2)
+                words.append(
+                    WordSegment(
+                        word,
+                        seg.start_frame / _FRAME_RATE,
+                        (seg.end_frame + 1) / _FRAME_RATE,
+                        float(np.clip(seg.prob, 0.0, 1.0)),
+                    )
+                )
+        finish_s = time.perf_counter() - t0
+        self._decode_s += finish_s
+        text = " ".join(w.word for w in words)
+        conf = float(np.mean([w.confidence for w in words])) if words else None
+        timing = Timing(self._n_samples / SAMPLE_RATE, self._decode_s, finish_s)
+        return Transcript(text, conf, timing, tuple(words))
+
+    # --- whole utterance ----------------------------------------------------------------
+    def transcribe(self, audio: np.ndarray) -> Transcript:
+        """Transcribe one utterance of (N,) float32 mono 16 kHz audio.
+
+        Unlike streaming, the whole utterance is known, so cepstral mean normalisation uses
+        the utterance's own mean (``full_utt``), which is more accurate on a first utterance.
+        """
+        x = check_audio(audio)
+        self.start()
+        if x.size:
+            t0 = time.perf_counter()
+            self._decoder.process_raw(float_to_int16(x).tobytes(), full_utt=True)
+            self._decode_s += time.perf_counter() - t0
+            self._n_samples = x.size
+        return self.finish()
