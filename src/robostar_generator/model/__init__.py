@@ -1,0 +1,65 @@
+"""The next-scale autoregressive sign generator (paper sec. 3.2, appendix A.1-A.3).
+
+- :class:`SignGenerator` (``sign_generator.py``): ``load`` / ``save``, ``generate`` ->
+  :class:`Generation`, ``generate_stream`` -> :class:`TokenChunk`;
+- :class:`NextScaleGenerator` (``generator.py``): the network and its losses;
+- ``backbone.py`` (language backbones), ``decoder.py``, ``cross_scale.py``, ``length.py``,
+  ``losses.py``, ``corruption.py`` (SC / GCC), ``retrieval.py`` (appendix A.2).
+"""
+
+from robostar_generator.model.backbone import (
+    EncodedText,
+    EncoderDecoderBackbone,
+    LanguageBackbone,
+    PretrainedEncoderBackbone,
+    PromptTruncatedWarning,
+    ScratchEncoderBackbone,
+    build_backbone,
+)
+from robostar_generator.model.config import BackboneConfig, GeneratorConfig
+from robostar_generator.model.corruption import ContextCorruption, schedule
+from robostar_generator.model.cross_scale import CrossScaleContext, align, alignment_indices
+from robostar_generator.model.exceptions import (
+    BackboneError,
+    CheckpointError,
+    EmptyTextError,
+    GeneratorConfigError,
+    GeneratorError,
+    LengthRangeError,
+    TokenRangeError,
+)
+from robostar_generator.model.generator import LossOutput, NextScaleGenerator, scale_lengths
+from robostar_generator.model.retrieval import RetrievedSign, SignRetriever
+from robostar_generator.model.sign_generator import Generation, SignGenerator, TokenChunk
+
+__all__ = [
+    "BackboneConfig",
+    "BackboneError",
+    "CheckpointError",
+    "ContextCorruption",
+    "CrossScaleContext",
+    "EmptyTextError",
+    "EncodedText",
+    "EncoderDecoderBackbone",
+    "Generation",
+    "GeneratorConfig",
+    "GeneratorConfigError",
+    "GeneratorError",
+    "LanguageBackbone",
+    "LengthRangeError",
+    "LossOutput",
+    "NextScaleGenerator",
+    "PretrainedEncoderBackbone",
+    "PromptTruncatedWarning",
+    "RetrievedSign",
+    "ScratchEncoderBackbone",
+    "SignGenerator",
+    "SignRetriever",
+    "TokenChunk",
+    "TokenRangeError",
+    "align",
+    "alignment_indices",
+    "build_backbone",
+    "scale_lengths",
+    "schedule",
+]

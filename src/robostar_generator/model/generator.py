@@ -163,28 +163,17 @@ class NextScaleGenerator(nn.Module):
             lengths: (B,) finest-scale lengths L_M.
             step: optimizer update (SC / GCC schedules; applied only in ``train()`` mode).
         """
-        self.check_tokens(scales, lengths)
         cfg = self.config
-        lens = scale_lengths(lengths, cfg.divisors)
-        contexts: list[torch.Tensor] = []
         ce: list[dict[str, torch.Tensor]] = []
         acc: list[dict[str, torch.Tensor]] = []
-        for m in range(cfg.num_scales):
-            width = int(lens[m].max())
-            tok = {p: scales[m][p][:, :width] for p in PARTS}
-            valid = torch.arange(width, device=lengths.device)[None] < lens[m][:, None]
-            H_m = self.cross_scale(m, contexts, lens[:m], lens[m], width)
-            h, _ = self.decoder(self.decoder_inputs(m, tok, H_m), text.hidden, text.mask)
-            logits = self.part_logits(h)
+        for tok, valid, logits in self.teacher_forced(
+            text, scales, lengths, step=step, generator=generator
+        ):
             ce.append({p: masked_token_ce(logits[p], tok[p], valid) for p in PARTS})
-            pred = {p: logits[p].detach().argmax(-1) for p in PARTS}
             vf = valid.float()
-            acc.append({p: ((pred[p] == tok[p]).float() * vf).sum() / vf.sum() for p in PARTS})
-            if m + 1 < cfg.num_scales:
-                ctx = tok
-                if self.training:
-                    ctx = self.corruption(tok, pred, valid, cfg.vocab_sizes, step, generator)
-                contexts.append(self.embed_tokens(ctx))
+            acc.append(
+                {p: ((logits[p].argmax(-1) == tok[p]).float() * vf).sum() / vf.sum() for p in PARTS}
+            )
         pooled = masked_mean(text.hidden, text.mask)
         len_loss = self.length.loss(
             self.length(pooled), lengths, smoothing=cfg.length_label_smoothing
@@ -202,6 +191,40 @@ class NextScaleGenerator(nn.Module):
             contrastive_weight=cfg.contrastive_weight,
         )
         return LossOutput(total, ce, len_loss, con_loss, acc)
+
+    def teacher_forced(
+        self,
+        text: EncodedText,
+        scales: list[Tokens],
+        lengths: torch.Tensor,
+        *,
+        step: int = 0,
+        generator: torch.Generator | None = None,
+    ) -> Iterator[tuple[Tokens, torch.Tensor, dict[str, torch.Tensor]]]:
+        """Scale by scale, coarse to fine: (targets {part: (B, L_m)}, valid (B, L_m),
+        logits {part: (B, L_m, K_p)}).
+
+        Contexts of finer scales are the ground truth, after SC (from this pass's argmax) and
+        GCC when the module is in ``train()`` mode.
+        """
+        self.check_tokens(scales, lengths)
+        cfg = self.config
+        lens = scale_lengths(lengths, cfg.divisors)
+        contexts: list[torch.Tensor] = []
+        for m in range(cfg.num_scales):
+            width = int(lens[m].max())
+            tok = {p: scales[m][p][:, :width] for p in PARTS}
+            valid = torch.arange(width, device=lengths.device)[None] < lens[m][:, None]
+            H_m = self.cross_scale(m, contexts, lens[:m], lens[m], width)
+            h, _ = self.decoder(self.decoder_inputs(m, tok, H_m), text.hidden, text.mask)
+            logits = self.part_logits(h)
+            yield tok, valid, logits
+            if m + 1 < cfg.num_scales:
+                ctx = tok
+                if self.training:
+                    pred = {p: logits[p].detach().argmax(-1) for p in PARTS}
+                    ctx = self.corruption(tok, pred, valid, cfg.vocab_sizes, step, generator)
+                contexts.append(self.embed_tokens(ctx))
 
     def motion_embedding(self, finest: Tokens, lengths: torch.Tensor) -> torch.Tensor:
         """Contrastive motion embedding: part embeddings mixed 0.2/0.4/0.4, mean-pooled, (B, D)."""
