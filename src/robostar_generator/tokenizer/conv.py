@@ -1,0 +1,127 @@
+"""Masked temporal convolution stacks of the part tokenizers (T2M-GPT / MotionGPT style).
+
+Every layer zeroes its output at padded time steps, so each sample of a padded batch is
+processed exactly as it would be alone (a conv's zero padding and the masked zeros coincide).
+Tensors are channel-first: ``x`` (B, C, T), ``mask`` (B, 1, T) float with 1 = valid.
+
+Encoder: conv_in -> [stride-2 conv (k=4) -> residual stack] x stages -> conv_out (to C latent).
+Decoder: conv_in -> [residual stack (reversed dilations) -> nearest x2 upsample -> conv] x
+stages -> conv_mid -> conv_out. The decoder's receptive field is computed exactly by
+:meth:`Decoder.token_reach` (used by the streaming decoder).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+__all__ = ["Decoder", "Encoder", "ResBlock", "ResStack"]
+
+
+class ResBlock(nn.Module):
+    """``x + conv1x1(relu(conv3_dilated(relu(x))))``, masked. Right/left reach: ``dilation``."""
+
+    def __init__(self, width: int, dilation: int) -> None:
+        super().__init__()
+        self.dilation = dilation
+        self.conv1 = nn.Conv1d(width, width, 3, padding=dilation, dilation=dilation)
+        self.conv2 = nn.Conv1d(width, width, 1)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        h = self.conv1(F.relu(x)) * mask  # (B, C, T)
+        h = self.conv2(F.relu(h))
+        return (x + h) * mask
+
+
+class ResStack(nn.Module):
+    """``depth`` residual blocks with dilations ``growth**i`` (reversed in the decoder)."""
+
+    def __init__(self, width: int, depth: int, growth: int, *, reverse: bool = False) -> None:
+        super().__init__()
+        dilations = [growth**i for i in range(depth)]
+        if reverse:
+            dilations = dilations[::-1]
+        self.blocks = nn.ModuleList(ResBlock(width, d) for d in dilations)
+
+    @property
+    def reach(self) -> int:
+        """Receptive-field radius in steps at this stack's resolution."""
+        return sum(b.dilation for b in self.blocks)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        for block in self.blocks:
+            x = block(x, mask)
+        return x
+
+
+class Encoder(nn.Module):
+    """(B, d_in, T) normalised part motion -> (B, latent, T / 2**stages) continuous latents H^p.
+
+    ``T`` must be a multiple of ``2**stages`` and each sample's valid length too (the
+    tokenizer pads by edge replication before calling).
+    """
+
+    def __init__(
+        self, d_in: int, width: int, latent: int, *, depth: int, growth: int, stages: int
+    ) -> None:
+        super().__init__()
+        self.conv_in = nn.Conv1d(d_in, width, 3, padding=1)
+        self.down = nn.ModuleList(
+            nn.Conv1d(width, width, 4, stride=2, padding=1) for _ in range(stages)
+        )
+        self.stacks = nn.ModuleList(ResStack(width, depth, growth) for _ in range(stages))
+        self.conv_out = nn.Conv1d(width, latent, 3, padding=1)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        h = F.relu(self.conv_in(x * mask)) * mask  # (B, W, T)
+        for down, stack in zip(self.down, self.stacks, strict=True):
+            mask = mask[..., ::2]
+            h = down(h) * mask  # (B, W, T/2)
+            h = stack(h, mask)
+        return self.conv_out(h) * mask  # (B, C, L)
+
+
+class Decoder(nn.Module):
+    """(B, latent, L) latents -> (B, d_out, L * 2**stages) normalised part motion."""
+
+    def __init__(
+        self, d_out: int, width: int, latent: int, *, depth: int, growth: int, stages: int
+    ) -> None:
+        super().__init__()
+        self.conv_in = nn.Conv1d(latent, width, 3, padding=1)
+        self.stacks = nn.ModuleList(
+            ResStack(width, depth, growth, reverse=True) for _ in range(stages)
+        )
+        self.up_convs = nn.ModuleList(nn.Conv1d(width, width, 3, padding=1) for _ in range(stages))
+        self.conv_mid = nn.Conv1d(width, width, 3, padding=1)
+        self.conv_out = nn.Conv1d(width, d_out, 3, padding=1)
+
+    @property
+    def factor(self) -> int:
+        """Frames per token, ``2**stages``."""
+        return 2 ** len(self.stacks)
+
+    def forward(self, z: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        h = F.relu(self.conv_in(z * mask)) * mask  # (B, W, L)
+        for stack, conv in zip(self.stacks, self.up_convs, strict=True):
+            h = stack(h, mask)
+            h = F.interpolate(h, scale_factor=2, mode="nearest")
+            mask = mask.repeat_interleave(2, dim=-1)
+            h = conv(h) * mask  # (B, W, 2T)
+        h = F.relu(self.conv_mid(h)) * mask
+        return self.conv_out(h) * mask  # (B, d_out, T)
+
+    def token_reach(self, frame: int) -> tuple[int, int]:
+        """Lowest and highest token index output ``frame`` depends on (may lie outside [0, L)).
+
+        Walks the layers backwards: a k=3 conv widens by 1 each side, a residual stack by the
+        sum of its dilations, a nearest x2 upsample maps output j to input floor(j / 2).
+        """
+        lo = hi = frame
+        lo, hi = lo - 2, hi + 2  # conv_out, conv_mid
+        for stack in reversed(self.stacks):
+            lo, hi = lo - 1, hi + 1  # conv after the upsample
+            lo, hi = lo // 2, hi // 2  # nearest upsample
+            lo, hi = lo - stack.reach, hi + stack.reach
+        return lo - 1, hi + 1  # conv_in

@@ -1,0 +1,115 @@
+"""Streaming decode: finest-scale token prefixes in, *final* motion frames out.
+
+The decoder is a stack of symmetric (non-causal) convolutions, so output frame ``f`` depends on
+tokens ``lo(f) .. hi(f)`` (:meth:`Decoder.token_reach`); with the default config (depth 3, dilation
+growth 3, two stages; the paper's too, width does not matter) ``hi(f) = f // 4 + 21`` for the
+first frame of a token and ``f // 4 + 22`` for the other three, i.e. a lookahead of 22 tokens
+(88 frames, 3.7 s at 24 fps). A frame is *final* once every token
+it depends on has arrived: with ``n`` tokens received, frames ``f`` with ``hi(f) <= n - 1`` are
+final and equal the batch decode of the complete sequence exactly (the conv's zero padding is
+only ever seen at the left sequence start, as in the batch decode). :meth:`finish` declares the
+sequence complete and returns the remaining frames, which then see the same right-end padding as
+the batch decode. The latency of the stream is therefore ``lookahead + 1`` tokens before the first
+frames, then 4 frames per token.
+
+Each push re-decodes only a window starting at ``lo`` of the first pending frame (the decoder is
+shift-equivariant by 4 frames per token away from the sequence start), so the cost per push is
+bounded by the receptive field, not by the prefix length.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import torch
+
+from robostar_generator.motion import layout
+
+from .exceptions import ShapeError
+from .model import MotionTokenizer
+
+__all__ = ["StreamingDecoder"]
+
+
+class StreamingDecoder:
+    """Incremental decoder over one sequence of finest-scale tokens.
+
+    Args:
+        tokenizer: a trained :class:`MotionTokenizer` (put in eval mode).
+
+    Use :meth:`push` with new tokens ``{part: (n_new,)}`` (every part the same count) and get
+    the newly final raw frames (F, 133); :meth:`finish` returns the rest.
+    """
+
+    def __init__(self, tokenizer: MotionTokenizer) -> None:
+        self.tokenizer = tokenizer.eval()
+        self._decoder = tokenizer.parts["body"].decoder  # all parts share the architecture
+        self._tokens: dict[str, list[int]] = {p: [] for p in layout.PARTS}
+        self._emitted = 0  # frames returned so far
+        self._finished = False
+
+    @property
+    def num_tokens(self) -> int:
+        return len(self._tokens["body"])
+
+    @property
+    def frames_emitted(self) -> int:
+        return self._emitted
+
+    @property
+    def lookahead(self) -> int:
+        """Most tokens past a frame's own token (``f // 4``) that the frame depends on."""
+        f = self.tokenizer.factor
+        return max(self._decoder.token_reach(r)[1] for r in range(f))
+
+    def final_frames(self, n_tokens: int) -> int:
+        """Number of leading frames that are final once ``n_tokens`` tokens have arrived.
+
+        The largest ``F`` with ``hi(F - 1) <= n_tokens - 1`` (``hi`` is non-decreasing).
+        """
+        lo, hi = 0, n_tokens * self.tokenizer.factor  # answer in [lo, hi]
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            if self._decoder.token_reach(mid - 1)[1] <= n_tokens - 1:
+                lo = mid
+            else:
+                hi = mid - 1
+        return lo
+
+    def push(self, tokens: Mapping[str, torch.Tensor | np.ndarray | list[int]]) -> np.ndarray:
+        """Append tokens and return the frames that became final, raw (F, 133) float32."""
+        if self._finished:
+            raise ShapeError("StreamingDecoder.push after finish(); start a new decoder")
+        new = {
+            p: np.asarray(tokens[p], dtype=np.int64).reshape(-1)
+            for p in layout.PARTS
+            if p in tokens
+        }
+        counts = {p: v.shape[0] for p, v in new.items()}
+        if len(new) != len(layout.PARTS) or len(set(counts.values())) != 1:
+            raise ShapeError(f"push needs the same number of tokens for every part, got {counts}")
+        for p in layout.PARTS:
+            self._tokens[p].extend(int(i) for i in new[p])
+        return self._emit(self.final_frames(self.num_tokens))
+
+    def finish(self) -> np.ndarray:
+        """Declare the sequence complete; return all remaining frames (F, 133)."""
+        self._finished = True
+        if self.num_tokens == 0:
+            return np.zeros((0, layout.DIM), dtype=np.float32)
+        return self._emit(self.num_tokens * self.tokenizer.factor)
+
+    def _emit(self, upto: int) -> np.ndarray:
+        if upto <= self._emitted:
+            return np.zeros((0, layout.DIM), dtype=np.float32)
+        f = self.tokenizer.factor
+        # first token any pending frame depends on: decoding from there is exact for them
+        start = max(0, self._decoder.token_reach(self._emitted)[0])
+        window = {
+            p: torch.tensor(self._tokens[p][start:], dtype=torch.long)[None] for p in layout.PARTS
+        }
+        raw = self.tokenizer.decode(window)[0]  # (4 (n - start), 133)
+        lo, hi = self._emitted - start * f, upto - start * f
+        self._emitted = upto
+        return raw[lo:hi].cpu().numpy().astype(np.float32)

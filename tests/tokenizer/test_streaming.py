@@ -1,0 +1,76 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from robostar_generator.tokenizer import ShapeError
+from robostar_generator.tokenizer.config import TokenizerConfig
+from robostar_generator.tokenizer.model import MotionTokenizer
+from robostar_generator.tokenizer.streaming import StreamingDecoder
+
+PARTS = ("body", "left_hand", "right_hand")
+
+
+def _random_tokens(tok: MotionTokenizer, L: int, seed: int) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    return {p: torch.randint(0, K, (L,), generator=g) for p, K in tok.vocab_sizes.items()}
+
+
+@pytest.mark.parametrize("chunk", [1, 3, 7])
+def test_streaming_equals_batch_on_final_frames(
+    tiny_tokenizer: MotionTokenizer, chunk: int
+) -> None:
+    L = 30
+    toks = _random_tokens(tiny_tokenizer, L, seed=chunk)
+    full = tiny_tokenizer.decode({p: t[None] for p, t in toks.items()})[0].numpy()
+    stream = StreamingDecoder(tiny_tokenizer)
+    got = []
+    for s in range(0, L, chunk):
+        out = stream.push({p: t[s : s + chunk] for p, t in toks.items()})
+        got.append(out)
+        n = min(s + chunk, L)
+        assert stream.frames_emitted == stream.final_frames(n)
+        # the emitted prefix equals the batch decode of the complete sequence
+        emitted = np.concatenate(got)
+        np.testing.assert_allclose(emitted, full[: len(emitted)], atol=1e-5)
+    got.append(stream.finish())
+    np.testing.assert_allclose(np.concatenate(got), full, atol=1e-5)
+
+
+def test_final_frame_bound_is_tight(tiny_tokenizer: MotionTokenizer) -> None:
+    """The first frame *not* declared final does change when more tokens arrive."""
+    stream = StreamingDecoder(tiny_tokenizer)
+    toks = _random_tokens(tiny_tokenizer, 24, seed=11)
+    n = 16
+    F = stream.final_frames(n)
+    assert 0 < F < 4 * n
+    prefix = tiny_tokenizer.decode({p: t[None, :n] for p, t in toks.items()})[0]
+    full = tiny_tokenizer.decode({p: t[None] for p, t in toks.items()})[0]
+    assert torch.allclose(prefix[:F], full[:F], rtol=0, atol=1e-7)
+    assert (prefix[F] != full[F]).any()  # the next frame still sees the missing tokens
+
+
+def test_lookahead_of_default_config() -> None:
+    tok = MotionTokenizer(TokenizerConfig(width=8, latent_dim=8))  # depth 3, growth 3
+    stream = StreamingDecoder(tok)
+    # reach of the decoder in tokens: conv_in 1, stacks 1+3+9 at token and 2x resolution,
+    # convs at 2x/4x; worked out in the module docstring
+    assert stream.lookahead == 22
+    # hi(0) = 21: frame 0 needs tokens 0..21; frames 1..4 need token 22 as well
+    assert stream.final_frames(21) == 0 and stream.final_frames(22) == 1
+    assert stream.final_frames(23) == 5
+
+
+def test_short_stream_and_misuse(tiny_tokenizer: MotionTokenizer) -> None:
+    stream = StreamingDecoder(tiny_tokenizer)
+    toks = _random_tokens(tiny_tokenizer, 2, seed=0)
+    assert stream.push(toks).shape == (0, 133)  # nothing final yet
+    rest = stream.finish()
+    full = tiny_tokenizer.decode({p: t[None] for p, t in toks.items()})[0].numpy()
+    np.testing.assert_allclose(rest, full, atol=1e-5)
+    with pytest.raises(ShapeError, match="after finish"):
+        stream.push(toks)
+    with pytest.raises(ShapeError, match="same number"):
+        StreamingDecoder(tiny_tokenizer).push({"body": [1, 2], "left_hand": [1], "right_hand": [1]})
+    assert StreamingDecoder(tiny_tokenizer).finish().shape == (0, 133)
