@@ -246,7 +246,9 @@ class JointReferenceFollower:
     # ----------------------------------------------------------------- output
     def update(self, now: float, q_measured: np.ndarray) -> FollowerCommand:
         """Desired joint state at time `now` [s], given the measured positions (n,) [rad]."""
-        q_meas = _vector(q_measured, len(self.names), "q_measured")
+        q_meas = np.asarray(q_measured, dtype=np.float64)
+        if q_meas.shape != self.lower.shape or not np.isfinite(q_meas).all():
+            q_meas = _vector(q_measured, len(self.names), "q_measured")  # raises the named error
         if self._q_cmd is None:
             self._q_cmd = np.clip(q_meas, self.lower, self.upper)
         dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
@@ -278,13 +280,13 @@ class JointReferenceFollower:
     def _start_ramp_in(self, q_meas: np.ndarray) -> None:
         self._new_sentence = False
         first = self._buffer[0]
-        fill = np.isnan(first.q)
         assert self._q_cmd is not None
         current = self._q_cmd
         if self._state in (FollowerState.STOPPING, FollowerState.STOPPED):
-            current = np.clip(q_meas, self.lower, self.upper)  # the arm may have moved meanwhile
-        for sample in self._buffer:  # unnamed joints of the first frame keep the current pose
-            sample.q[fill] = current[fill]
+            current = _clip(q_meas, self.lower, self.upper)  # the arm may have moved meanwhile
+        for sample in self._buffer:  # joints unnamed so far in the sentence keep the current pose
+            missing = np.isnan(sample.q)
+            sample.q[missing] = current[missing]
         self._q_cmd = current.copy()
         self._ramp_target = first.q.copy()
         self._state = FollowerState.RAMP_IN
@@ -329,11 +331,10 @@ class JointReferenceFollower:
         self, q_des: np.ndarray, dq_des: np.ndarray, dt: float, kp_scale: float
     ) -> FollowerCommand:
         assert self._q_cmd is not None
-        q_des = np.clip(q_des, self.lower, self.upper)
         if dt > 0:
             step = self.max_velocity * dt
-            q_des = self._q_cmd + np.clip(q_des - self._q_cmd, -step, step)
-        dq_des = np.clip(dq_des, -self.max_velocity, self.max_velocity)
+            q_des = self._q_cmd + _clip(q_des - self._q_cmd, -step, step)
+        q_des = _clip(q_des, self.lower, self.upper)
         self._q_cmd = q_des
         return self._command(q_des, dq_des, kp_scale)
 
@@ -354,8 +355,8 @@ class JointReferenceFollower:
 
     def _command(self, q: np.ndarray, dq: np.ndarray, kp_scale: float) -> FollowerCommand:
         return FollowerCommand(
-            q=np.clip(q, self.lower, self.upper),
-            dq=np.clip(dq, -self.max_velocity, self.max_velocity),
+            q=_clip(q, self.lower, self.upper),
+            dq=_clip(dq, -self.max_velocity, self.max_velocity),
             kp_scale=float(np.clip(kp_scale, 0.0, 1.0)),
             kd_scale=1.0,
             state=self._state,
@@ -411,8 +412,13 @@ class TorquePD:
         """Saturated joint torques [N·m], shape (n,)."""
         tau = kp_scale * self.kp * (q_des - q) + kd_scale * self.kd * (dq_des - dq)
         if tau_ff is not None:
-            tau = tau + tau_ff
-        return np.clip(tau, -self.torque_limit, self.torque_limit)
+            tau += tau_ff
+        return _clip(tau, -self.torque_limit, self.torque_limit)
+
+
+def _clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """np.clip without its Python-level overhead (the 500 Hz loop calls this a lot)."""
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def _vector(

@@ -47,7 +47,9 @@ class GroupDefaults:
         torque_limit: Fallback torque limit [N·m] when the model has no actuatorfrcrange.
         max_velocity: Command velocity limit [rad/s].
         min_armature: Smallest armature [kg·m²] the simulator allows (reflected rotor inertia; keeps
-            the explicit 500 Hz PD loop stable on light links).
+            the explicit 500 Hz PD loop stable on light links). G1: the rotor inertias used by
+            public G1 models (5020 motor 0.0036, 4010 motor 0.00425, 7520 motor 0.0102); Wuji:
+            the vendor MJCF armature (0.0005 joint1, 0.0002 others).
     """
 
     kp: float
@@ -57,30 +59,36 @@ class GroupDefaults:
     min_armature: float
 
 
-# Gains, with their reasoning:
-# * shoulder / elbow: kp 60, kd 1.5 — Unitree's G1 `arm_sdk` examples (unitree_sdk2) use exactly
-#   these for the arm joints; with about 0.1 kg·m² of arm inertia about the shoulder this is a
-#   ~4 Hz loop, fast enough for signing (hands move at 1-3 Hz) and gentle on hardware.
-# * wrist roll: kp 40, kd 1.0 — Unitree's G1 low-level example arm gains (40 / 1).
-# * wrist pitch / yaw: kp 20, kd 0.5 — the motors saturate at 5 N·m, so kp 20 reaches the limit at
-#   0.25 rad error; with the ~0.003 kg·m² hand about the wrist this is close to critically damped.
-# * waist: kp 60 / kd 1 (yaw) and kp 40 / kd 1 (roll, pitch) — Unitree's G1 low-level example.
-# * legs: kp 100, kd 2 — Unitree's G1 low-level example knee/hip values; with the fixed pelvis the
-#   legs only need to hang still.
+# Gains, with their reasoning. Stiffness values follow the public G1 deployment configs; damping
+# was raised where the fixed-stand robot rang in simulation (a 0.5 rad step of one joint must settle
+# to < 2 deg within 0.5 s with < 25 % overshoot: tests/sim/test_sim.py).
+# * waist: kp 300 (the G1 config of the rl_sar deployment framework), kd 10 instead of its 3: the
+#   torso + arms (~0.7 kg·m² about the waist pitch axis) otherwise swing at ζ ≈ 0.1 and the whole
+#   upper body wobbles whenever an arm moves; ζ ≈ 0.35 with kd 10.
+# * shoulder: kp 100 (rl_sar G1 config), kd 3 (its 2 gave ζ ≈ 0.2 with the ~0.25 kg·m² arm).
+# * elbow: kp 50, kd 2 (rl_sar G1 config: 50 / 2).
+# * wrist roll: kp 40, kd 1.0 (Unitree's G1 low-level example arm gains, 40 / 1).
+# * wrist pitch / yaw: kp 20, kd 0.5 — rl_sar uses 20 / 1; the motors saturate at 5 N·m, so kp 20
+#   reaches the limit at 0.25 rad error; with the ~0.003 kg·m² hand about the wrist, kd 0.5 is
+#   close to critical damping.
+# * legs: kp 100 / kd 2 (hip, knee), 40 / 1 (ankle) — Unitree G1 examples; with the fixed pelvis
+#   they only need to hang still.
 # * fingers: kp 0.6 / kd 0.02 (joints 1-2) and kp 0.3 / kd 0.01 (joints 3-4) — the vendor's Wuji
 #   MJCF position servos span kp 0.18-0.69, kv 0.008-0.031; we take the upper end for the
 #   proximal joints (they carry the finger) and the middle for the distal ones.
+# The Unitree arm_sdk example uses kp 60 / kd 1.5 on every arm joint; `kp_scale` / `kd_scale` of
+# the simulator and the bridge scale all of these at once.
 _G = GroupDefaults  # columns: kp, kd, torque_limit, max_velocity, min_armature
 DEFAULT_GAINS: dict[str, GroupDefaults] = {
-    "hip": _G(100.0, 2.0, 88.0, 5.0, 0.01),
-    "knee": _G(100.0, 2.0, 139.0, 5.0, 0.01),
-    "ankle": _G(40.0, 1.0, 50.0, 5.0, 0.01),
-    "waist_yaw": _G(60.0, 1.0, 88.0, 3.0, 0.01),
-    "waist_roll_pitch": _G(40.0, 1.0, 50.0, 3.0, 0.01),
-    "shoulder": _G(60.0, 1.5, 25.0, 10.0, 0.01),
-    "elbow": _G(60.0, 1.5, 25.0, 10.0, 0.01),
-    "wrist_roll": _G(40.0, 1.0, 25.0, 12.0, 0.005),
-    "wrist_pitch_yaw": _G(20.0, 0.5, 5.0, 12.0, 0.005),
+    "hip": _G(100.0, 2.0, 88.0, 5.0, 0.0102),
+    "knee": _G(100.0, 2.0, 139.0, 5.0, 0.0251),
+    "ankle": _G(40.0, 1.0, 50.0, 5.0, 0.0072),
+    "waist_yaw": _G(300.0, 10.0, 88.0, 3.0, 0.0102),
+    "waist_roll_pitch": _G(300.0, 10.0, 50.0, 3.0, 0.0072),
+    "shoulder": _G(100.0, 3.0, 25.0, 10.0, 0.0036),
+    "elbow": _G(50.0, 2.0, 25.0, 10.0, 0.0036),
+    "wrist_roll": _G(40.0, 1.0, 25.0, 12.0, 0.0036),
+    "wrist_pitch_yaw": _G(20.0, 0.5, 5.0, 12.0, 0.00425),
     "finger_joint1": _G(0.6, 0.02, 0.4452, 8.2, 0.0005),
     "finger_joint2": _G(0.6, 0.02, 0.1798, 8.1, 0.0002),
     "finger_joint3": _G(0.3, 0.01, 0.1888, 12.86, 0.0002),

@@ -25,7 +25,15 @@ import numpy as np
 from robostar_sim.exceptions import MissingTorqueLimitError, UnknownJointError
 from robostar_sim.joints import DEFAULT_GAINS, group_of
 
-__all__ = ["SimModel", "SimModelConfig", "build_sim_model"]
+__all__ = ["SimModel", "SimModelConfig", "build_sim_model", "default_model_path"]
+
+
+def default_model_path() -> Path:
+    """The project's robot scene: engineer B's embedded G1 + Wuji hands (`scene.xml`: the robot
+    on its stand, floor, light and the `front` camera)."""
+    from robostar_retarget.robot import EMBEDDED_MJCF  # no torch; only the asset path is used
+
+    return Path(EMBEDDED_MJCF).with_name("scene.xml")
 
 
 @dataclass(frozen=True)
@@ -102,8 +110,12 @@ def build_sim_model(
     spec.option.timestep = config.timestep
     spec.option.integrator = config.integrator
     if config.fixed_base:
-        for joint in [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]:
+        free = [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
+        for joint in free:
             spec.delete(joint)
+        if free:  # keyframe qpos no longer fits the model
+            for key in list(spec.keys):
+                spec.delete(key)
     for actuator in list(spec.actuators):
         spec.delete(actuator)
 

@@ -1,0 +1,27 @@
+"""Fixtures of the robostar_sim tests: the inline test robot and the project's robot model."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import mujoco
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from robot_mjcf import robot_mjcf  # noqa: E402
+
+from robostar_sim.model import SimModel, build_sim_model  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def test_robot_xml() -> str:
+    """MJCF text of the inline G1 upper body + two 20-DoF hands (pelvis on a free joint)."""
+    return robot_mjcf()
+
+
+@pytest.fixture(scope="session")
+def test_sim_model(test_robot_xml: str) -> SimModel:
+    """The inline robot built into the torque-controlled simulation model (shared, read-only)."""
+    return build_sim_model(mujoco.MjSpec.from_string(test_robot_xml))
