@@ -1,0 +1,216 @@
+"""The retarget stage as a service: tokens or motion in, a stamped joint-reference stream out.
+
+The logic of the retarget node without ROS (the node converts messages and runs a timer):
+
+- token pyramids (possibly streamed in chunks) are decoded incrementally: every finest-scale
+  token prefix goes through a streaming decoder, and only frames that are *final* (outside
+  the decoder's receptive-field lookahead) are retargeted and scheduled, so the robot can
+  start before the sentence has been generated completely;
+- a 133-D motion clip (e.g. a dataset clip) is retargeted and scheduled whole;
+- frames at another fps are resampled to the reference rate first;
+- all work runs on one worker thread; :meth:`tick` (the node's timer) returns the frames due.
+
+Events: STARTED when the first frame of an utterance is scheduled, FINISHED when its last
+frame is handed out by :meth:`tick`, FAILED with the reason when decoding or retargeting
+raises (the stage then goes on with the next utterance).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from robostar_generator.interfaces import UtteranceTokens
+from robostar_generator.motion import Motion
+from robostar_generator.motion.resample import resample
+from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, ScheduleError
+
+__all__ = ["DecodedMotion", "RetargetService", "StreamDecoder"]
+
+STARTED, FINISHED, FAILED = 1, 2, 3  # robostar_msgs/PipelineEvent constants
+
+
+class StreamDecoder(Protocol):
+    """What the service needs from a streaming token decoder (one per utterance)."""
+
+    def push(self, tokens: dict[str, np.ndarray]) -> np.ndarray:
+        """Feed new finest-scale tokens {part: (n,)}; returns newly final frames (k, 133)."""
+        ...
+
+    def finish(self) -> np.ndarray:
+        """No more tokens: returns the remaining frames (k, 133)."""
+        ...
+
+
+@dataclass
+class DecodedMotion:
+    """The whole motion an utterance decoded to (published for recording/inspection)."""
+
+    utterance_id: str
+    text: str
+    data: np.ndarray  # (T, 133) [rad]
+    fps: float
+
+
+@dataclass
+class _Utterance:
+    uid: str
+    text: str
+    fps: float
+    decoder: StreamDecoder | None = None
+    fed: int = 0  # finest-scale tokens pushed into the decoder
+    frames: list[np.ndarray] = field(default_factory=list)  # decoded (k, 133) chunks
+    done: bool = False
+
+
+class RetargetService:
+    """Decode, retarget and schedule utterances.
+
+    Args:
+        retarget: ``retarget(motion, first)`` -> (T, n) joint positions [rad] for a chunk of
+            frames at the reference fps; ``first`` is True for an utterance's first chunk
+            (the retargeter may blend from its previous solution). Called on the worker.
+        decoder_factory: makes a fresh :class:`StreamDecoder` per token utterance.
+        scheduler: the reference scheduler (its fps is the reference rate).
+        on_event: ``on_event(state, utterance_id, text, detail)``.
+        on_decoded: called with the complete decoded motion of each token utterance.
+        clock: time source [s] shared with :meth:`tick`.
+    """
+
+    def __init__(
+        self,
+        *,
+        retarget: Callable[[Motion, bool], np.ndarray],
+        decoder_factory: Callable[[], StreamDecoder] | None,
+        scheduler: ReferenceScheduler,
+        on_event: Callable[[int, str, str, str], None],
+        on_decoded: Callable[[DecodedMotion], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self._retarget = retarget
+        self._decoder_factory = decoder_factory
+        self.scheduler = scheduler
+        self._on_event = on_event
+        self._on_decoded = on_decoded
+        self._clock = clock
+        self._lock = threading.Lock()
+        self._work: queue.Queue[tuple | None] = queue.Queue()
+        self._utts: dict[str, _Utterance] = {}
+        self._failed: set[str] = set()
+        # ids of finished utterances, so a duplicate chunk never replays one (bounded)
+        self._closed: deque[str] = deque(maxlen=1024)
+        self._worker = threading.Thread(target=self._run, name="retarget-worker", daemon=True)
+        self._worker.start()
+
+    # -- inputs (any thread) ---------------------------------------------------------------
+    def submit_tokens(self, pyr: UtteranceTokens) -> None:
+        self._work.put(("tokens", pyr))
+
+    def submit_motion(self, uid: str, text: str, data: np.ndarray, fps: float) -> None:
+        self._work.put(("motion", uid, text, np.asarray(data, np.float32), float(fps)))
+
+    def idle(self) -> bool:
+        """True when no work is queued or running and nothing is left to publish."""
+        with self._lock:
+            return self._work.unfinished_tasks == 0 and self.scheduler.buffered == 0
+
+    def stop(self) -> None:
+        self._work.put(None)
+        self._worker.join(timeout=5.0)
+
+    # -- output (the node's timer) -----------------------------------------------------------
+    def tick(self) -> list[ReferenceFrame]:
+        with self._lock:
+            frames = self.scheduler.due(self._clock())
+        for f in frames:
+            if f.last and f.utterance_id not in self._failed:
+                self._on_event(FINISHED, f.utterance_id, "", f"{f.index + 1} frames streamed")
+        return frames
+
+    # -- worker ------------------------------------------------------------------------------
+    def _run(self) -> None:
+        while True:
+            item = self._work.get()
+            try:
+                if item is None:
+                    return
+                if item[0] == "tokens":
+                    self._tokens(item[1])
+                else:
+                    self._motion(*item[1:])
+            finally:
+                self._work.task_done()
+
+    def _fail(self, uid: str, text: str, err: Exception) -> None:
+        self._failed.add(uid)
+        self._utts.pop(uid, None)
+        with self._lock, contextlib.suppress(ScheduleError):  # scheduled frames still play
+            self.scheduler.end(uid, self._clock())
+        self._on_event(FAILED, uid, text, f"{type(err).__name__}: {err}")
+
+    def _schedule(self, utt: _Utterance, frames: np.ndarray) -> None:
+        if len(frames) == 0:
+            return
+        motion = Motion(np.asarray(frames, np.float32), fps=utt.fps, text=utt.text)
+        if abs(utt.fps - self.scheduler.fps) > 1e-6:
+            motion = resample(motion, self.scheduler.fps)
+        first = not utt.frames
+        utt.frames.append(np.asarray(frames, np.float32))
+        q = self._retarget(motion, first)
+        with self._lock:
+            if first:
+                self.scheduler.begin(utt.uid, self._clock())
+            self.scheduler.push(utt.uid, q, self._clock())
+        if first:
+            self._on_event(STARTED, utt.uid, utt.text, f"first {len(q)} frames scheduled")
+
+    def _tokens(self, pyr: UtteranceTokens) -> None:
+        uid = pyr.utterance_id
+        if uid in self._failed or uid in self._closed:
+            return
+        utt = self._utts.get(uid)
+        try:
+            if utt is None:
+                if self._decoder_factory is None:
+                    raise RuntimeError("no token decoder configured (tokenizer checkpoint)")
+                utt = _Utterance(uid, pyr.text, pyr.motion_fps, self._decoder_factory())
+                self._utts[uid] = utt
+            if utt.done:
+                return
+            finest = pyr.finest()
+            n = int(pyr.finest_available)
+            if n > utt.fed:
+                new = {p: finest[p][utt.fed : n] for p in finest}
+                self._schedule(utt, utt.decoder.push(new))
+                utt.fed = n
+            if pyr.complete:
+                self._schedule(utt, utt.decoder.finish())
+                self._close(utt)
+        except Exception as e:
+            self._fail(uid, pyr.text, e)
+
+    def _motion(self, uid: str, text: str, data: np.ndarray, fps: float) -> None:
+        utt = _Utterance(uid, text, fps)
+        try:
+            self._schedule(utt, data)
+            self._close(utt, decoded=False)
+        except Exception as e:
+            self._fail(uid, text, e)
+
+    def _close(self, utt: _Utterance, *, decoded: bool = True) -> None:
+        utt.done = True
+        self._closed.append(utt.uid)
+        with self._lock:
+            self.scheduler.end(utt.uid, self._clock())
+        self._utts.pop(utt.uid, None)
+        if decoded and self._on_decoded is not None and utt.frames:
+            data = np.concatenate(utt.frames)
+            self._on_decoded(DecodedMotion(utt.uid, utt.text, data, utt.fps))

@@ -1,0 +1,144 @@
+"""RetargetService: streaming decode -> retarget -> schedule, events, failures isolated.
+
+The decoder and retargeter here are test fakes (deterministic, tiny); the real ones are
+exercised by the tokenizer/retarget tests and the end-to-end graph test.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from robostar_generator.interfaces import UtteranceTokens
+from robostar_retarget.schedule import ReferenceScheduler
+from robostar_retarget.service import RetargetService
+
+VOCAB = {"body": 96, "left_hand": 192, "right_hand": 192}
+FPT = 4  # frames per token
+
+
+class FakeDecoder:
+    """Each token t decodes to 4 frames of value t; one token of lookahead."""
+
+    def __init__(self) -> None:
+        self.tokens: list[int] = []
+        self.emitted = 0
+
+    def _frames(self, upto: int) -> np.ndarray:
+        vals = np.repeat(np.array(self.tokens[self.emitted : upto], np.float32), FPT)
+        self.emitted = upto
+        return np.tile(vals[:, None], (1, 133))
+
+    def push(self, tokens):
+        self.tokens += [int(t) for t in tokens["body"]]
+        return self._frames(max(self.emitted, len(self.tokens) - 1))
+
+    def finish(self):
+        return self._frames(len(self.tokens))
+
+
+def chunks(uid: str, finest: list[int], cuts: list[int]):
+    L = len(finest)
+    lens = tuple(max(1, -(-L // d)) for d in (8, 4, 2, 1))
+    coarse = [0] * sum(lens[:-1])
+    for n in cuts:
+        toks = np.array(coarse + finest[:n], np.int64)
+        yield UtteranceTokens(
+            (8, 4, 2, 1),
+            lens,
+            {p: toks for p in VOCAB},
+            VOCAB,
+            finest_available=n,
+            utterance_id=uid,
+            text=uid,
+            motion_fps=240.0,
+        )
+
+
+def run_until(svc: RetargetService, n_frames: int, timeout: float = 5.0):
+    out, t_end = [], time.monotonic() + timeout
+    while len(out) < n_frames and time.monotonic() < t_end:
+        out += svc.tick()
+        time.sleep(0.002)
+    return out
+
+
+def make(events: list, decoded: list, fail_on: float | None = None) -> RetargetService:
+    def retarget(motion, first: bool) -> np.ndarray:
+        if fail_on is not None and np.any(motion.data[:, 0] == fail_on):
+            raise ValueError("unreachable target")
+        return motion.data[:, :2].astype(np.float64) * 0.01
+
+    return RetargetService(
+        retarget=retarget,
+        decoder_factory=FakeDecoder,
+        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0),
+        on_event=lambda *e: events.append(e),
+        on_decoded=decoded.append,
+    )
+
+
+def test_streamed_chunks_are_decoded_incrementally_and_in_order() -> None:
+    events, decoded = [], []
+    svc = make(events, decoded)
+    finest = [3, 1, 4, 1, 5, 9, 2, 6]
+    for c in chunks("u1", finest, [2, 5, 8]):
+        svc.submit_tokens(c)
+    out = run_until(svc, 32)
+    svc.stop()
+    got = [round(f.positions[0] * 100) for f in out]
+    assert got == [t for t in finest for _ in range(FPT)]
+    assert out[-1].last and not any(f.last for f in out[:-1])
+    assert [e[0] for e in events] == [1, 2]  # STARTED, FINISHED
+    assert decoded[0].data.shape == (32, 133)
+
+
+def test_duplicate_or_stale_chunks_are_ignored() -> None:
+    events, decoded = [], []
+    svc = make(events, decoded)
+    cs = list(chunks("u1", [1, 2, 3, 4], [2, 4]))
+    for c in [cs[0], cs[0], cs[1], cs[1]]:
+        svc.submit_tokens(c)
+    out = run_until(svc, 16)
+    time.sleep(0.05)
+    out += svc.tick()
+    svc.stop()
+    assert len(out) == 16
+
+
+def test_a_failing_utterance_does_not_block_the_next() -> None:
+    events, decoded = [], []
+    svc = make(events, decoded, fail_on=7.0)
+    for c in chunks("bad", [7, 7], [2]):
+        svc.submit_tokens(c)
+    for c in chunks("good", [2, 3], [2]):
+        svc.submit_tokens(c)
+    out = run_until(svc, 8)
+    svc.stop()
+    assert {f.utterance_id for f in out} == {"good"}
+    failed = [e for e in events if e[0] == 3]
+    assert failed and failed[0][1] == "bad" and "unreachable" in failed[0][3]
+    assert not any(e[0] == 2 and e[1] == "bad" for e in events)
+
+
+def test_motion_clip_at_other_fps_is_resampled_to_the_reference_rate() -> None:
+    events, decoded = [], []
+    svc = make(events, decoded)
+    data = np.tile(np.linspace(0, 1, 120, dtype=np.float32)[:, None], (1, 133))
+    svc.submit_motion("clip", "clip", data, fps=120.0)  # 1 s at 120 fps -> 240 frames
+    out = run_until(svc, 239)
+    svc.stop()
+    assert 238 <= len(out) <= 241
+    assert np.all(np.diff([f.positions[0] for f in out]) >= -1e-9)
+
+
+def test_retarget_package_import_does_not_import_torch() -> None:
+    code = (
+        "import sys, robostar_retarget.service, robostar_retarget.schedule;"
+        "print('torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
