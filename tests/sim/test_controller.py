@@ -198,7 +198,7 @@ def test_torque_pd_default_gains_follow_groups() -> None:
     pd = TorquePD.from_names(
         ["left_elbow_joint", "right_finger3_joint1"], np.array([25.0, 0.6]), kp_scale=2.0
     )
-    np.testing.assert_allclose(pd.kp, [120.0, 1.2])
-    np.testing.assert_allclose(pd.kd, [1.5, 0.02])
+    np.testing.assert_allclose(pd.kp, [2 * 50.0, 2 * 0.6])  # elbow 50, finger joint1 0.6
+    np.testing.assert_allclose(pd.kd, [2.0, 0.02])
     with pytest.raises(UnknownJointError, match="unknown joint 'tail_joint'"):
         TorquePD.from_names(["tail_joint"], np.array([1.0]))
