@@ -1,0 +1,223 @@
+"""robostar_retarget node: tokens or motion in, /robostar/joint_reference out.
+
+Thin ROS shell over :class:`robostar_retarget.service.RetargetService`. Subscribes
+/robostar/sign_tokens (decoded incrementally with the tokenizer's streaming decoder) and
+/robostar/motion (a 133-D clip to play without the generator); publishes the robot joint
+references on /robostar/joint_reference at the motion fps, stamped with the time the robot
+should be at each pose, the decoded motion on /robostar/motion_decoded, and events.
+
+    .venv/bin/python -m robostar_retarget.node --ros-args -p checkpoint:=/path/to/gen
+
+Parameters:
+    checkpoint (str): generator checkpoint dir whose ``tokenizer/`` decodes the tokens;
+        "" = the embedded default model.
+    tokenizer (str): explicit tokenizer checkpoint (overrides ``checkpoint``).
+    robot_model (str): robot MJCF; "" = the embedded G1 + Wuji-style hands.
+    reference_rate_hz (float): reference rate; 0 = the default motion fps (24).
+    lead_s (float): publish each reference this long before its stamp [s].
+    gap_s (float): pause between consecutive sentences [s].
+    device (str): torch device of the token decoder.
+
+Face channels (jaw, expression) have no counterpart on the robot and are dropped by the
+retargeter; the decoded motion on /robostar/motion_decoded keeps them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.time import Time
+from robostar_msgs.msg import MotionClip, PipelineEvent, SignTokens
+from sensor_msgs.msg import JointState
+
+from robostar_generator import topics as T
+from robostar_generator.interfaces import (
+    InvalidMessageError,
+    joint_state_msg,
+    motion_clip_msg,
+    motion_from_clip_msg,
+    pyramid_from_msg,
+)
+from robostar_generator.motion import layout
+from robostar_retarget.schedule import ReferenceScheduler
+from robostar_retarget.service import DecodedMotion, RetargetService
+
+__all__ = ["RetargetNode", "main"]
+
+
+def _default_generator_checkpoint() -> Path:
+    from robostar_generator.node import default_checkpoint
+
+    return default_checkpoint()
+
+
+class RetargetNode(Node):
+    def __init__(self) -> None:
+        super().__init__("robostar_retarget")
+        d = ParameterDescriptor
+        self.declare_parameter("checkpoint", "", d(description="generator checkpoint dir"))
+        self.declare_parameter("tokenizer", "", d(description="tokenizer checkpoint"))
+        self.declare_parameter("robot_model", "", d(description="robot MJCF path"))
+        self.declare_parameter("reference_rate_hz", 0.0, d(description="0 = motion fps"))
+        self.declare_parameter("lead_s", 0.25, d(description="publish lead [s]"))
+        self.declare_parameter("gap_s", 0.3, d(description="pause between sentences [s]"))
+        self.declare_parameter("device", "cpu", d(description="token decoder device"))
+        p = {
+            n: self.get_parameter(n).value
+            for n in (
+                "checkpoint",
+                "tokenizer",
+                "robot_model",
+                "reference_rate_hz",
+                "lead_s",
+                "gap_s",
+                "device",
+            )
+        }
+
+        from robostar_retarget.retargeter import Retargeter
+        from robostar_retarget.robot import load_robot
+
+        model, spec = load_robot(p["robot_model"] or None)
+        self.retargeter = Retargeter(model, spec)
+        self.joint_names = list(spec.names)
+        self.get_logger().info(
+            f"robot: {len(self.joint_names)} joints; face channels are not retargeted"
+        )
+
+        self._decoder_factory = self._load_decoder(p)
+        rate = float(p["reference_rate_hz"]) or layout.DEFAULT_FPS
+        self.service = RetargetService(
+            retarget=self._retarget,
+            decoder_factory=self._decoder_factory,
+            scheduler=ReferenceScheduler(rate, lead=float(p["lead_s"]), gap=float(p["gap_s"])),
+            on_event=self._publish_event,
+            on_decoded=self._publish_decoded,
+            clock=self._now,
+        )
+        self._pub_ref = self.create_publisher(
+            JointState, T.JOINT_REFERENCE, T.qos_profile(T.JOINT_REFERENCE)
+        )
+        self._pub_decoded = self.create_publisher(
+            MotionClip, T.MOTION_DECODED, T.qos_profile(T.MOTION_DECODED)
+        )
+        self._pub_events = self.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
+        self.create_subscription(
+            SignTokens, T.SIGN_TOKENS, self._on_tokens, T.qos_profile(T.SIGN_TOKENS)
+        )
+        self.create_subscription(MotionClip, T.MOTION, self._on_motion, T.qos_profile(T.MOTION))
+        self._clips = 0
+        self.create_timer(0.5 / rate, self._tick)  # twice the reference rate
+
+    # -- setup ---------------------------------------------------------------------------------
+    def _load_decoder(self, p: dict[str, Any]):
+        path = Path(p["tokenizer"]) if p["tokenizer"] else None
+        if path is None:
+            gen = Path(p["checkpoint"]) if p["checkpoint"] else _default_generator_checkpoint()
+            path = gen / "tokenizer"
+        if not path.exists():
+            self.get_logger().error(
+                f"no tokenizer at {path}: /robostar/sign_tokens will be rejected "
+                "(motion clips on /robostar/motion still play)"
+            )
+            return None
+        from robostar_generator.tokenizer import MotionTokenizer, StreamingDecoder
+
+        tokenizer = MotionTokenizer.load(path, device=p["device"]).eval()
+        self.tokenizer_vocab = dict(tokenizer.vocab_sizes)
+        self.get_logger().info(f"token decoder from {path}")
+        return lambda: StreamingDecoder(tokenizer)
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _retarget(self, motion, first: bool):
+        if first:
+            self.retargeter.reset()  # a new sentence: blend from the previous solution
+        return self.retargeter.retarget(motion).positions
+
+    # -- callbacks -------------------------------------------------------------------------------
+    def _on_tokens(self, msg: SignTokens) -> None:
+        try:
+            pyr = pyramid_from_msg(msg)
+            if self._decoder_factory is not None and pyr.vocab_sizes != self.tokenizer_vocab:
+                raise InvalidMessageError(
+                    f"token vocabularies {pyr.vocab_sizes} do not match the tokenizer's "
+                    f"{self.tokenizer_vocab}"
+                )
+        except InvalidMessageError as e:
+            self.get_logger().warn(f"dropped SignTokens {msg.utterance_id!r}: {e}")
+            self._publish_event(3, msg.utterance_id, msg.text, f"invalid tokens: {e}")
+            return
+        self.service.submit_tokens(pyr)
+
+    def _on_motion(self, msg: MotionClip) -> None:
+        try:
+            data, fps = motion_from_clip_msg(msg)
+        except InvalidMessageError as e:
+            self.get_logger().warn(f"dropped MotionClip {msg.utterance_id!r}: {e}")
+            return
+        self._clips += 1
+        uid = msg.utterance_id or f"clip-{self._clips:04d}"
+        self.service.submit_motion(uid, msg.text, data, fps)
+
+    def _tick(self) -> None:
+        for f in self.service.tick():
+            stamp = Time(nanoseconds=int(f.stamp * 1e9)).to_msg()
+            self._pub_ref.publish(
+                joint_state_msg(
+                    self.joint_names,
+                    f.positions,
+                    f.velocities,
+                    stamp=stamp,
+                    frame_id=f.utterance_id,
+                )
+            )
+
+    def _publish_decoded(self, m: DecodedMotion) -> None:
+        self._pub_decoded.publish(
+            motion_clip_msg(
+                m.data,
+                m.fps,
+                utterance_id=m.utterance_id,
+                text=m.text,
+                stamp=self.get_clock().now().to_msg(),
+            )
+        )
+
+    def _publish_event(self, state: int, uid: str, text: str, detail: str) -> None:
+        ev = PipelineEvent(
+            utterance_id=uid, stage="retarget", state=int(state), text=text, detail=detail
+        )
+        ev.header.stamp = self.get_clock().now().to_msg()
+        self._pub_events.publish(ev)
+        (self.get_logger().warn if state >= 3 else self.get_logger().info)(
+            f"{uid}: {['QUEUED', 'STARTED', 'FINISHED', 'FAILED', 'DROPPED'][state]} {detail}"
+        )
+
+    def destroy_node(self) -> None:
+        self.service.stop()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = RetargetNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
