@@ -10,9 +10,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from robot_mjcf import robot_mjcf  # noqa: E402
+from robot_mjcf import robot_mjcf
 
-from robostar_sim.model import SimModel, build_sim_model  # noqa: E402
+from robostar_sim.model import SimModel, build_sim_model
 
 
 @pytest.fixture(scope="session")

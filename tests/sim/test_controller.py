@@ -78,7 +78,9 @@ def test_ramp_in_is_velocity_limited_and_playback_waits_for_it() -> None:
     assert cmds[-1].q[0] == pytest.approx(0.5, abs=1e-9)  # 0.5 rad/s for 1 s
     cmds = run(f, 1.0 + DT, 2.0 + DT, np.zeros(2))
     assert cmds[-1].state is FollowerState.TRACKING
-    t_done = next(1.0 + DT + k * DT for k, c in enumerate(cmds) if c.state is FollowerState.TRACKING)
+    t_done = next(
+        1.0 + DT + k * DT for k, c in enumerate(cmds) if c.state is FollowerState.TRACKING
+    )
     assert t_done == pytest.approx(2.0, abs=2 * DT)
     # playback started at the first frame (stamp 10.0) when the ramp ended, none skipped
     assert f.playback_time(t_done) == pytest.approx(10.0)

@@ -1,0 +1,148 @@
+"""G1Sim: PD tracking of a step and a sinusoid, torque limits, staleness, warnings, bad input."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from robostar_sim.controller import FollowerConfig, FollowerState
+from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError, UnknownJointError
+from robostar_sim.model import SimModelConfig, build_sim_model, default_model_path
+from robostar_sim.sim import G1Sim, SimConfig
+
+
+@pytest.fixture()
+def sim(test_sim_model) -> G1Sim:
+    return G1Sim(test_sim_model)
+
+
+@pytest.mark.parametrize(
+    "joint",
+    [
+        "left_elbow_joint",
+        "left_shoulder_pitch_joint",
+        "right_wrist_pitch_joint",
+        "left_finger2_joint1",
+    ],
+)
+def test_pd_tracks_a_step(sim: G1Sim, joint: str) -> None:
+    """A 0.5 rad step: overshoot < 25 %, < 2 deg error 0.5 s after it, < 0.5 deg after 1.25 s."""
+    fps = 20.0
+    ref = np.zeros((30, 1))
+    ref[5:] = 0.5
+    res = sim.track([joint], ref, fps)
+    err = np.degrees(res.executed[:, 0] - 0.5)
+    overshoot = err[5:].max()
+    assert overshoot < 0.25 * np.degrees(0.5)
+    assert abs(err[15]) < 2.0
+    assert abs(err[-1]) < 0.5
+    assert res.max_torque_ratio <= 1.0
+
+
+def test_pd_tracks_a_sinusoid_on_every_arm_and_hand_joint(sim: G1Sim) -> None:
+    """1 Hz, 0.6 rad peak-to-peak on all 54 arm + hand joints at once, starting at rest
+    (q = base + 0.3 (1 - cos 2πt), mirrored for right roll/yaw so no arm enters the torso):
+    joint MAE < 2.5 deg, max error < 10 deg."""
+    names = [n for n in sim.names if not n.startswith("waist")]
+    fps = 20.0
+    t = np.arange(60) / fps
+    base = np.array([0.1 if "finger" in n else 0.2 for n in names])
+    mirror = np.array(
+        [-1.0 if n.startswith("right") and ("roll" in n or "yaw" in n) else 1.0 for n in names]
+    )
+    ref = mirror * (base + 0.3 * (1 - np.cos(2 * np.pi * 1.0 * t))[:, None])
+    res = sim.track(names, ref, fps)
+    err = np.degrees(np.abs(res.executed - res.reference))
+    assert err.mean() < 2.5
+    assert err.max() < 10.0
+    assert res.executed.shape == ref.shape
+
+
+def test_torque_never_exceeds_limits_under_aggressive_references(sim: G1Sim) -> None:
+    rng = np.random.default_rng(0)
+    sm = sim.sim_model
+    lo, hi = np.maximum(sm.lower, -2.0), np.minimum(sm.upper, 2.0)
+    poses = rng.uniform(lo, hi, size=(20, len(sm.names)))
+    sim.reset(dict(zip(sm.names, poses[0], strict=True)))  # start on the first pose: no ramp-in
+    for k in range(20):  # a new random pose every 50 ms: far beyond what the motors can follow
+        sim.add_reference(0.05 * k, sm.names, poses[k])
+    for _ in range(400):
+        sim.step()
+        assert np.all(np.abs(sim.data.ctrl) <= sm.torque_limit + 1e-12)
+        assert np.all(np.abs(sim.data.actuator_force) <= sm.torque_limit + 1e-9)
+    assert 0.99 < sim.max_torque_ratio <= 1.0  # it did saturate, and never beyond
+
+
+def test_stale_references_hold_then_damped_stop(test_sim_model) -> None:
+    cfg = SimConfig(follower=FollowerConfig(reference_timeout_s=0.1, hold_s=0.2, stop_ramp_s=0.2))
+    sim = G1Sim(test_sim_model, config=cfg)
+    i = sim.names.index("left_elbow_joint")
+    for k in range(10):
+        sim.add_reference(0.02 * k, ["left_elbow_joint"], [0.6])
+    states, elbow = [], []
+    for _ in range(round(2.5 / sim.control_period)):
+        sim.step()
+        states.append(sim.state)
+        elbow.append(sim.joint_state().position[i])
+    order = [FollowerState.RAMP_IN, FollowerState.TRACKING, FollowerState.HOLD]
+    order += [FollowerState.STOPPING, FollowerState.STOPPED]
+    firsts = [states.index(s) for s in order]  # each phase happens, in this order
+    assert firsts == sorted(firsts)
+    assert states[-1] is FollowerState.STOPPED
+    hold = [e for s, e in zip(states, elbow, strict=True) if s is FollowerState.HOLD]
+    assert np.allclose(hold[len(hold) // 2 :], 0.6, atol=np.radians(1.0))  # held the last pose
+    # ramp-in: 0.6 rad at 0.5 rad/s takes 1.2 s
+    assert firsts[1] * sim.control_period == pytest.approx(1.2, abs=0.01)
+    # damped stop: nothing moves fast once stopped
+    assert np.max(np.abs(sim.joint_state().velocity)) < 0.2
+
+
+def test_joint_state_is_named_and_finite(sim: G1Sim) -> None:
+    sim.run(0.1)
+    js = sim.joint_state()
+    assert js.names == sim.names
+    assert js.position.shape == js.velocity.shape == js.effort.shape == (len(sim.names),)
+    assert np.all(np.isfinite(js.position)) and js.stamp == pytest.approx(0.1)
+
+
+def _step_under_noise(sim: G1Sim, seconds: float, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    m, d = sim.model, sim.data
+    for _ in range(round(seconds / m.opt.timestep)):
+        d.ctrl[:] = rng.uniform(m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1])
+        mujoco.mj_step(m, d)
+    for w in range(len(d.warning)):
+        assert d.warning[w].number == 0, f"MuJoCo warning {mujoco.mjtWarning(w)}"
+    assert np.all(np.isfinite(d.qpos))
+
+
+def test_noisy_control_raises_no_mujoco_warning_inline_robot(test_sim_model) -> None:
+    _step_under_noise(G1Sim(test_sim_model), 1.0, seed=1)
+
+
+def test_noisy_control_raises_no_mujoco_warning_project_robot() -> None:
+    path = default_model_path()
+    if not path.exists():
+        pytest.skip(f"project robot model not present: {path}")
+    _step_under_noise(G1Sim(path), 1.0, seed=2)
+
+
+def test_control_period_must_be_a_multiple_of_the_timestep(test_robot_xml) -> None:
+    spec = mujoco.MjSpec.from_string(test_robot_xml)
+    model = build_sim_model(spec, config=SimModelConfig(timestep=0.003))
+    with pytest.raises(ValueError, match="not a multiple"):
+        G1Sim(model)
+
+
+def test_track_rejects_bad_input(sim: G1Sim) -> None:
+    with pytest.raises(ShapeMismatchError):
+        sim.track(["left_elbow_joint"], np.zeros((5, 2)), 20.0)
+    with pytest.raises(InvalidReferenceError):
+        sim.track(["left_elbow_joint"], np.full((5, 1), np.nan), 20.0)
+    with pytest.raises(InvalidReferenceError):
+        sim.track(["left_elbow_joint"], np.zeros((5, 1)), 0.0)
+    with pytest.raises(UnknownJointError):
+        sim.track(["nose_joint"], np.zeros((5, 1)), 20.0)
+    with pytest.raises(UnknownJointError):
+        sim.reset({"nose_joint": 0.0})
