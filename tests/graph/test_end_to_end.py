@@ -1,0 +1,216 @@
+"""End to end over real DDS, real processes, no fakes: launch -> say -> robot moves -> bag.
+
+The graph runs a real (small, untrained) generator checkpoint built here: this test checks
+the product's plumbing and contracts, not the model's quality (the evaluation suite does).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("mujoco")
+
+ROOT = Path(__file__).resolve().parents[2]
+LAUNCH = ROOT / "scripts" / "launch.py"
+SAY = ROOT / "scripts" / "say.py"
+
+
+def tiny_checkpoint(path: Path) -> Path:
+    """Save a small untrained generator (+ tokenizer) checkpoint at ``path``."""
+    import torch
+
+    from robostar_generator.model import SignGenerator
+    from robostar_generator.model.config import BackboneConfig, GeneratorConfig
+    from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
+
+    torch.manual_seed(0)
+    tok = MotionTokenizer(TokenizerConfig(width=32, latent_dim=32, depth=1))
+    cfg = GeneratorConfig(
+        d_model=64,
+        n_layers=2,
+        n_heads=2,
+        d_ff=128,
+        max_tokens=16,
+        retrieval=False,
+        backbone=BackboneConfig(
+            kind="scratch", scratch_width=64, scratch_layers=1, scratch_heads=2
+        ),
+    )
+    SignGenerator.build(cfg, tok).save(path)
+    return path
+
+
+class Launch:
+    """scripts/launch.py as a subprocess, its output collected line by line."""
+
+    def __init__(self, args: list[str], env: dict[str, str]) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, str(LAUNCH), *args],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            bufsize=1,
+        )
+        self.lines: list[str] = []
+        self._t = threading.Thread(target=self._read, daemon=True)
+        self._t.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line)
+
+    @property
+    def log(self) -> str:
+        return "".join(self.lines)
+
+    def pids(self, name: str) -> list[int]:
+        return [int(p) for p in re.findall(rf"\[{name}\] started \(pid (\d+)", self.log)]
+
+    def wait_for(self, pattern: str, timeout: float) -> None:
+        t_end = time.monotonic() + timeout
+        while not re.search(pattern, self.log):
+            assert time.monotonic() < t_end, f"timed out waiting for {pattern!r}:\n{self.log}"
+            assert self.proc.poll() is None, f"launcher exited:\n{self.log}"
+            time.sleep(0.1)
+
+    def stop(self) -> float:
+        t0 = time.monotonic()
+        self.proc.send_signal(signal.SIGINT)
+        self.proc.wait(timeout=20)
+        self._t.join(timeout=5)
+        return time.monotonic() - t0
+
+
+def say(text: str, env: dict[str, str], timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [
+            sys.executable,
+            str(SAY),
+            "--wait",
+            "--timeout",
+            str(timeout),
+            "--discovery-timeout",
+            "60",
+            "--json",
+            text,
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout + 90,
+    )
+
+
+def alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def check_bag(bag: Path, ckpt: Path, sentences: list[str]) -> None:
+    import torch
+
+    from robostar_generator.bag import read_bag
+    from robostar_generator.tokenizer import MotionTokenizer, StreamingDecoder
+
+    msgs = list(read_bag(bag))
+    by_topic: dict[str, list] = {}
+    for m in msgs:
+        by_topic.setdefault(m.topic, []).append(m)
+    for topic in (
+        "/robostar/text",
+        "/robostar/sign_tokens",
+        "/robostar/motion_decoded",
+        "/robostar/joint_reference",
+        "/joint_states",
+        "/robostar/events",
+    ):
+        assert by_topic.get(topic), f"{topic} missing from the bag: {sorted(by_topic)}"
+    assert [m.message.data for m in by_topic["/robostar/text"]] == sentences
+    for ms in by_topic.values():  # receive times are monotonic
+        t = [m.timestamp_ns for m in ms]
+        assert t == sorted(t)
+
+    tok = MotionTokenizer.load(ckpt / "tokenizer").eval()
+    complete = [m.message for m in by_topic["/robostar/sign_tokens"] if m.message.complete]
+    decoded = {m.message.utterance_id: m.message for m in by_topic["/robostar/motion_decoded"]}
+    refs = by_topic["/robostar/joint_reference"]
+    assert len(complete) == len(sentences)
+    for st in complete:
+        L = st.finest_length
+        finest = {
+            p: np.asarray(getattr(st, f"{p}_tokens"))[-L:]
+            for p in ("body", "left_hand", "right_hand")
+        }
+        dec = StreamingDecoder(tok)
+        with torch.no_grad():
+            frames = np.concatenate([dec.push(finest), dec.finish()])
+        clip = decoded[st.utterance_id]
+        np.testing.assert_allclose(
+            np.asarray(clip.data).reshape(clip.num_frames, 133), frames, atol=1e-4
+        )
+        mine = [r for r in refs if r.message.header.frame_id == st.utterance_id]
+        assert len(mine) == clip.num_frames  # one reference per decoded frame (same fps)
+        stamps = [r.message.header.stamp.sec + 1e-9 * r.message.header.stamp.nanosec for r in mine]
+        np.testing.assert_allclose(np.diff(stamps), 1 / 24.0, atol=2e-3)
+    q = np.array([m.message.position for m in by_topic["/joint_states"]])
+    assert np.ptp(q, axis=0).max() > 0.02, "the robot never moved"
+
+
+@pytest.mark.slow
+def test_graph_end_to_end_with_recording_and_respawn(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    ckpt = tiny_checkpoint(tmp_path / "gen")
+    bag = tmp_path / "bag"
+    env = dict(ros_env, PYTHONUNBUFFERED="1")
+    launch = Launch(
+        [
+            "--record",
+            str(bag),
+            "--domain-id",
+            env["ROS_DOMAIN_ID"],
+            "-p",
+            f"generator.checkpoint={ckpt}",
+            "-p",
+            f"retarget.checkpoint={ckpt}",
+            "--grace",
+            "3",
+        ],
+        env,
+    )
+    sentences = ["hello my friend", "where is the library"]
+    try:
+        launch.wait_for(r"\[retarget\] started", 30)
+        first = say(sentences[0], env)
+        assert first.returncode == 0, first.stdout + first.stderr + launch.log
+
+        # kill the retarget node: the launcher respawns it and the next sentence still works
+        [pid] = launch.pids("retarget")
+        os.kill(pid, signal.SIGKILL)
+        launch.wait_for(r"\[retarget\] started \(pid \d+, start #2\)", 30)
+        time.sleep(8.0)  # the respawned node loads its models before it subscribes
+        second = say(sentences[1], env)
+        assert second.returncode == 0, second.stdout + second.stderr + launch.log
+        all_pids = [p for n in ("generator", "retarget", "sim", "recorder") for p in launch.pids(n)]
+    finally:
+        took = launch.stop()
+    assert took < 10, f"stopping took {took:.1f} s"
+    assert not [p for p in all_pids if alive(p)], "orphaned node processes"
+    assert "record: wrote" in launch.log
+    check_bag(bag, ckpt, sentences)
