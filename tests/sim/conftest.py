@@ -2,17 +2,11 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import mujoco
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from robot_mjcf import robot_mjcf
-
 from robostar_sim.model import SimModel, build_sim_model
+from tests.sim.robot_mjcf import robot_mjcf
 
 
 @pytest.fixture(scope="session")

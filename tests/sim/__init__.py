@@ -1,0 +1,1 @@
+"""Tests of robostar_sim."""
