@@ -12,6 +12,7 @@ Frames: MuJoCo world, +x forward, +y left, +z up [m]. Angles [rad].
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -112,6 +113,8 @@ class RobotSpec:
             ``{side}_forearm`` (elbow-wrist), ``shoulder_width``, ``{side}_hand``
             (palm origin to middle fingertip; only with a hand).
         nq: size of the model's qpos.
+        source: the MJCF path the model was loaded from ("" = the embedded model).
+        fix_base: whether free joints were removed on loading.
     """
 
     groups: dict[str, tuple[str, ...]]
@@ -125,6 +128,8 @@ class RobotSpec:
     sites: dict[str, str]
     segment_lengths: dict[str, float]
     nq: int
+    source: str = ""
+    fix_base: bool = True
     _index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -208,18 +213,32 @@ def load_robot(
         RobotModelError: file not found, MJCF does not compile, or a required waist/arm joint
             or body is missing (the message names it).
     """
-    src = EMBEDDED_MJCF if path is None else resolve_path(path)
+    source = "" if path is None else str(resolve_path(path))
+    model = compile_mjspec(load_mjspec(source, fix_base=fix_base), source)
+    spec = build_spec(model)
+    return model, dataclasses.replace(spec, source=source, fix_base=fix_base)
+
+
+def load_mjspec(source: str = "", *, fix_base: bool = True) -> mujoco.MjSpec:
+    """The editable ``mujoco.MjSpec`` behind :func:`load_robot` ("" = embedded model)."""
+    src = source or str(EMBEDDED_MJCF)
     try:
-        spec = mujoco.MjSpec.from_file(str(src))
+        spec = mujoco.MjSpec.from_file(src)
     except Exception as exc:  # mujoco raises ValueError with the parser message
         raise RobotModelError(f"cannot parse robot MJCF {src}: {exc}") from None
-    if path is not None:
+    if source:
         _adapt_user_spec(spec, fix_base=fix_base)
+    return spec
+
+
+def compile_mjspec(spec: mujoco.MjSpec, source: str = "") -> mujoco.MjModel:
+    """Compile ``spec``; raises :class:`RobotModelError` with MuJoCo's message."""
     try:
-        model = spec.compile()
+        return spec.compile()
     except Exception as exc:
-        raise RobotModelError(f"cannot compile robot MJCF {src}: {exc}") from None
-    return model, build_spec(model)
+        raise RobotModelError(
+            f"cannot compile robot MJCF {source or EMBEDDED_MJCF}: {exc}"
+        ) from None
 
 
 def _adapt_user_spec(spec: mujoco.MjSpec, *, fix_base: bool) -> None:

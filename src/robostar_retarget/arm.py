@@ -1,0 +1,291 @@
+"""Arm (and waist) retargeting: a per-frame task-space QP with ``mink``.
+
+Per frame t it approximately solves (paper eq. robot_retargeting)
+
+    q_t = argmin_{q in Q}  E_task(q; y_t) + l_post E_post(q) + l_temp ||q - q_{t-1}||^2
+
+with ``mink`` FrameTasks on the elbow sites (position) and wrist sites (position and
+orientation), a PostureTask toward a nominal signing posture (elbow ambiguity, bimanual
+relation), a second PostureTask toward the previous frame's solution (temporal term), and
+limits passed **by keyword**: ConfigurationLimit, VelocityLimit and CollisionAvoidanceLimit
+between the two hands/forearms and between each of them and the torso/head. The QP is
+iterated from the previous solution (warm start) until the step is below a tolerance or an
+iteration cap.
+
+The QP runs on a reduced model holding only the waist and arm joints (the hands welded at
+q = 0, their collision geoms kept), so its size is 17 regardless of the hands.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mink
+import mujoco
+import numpy as np
+
+from robostar_retarget.errors import ConfigError, RobotModelError, UnknownSolverError
+from robostar_retarget.robot import (
+    SIDES,
+    WAIST_JOINTS,
+    RobotSpec,
+    arm_joint_names,
+    compile_mjspec,
+    load_mjspec,
+)
+
+# Nominal signing posture [rad]: upper arms slightly forward and out, elbows bent ~70 deg.
+DEFAULT_POSTURE = {
+    "left_shoulder_pitch_joint": -0.3,
+    "left_shoulder_roll_joint": 0.25,
+    "left_elbow_joint": 1.2,
+    "right_shoulder_pitch_joint": -0.3,
+    "right_shoulder_roll_joint": -0.25,
+    "right_elbow_joint": 1.2,
+}
+
+
+@dataclass(frozen=True)
+class ArmIKConfig:
+    """Weights and limits of the arm QP.
+
+    Costs follow mink: a FrameTask cost multiplies the error in [m] (position) or [rad]
+    (orientation); a PostureTask cost the joint error [rad].
+
+    Attributes:
+        solver: qpsolvers backend name ("daqp", "osqp", "quadprog", ...).
+        elbow_position_cost, wrist_position_cost: [1/m].
+        wrist_orientation_cost: [1/rad].
+        posture_cost: lambda_post, toward ``posture`` (unlisted joints: 0) [1/rad].
+        temporal_cost: lambda_temp, toward the previous frame's solution [1/rad].
+        damping: Levenberg-Marquardt damping of the QP.
+        max_iterations: QP iterations per frame (cap).
+        tolerance: stop when the max joint step of an iteration is below this [rad].
+        collision_avoidance: enable the CollisionAvoidanceLimit.
+        minimum_distance: collision margin between geoms [m].
+        detection_distance: distance below which a geom pair becomes a constraint [m].
+        velocity_limit: enable the VelocityLimit (spec velocity limits).
+        posture: nominal joint angles by name [rad].
+    """
+
+    solver: str = "daqp"
+    elbow_position_cost: float = 0.5
+    wrist_position_cost: float = 1.0
+    wrist_orientation_cost: float = 0.08
+    posture_cost: float = 0.01
+    temporal_cost: float = 0.02
+    damping: float = 1e-3
+    max_iterations: int = 3
+    tolerance: float = 2e-3
+    collision_avoidance: bool = True
+    minimum_distance: float = 0.01
+    detection_distance: float = 0.05
+    velocity_limit: bool = True
+    posture: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
+
+    def __post_init__(self) -> None:
+        for name in (
+            "elbow_position_cost",
+            "wrist_position_cost",
+            "wrist_orientation_cost",
+            "posture_cost",
+            "temporal_cost",
+            "damping",
+            "minimum_distance",
+            "detection_distance",
+        ):
+            v = getattr(self, name)
+            if not np.isfinite(v) or v < 0:
+                raise ConfigError(f"{name} must be finite and >= 0, got {v!r}")
+        if self.max_iterations < 1:
+            raise ConfigError(f"max_iterations must be >= 1, got {self.max_iterations}")
+
+
+def arm_ik_model(spec: RobotSpec) -> mujoco.MjModel:
+    """The reduced QP model of ``spec``'s robot: only waist and arm joints remain."""
+    mjspec = load_mjspec(spec.source, fix_base=spec.fix_base)
+    keep = set(spec.groups["waist"]) | set(spec.groups["left_arm"]) | set(spec.groups["right_arm"])
+    for j in list(mjspec.joints):
+        if j.name not in keep:
+            mjspec.delete(j)
+    for k in list(mjspec.keys):
+        mjspec.delete(k)
+    return compile_mjspec(mjspec, spec.source)
+
+
+def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list[int]:
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    if bid < 0:
+        raise RobotModelError(f"robot model lacks body {body!r} (needed for collision groups)")
+    ids = mink.get_subtree_geom_ids(model, bid) if subtree else mink.get_body_geom_ids(model, bid)
+    return [g for g in ids if model.geom_contype[g] or model.geom_conaffinity[g]]
+
+
+@dataclass
+class ArmSolution:
+    """Result of one frame. ``q`` is (17,) in :attr:`ArmIK.joint_names` order [rad]."""
+
+    q: np.ndarray
+    iterations: int
+    failed: bool
+    message: str = ""
+
+
+class ArmIK:
+    """Per-frame mink QP for waist + both arms (see the module docstring)."""
+
+    def __init__(self, spec: RobotSpec, config: ArmIKConfig | None = None) -> None:
+        self.spec = spec
+        self.config = cfg = config or ArmIKConfig()
+        import qpsolvers
+
+        if cfg.solver not in qpsolvers.available_solvers:
+            raise UnknownSolverError(
+                f"QP solver {cfg.solver!r} not available; installed: "
+                f"{', '.join(sorted(qpsolvers.available_solvers))}"
+            )
+        self.model = model = arm_ik_model(spec)
+        self.joint_names = tuple(
+            n for n in (*WAIST_JOINTS, *arm_joint_names("left"), *arm_joint_names("right"))
+            if n in set(spec.groups["waist"]) | set(spec.groups["left_arm"])
+            | set(spec.groups["right_arm"])
+        )  # fmt: skip
+        jids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in self.joint_names]
+        self.qpos_adr = model.jnt_qposadr[jids].astype(int)
+        self.spec_index = np.array([spec.index(n) for n in self.joint_names])
+        self.lower = spec.lower[self.spec_index]
+        self.upper = spec.upper[self.spec_index]
+        self.configuration = mink.Configuration(model)
+
+        s = spec.sites
+        self.elbow_tasks = [
+            mink.FrameTask(s[f"{side}_elbow"], "site", position_cost=cfg.elbow_position_cost,
+                           orientation_cost=0.0)
+            for side in SIDES
+        ]  # fmt: skip
+        self.wrist_tasks = [
+            mink.FrameTask(s[f"{side}_wrist"], "site", position_cost=cfg.wrist_position_cost,
+                           orientation_cost=cfg.wrist_orientation_cost)
+            for side in SIDES
+        ]  # fmt: skip
+        self.posture_task = mink.PostureTask(model, cost=cfg.posture_cost)
+        q_nom = self.clamp(np.array([cfg.posture.get(n, 0.0) for n in self.joint_names]))
+        self.nominal = q_nom
+        self.posture_task.set_target(self._qpos(q_nom))
+        self.temporal_task = mink.PostureTask(model, cost=cfg.temporal_cost)
+        self.tasks = [*self.elbow_tasks, *self.wrist_tasks, self.posture_task, self.temporal_task]
+
+        self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model)]
+        if cfg.velocity_limit:
+            vel = spec.velocity_limits[self.spec_index]
+            self.limits.append(
+                mink.VelocityLimit(model, dict(zip(self.joint_names, vel, strict=True)))
+            )
+        self.collision_pairs: list[tuple[list[int], list[int]]] = []
+        if cfg.collision_avoidance:
+            body = _collision_geoms(model, "torso_link", subtree=False)
+            arms = [_collision_geoms(model, f"{side}_elbow_link", subtree=True) for side in SIDES]
+            self.collision_pairs = [(arms[0], arms[1]), (arms[0], body), (arms[1], body)]
+            self.limits.append(
+                mink.CollisionAvoidanceLimit(
+                    model,
+                    geom_pairs=self.collision_pairs,
+                    minimum_distance_from_collisions=cfg.minimum_distance,
+                    collision_detection_distance=cfg.detection_distance,
+                )
+            )
+        self.q = q_nom.copy()
+        self.configuration.update(self._qpos(self.q))
+
+    def clamp(self, q: np.ndarray) -> np.ndarray:
+        """Clip (..., 17) arm joint angles to their limits [rad]."""
+        return np.clip(q, self.lower, self.upper)
+
+    def _qpos(self, q: np.ndarray) -> np.ndarray:
+        qpos = self.model.qpos0.copy()
+        qpos[self.qpos_adr] = q
+        return qpos
+
+    def reset(self, q: np.ndarray | None = None) -> None:
+        """Set the warm start / temporal reference (default: the nominal posture)."""
+        self.q = self.clamp(self.nominal if q is None else np.asarray(q, float)).copy()
+        self.configuration.update(self._qpos(self.q))
+
+    def solve(
+        self, elbow: np.ndarray, wrist: np.ndarray, wrist_rotation: np.ndarray, dt: float
+    ) -> ArmSolution:
+        """Solve one frame from the current state; never raises on QP failure.
+
+        Args:
+            elbow, wrist: (2, 3) left/right targets, robot task space [m].
+            wrist_rotation: (2, 3, 3) world-from-palm orientation targets.
+            dt: frame period [s] (the velocity limit allows ``v_max * dt`` per frame).
+        Returns:
+            the solution (on failure ``q`` is the previous solution, ``failed`` is True).
+        """
+        cfg = self.config
+        q_prev = self.q.copy()
+        for i, side_task in enumerate(self.elbow_tasks):
+            side_task.set_target(mink.SE3.from_translation(elbow[i]))
+        for i, side_task in enumerate(self.wrist_tasks):
+            side_task.set_target(
+                mink.SE3.from_rotation_and_translation(
+                    mink.SO3.from_matrix(wrist_rotation[i]), wrist[i]
+                )
+            )
+        self.temporal_task.set_target(self._qpos(q_prev))
+        self.configuration.update(self._qpos(q_prev))
+        iterations = 0
+        try:
+            n_iter = cfg.max_iterations
+            sub_dt = dt / n_iter  # the velocity limit then bounds the whole frame's motion
+            for _ in range(n_iter):
+                v = mink.solve_ik(
+                    self.configuration,
+                    self.tasks,
+                    sub_dt,
+                    cfg.solver,
+                    damping=cfg.damping,
+                    limits=self.limits,
+                )
+                self.configuration.integrate_inplace(v, sub_dt)
+                iterations += 1
+                if np.max(np.abs(v)) * sub_dt < cfg.tolerance:
+                    break
+            q = self.configuration.q[self.qpos_adr]
+            if not np.all(np.isfinite(q)):
+                raise FloatingPointError("QP produced a non-finite configuration")
+        except Exception as exc:
+            self.configuration.update(self._qpos(q_prev))
+            return ArmSolution(q=q_prev, iterations=iterations, failed=True, message=str(exc))
+        self.q = self.clamp(q)
+        return ArmSolution(q=self.q.copy(), iterations=iterations, failed=False)
+
+    def frames(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Task-space FK of (T, 17) arm joint angles.
+
+        Returns ``elbow`` (T, 2, 3), ``wrist`` (T, 2, 3) [m] and ``wrist_rotation``
+        (T, 2, 3, 3) of the elbow/wrist sites in the robot task space.
+        """
+        q = np.atleast_2d(q)
+        data = mujoco.MjData(self.model)
+        sid = {
+            k: [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, self.spec.sites[f"{s}_{k}"])
+                for s in SIDES]
+            for k in ("elbow", "wrist")
+        }  # fmt: skip
+        T = q.shape[0]
+        out = {
+            "elbow": np.empty((T, 2, 3)),
+            "wrist": np.empty((T, 2, 3)),
+            "wrist_rotation": np.empty((T, 2, 3, 3)),
+        }
+        qpos = self.model.qpos0.copy()
+        for t in range(T):
+            qpos[self.qpos_adr] = q[t]
+            data.qpos[:] = qpos
+            mujoco.mj_kinematics(self.model, data)
+            out["elbow"][t] = data.site_xpos[sid["elbow"]]
+            out["wrist"][t] = data.site_xpos[sid["wrist"]]
+            out["wrist_rotation"][t] = data.site_xmat[sid["wrist"]].reshape(2, 3, 3)
+        return out

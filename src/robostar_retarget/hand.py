@@ -1,0 +1,255 @@
+"""Hand retargeting: palm-normalised human finger geometry -> 20 Wuji-style hand joints.
+
+DexPilot-style vector retargeting, solved as a bounded damped Gauss-Newton least squares
+(vectorised over frames). All quantities are in the robot **palm frame** (+z distal, +x
+palmar, +y radial on the right hand / ulnar on the left) [m].
+
+Targets per finger f (1 thumb ... 5 pinky), from the 21 human keypoints (wrist, then per
+finger joints 1-3 and tip), by per-phalanx direction-preserving scaling anchored at the
+robot's fixed finger base ``A_f`` (link1 origin):
+``X3 = A + L13 u(h2 - h1)``, ``X4 = X3 + L34 u(h3 - h2)``, ``X5 = X4 + L45 u(tip - h3)``,
+with robot phalanx lengths L and unit directions u of the human phalanges. The robot points
+matched to them are the link3 origin (PIP; thumb MCP), link4 origin (DIP; thumb IP) and the
+fingertip site. DexPilot's inter-finger vectors add the thumb-tip-to-fingertip vectors,
+scaled by the hand-size ratio and weighted up when the human pinch distance is small.
+A temporal term pulls toward the previous solution and a tiny one toward the neutral pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+import mujoco
+import numpy as np
+
+from robostar_retarget.errors import RobotModelError, TargetShapeError
+from robostar_retarget.robot import N_FINGER_JOINTS, N_FINGERS, RobotSpec, Side, hand_joint_names
+
+N_KEYPOINTS: Final = 21
+
+
+@dataclass(frozen=True)
+class HandRetargetConfig:
+    """Weights of the hand objective (dimensionless unless stated).
+
+    Attributes:
+        position_weight: weight of the PIP/DIP/tip point residuals [1/m] (100: 1 cm costs
+            like 1 rad of the regularisers below).
+        tip_weight: extra factor on the fingertip residuals.
+        pinch_weight: base weight of the thumb-tip-to-fingertip vectors [1/m].
+        pinch_boost: added weight when the human pinch distance is ~0 [1/m].
+        pinch_distance: distance scale of the boost [m].
+        temporal_weight: pull toward the previous solution [1/rad].
+        neutral_weight: pull toward the neutral pose (0 clipped into range) [1/rad].
+        damping: Levenberg-Marquardt damping.
+        iterations: Gauss-Newton iterations per solve (warm started).
+    """
+
+    position_weight: float = 100.0
+    tip_weight: float = 1.5
+    pinch_weight: float = 30.0
+    pinch_boost: float = 200.0
+    pinch_distance: float = 0.02
+    temporal_weight: float = 0.05
+    neutral_weight: float = 0.002
+    damping: float = 1e-4
+    iterations: int = 8
+
+
+class HandModel:
+    """Numpy forward kinematics of one 5 x 4-joint hand in its palm frame.
+
+    Read from a MuJoCo model by name (``{side}_finger{f}_link{k}`` bodies, their joints and
+    ``{side}_finger{f}_tip`` sites), so it reproduces ``mj_kinematics`` exactly.
+    """
+
+    def __init__(self, model: mujoco.MjModel, spec: RobotSpec, side: Side) -> None:
+        if not spec.has_hand(side):
+            raise RobotModelError(f"robot has no 20-DoF hand on the {side} side")
+        self.side = side
+        self.joint_names = hand_joint_names(side)
+        idx = spec.group_indices(f"{side}_hand")
+        self.lower = spec.lower[idx].copy()  # (20,)
+        self.upper = spec.upper[idx].copy()
+        pos = np.empty((N_FINGERS, N_FINGER_JOINTS, 3))
+        rot = np.empty((N_FINGERS, N_FINGER_JOINTS, 3, 3))
+        axis = np.empty((N_FINGERS, N_FINGER_JOINTS, 3))
+        tip = np.empty((N_FINGERS, 3))
+        palm = None
+        for f in range(N_FINGERS):
+            for k in range(N_FINGER_JOINTS):
+                b = mujoco.mj_name2id(
+                    model, mujoco.mjtObj.mjOBJ_BODY, f"{side}_finger{f + 1}_link{k + 1}"
+                )
+                j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, self.joint_names[4 * f + k])
+                if b < 0 or j < 0 or model.jnt_bodyid[j] != b:
+                    raise RobotModelError(
+                        f"hand {side}: body {side}_finger{f + 1}_link{k + 1} with its joint "
+                        f"{self.joint_names[4 * f + k]} not found"
+                    )
+                if np.linalg.norm(model.jnt_pos[j]) > 1e-9:
+                    raise RobotModelError(
+                        f"joint {self.joint_names[4 * f + k]} is not at its body origin"
+                    )
+                if k == 0:
+                    parent = int(model.body_parentid[b])
+                    if palm is None:
+                        palm = parent
+                    elif parent != palm:
+                        raise RobotModelError(f"hand {side}: fingers hang off different bodies")
+                pos[f, k] = model.body_pos[b]
+                mat = np.empty(9)
+                mujoco.mju_quat2Mat(mat, model.body_quat[b])
+                rot[f, k] = mat.reshape(3, 3)
+                axis[f, k] = model.jnt_axis[j]
+            s = mujoco.mj_name2id(
+                model, mujoco.mjtObj.mjOBJ_SITE, spec.sites[f"{side}_finger{f + 1}_tip"]
+            )
+            if model.site_bodyid[s] != b:
+                raise RobotModelError(f"tip site of finger {f + 1} ({side}) is not on link4")
+            tip[f] = model.site_pos[s]
+        self.palm_body = int(palm)
+        self._pos, self._rot, self._axis, self._tip = pos, rot, axis, tip
+        # skew matrices of the local axes for Rodrigues, (5, 4, 3, 3)
+        a = axis
+        K = np.zeros((N_FINGERS, N_FINGER_JOINTS, 3, 3))
+        K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -a[..., 2], a[..., 1], -a[..., 0]
+        K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = a[..., 2], -a[..., 1], a[..., 0]
+        self._K, self._K2 = K, K @ K
+        self.neutral = np.clip(0.0, self.lower, self.upper)
+        rest = self.forward(self.neutral[None])
+        self.base = rest["points"][0, :, 0].copy()  # (5, 3) fixed finger bases A_f
+        p = rest["points"][0]
+        self.lengths = np.linalg.norm(np.diff(p, axis=1), axis=-1)  # (5, 3): A-P3, P3-P4, P4-tip
+
+    def forward(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """FK of (B, 20) joint angles [rad] in the palm frame.
+
+        Returns a dict with ``points`` (B, 5, 4, 3): per finger the base (link1 origin), link3
+        origin, link4 origin, fingertip [m]; ``origins`` (B, 5, 4, 3) joint origins;
+        ``axes`` (B, 5, 4, 3) joint axes (unit, palm frame).
+        """
+        q = np.asarray(q, dtype=float).reshape(-1, N_FINGERS, N_FINGER_JOINTS)
+        B = q.shape[0]
+        s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
+        Rq = np.eye(3) + s * self._K + (1.0 - c) * self._K2  # (B, 5, 4, 3, 3)
+        R = np.broadcast_to(np.eye(3), (B, N_FINGERS, 3, 3))
+        o = np.zeros((B, N_FINGERS, 3))
+        origins = np.empty((B, N_FINGERS, N_FINGER_JOINTS, 3))
+        axes = np.empty((B, N_FINGERS, N_FINGER_JOINTS, 3))
+        for k in range(N_FINGER_JOINTS):
+            o = o + np.einsum("bfij,fj->bfi", R, self._pos[:, k])
+            Rb = R @ self._rot[:, k]  # (B, 5, 3, 3) body frame before the joint turns
+            origins[:, :, k] = o
+            axes[:, :, k] = np.einsum("bfij,fj->bfi", Rb, self._axis[:, k])
+            R = Rb @ Rq[:, :, k]
+        tip = o + np.einsum("bfij,fj->bfi", R, self._tip)
+        points = np.stack([origins[:, :, 0], origins[:, :, 2], origins[:, :, 3], tip], axis=2)
+        return {"points": points, "origins": origins, "axes": axes}
+
+
+def human_phalanx_directions(hand_kp: np.ndarray) -> np.ndarray:
+    """(B, 21, 3) palm-normalised human keypoints -> (B, 5, 3, 3) unit phalanx directions."""
+    kp = hand_kp[:, 1:].reshape(-1, N_FINGERS, 4, 3)  # (B, 5, [j1, j2, j3, tip], 3)
+    d = np.diff(kp, axis=2)
+    return d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+
+
+class HandRetargeter:
+    """Bounded Gauss-Newton vector retargeting for one hand (see the module docstring)."""
+
+    def __init__(self, hand: HandModel, config: HandRetargetConfig | None = None) -> None:
+        self.hand = hand
+        self.config = config or HandRetargetConfig()
+
+    def keypoint_targets(self, hand_kp: np.ndarray) -> dict[str, np.ndarray]:
+        """Robot-space targets for (B, 21, 3) palm-normalised human keypoints.
+
+        Returns ``points`` (B, 5, 3, 3): targets of link3 origin, link4 origin, tip per finger
+        [m]; ``pinch`` (B, 4, 3): thumb-tip-to-fingertip vectors (fingers 2-5) scaled to the
+        robot hand; ``pinch_distance`` (B, 4) the human pinch distances [m].
+        """
+        hand_kp = np.asarray(hand_kp, dtype=float)
+        if hand_kp.ndim != 3 or hand_kp.shape[1:] != (N_KEYPOINTS, 3):
+            raise TargetShapeError(
+                f"hand keypoints must have shape (B, 21, 3), got {hand_kp.shape}"
+            )
+        u = human_phalanx_directions(hand_kp)  # (B, 5, 3, 3)
+        steps = u * self.hand.lengths[None, :, :, None]
+        points = self.hand.base[None, :, None, :] + np.cumsum(steps, axis=2)
+        kp = hand_kp[:, 1:].reshape(-1, N_FINGERS, 4, 3)
+        human_len = np.linalg.norm(np.diff(kp[:, 2], axis=1), axis=-1).sum(-1)  # middle finger
+        scale = self.hand.lengths[2].sum() / np.maximum(human_len, 1e-6)  # (B,)
+        h_pinch = kp[:, 1:, 3] - kp[:, :1, 3]  # (B, 4, 3)
+        return {
+            "points": points,
+            "pinch": h_pinch * scale[:, None, None],
+            "pinch_distance": np.linalg.norm(h_pinch, axis=-1),
+        }
+
+    def solve(
+        self,
+        hand_kp: np.ndarray,
+        *,
+        q_init: np.ndarray | None = None,
+        q_prev: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Retarget B frames at once.
+
+        Args:
+            hand_kp: (B, 21, 3) palm-normalised human keypoints [m] (robot palm axes).
+            q_init: (B, 20) or (20,) warm start [rad] (default: neutral).
+            q_prev: (B, 20) or (20,) previous solution for the temporal term (default: none).
+        Returns:
+            q: (B, 20) joint angles within limits [rad]; tip_error: (B, 5) fingertip distance
+            to its palm-normalised target [m].
+        """
+        cfg = self.config
+        tgt = self.keypoint_targets(hand_kp)
+        B = tgt["points"].shape[0]
+        lo, hi = self.hand.lower, self.hand.upper
+        q = np.broadcast_to(self.hand.neutral if q_init is None else q_init, (B, 20)).copy()
+        q = np.clip(q, lo, hi)
+        w_pts = cfg.position_weight * np.array([1.0, 1.0, cfg.tip_weight])  # (3,)
+        w_pinch = cfg.pinch_weight + cfg.pinch_boost * np.exp(
+            -((tgt["pinch_distance"] / cfg.pinch_distance) ** 2)
+        )  # (B, 4)
+        prev = None if q_prev is None else np.broadcast_to(q_prev, (B, 20))
+        eye = np.eye(20)
+        for _ in range(max(1, cfg.iterations)):
+            fk = self.hand.forward(q)
+            P = fk["points"][:, :, 1:]  # (B, 5, 3, 3)
+            r_pts = (P - tgt["points"]) * w_pts[None, None, :, None]
+            J_all = self._point_jacobians(fk)  # (B, 5, 3, 3, 20)
+            J_pts = J_all * w_pts[None, None, :, None, None]
+            tips = fk["points"][:, :, 3]  # (B, 5, 3)
+            J_tip = J_all[:, :, 2]  # (B, 5, 3, 20)
+            r_pinch = (tips[:, 1:] - tips[:, :1] - tgt["pinch"]) * w_pinch[..., None]
+            J_pinch = (J_tip[:, 1:] - J_tip[:, :1]) * w_pinch[..., None, None]
+            r = np.concatenate([r_pts.reshape(B, -1), r_pinch.reshape(B, -1)], axis=1)
+            J = np.concatenate([J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)], axis=1)
+            H = np.einsum("bmi,bmj->bij", J, J) + (cfg.damping + cfg.neutral_weight) * eye
+            g = np.einsum("bmi,bm->bi", J, r) + cfg.neutral_weight * (q - self.hand.neutral)
+            if prev is not None:
+                H = H + cfg.temporal_weight * eye
+                g = g + cfg.temporal_weight * (q - prev)
+            dq = -np.linalg.solve(H, g[..., None])[..., 0]
+            q = np.clip(q + dq, lo, hi)
+        fk = self.hand.forward(q)
+        tip_err = np.linalg.norm(fk["points"][:, :, 3] - tgt["points"][:, :, 2], axis=-1)
+        return q, tip_err
+
+    def _point_jacobians(self, fk: dict[str, np.ndarray]) -> np.ndarray:
+        """(B, 5, 3, 3, 20): d(point)/dq for link3 origin, link4 origin and tip of each finger."""
+        P = fk["points"][:, :, 1:]  # (B, 5, 3, 3)
+        o, a = fk["origins"], fk["axes"]  # (B, 5, 4, 3)
+        B = P.shape[0]
+        J = np.zeros((B, N_FINGERS, 3, 3, N_FINGERS, N_FINGER_JOINTS))
+        # point m (0: link3 origin, 1: link4 origin, 2: tip) depends on joints k < m + 2
+        cross = np.cross(a[:, :, None, :, :], P[:, :, :, None, :] - o[:, :, None, :, :])
+        mask = np.array([[k < m + 2 for k in range(4)] for m in range(3)], dtype=float)  # (3, 4)
+        cross = cross * mask[None, None, :, :, None]  # (B, 5, 3pts, 4 joints, 3)
+        for f in range(N_FINGERS):
+            J[:, f, :, :, f, :] = np.moveaxis(cross[:, f], -1, -2)  # (B, 3pts, 3, 4)
+        return J.reshape(B, N_FINGERS, 3, 3, N_FINGERS * N_FINGER_JOINTS)

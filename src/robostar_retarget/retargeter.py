@@ -1,0 +1,392 @@
+"""The retargeter: 133-D human sign motion -> G1 + 20-DoF hands joint reference trajectory.
+
+Pipeline per frame (paper sec. 3.3, app. A.4): SMPL-X FK -> torso-centred, morphology-
+scaled elbow/wrist/orientation targets (:mod:`targets`) -> arm QP (:mod:`arm`) and, in
+parallel, palm-normalised hand vector retargeting (:mod:`hand`) -> clamping, temporal
+smoothing, velocity limiting. The face channels (jaw, expression) are dropped: the robot has
+no face (stated in every report).
+
+Two entry points share the state (warm start, temporal terms, blending):
+
+* :meth:`Retargeter.retarget` for a whole motion (hands vectorised, zero-phase smoothing);
+* :meth:`Retargeter.retarget_frame` for streaming frames (causal), with
+  :meth:`Retargeter.reset` (``blend_from=``) at sentence boundaries.
+
+Bad input never raises from the solver: non-finite frames hold the last valid pose, QP
+failures keep the previous solution, unreachable targets are solved as well as possible and
+reported; only malformed input (wrong shape) raises :class:`TargetShapeError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from robostar_generator.motion import layout
+from robostar_generator.motion.fk import BuiltinSkeleton
+from robostar_generator.motion.motion import Motion, check_fps
+from robostar_retarget.arm import ArmIK, ArmIKConfig
+from robostar_retarget.errors import ConfigError, TargetShapeError
+from robostar_retarget.hand import HandModel, HandRetargetConfig, HandRetargeter
+from robostar_retarget.robot import SIDES, RobotSpec, compile_mjspec, load_mjspec, load_robot
+from robostar_retarget.targets import ArmAnchors, HumanTargets, targets_from_fk
+from robostar_retarget.trajectory import JointTrajectory, RetargetReport
+
+
+@dataclass(frozen=True)
+class RetargetConfig:
+    """Options of the whole retargeter.
+
+    Attributes:
+        arm: the arm QP options.
+        hand: the hand vector-retargeting options.
+        hands: retarget the hands (False: hands held at their neutral pose).
+        smoothing_sigma: std of the zero-phase Gaussian smoothing of an offline trajectory
+            [frames]; 0 disables it.
+        blend_frames: frames over which the output blends from ``reset(blend_from=...)``.
+        unreachable_tolerance: elbow/wrist residual above which a frame is reported
+            unreachable [m].
+        hand_refine_iterations: offline second hand pass (temporal term toward the smoothed
+            first pass) iterations; 0 disables it.
+    """
+
+    arm: ArmIKConfig = field(default_factory=ArmIKConfig)
+    hand: HandRetargetConfig = field(default_factory=HandRetargetConfig)
+    hands: bool = True
+    smoothing_sigma: float = 1.0
+    blend_frames: int = 12
+    unreachable_tolerance: float = 0.05
+    hand_refine_iterations: int = 3
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.smoothing_sigma) or self.smoothing_sigma < 0:
+            raise ConfigError(f"smoothing_sigma must be >= 0, got {self.smoothing_sigma!r}")
+        if self.blend_frames < 0:
+            raise ConfigError(f"blend_frames must be >= 0, got {self.blend_frames!r}")
+        if self.hand_refine_iterations < 0:
+            raise ConfigError(
+                f"hand_refine_iterations must be >= 0, got {self.hand_refine_iterations!r}"
+            )
+
+
+@dataclass
+class FrameResult:
+    """One streamed frame.
+
+    Attributes:
+        positions: (n,) joint reference [rad] (spec order); velocities: (n,) [rad/s].
+        valid: False if the input frame was non-finite (the last pose was held).
+        qp_failed: the arm QP failed (the previous solution was kept); message says why.
+        elbow_error, wrist_error: (2,) residuals [m]; wrist_orientation_error: (2,) [rad].
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    valid: bool
+    qp_failed: bool
+    message: str
+    elbow_error: np.ndarray
+    wrist_error: np.ndarray
+    wrist_orientation_error: np.ndarray
+
+
+def geodesic_angle(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) x (..., 3, 3) -> (...) rotation angle of ``R_a^T R_b`` [rad]."""
+    tr = np.einsum("...ij,...ij->...", R_a, R_b)
+    return np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0))
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+class Retargeter:
+    """Human sign motion -> robot joint references (see the module docstring).
+
+    Args:
+        spec: the robot spec (from :func:`robot.load_robot`); default: the embedded robot.
+        model: the full robot model matching ``spec`` (default: loaded from ``spec.source``).
+        config: options.
+        skeleton: FK backend with ``forward((T, 133)) -> FKResult`` (default:
+            ``BuiltinSkeleton()``; pass ``fk.SmplxSkeleton(...)`` with real SMPL-X files).
+    """
+
+    def __init__(
+        self,
+        spec: RobotSpec | None = None,
+        *,
+        model: mujoco.MjModel | None = None,
+        config: RetargetConfig | None = None,
+        skeleton: object | None = None,
+    ) -> None:
+        if spec is None:
+            model, spec = load_robot()
+        if model is None:
+            model = compile_mjspec(load_mjspec(spec.source, fix_base=spec.fix_base), spec.source)
+        self.spec = spec
+        self.model = model
+        self.config = cfg = config or RetargetConfig()
+        self.skeleton = skeleton or BuiltinSkeleton()
+        self.arm = ArmIK(spec, cfg.arm)
+        self.anchors = ArmAnchors.from_model(self.arm.model, spec)
+        self.hands: dict[str, HandRetargeter] = {}
+        self.hand_index: dict[str, np.ndarray] = {}
+        for side in SIDES:
+            if cfg.hands and spec.has_hand(side):
+                self.hands[side] = HandRetargeter(HandModel(model, spec, side), cfg.hand)
+                self.hand_index[side] = spec.group_indices(f"{side}_hand")
+        self.neutral = spec.clamp(np.zeros(spec.n))
+        self.neutral[self.arm.spec_index] = self.arm.nominal
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(
+        self, blend_from: np.ndarray | None = None, *, blend_frames: int | None = None
+    ) -> None:
+        """Start a new sentence.
+
+        Args:
+            blend_from: (n,) joint positions the robot is at [rad] (e.g. the last reference of
+                the previous sentence). The solvers warm start from it and the output blends
+                from it to the new solution over ``blend_frames`` frames (smoothstep). None:
+                start from the neutral posture without blending.
+            blend_frames: override of ``config.blend_frames``.
+        """
+        if blend_from is None:
+            start = self.neutral.copy()
+            self._blend_left = 0
+        else:
+            start = np.asarray(blend_from, dtype=float)
+            if start.shape != (self.spec.n,) or not np.isfinite(start).all():
+                raise TargetShapeError(
+                    f"blend_from must be finite with shape ({self.spec.n},), got {start.shape}"
+                )
+            start = self.spec.clamp(start)
+            self._blend_left = self.config.blend_frames if blend_frames is None else blend_frames
+        self._blend_from = start.copy()
+        self._blend_total = max(self._blend_left, 1)
+        self._q = start.copy()  # last output (n,)
+        self._q_solved = start.copy()  # last solver result (n,)
+        self.arm.reset(start[self.arm.spec_index])
+
+    # ------------------------------------------------------------------ targets
+    def targets(self, data: np.ndarray) -> HumanTargets:
+        """(T, 133) motion (may hold non-finite frames) -> :class:`HumanTargets`."""
+        data = np.asarray(data, dtype=np.float32)
+        if data.ndim != 2 or data.shape[1] != layout.DIM or data.shape[0] == 0:
+            raise TargetShapeError(f"motion must have shape (T>=1, {layout.DIM}), got {data.shape}")
+        T = data.shape[0]
+        valid = np.isfinite(data).all(axis=1)
+        elbow = np.full((T, 2, 3), np.nan)
+        wrist = np.full((T, 2, 3), np.nan)
+        rot = np.full((T, 2, 3, 3), np.nan)
+        hand = np.full((T, 2, 21, 3), np.nan)
+        if valid.any():
+            fk = self.skeleton.forward(data[valid])
+            tg = targets_from_fk(fk, self.anchors, hands=True)
+            elbow[valid], wrist[valid], rot[valid], hand[valid] = (
+                tg.elbow, tg.wrist, tg.wrist_rotation, tg.hand,
+            )  # fmt: skip
+        return HumanTargets(elbow=elbow, wrist=wrist, wrist_rotation=rot, hand=hand, valid=valid)
+
+    # ------------------------------------------------------------------ offline
+    def retarget(
+        self,
+        motion: Motion | np.ndarray,
+        *,
+        fps: float | None = None,
+        blend_from: np.ndarray | None = None,
+    ) -> JointTrajectory:
+        """Retarget a whole motion.
+
+        Args:
+            motion: a :class:`Motion`, or a raw (T, 133) array (which may hold non-finite
+                frames: they hold the last valid pose and are reported).
+            fps: frame rate of a raw array [frames/s] (default: the motion's, or 24).
+            blend_from: (n,) pose to start from and blend out of (sentence boundary).
+        """
+        if isinstance(motion, Motion):
+            data, rate = motion.data, motion.fps
+        else:
+            data, rate = np.asarray(motion), layout.DEFAULT_FPS
+        rate = check_fps(fps if fps is not None else rate)
+        return self.retarget_targets(self.targets(data), fps=rate, blend_from=blend_from)
+
+    def retarget_targets(
+        self, targets: HumanTargets, *, fps: float, blend_from: np.ndarray | None = None
+    ) -> JointTrajectory:
+        """Retarget precomputed task-space targets (offline, zero-phase smoothing)."""
+        fps = check_fps(fps)
+        cfg = self.config
+        self.reset(blend_from)
+        T, n = targets.n_frames, self.spec.n
+        report = RetargetReport(n_frames=T, hands={s: s in self.hands for s in SIDES})
+        valid = targets.valid
+        report.nan_frames = [int(t) for t in np.flatnonzero(~valid)]
+        q = np.empty((T, n))
+        iters = np.zeros(T, dtype=int)
+        cur = self._q_solved.copy()
+        arm_idx = self.arm.spec_index
+        for t in range(T):
+            if valid[t]:
+                sol = self.arm.solve(
+                    targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], 1.0 / fps
+                )
+                iters[t] = sol.iterations
+                if sol.failed:
+                    report.qp_failures.append((t, sol.message))
+                cur[arm_idx] = sol.q
+            q[t] = cur
+        # hands: batch over valid frames, then a temporal refinement pass
+        tip_err = np.full((T, 2, 5), np.nan) if self.hands else None
+        if targets.hand is not None and valid.any():
+            for i, side in enumerate(SIDES):
+                if side not in self.hands:
+                    continue
+                hr, idx = self.hands[side], self.hand_index[side]
+                kp = targets.hand[valid, i]
+                q_h, err = hr.solve(kp, q_init=self._q_solved[idx])
+                if cfg.hand_refine_iterations and q_h.shape[0] > 2 and cfg.smoothing_sigma > 0:
+                    ref = gaussian_filter1d(q_h, cfg.smoothing_sigma * 2.0, axis=0, mode="nearest")
+                    refine = HandRetargeter(hr.hand, _with_iterations(hr.config, cfg))
+                    q_h, err = refine.solve(kp, q_init=q_h, q_prev=ref)
+                q[np.flatnonzero(valid)[:, None], idx[None, :]] = q_h
+                tip_err[valid, i] = err
+                # hold the hands on invalid frames, too
+                last = self._q_solved[idx]
+                for t in range(T):
+                    if valid[t]:
+                        last = q[t, idx]
+                    else:
+                        q[t, idx] = last
+        positions = self._finish(q, fps)
+        self._q = positions[-1].copy()
+        self._q_solved = q[-1].copy()
+        velocities = (
+            np.gradient(positions, 1.0 / fps, axis=0) if T > 1 else np.zeros_like(positions)
+        )
+        self._fill_errors(report, positions, targets, iters, tip_err)
+        return JointTrajectory(
+            names=self.spec.joint_names,
+            positions=positions,
+            velocities=velocities,
+            fps=fps,
+            report=report,
+        )
+
+    def _finish(self, q: np.ndarray, fps: float) -> np.ndarray:
+        """Blend from the reset pose, smooth (zero phase), clamp, velocity-limit."""
+        cfg = self.config
+        T = q.shape[0]
+        if self._blend_left > 0:
+            k = np.arange(T)
+            s = _smoothstep((k + 1) / self._blend_total)[:, None]
+            q = self._blend_from + s * (q - self._blend_from)
+        if cfg.smoothing_sigma > 0 and T > 1:
+            q = gaussian_filter1d(q, cfg.smoothing_sigma, axis=0, mode="nearest")
+        q = self.spec.clamp(q)
+        step = self.spec.velocity_limits / fps
+        out = np.empty_like(q)
+        prev = self._q
+        for t in range(T):
+            prev = prev + np.clip(q[t] - prev, -step, step)
+            out[t] = prev
+        return self.spec.clamp(out)
+
+    def _fill_errors(
+        self,
+        report: RetargetReport,
+        positions: np.ndarray,
+        targets: HumanTargets,
+        iters: np.ndarray,
+        tip_err: np.ndarray | None,
+    ) -> None:
+        fr = self.arm.frames(positions[:, self.arm.spec_index])
+        e_el = np.linalg.norm(fr["elbow"] - targets.elbow, axis=-1)
+        e_wr = np.linalg.norm(fr["wrist"] - targets.wrist, axis=-1)
+        e_or = geodesic_angle(fr["wrist_rotation"], targets.wrist_rotation)
+        invalid = ~targets.valid
+        for e in (e_el, e_wr, e_or):
+            e[invalid] = np.nan
+        report.elbow_error, report.wrist_error = e_el, e_wr
+        report.wrist_orientation_error = e_or
+        report.hand_tip_error = tip_err
+        report.iterations = iters
+        worst = np.fmax(np.nanmax(e_el, axis=1), np.nanmax(e_wr, axis=1))
+        tol = self.config.unreachable_tolerance
+        report.unreachable_frames = [int(t) for t in np.flatnonzero(worst > tol)]
+
+    # ------------------------------------------------------------------ streaming
+    def retarget_frame(
+        self, frame: np.ndarray | HumanTargets, *, fps: float = layout.DEFAULT_FPS
+    ) -> FrameResult:
+        """Retarget one streamed frame (causal: warm start and temporal terms from the state).
+
+        Args:
+            frame: a (133,) motion frame (non-finite values allowed: the pose is held) or a
+                single-frame :class:`HumanTargets`.
+            fps: the stream's frame rate [frames/s].
+        """
+        fps = check_fps(fps)
+        if isinstance(frame, HumanTargets):
+            if frame.n_frames != 1:
+                raise TargetShapeError(f"retarget_frame takes one frame, got {frame.n_frames}")
+            tg = frame
+        else:
+            x = np.asarray(frame, dtype=np.float32)
+            if x.shape != (layout.DIM,):
+                raise TargetShapeError(f"a frame must have shape ({layout.DIM},), got {x.shape}")
+            tg = self.targets(x[None])
+        nan2 = np.full(2, np.nan)
+        if not tg.valid[0]:
+            out = self._emit(self._q_solved, fps)
+            return FrameResult(out, np.zeros_like(out), False, False, "non-finite frame held",
+                               nan2, nan2.copy(), nan2.copy())  # fmt: skip
+        sol = self.arm.solve(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], 1.0 / fps)
+        q = self._q_solved.copy()
+        q[self.arm.spec_index] = sol.q
+        if tg.hand is not None:
+            for i, side in enumerate(SIDES):
+                if side in self.hands:
+                    idx = self.hand_index[side]
+                    q_h, _ = self.hands[side].solve(
+                        tg.hand[0:1, i], q_init=q[idx], q_prev=self._q_solved[idx]
+                    )
+                    q[idx] = q_h[0]
+        self._q_solved = q
+        prev = self._q.copy()
+        out = self._emit(q, fps)
+        fr = self.arm.frames(out[self.arm.spec_index][None])
+        return FrameResult(
+            positions=out,
+            velocities=(out - prev) * fps,
+            valid=True,
+            qp_failed=sol.failed,
+            message=sol.message,
+            elbow_error=np.linalg.norm(fr["elbow"][0] - tg.elbow[0], axis=-1),
+            wrist_error=np.linalg.norm(fr["wrist"][0] - tg.wrist[0], axis=-1),
+            wrist_orientation_error=geodesic_angle(fr["wrist_rotation"][0], tg.wrist_rotation[0]),
+        )
+
+    def _emit(self, q: np.ndarray, fps: float) -> np.ndarray:
+        """Causal output stage: blend, clamp, velocity-limit; updates the output state."""
+        if self._blend_left > 0:
+            k = self._blend_total - self._blend_left + 1
+            s = float(_smoothstep(np.array(k / self._blend_total)))
+            q = self._blend_from + s * (q - self._blend_from)
+            self._blend_left -= 1
+        q = self.spec.clamp(q)
+        step = self.spec.velocity_limits / fps
+        out = self.spec.clamp(self._q + np.clip(q - self._q, -step, step))
+        self._q = out
+        return out.copy()
+
+
+def _with_iterations(hand_cfg: HandRetargetConfig, cfg: RetargetConfig) -> HandRetargetConfig:
+    from dataclasses import replace
+
+    return replace(hand_cfg, iterations=cfg.hand_refine_iterations)
