@@ -8,6 +8,7 @@ __all__ = [
     "MissingTorqueLimitError",
     "RobostarSimError",
     "ShapeMismatchError",
+    "UnknownFrameError",
     "UnknownJointError",
 ]
 
@@ -26,6 +27,10 @@ class UnknownJointError(RobostarSimError, KeyError):
 
     def __str__(self) -> str:  # KeyError would add quotes around the whole message
         return str(self.args[0])
+
+
+class UnknownFrameError(RobostarSimError, ValueError):
+    """The model lacks a frame (site or body) that a metric needs."""
 
 
 class ShapeMismatchError(RobostarSimError, ValueError):
