@@ -24,7 +24,7 @@ def tiny_config(**overrides) -> GeneratorConfig:
         dropout=0.0,
         max_tokens=24,
         backbone=BackboneConfig(
-            kind="scratch", scratch_width=32, scratch_layers=1, scratch_heads=2, max_length=128
+            kind="scratch", scratch_width=32, scratch_layers=1, scratch_heads=2, max_length=512
         ),
     )
     kw.update(overrides)
@@ -49,3 +49,18 @@ def random_pyramid(
         }
         for L in scale_lengths(lengths, cfg.divisors)
     ]
+
+
+def tiny_tokenizer(seed: int = 0):
+    """A randomly initialised, very small part-wise FSQ tokenizer (paper levels)."""
+    from robostar_generator.tokenizer.config import TokenizerConfig
+    from robostar_generator.tokenizer.model import MotionTokenizer
+
+    torch.manual_seed(seed)
+    return MotionTokenizer(TokenizerConfig(width=16, latent_dim=16, depth=1)).eval()
+
+
+def tiny_sign_generator(seed: int = 0, retriever=None, **overrides):
+    from robostar_generator.model import SignGenerator
+
+    return SignGenerator(tiny_network(seed, **overrides), tiny_tokenizer(seed), retriever)

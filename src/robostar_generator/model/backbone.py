@@ -251,7 +251,7 @@ def build_backbone(cfg: BackboneConfig, *, assets: Path | None = None) -> Langua
             width=cfg.scratch_width,
             layers=cfg.scratch_layers,
             heads=cfg.scratch_heads,
-            max_length=cfg.max_length,
+            max_length=cfg.length_limit,
         )
     from transformers import AutoConfig, AutoModel, AutoTokenizer
 
@@ -271,8 +271,8 @@ def build_backbone(cfg: BackboneConfig, *, assets: Path | None = None) -> Langua
     else:
         model = AutoModel.from_config(AutoConfig.from_pretrained(source))
     if cfg.kind == "minilm":
-        return PretrainedEncoderBackbone(model, tokenizer, max_length=cfg.max_length)
-    return EncoderDecoderBackbone(model, tokenizer, max_length=cfg.max_length)
+        return PretrainedEncoderBackbone(model, tokenizer, max_length=cfg.length_limit)
+    return EncoderDecoderBackbone(model, tokenizer, max_length=cfg.length_limit)
 
 
 def write_backbone_manifest(backbone: LanguageBackbone, directory: Path) -> None:

@@ -28,7 +28,8 @@ class BackboneConfig:
         path: local checkpoint directory for ``"hf"`` (and optionally ``"minilm"``; default
             is the wheel's folder).
         max_length: prompt length limit [backbone tokens]; longer prompts are truncated with
-            a warning.
+            a warning. ``None``: 256 for ``"minilm"`` (word pieces), 512 for ``"scratch"``
+            (bytes: three serialised prototypes alone take about 300) and ``"hf"``.
         pretrained: load the checkpoint weights (``False`` builds the architecture only; a
             saved generator restores its own weights).
         scratch_width, scratch_layers, scratch_heads: the from-scratch encoder's size.
@@ -36,11 +37,18 @@ class BackboneConfig:
 
     kind: str = "minilm"
     path: str | None = None
-    max_length: int = 256
+    max_length: int | None = None
     pretrained: bool = True
     scratch_width: int = 256
     scratch_layers: int = 4
     scratch_heads: int = 4
+
+    @property
+    def length_limit(self) -> int:
+        """``max_length`` or the kind's default."""
+        if self.max_length is not None:
+            return int(self.max_length)
+        return 256 if self.kind == "minilm" else 512
 
 
 @dataclass

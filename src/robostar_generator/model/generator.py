@@ -13,7 +13,7 @@ cross-attention. One shared hidden state feeds three part heads in parallel.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import torch
@@ -147,7 +147,7 @@ class NextScaleGenerator(nn.Module):
     # --- training ---------------------------------------------------------------------
     def forward(
         self,
-        text: EncodedText,
+        text: EncodedText | Sequence[str],
         scales: list[Tokens],
         lengths: torch.Tensor,
         *,
@@ -157,13 +157,16 @@ class NextScaleGenerator(nn.Module):
         """Teacher-forced losses of appendix A.3.
 
         Args:
-            text: encoded prompts (B, S, H).
+            text: encoded prompts (B, S, H), or the prompts themselves (encoded here, so that a
+                DistributedDataParallel wrapper sees the backbone inside its forward).
             scales: ground-truth pyramid, coarse to fine, {part: (B, L_m_pad)} long each
                 (padding positions may hold any valid id).
             lengths: (B,) finest-scale lengths L_M.
             step: optimizer update (SC / GCC schedules; applied only in ``train()`` mode).
         """
         cfg = self.config
+        if not isinstance(text, EncodedText):
+            text = self.backbone.encode(list(text))
         ce: list[dict[str, torch.Tensor]] = []
         acc: list[dict[str, torch.Tensor]] = []
         for tok, valid, logits in self.teacher_forced(

@@ -104,8 +104,8 @@ class SignGenerator:
 
     Args:
         network: the :class:`NextScaleGenerator`.
-        tokenizer: a motion tokenizer with ``decode({part: LongTensor (B, L)}) -> (B, T, 133)``
-            (``robostar_generator.tokenizer.MotionTokenizer``) and ``save(path)``.
+        tokenizer: the part-wise :class:`~robostar_generator.tokenizer.MotionTokenizer`
+            (``decode({part: LongTensor (B, L)}) -> (B, 4L, 133)``, ``save(file)``).
         retriever: the :class:`SignRetriever` (``None``: prompts carry no cues).
         use_cache: decode with the per-scale KV cache (default; identical tokens, faster).
     """
@@ -249,8 +249,9 @@ class SignGenerator:
                 return
 
     def decode_motion(self, finest: dict[str, np.ndarray], *, text: str = "") -> Motion:
-        """Decode finest-scale tokens {part: (L,)} to a :class:`Motion` (T = tokenizer's 4L)."""
-        tok = {p: torch.as_tensor(finest[p], dtype=torch.long)[None] for p in PARTS}
+        """Decode finest-scale tokens {part: (L,)} to a :class:`Motion` (T = 4L frames)."""
+        dev = getattr(self.tokenizer, "device", "cpu")
+        tok = {p: torch.as_tensor(finest[p], dtype=torch.long, device=dev)[None] for p in PARTS}
         data = self.tokenizer.decode(tok)
         data = data.detach().cpu().numpy() if torch.is_tensor(data) else np.asarray(data)
         return Motion(data[0].astype(np.float32), fps=self.config.fps, text=text)
@@ -266,7 +267,7 @@ class SignGenerator:
         torch.save(self.network.state_dict(), path / "weights.pt")
         if self.config.backbone.kind != "scratch":
             write_backbone_manifest(self.network.backbone, path / "backbone")
-        self.tokenizer.save(path / "tokenizer")
+        self.tokenizer.save(path / "tokenizer.pt")
         if self.retriever is not None:
             self.retriever.save(path / "retrieval.json")
 
@@ -288,9 +289,7 @@ class SignGenerator:
         network.to(device).eval()
         from robostar_generator.tokenizer import MotionTokenizer
 
-        tokenizer = MotionTokenizer.load(path / "tokenizer")
-        if hasattr(tokenizer, "to"):
-            tokenizer = tokenizer.to(device)
+        tokenizer = MotionTokenizer.load(path / "tokenizer.pt", device=device)
         retr = path / "retrieval.json"
         retriever = SignRetriever.load(retr) if retr.is_file() else None
         return cls(network, tokenizer, retriever)

@@ -1,0 +1,32 @@
+"""Training of the next-scale generator (paper appendix A.3, "Optimization details").
+
+- ``dataset.py``: motions -> tokenised pyramids (:class:`TokenizedExample`), batching;
+- ``trainer.py``: AdamW with two learning rates, accumulation, bf16 autocast on GPU, DDP,
+  checkpoint / resume, validation by generation and early stopping (:class:`Trainer`);
+- ``validation.py``: the generation metric (DTW-JPE of the evaluation package).
+"""
+
+from robostar_generator.train.dataset import (
+    GeneratorBatch,
+    TokenizedExample,
+    collate,
+    load_examples,
+    save_examples,
+    tokenize_motions,
+)
+from robostar_generator.train.trainer import TrainConfig, Trainer, TrainError
+from robostar_generator.train.validation import ValidationResult, validate
+
+__all__ = [
+    "GeneratorBatch",
+    "TokenizedExample",
+    "TrainConfig",
+    "TrainError",
+    "Trainer",
+    "ValidationResult",
+    "collate",
+    "load_examples",
+    "save_examples",
+    "tokenize_motions",
+    "validate",
+]

@@ -1,0 +1,131 @@
+"""The product API: generate, generate_stream, input handling, save/load."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from robostar_generator.model import (
+    CheckpointError,
+    EmptyTextError,
+    Generation,
+    LengthRangeError,
+    PromptTruncatedWarning,
+    SignGenerator,
+    SignRetriever,
+)
+from robostar_generator.model.config import PARTS
+
+from ._helpers import tiny_sign_generator
+
+
+def _retriever() -> SignRetriever:
+    rng = np.random.default_rng(0)
+    protos = {w: {p: rng.integers(0, 96, size=7) for p in PARTS} for w in ("HELLO", "HOUSE")}
+    return SignRetriever(protos)
+
+
+def test_generate_returns_every_scale_and_the_decoded_motion() -> None:
+    gen = tiny_sign_generator()
+    out = gen.generate(["hello friend", "good morning"], lengths=[9, None])
+    assert len(out) == 2 and all(isinstance(g, Generation) for g in out)
+    g = out[0]
+    assert g.divisors == (8, 4, 2, 1) and g.length == 9 and not g.length_predicted
+    assert [len(s["body"]) for s in g.scales] == [2, 3, 5, 9]
+    assert g.motion.data.shape == (36, 133) and g.motion.fps == 24.0 and g.motion.text == g.text
+    assert out[1].length_predicted and 1 <= out[1].length <= gen.config.max_tokens
+    for s in g.scales:
+        for p in PARTS:
+            assert (
+                s[p].dtype == np.int64
+                and s[p].min() >= 0
+                and s[p].max() < gen.config.vocab_sizes[p]
+            )
+
+
+def test_generation_is_deterministic_and_batch_invariant() -> None:
+    gen = tiny_sign_generator(seed=3)
+    a = gen.generate(["one", "two three"], lengths=[7, 12])
+    b = gen.generate(["two three"], lengths=[12])
+    for s_a, s_b in zip(a[1].scales, b[0].scales, strict=True):
+        for p in PARTS:
+            np.testing.assert_array_equal(s_a[p], s_b[p])
+    np.testing.assert_allclose(a[1].motion.data, b[0].motion.data, atol=1e-5)
+
+
+def test_stream_yields_the_finest_scale_in_order() -> None:
+    gen = tiny_sign_generator(seed=1)
+    [full] = gen.generate(["stream me"], lengths=[11])
+    chunks = list(gen.generate_stream("stream me", length=11, chunk_tokens=4))
+    assert [c.start for c in chunks] == [0, 4, 8]
+    assert [len(c.tokens["body"]) for c in chunks] == [4, 4, 3]
+    assert [c.final for c in chunks] == [False, False, True] and chunks[0].length == 11
+    for p in PARTS:
+        np.testing.assert_array_equal(
+            np.concatenate([c.tokens[p] for c in chunks]), full.scales[-1][p]
+        )
+
+
+@pytest.mark.parametrize("text", ["", "   ", "\n\t"])
+def test_empty_text_raises(text: str) -> None:
+    gen = tiny_sign_generator()
+    with pytest.raises(EmptyTextError, match="empty"):
+        gen.generate([text])
+    with pytest.raises(EmptyTextError):
+        next(gen.generate_stream(text))
+
+
+def test_odd_inputs_work() -> None:
+    gen = tiny_sign_generator()
+    out = gen.generate(["Grüße aus Köln 2024!", "42", "zyxqv blorft", "你好"])
+    assert all(np.isfinite(g.motion.data).all() for g in out)
+    with pytest.raises(TypeError, match="list"):
+        gen.generate("not a list")
+
+
+def test_long_text_is_truncated_and_reported() -> None:
+    gen = tiny_sign_generator()  # byte backbone limited to 512 tokens
+    with pytest.warns(PromptTruncatedWarning):
+        [g] = gen.generate(["word " * 200], lengths=[4])
+    assert g.truncated
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        [g] = gen.generate(["short"], lengths=[4])
+    assert not g.truncated
+
+
+def test_bad_lengths_raise() -> None:
+    gen = tiny_sign_generator()
+    with pytest.raises(LengthRangeError, match="lengths\\[0\\]=0"):
+        gen.generate(["a"], lengths=[0])
+    with pytest.raises(LengthRangeError, match="25"):
+        gen.generate(["a"], lengths=[25])
+    with pytest.raises(LengthRangeError, match="2 lengths"):
+        gen.generate(["a"], lengths=[3, 4])
+
+
+def test_retrieval_cues_enter_the_prompt_and_can_be_switched_off() -> None:
+    gen = tiny_sign_generator(retriever=_retriever())
+    [g] = gen.generate(["Hello, my house!"], lengths=[3])
+    assert g.retrieved == ["HELLO", "HOUSE"]
+    assert g.prompt.startswith("Hello, my house! [SIGNS] HELLO B ")
+    off = tiny_sign_generator(retriever=_retriever(), retrieval=False)
+    [g] = off.generate(["Hello, my house!"], lengths=[3])
+    assert g.retrieved == [] and g.prompt == "Hello, my house!"
+
+
+def test_save_load_round_trip(tmp_path) -> None:
+    gen = tiny_sign_generator(seed=5, retriever=_retriever())
+    gen.save(tmp_path / "gen")
+    again = SignGenerator.load(tmp_path / "gen")
+    a = gen.generate(["hello there"], lengths=[10])[0]
+    b = again.generate(["hello there"], lengths=[10])[0]
+    for s_a, s_b in zip(a.scales, b.scales, strict=True):
+        for p in PARTS:
+            np.testing.assert_array_equal(s_a[p], s_b[p])
+    np.testing.assert_allclose(a.motion.data, b.motion.data, atol=1e-6)
+    assert b.retrieved == ["HELLO"]
+    with pytest.raises(CheckpointError, match=r"generator\.json"):
+        SignGenerator.load(tmp_path / "missing")
