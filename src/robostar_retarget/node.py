@@ -27,6 +27,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
@@ -84,8 +85,9 @@ class RetargetNode(Node):
         from robostar_retarget.robot import load_robot
 
         model, spec = load_robot(p["robot_model"] or None)
-        self.retargeter = Retargeter(model, spec)
+        self.retargeter = Retargeter(spec, model=model)
         self.joint_names = list(spec.names)
+        self._last_q = None  # last reference sent (n,), blended from at the next sentence
         self.get_logger().info(
             f"robot: {len(self.joint_names)} joints; face channels are not retargeted"
         )
@@ -136,10 +138,15 @@ class RetargetNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _retarget(self, motion, first: bool):
-        if first:
-            self.retargeter.reset()  # a new sentence: blend from the previous solution
-        return self.retargeter.retarget(motion).positions
+    def _retarget(self, motion, first: bool) -> np.ndarray:
+        """Causal, frame-by-frame retargeting (chunks of a sentence arrive incrementally)."""
+        if first:  # a new sentence: warm start and blend from where the last one ended
+            self.retargeter.reset(blend_from=self._last_q)
+        q = np.stack(
+            [self.retargeter.retarget_frame(f, fps=motion.fps).positions for f in motion.data]
+        )
+        self._last_q = q[-1].copy()
+        return q
 
     # -- callbacks -------------------------------------------------------------------------------
     def _on_tokens(self, msg: SignTokens) -> None:
