@@ -56,6 +56,9 @@ class StreamTranscriber:
             ``Recognizer`` (wrapped in ``BufferedStream``: transcribed at the end).
         endpointer: the VAD (default config if None).
         drop_empty: do not report utterances whose transcript is empty (noise).
+        on_speech_start: called with the utterance's start time in the stream [s].
+        on_drop: called with a reason when an utterance is not reported (too short,
+            empty transcript).
     """
 
     def __init__(
@@ -64,6 +67,8 @@ class StreamTranscriber:
         endpointer: Endpointer | None = None,
         *,
         drop_empty: bool = True,
+        on_speech_start: Callable[[float], None] | None = None,
+        on_drop: Callable[[str], None] | None = None,
         clock: Callable[[], float] = time.perf_counter,
     ) -> None:
         if isinstance(recognizer, StreamingRecognizer):
@@ -73,6 +78,8 @@ class StreamTranscriber:
         self.endpointer = endpointer or Endpointer(EndpointerConfig(keep_audio=False))
         self.drop_empty = drop_empty
         self._clock = clock
+        self._on_start = on_speech_start
+        self._on_drop = on_drop
         self.n_discarded = 0
         self.n_empty = 0
 
@@ -90,17 +97,23 @@ class StreamTranscriber:
             if isinstance(ev, SpeechStarted):
                 self.recognizer.start()
                 self.recognizer.feed(ev.audio)
+                if self._on_start is not None:
+                    self._on_start(ev.start_sample / SAMPLE_RATE)
             elif isinstance(ev, SpeechAudio):
                 self.recognizer.feed(ev.audio)
             elif isinstance(ev, SpeechDiscarded):
                 self.n_discarded += 1
                 self.recognizer.start()  # drop what was fed; the next start() resets again
+                if self._on_drop is not None:
+                    self._on_drop(f"too short: {ev.voiced_s:.2f} s of speech")
             elif isinstance(ev, SpeechEnded):
                 t0 = self._clock()
                 transcript = self.recognizer.finish()
                 dt = self._clock() - t0
                 if not transcript.text and self.drop_empty:
                     self.n_empty += 1
+                    if self._on_drop is not None:
+                        self._on_drop(f"no words in {ev.utterance.duration_s:.2f} s of audio")
                     continue
                 out.append(StreamResult(ev.utterance, transcript, dt))
         return out

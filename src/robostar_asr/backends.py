@@ -1,0 +1,54 @@
+"""Build a recogniser by backend name (the node's and the CLI's parameters), without ROS."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from robostar_asr.exceptions import RecognizerError
+
+__all__ = ["BACKENDS", "build_recognizer"]
+
+
+def _pocketsphinx(*, lm: str, dict_path: str, **_: Any) -> Any:
+    from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
+
+    if lm == "generic":
+        return PocketsphinxRecognizer.generic()
+    if lm == "adapted":
+        return PocketsphinxRecognizer.adapted()
+    return PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
+
+
+def _granite(*, checkpoint: str, device: str, **_: Any) -> Any:
+    from robostar_asr.granite import GraniteSpeechRecognizer
+
+    return GraniteSpeechRecognizer.from_pretrained(checkpoint, device=device)
+
+
+BACKENDS: dict[str, Callable[..., Any]] = {"pocketsphinx": _pocketsphinx, "granite": _granite}
+
+
+def build_recognizer(
+    backend: str,
+    *,
+    lm: str = "adapted",
+    dict_path: str = "",
+    checkpoint: str = "",
+    device: str = "cpu",
+) -> Any:
+    """A recogniser for ``backend`` ("pocketsphinx" or "granite").
+
+    Args:
+        lm: pocketsphinx LM: "adapted" (SynthSign, cached), "generic", or an ARPA/bin path.
+        dict_path: pronunciation dictionary to go with an LM path ("" = CMUdict).
+        checkpoint: Granite Speech checkpoint directory.
+        device: torch device for Granite.
+    """
+    try:
+        make = BACKENDS[backend]
+    except KeyError:
+        raise RecognizerError(
+            f"unknown ASR backend {backend!r}; valid: {', '.join(BACKENDS)}"
+        ) from None
+    return make(lm=lm, dict_path=dict_path, checkpoint=checkpoint, device=device)

@@ -1,0 +1,229 @@
+"""robostar_asr node: speech (topic, file or microphone) -> /robostar/text (+ /robostar/events).
+
+Thin ROS shell over ``stream.StreamTranscriber`` (endpointing + streaming recognition).
+Each utterance's text is published on /robostar/text (std_msgs/String) as soon as its end
+is detected; the timing goes to the log and to a robostar_msgs/PipelineEvent (stage "asr")
+on /robostar/events: STARTED at speech onset, FINISHED with the text, DROPPED for
+utterances too short or without words, FAILED on recogniser errors. Bad audio chunks
+(rate 0, channels 0, a sample count not a multiple of channels...) are logged and dropped.
+
+QoS (``robostar_generator.topics``): /robostar/audio RELIABLE KEEP_LAST 50, /robostar/text
+RELIABLE KEEP_LAST 10, /robostar/events RELIABLE KEEP_LAST 50; all VOLATILE.
+
+Run::
+
+    .venv/bin/python -m robostar_asr.node --ros-args -p source:=file -p file:=speech.wav
+
+Parameters (declared with descriptions; read once at start):
+    source (str): "topic" (/robostar/audio), "file" or "mic".
+    file (str): audio file for source=file.
+    realtime (bool): pace source=file in real time (else as fast as decoding allows).
+    chunk_s (float): chunk length read from a file or microphone [s].
+    backend (str): "pocketsphinx" or "granite".
+    lm (str): pocketsphinx LM: "adapted" (SynthSign, cached), "generic", or an ARPA path.
+    dict (str): pronunciation dictionary for an ARPA path given in ``lm``.
+    checkpoint (str): Granite Speech checkpoint directory (backend=granite).
+    device (str): torch device for Granite ("cpu", "cuda").
+    hangover_s, min_speech_s, max_utterance_s, threshold_db (float): endpointer settings.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterable
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from robostar_msgs.msg import AudioChunk, PipelineEvent
+from std_msgs.msg import String
+
+from robostar_asr.backends import BACKENDS, build_recognizer
+from robostar_asr.endpoint import Endpointer, EndpointerConfig
+from robostar_asr.exceptions import AsrError, BadChunkError
+from robostar_asr.sources import ChunkDecoder, FileSource, MicrophoneSource
+from robostar_asr.stream import StreamResult, StreamTranscriber
+from robostar_generator import topics as T
+
+__all__ = ["AsrNode", "main"]
+
+SOURCES = ("topic", "file", "mic")
+
+
+class AsrNode(Node):
+    """Endpoint and transcribe an audio stream; publish one String per utterance."""
+
+    def __init__(self) -> None:
+        super().__init__("robostar_asr")
+        d = ParameterDescriptor
+        cfg = EndpointerConfig()
+        self.declare_parameter("source", "topic", d(description="topic | file | mic"))
+        self.declare_parameter("file", "", d(description="audio file for source=file"))
+        self.declare_parameter("realtime", True, d(description="pace a file in real time"))
+        self.declare_parameter("chunk_s", 0.1, d(description="file/mic chunk length [s]"))
+        self.declare_parameter("backend", "pocketsphinx", d(description="pocketsphinx | granite"))
+        self.declare_parameter("lm", "adapted", d(description="adapted | generic | ARPA path"))
+        self.declare_parameter("dict", "", d(description="dictionary for an ARPA lm path"))
+        self.declare_parameter("checkpoint", "", d(description="Granite Speech checkpoint dir"))
+        self.declare_parameter("device", "cpu", d(description="torch device for Granite"))
+        self.declare_parameter("hangover_s", cfg.hangover_s, d(description="end silence [s]"))
+        self.declare_parameter("min_speech_s", cfg.min_speech_s, d(description="min voiced [s]"))
+        self.declare_parameter(
+            "max_utterance_s", cfg.max_utterance_s, d(description="cut longer utterances [s]")
+        )
+        self.declare_parameter(
+            "threshold_db", cfg.threshold_db, d(description="speech above noise floor [dB]")
+        )
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        p = {name: self.get_parameter(name).value for name in (
+            "source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "checkpoint",
+            "device", "hangover_s", "min_speech_s", "max_utterance_s", "threshold_db")}  # fmt: skip
+        if p["source"] not in SOURCES:
+            raise ValueError(f"parameter source={p['source']!r} is not one of {SOURCES}")
+        if p["backend"] not in BACKENDS:
+            raise ValueError(f"parameter backend={p['backend']!r} is not one of {tuple(BACKENDS)}")
+        self.source = p["source"]
+
+        t0 = time.perf_counter()
+        recognizer = build_recognizer(p["backend"], lm=p["lm"], dict_path=p["dict"],
+                                      checkpoint=p["checkpoint"], device=p["device"])  # fmt: skip
+        self.get_logger().info(
+            f"{p['backend']} recogniser ready in {time.perf_counter() - t0:.2f} s "
+            f"(lm={p['lm']}, source={self.source})"
+        )
+        ep_cfg = EndpointerConfig(
+            hangover_s=float(p["hangover_s"]),
+            min_speech_s=float(p["min_speech_s"]),
+            max_utterance_s=float(p["max_utterance_s"]),
+            threshold_db=float(p["threshold_db"]),
+            keep_audio=False,
+        )
+        self._lock = threading.Lock()  # the transcriber is fed from one thread at a time
+        self.transcriber = StreamTranscriber(
+            recognizer, Endpointer(ep_cfg), on_speech_start=self._on_start, on_drop=self._on_drop
+        )
+        self.decoder = ChunkDecoder()
+        self.n_bad_chunks = 0
+        self.n_published = 0
+
+        self._pub_text = self.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
+        self._pub_events = self.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        if self.source == "topic":
+            self.create_subscription(AudioChunk, T.AUDIO, self._on_chunk, T.qos_profile(T.AUDIO))
+        else:
+            if self.source == "file":
+                chunks: Iterable[np.ndarray] = FileSource(
+                    p["file"], chunk_s=float(p["chunk_s"]), realtime=bool(p["realtime"])
+                )
+            else:
+                chunks = MicrophoneSource(chunk_s=float(p["chunk_s"]))
+            self._thread = threading.Thread(target=self._run_source, args=(chunks,), daemon=True)
+            self._thread.start()
+
+    # --- parameters ---------------------------------------------------------------------
+    def _on_set_parameters(self, params: list) -> SetParametersResult:
+        for prm in params:
+            if prm.name == "source" and prm.value not in SOURCES:
+                return SetParametersResult(successful=False, reason=f"source not in {SOURCES}")
+            if prm.name == "backend" and prm.value not in BACKENDS:
+                return SetParametersResult(
+                    successful=False, reason=f"backend not in {list(BACKENDS)}"
+                )
+            if prm.name in ("chunk_s", "hangover_s", "max_utterance_s") and not prm.value > 0:
+                return SetParametersResult(successful=False, reason=f"{prm.name} must be > 0")
+        return SetParametersResult(successful=True)
+
+    # --- audio in -----------------------------------------------------------------------
+    def _on_chunk(self, msg: AudioChunk) -> None:
+        try:
+            audio = self.decoder.decode(msg.sample_rate, msg.channels, msg.samples)
+        except BadChunkError as exc:
+            self.n_bad_chunks += 1
+            self.get_logger().warn(f"dropped bad audio chunk from {msg.header.frame_id!r}: {exc}")
+            return
+        self._process(audio)
+
+    def _run_source(self, chunks: Iterable[np.ndarray]) -> None:
+        try:
+            if isinstance(chunks, MicrophoneSource):
+                with chunks:
+                    self._consume(chunks)
+            else:
+                self._consume(chunks)
+                self._publish_all(self.transcriber.flush())
+                self.get_logger().info(f"end of {self.source}: {self.n_published} utterances")
+        except AsrError as exc:
+            self.get_logger().error(f"audio source failed: {exc}")
+            self._event(PipelineEvent.FAILED, "", f"source: {exc}")
+
+    def _consume(self, chunks: Iterable[np.ndarray]) -> None:
+        for audio in chunks:
+            if self._stop.is_set():
+                return
+            self._process(audio)
+
+    def _process(self, audio: np.ndarray) -> None:
+        with self._lock:
+            try:
+                results = self.transcriber.process(audio)
+            except AsrError as exc:
+                self.get_logger().error(f"recognition failed: {exc}")
+                self._event(PipelineEvent.FAILED, "", str(exc))
+                return
+        self._publish_all(results)
+
+    # --- out ----------------------------------------------------------------------------
+    def _publish_all(self, results: list[StreamResult]) -> None:
+        for r in results:
+            self._pub_text.publish(String(data=r.text))
+            self.n_published += 1
+            t, u = r.transcript.timing, r.utterance
+            conf = "n/a" if r.transcript.confidence is None else f"{r.transcript.confidence:.2f}"
+            detail = (
+                f"start_s={u.start_s:.3f} speech_end_s={u.speech_end_s:.3f} "
+                f"end_s={u.end_s:.3f} audio_s={t.audio_s:.2f} decode_s={t.decode_s:.3f} "
+                f"rtf={t.rtf:.3f} endpoint_to_text_s={r.endpoint_to_text_s:.3f} conf={conf}"
+            )
+            self.get_logger().info(f"text {r.text!r} ({detail})")
+            self._event(PipelineEvent.FINISHED, r.text, detail)
+
+    def _on_start(self, start_s: float) -> None:
+        self._event(PipelineEvent.STARTED, "", f"speech onset at {start_s:.3f} s")
+
+    def _on_drop(self, reason: str) -> None:
+        self.get_logger().info(f"utterance dropped: {reason}")
+        self._event(PipelineEvent.DROPPED, "", reason)
+
+    def _event(self, state: int, text: str, detail: str) -> None:
+        ev = PipelineEvent(stage="asr", state=state, text=text, detail=detail)
+        ev.header.stamp = self.get_clock().now().to_msg()
+        self._pub_events.publish(ev)
+
+    def destroy_node(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = AsrNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
