@@ -1,0 +1,129 @@
+"""The ASR node publishes one /robostar/text message per utterance (real DDS, subprocess)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robostar_asr.audio import float_to_int16
+from tests.asr.conftest import low_noise
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("robostar_msgs.msg")
+
+
+def _start_node(ros_env: dict[str, str], *params: str) -> subprocess.Popen:
+    args = [sys.executable, "-m", "robostar_asr.node", "--ros-args"]
+    for prm in params:
+        args += ["-p", prm]
+    return subprocess.Popen(args, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)  # fmt: skip
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    proc.terminate()
+    try:
+        out, _ = proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out or ""
+
+
+def _stream(test_clips, n: int) -> tuple[np.ndarray, list[str]]:
+    parts = [low_noise(1.0)]
+    texts = []
+    for text, audio in test_clips[:n]:
+        parts += [audio, low_noise(1.2, seed=len(parts))]
+        texts.append(text)
+    return np.concatenate(parts), texts
+
+
+def test_node_publishes_one_message_per_utterance_and_drops_bad_chunks(
+    ros_env: dict[str, str], adapted_model, test_clips
+) -> None:
+    from rclpy.node import Node
+    from robostar_msgs.msg import AudioChunk, PipelineEvent
+    from std_msgs.msg import String
+
+    from robostar_generator import topics as T
+
+    stream, texts = _stream(test_clips, 2)
+    pcm = float_to_int16(stream)
+    proc = _start_node(ros_env, "source:=topic", f"lm:={adapted_model.lm_path}",
+                       f"dict:={adapted_model.dict_path}")  # fmt: skip
+    rclpy.init()
+    node = Node("asr_node_test")
+    got: list[str] = []
+    events: list[PipelineEvent] = []
+    try:
+        pub = node.create_publisher(AudioChunk, T.AUDIO, T.qos_profile(T.AUDIO))
+        node.create_subscription(String, T.TEXT, lambda m: got.append(m.data),
+                                 T.qos_profile(T.TEXT))  # fmt: skip
+        node.create_subscription(PipelineEvent, T.EVENTS, events.append, T.qos_profile(T.EVENTS))
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() == 0 or node.count_publishers(T.TEXT) == 0:
+            assert time.monotonic() < deadline, "ASR node did not come up:\n" + _stop(proc)
+            rclpy.spin_once(node, timeout_sec=0.1)
+        settle = time.monotonic() + 1.5  # let discovery finish on the node's side too
+        while time.monotonic() < settle:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        bad = AudioChunk(sample_rate=0, channels=1, samples=[1, 2, 3])
+        pub.publish(bad)
+        pub.publish(AudioChunk(sample_rate=16000, channels=2, samples=[1, 2, 3]))  # odd count
+        n = 1600  # 0.1 s chunks, streamed faster than real time
+        for i in range(0, pcm.size, n):
+            pub.publish(AudioChunk(sample_rate=16000, channels=1, samples=pcm[i : i + n].tolist()))
+            rclpy.spin_once(node, timeout_sec=0.0)
+        deadline = time.monotonic() + 20
+        while len(got) < len(texts) and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        t_end = time.monotonic() + 1.0  # any extra (wrong) message would arrive by now
+        while time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        log = _stop(proc)
+    assert len(got) == len(texts), f"got {got!r} for {texts!r}\n{log}"
+    assert all(g for g in got)
+    assert log.count("dropped bad audio chunk") == 2, log
+    finished = [e for e in events if e.stage == "asr" and e.state == PipelineEvent.FINISHED]
+    assert [e.text for e in finished] == got
+    assert all("endpoint_to_text_s=" in e.detail for e in finished)
+
+
+def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, test_clips,
+                                        tmp_path: Path) -> None:  # fmt: skip
+    import soundfile as sf
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    from robostar_generator import topics as T
+
+    stream, texts = _stream(test_clips, 2)
+    wav = tmp_path / "two.wav"
+    sf.write(str(wav), np.repeat(stream[:, None], 2, axis=1), 16000)  # stereo file
+    rclpy.init()
+    node = Node("asr_file_test")
+    got: list[str] = []
+    node.create_subscription(String, T.TEXT, lambda m: got.append(m.data), T.qos_profile(T.TEXT))
+    proc = _start_node(ros_env, "source:=file", f"file:={wav}", "realtime:=true",
+                       f"lm:={adapted_model.lm_path}", f"dict:={adapted_model.dict_path}")  # fmt: skip
+    try:
+        deadline = time.monotonic() + 40
+        while len(got) < len(texts) and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        t_end = time.monotonic() + 1.0
+        while time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        log = _stop(proc)
+    assert len(got) == len(texts), f"got {got!r} for {texts!r}\n{log}"
