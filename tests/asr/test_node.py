@@ -113,8 +113,14 @@ def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, 
     node = Node("asr_file_test")
     got: list[str] = []
     node.create_subscription(String, T.TEXT, lambda m: got.append(m.data), T.qos_profile(T.TEXT))
-    proc = _start_node(ros_env, "source:=file", f"file:={wav}", "realtime:=true",
-                       f"lm:={adapted_model.lm_path}", f"dict:={adapted_model.dict_path}")  # fmt: skip
+    proc = _start_node(
+        ros_env,
+        "source:=file",
+        f"file:={wav}",
+        "realtime:=true",
+        f"lm:={adapted_model.lm_path}",
+        f"dict:={adapted_model.dict_path}",
+    )
     try:
         deadline = time.monotonic() + 40
         while len(got) < len(texts) and time.monotonic() < deadline:

@@ -1,0 +1,128 @@
+"""Kneser-Ney LM: normalisation, a hand-computed case, ARPA read back by pocketsphinx."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model, default_adapted_model
+from robostar_asr.exceptions import LanguageModelError
+from robostar_asr.lexicon import load_dictionary
+from robostar_asr.lm import EOS, KneserNeyLM, generic_unigrams, main
+
+SENTS = ["the cat sat on the mat", "the dog sat on the log", "a cat saw a dog", "The cat ate!"]
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+@pytest.mark.parametrize("open_weight", [0.0, 0.2])
+def test_distribution_sums_to_one_in_every_context(order: int, open_weight: float) -> None:
+    lm = KneserNeyLM.fit(
+        SENTS,
+        order=order,
+        extra_words=["bird"],
+        open_unigrams={"zebra": 3.0, "cat": 1.0},
+        open_weight=open_weight,
+    )
+    vocab = sorted(lm.vocabulary | {EOS})
+    contexts = [(), ("<s>",), ("the",), ("the", "cat"), ("sat", "on"), ("zzz", "the"),
+                ("<s>", "the"), ("on", "the", "mat")]  # fmt: skip
+    for ctx in contexts:
+        assert math.isclose(sum(lm.prob(w, ctx) for w in vocab), 1.0, abs_tol=1e-9), ctx
+    assert lm.prob("bird") > 0  # lexicon word without counts
+    assert (lm.prob("zebra") > 0) == (open_weight > 0)
+    assert lm.prob("unicorn") == 0.0
+
+
+def test_hand_computed_unigram_case() -> None:
+    # counts a:2 b:1 </s>:1 -> n1=2, n2=1, D = 2/(2+2) = 0.5; total 4; gamma = 0.5*3/4
+    lm = KneserNeyLM.fit(["a a b"], order=1)
+    assert lm.discounts == [0.5]
+    uniform = 1 / 3  # {a, b} + </s>
+    assert math.isclose(lm.prob("a"), 1.5 / 4 + 0.375 * uniform)
+    assert math.isclose(lm.prob("b"), 0.5 / 4 + 0.375 * uniform)
+    assert math.isclose(lm.prob(EOS), 0.5 / 4 + 0.375 * uniform)
+
+
+def test_continuation_counts_at_lower_orders() -> None:
+    # "francisco" is frequent but only after "san": KN gives it a small unigram probability
+    sents = ["san francisco"] * 5 + ["the dog", "a dog", "my dog", "his dog", "san jose"]
+    lm = KneserNeyLM.fit(sents, order=2)
+    assert lm.prob("dog") > lm.prob("francisco")
+    assert lm.prob("francisco", ["san"]) > lm.prob("jose", ["san"])
+
+
+def test_higher_order_lowers_held_out_perplexity() -> None:
+    train = [f"the {a} {v} the {o}" for a in ("cat", "dog", "bird") for v in ("sees", "likes")
+             for o in ("ball", "house", "tree")]  # fmt: skip
+    held = ["the dog sees the tree", "the bird likes the house"]
+    extra = ["ball", "house", "tree"]
+    ppl = [KneserNeyLM.fit(train[:-3], order=n, extra_words=extra).perplexity(held)
+           for n in (1, 2, 3)]  # fmt: skip
+    assert ppl[2] < ppl[1] < ppl[0]
+
+
+def test_bad_input_raises_named_errors() -> None:
+    with pytest.raises(LanguageModelError, match="non-empty"):
+        KneserNeyLM.fit(["", "  !? "])
+    with pytest.raises(LanguageModelError, match="order"):
+        KneserNeyLM.fit(SENTS, order=0)
+    with pytest.raises(LanguageModelError, match="open_weight"):
+        KneserNeyLM.fit(SENTS, open_unigrams={"a": 1.0}, open_weight=1.0)
+    with pytest.raises(LanguageModelError, match="open_unigrams"):
+        KneserNeyLM.fit(SENTS, open_weight=0.1)
+    with pytest.raises(LanguageModelError, match="empty"):
+        KneserNeyLM.fit(SENTS).perplexity([])
+
+
+def test_arpa_file_read_by_pocketsphinx_gives_the_same_probabilities(tmp_path: Path) -> None:
+    import pocketsphinx as ps
+
+    lm = KneserNeyLM.fit(SENTS, order=3, open_unigrams={"zebra": 1.0}, open_weight=0.1)
+    path = lm.write_arpa(tmp_path / "t.arpa")
+    logmath = ps.LogMath()
+    ps_lm = ps.NGramModel(ps.Config(loglevel="FATAL"), logmath, str(path))
+    cases = [("cat", ()), ("cat", ("the",)), ("sat", ("the", "cat")), ("zebra", ("the", "cat")),
+             ("mat", ("on", "the")), ("dog", ("<s>", "a")), (EOS, ("the", "log"))]  # fmt: skip
+    for w, ctx in cases:
+        ours = lm.prob(w, ctx)
+        theirs = logmath.exp(ps_lm.prob([w, *reversed(ctx)]))  # pocketsphinx: newest first
+        assert math.isclose(ours, theirs, rel_tol=2e-3), (w, ctx, ours, theirs)
+
+
+def test_generic_unigrams_are_the_wheel_lm_probabilities() -> None:
+    words = ["the", "weather", "coffee", "zzqxv", "Upper", "x-ray"]
+    uni = generic_unigrams(words, top_k=None)
+    assert set(uni) == {"the", "weather", "coffee"}
+    assert uni["the"] > uni["weather"] > 0
+    assert 0.02 < uni["the"] < 0.08  # the most frequent English word: a few percent
+    top = generic_unigrams(load_dictionary().keys(), top_k=50)
+    assert len(top) == 50 and "the" in top
+
+
+def test_adapted_model_files_and_cache(tmp_path: Path) -> None:
+    sents = ["please sign hello to the zorblax", "the robot signs hello"]
+    cfg = AdaptedModelConfig(open_vocab_size=100)
+    model = build_adapted_model(sents, tmp_path / "m", extra_words=["goodbye"], config=cfg)
+    dict_words = {ln.split()[0].split("(")[0] for ln in model.dict_path.read_text().splitlines()}
+    arpa = model.lm_path.read_text()
+    uni = arpa.split("\\1-grams:")[1].split("\\2-grams:")[0]
+    lm_words = {ln.split("\t")[1] for ln in uni.strip().splitlines()} - {"<s>", "</s>"}
+    assert lm_words == dict_words  # every LM word has a pronunciation
+    assert {"zorblax", "goodbye", "the"} <= lm_words
+    assert len(lm_words) >= 100
+    assert model.n_generated == 1  # zorblax via espeak-ng
+    a = default_adapted_model(sentences=sents, config=cfg, root=tmp_path / "cache")
+    b = default_adapted_model(sentences=sents, config=cfg, root=tmp_path / "cache")
+    assert a.lm_path == b.lm_path and a.lm_path.is_file()
+    c = default_adapted_model(sentences=[*sents, "more"], config=cfg, root=tmp_path / "cache")
+    assert c.lm_path != a.lm_path
+
+
+def test_lm_cli_writes_the_model(tmp_path: Path) -> None:
+    src = tmp_path / "s.txt"
+    src.write_text("\n".join(SENTS) + "\n")
+    assert main(["--sentences", str(src), "--out", str(tmp_path / "o"), "--open-weight", "0"]) == 0
+    assert (tmp_path / "o" / "adapted.arpa").is_file()
+    assert "ngram 3=" in (tmp_path / "o" / "adapted.arpa").read_text()
