@@ -1,0 +1,156 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from robostar_generator.tokenizer import (
+    EmptyBatchError,
+    MotionTokenizer,
+    ShapeError,
+    fit_normalizer,
+)
+from robostar_generator.tokenizer.config import TokenizerConfig
+from robostar_generator.tokenizer.metrics import codebook_stats, evaluate_reconstruction
+from robostar_generator.tokenizer.train import (
+    TrainConfig,
+    batches_for_epoch,
+    collate,
+    train_tokenizer,
+)
+
+from ._ddp_utils import run_processes
+from .conftest import TINY, procedural_motions
+
+
+def _train_cfg(**kw: object) -> TrainConfig:
+    base = {"epochs": 4, "batch_size": 8, "lr": 3e-3, "crop_frames": 32, "progress": False}
+    return TrainConfig(**{**base, **kw})
+
+
+@pytest.mark.parametrize("quantizer", ["fsq", "vq"])
+def test_short_training_reduces_loss(tmp_path: Path, quantizer: str) -> None:
+    torch.manual_seed(0)
+    train = procedural_motions(16, seed=10)
+    val = procedural_motions(4, seed=11)
+    cfg = TokenizerConfig(**TINY, quantizer=quantizer)
+    torch.manual_seed(0)
+    untrained = MotionTokenizer(cfg, fit_normalizer(train)).eval()
+    before = evaluate_reconstruction(untrained, val)
+    res = train_tokenizer(
+        train, val, model_config=cfg, train_config=_train_cfg(epochs=8, lr=1e-2), out_dir=tmp_path
+    )
+    losses = [h["loss"] for h in res.history]
+    assert len(losses) == 8
+    assert losses[-1] < 0.8 * losses[0], losses
+    assert res.history[-1]["val_norm_mae"] < 0.95 * before["norm_mae"]
+    assert res.best_checkpoint.is_file() and res.last_checkpoint.is_file()
+    loaded = MotionTokenizer.load(res.best_checkpoint)
+    assert loaded.config.quantizer == quantizer
+    assert 0 < res.history[-1]["val_utilisation_body"] <= 1
+
+
+def test_resume_continues_from_last_checkpoint(tmp_path: Path) -> None:
+    train = procedural_motions(8, seed=12)
+    cfg = TokenizerConfig(**TINY)
+    first = train_tokenizer(
+        train, None, model_config=cfg, train_config=_train_cfg(epochs=2), out_dir=tmp_path
+    )
+    assert len(first.history) == 2
+    again = train_tokenizer(
+        train, None, model_config=cfg, train_config=_train_cfg(epochs=3), out_dir=tmp_path
+    )
+    assert len(again.history) == 3
+    assert again.history[-1]["step"] == 3  # 8 clips / batch 8 = 1 step per epoch
+    # the continued run equals one uninterrupted 3-epoch run
+    straight = train_tokenizer(
+        train,
+        None,
+        model_config=cfg,
+        train_config=_train_cfg(epochs=3),
+        out_dir=tmp_path / "straight",
+    )
+    for (k, a), b in zip(
+        again.tokenizer.state_dict().items(), straight.tokenizer.state_dict().values(), strict=True
+    ):
+        assert torch.allclose(a, b, atol=1e-5), k
+
+
+def test_max_steps_stops_mid_epoch(tmp_path: Path) -> None:
+    train = procedural_motions(24, seed=13)
+    res = train_tokenizer(
+        train,
+        None,
+        model_config=TokenizerConfig(**TINY),
+        train_config=_train_cfg(max_steps=2),
+        out_dir=tmp_path,
+    )
+    assert res.history[-1]["step"] == 2
+
+
+def test_collate_and_batches() -> None:
+    ms = procedural_motions(3, seed=14, t_min=5, t_max=50)
+    data, lengths = collate(ms, crop_frames=16, rng=np.random.default_rng(0))
+    assert data.shape[0] == 3 and (lengths <= 16).all() and data.shape[1] == lengths.max()
+    with pytest.raises(EmptyBatchError):
+        collate([])
+    with pytest.raises(ShapeError, match="motion 1"):
+        collate([ms[0], np.zeros((0, 133))])
+    b0 = batches_for_epoch(10, 3, 0, seed=1, rank=0, world=2)
+    b1 = batches_for_epoch(10, 3, 0, seed=1, rank=1, world=2)
+    assert len(b0) == len(b1) == 2
+    assert set(np.concatenate(b0 + b1)) == set(range(10))
+    assert not np.array_equal(
+        np.concatenate(b0), np.concatenate(batches_for_epoch(10, 3, 1, seed=1)[:2])
+    )
+
+
+def test_codebook_stats() -> None:
+    s = codebook_stats(np.array([0, 1, 2, 3]), 8)
+    assert s["utilisation"] == 0.5 and s["perplexity"] == pytest.approx(4.0)
+    s = codebook_stats(np.array([5, 5, 5]), 8)
+    assert s["used"] == 1 and s["perplexity"] == pytest.approx(1.0)
+
+
+def _ddp_worker(rank: int, out_dir: str, quantizer: str) -> None:
+    torch.manual_seed(0)
+    train = procedural_motions(8, seed=20)
+    cfg = TokenizerConfig(**TINY, quantizer=quantizer)
+    init = MotionTokenizer(cfg).state_dict()
+    res = train_tokenizer(
+        train,
+        None,
+        model_config=cfg,
+        train_config=_train_cfg(epochs=2, batch_size=4),
+        out_dir=out_dir,
+        resume=False,
+        device="cpu",
+    )
+    state = {k: v.clone() for k, v in res.tokenizer.state_dict().items()}
+    torch.save(
+        {"state": state, "init": init, "history": res.history}, Path(out_dir) / f"r{rank}.pt"
+    )
+    from robostar_generator import distributed
+
+    assert distributed.world_size() == 2
+    distributed.cleanup()
+
+
+@pytest.mark.parametrize("quantizer", ["fsq", "vq"])
+def test_ddp_two_processes_stay_in_sync(tmp_path: Path, quantizer: str) -> None:
+    run_processes(_ddp_worker, 2, str(tmp_path), quantizer)
+    r0 = torch.load(tmp_path / "r0.pt")
+    r1 = torch.load(tmp_path / "r1.pt")
+    changed = 0
+    for k in r0["state"]:
+        assert torch.allclose(r0["state"][k], r1["state"][k], atol=1e-6), k
+        if r0["state"][k].is_floating_point() and not torch.equal(r0["state"][k], r0["init"][k]):
+            changed += 1
+    assert changed > 10  # the run trained
+    # each rank saw its own shard: 8 clips / 2 ranks / batch 4 = 1 step per epoch
+    assert r0["history"][-1]["step"] == 2
+    # ranks computed different per-shard losses (different data) yet identical weights
+    assert r0["history"][0]["loss"] != r1["history"][0]["loss"]
+    assert (tmp_path / "last.pt").is_file()
