@@ -4,8 +4,9 @@ Per analysis frame (``frame_s``, 20 ms) two features are computed:
 
 - energy ``E`` [dBFS] = 10 log10(mean(x^2)) of the frame (full scale = 0 dB);
 - speech-band ratio: the fraction of the (Hann-windowed) frame's spectral energy within
-  ``speech_band_hz`` (250-4000 Hz). Voiced speech puts most of its energy there; white
-  noise spreads it evenly (ratio ~ 0.47 at 16 kHz), hum and rumble sit below it.
+  ``speech_band_hz`` (100-4000 Hz). Voiced speech puts most of its energy there
+  (fundamental and formants); white noise spreads it evenly (ratio ~ 0.49 at 16 kHz);
+  mains hum sits below it.
 
 A frame is *speech* if ``E > max(noise_floor + threshold_db, min_energy_db)`` and the band
 ratio is at least ``min_band_ratio``. The noise floor follows the energy of non-speech
@@ -57,7 +58,7 @@ class EndpointerConfig:
     frame_s: float = 0.02  # analysis frame length [s]
     threshold_db: float = 10.0  # speech: energy above the noise floor by this much [dB]
     min_energy_db: float = -55.0  # frames quieter than this are never speech [dBFS]
-    speech_band_hz: tuple[float, float] = (250.0, 4000.0)  # band of voiced speech [Hz]
+    speech_band_hz: tuple[float, float] = (100.0, 4000.0)  # band of voiced speech [Hz]
     min_band_ratio: float = 0.6  # least fraction of frame energy in the speech band
     onset_s: float = 0.06  # consecutive speech needed to start an utterance [s]
     hangover_s: float = 0.35  # non-speech that ends an utterance [s]
@@ -152,7 +153,7 @@ SpeechEvent = SpeechStarted | SpeechAudio | SpeechEnded | SpeechDiscarded
 
 
 def frame_features(
-    frames: np.ndarray, *, band_hz: tuple[float, float] = (250.0, 4000.0)
+    frames: np.ndarray, *, band_hz: tuple[float, float] = (100.0, 4000.0)
 ) -> tuple[np.ndarray, np.ndarray]:
     """Energy [dBFS] and speech-band energy ratio of (F, L) frames -> two (F,) arrays."""
     frames = np.asarray(frames, dtype=np.float64)
