@@ -116,7 +116,7 @@ def test_native_lengths_and_hand_mean(pairs) -> None:
     s = g.summary()
     ps = g.per_sequence
     assert s["pa_hand"] == pytest.approx(np.mean((ps["pa/left_hand"] + ps["pa/right_hand"]) / 2))
-    assert set(g.seconds) == {"cost", "dtw"}
+    assert set(g.seconds) == {"jpe_cost", "pa_cost", "dtw"}
 
 
 def test_bad_input_raises(pairs) -> None:

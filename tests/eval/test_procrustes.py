@@ -90,3 +90,13 @@ def test_collapsed_source_gets_zero_scale() -> None:
 def test_mismatched_point_counts_raise() -> None:
     with pytest.raises(InvalidInputError, match="equal K"):
         fit_similarity(np.zeros((4, 3)), np.zeros((5, 3)))
+
+
+def test_float32_solver_agrees_with_float64() -> None:
+    rng = np.random.default_rng(8)
+    base = rng.normal(size=(21, 3)) * 0.05
+    P = base + np.cumsum(rng.normal(size=(40, 21, 3)) * 0.003, axis=0)
+    G = base + np.cumsum(rng.normal(size=(30, 21, 3)) * 0.003, axis=0)
+    e64 = pairwise_pa_errors(P, G)
+    e32 = pairwise_pa_errors(P, G, dtype=np.float32)
+    np.testing.assert_allclose(e32, e64, rtol=1e-4, atol=1e-7)

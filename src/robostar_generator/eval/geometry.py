@@ -16,7 +16,8 @@ two hands, and the reported numbers are means over the test set.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -134,29 +135,44 @@ def pa_cost_matrix(
     gt_fit: np.ndarray,
     pred_score: np.ndarray | None = None,
     gt_score: np.ndarray | None = None,
+    *,
+    dtype: type = np.float32,
 ) -> np.ndarray:
-    """c_PA(i, j) for all frame pairs; see :func:`procrustes.pairwise_pa_errors`."""
-    return pairwise_pa_errors(pred_fit, gt_fit, pred_score, gt_score)
+    """c_PA(i, j) for all frame pairs [m]; see :func:`procrustes.pairwise_pa_errors`.
+
+    The default float32 working precision changes the costs by ~1e-6 relative (measured
+    against float64 on FK motion) at half the time.
+    """
+    return pairwise_pa_errors(pred_fit, gt_fit, pred_score, gt_score, dtype=dtype)
 
 
-def sequence_costs(pred: MetricJoints, gt: MetricJoints) -> dict[str, np.ndarray]:
+def sequence_costs(
+    pred: MetricJoints, gt: MetricJoints, *, timings: dict[str, float] | None = None
+) -> dict[str, np.ndarray]:
     """All six (N, M) cost matrices of one prediction/reference pair [m].
 
     Keys ``jpe/body``, ``jpe/left_hand``, ``jpe/right_hand``, ``pa/body``, ``pa/left_hand``,
-    ``pa/right_hand``.
+    ``pa/right_hand``. If ``timings`` is given, the seconds spent on the JPE and on the
+    Procrustes (PA) costs are added to its ``jpe_cost`` and ``pa_cost`` entries.
     """
     if pred.body_fit.shape[1] != gt.body_fit.shape[1]:
         raise MismatchError(
             f"body_fit point counts differ: {pred.body_fit.shape[1]} vs {gt.body_fit.shape[1]}"
         )
+    t0 = time.perf_counter()
     out = {
-        "jpe/body": jpe_cost_matrix(pred.body, gt.body, pred_anchor=pred.root, gt_anchor=gt.root),
-        "pa/body": pa_cost_matrix(pred.body_fit, gt.body_fit, pred.body, gt.body),
+        "jpe/body": jpe_cost_matrix(pred.body, gt.body, pred_anchor=pred.root, gt_anchor=gt.root)
     }
     for side in ("left_hand", "right_hand"):
         p, g = getattr(pred, side), getattr(gt, side)
         out[f"jpe/{side}"] = jpe_cost_matrix(p, g, pred_anchor=p[:, 0], gt_anchor=g[:, 0])
-        out[f"pa/{side}"] = pa_cost_matrix(p, g)
+    t1 = time.perf_counter()
+    out["pa/body"] = pa_cost_matrix(pred.body_fit, gt.body_fit, pred.body, gt.body)
+    for side in ("left_hand", "right_hand"):
+        out[f"pa/{side}"] = pa_cost_matrix(getattr(pred, side), getattr(gt, side))
+    if timings is not None:
+        timings["jpe_cost"] = timings.get("jpe_cost", 0.0) + t1 - t0
+        timings["pa_cost"] = timings.get("pa_cost", 0.0) + time.perf_counter() - t1
     return out
 
 
@@ -166,7 +182,7 @@ class GeometryScores:
 
     Attributes:
         per_sequence: {key: (S,)} for the six ``jpe|pa / body|left_hand|right_hand`` keys.
-        seconds: {"cost": s, "dtw": s} wall time spent building costs and in DTW.
+        seconds: wall time [s] of the JPE costs, the Procrustes costs and the DTW sweeps.
     """
 
     per_sequence: dict[str, np.ndarray]
@@ -192,7 +208,6 @@ def geometry_scores(
     *,
     chunk: int = 32,
     progress: bool = False,
-    clock: Callable[[], float] | None = None,
 ) -> GeometryScores:
     """DTW-JPE and DTW-PA-JPE of every (prediction, reference) pair.
 
@@ -200,29 +215,26 @@ def geometry_scores(
         preds, gts: paired sequences (same count, >= 1), native lengths.
         chunk: pairs whose cost matrices are built before one batched DTW sweep.
         progress: show a tqdm bar.
-        clock: timer for the cost/DTW split (default ``time.perf_counter``).
-    """
-    import time
 
-    clock = clock or time.perf_counter
+    Returns:
+        Scores; ``seconds`` holds ``jpe_cost``, ``pa_cost`` and ``dtw`` wall times [s].
+    """
     if len(preds) != len(gts):
         raise MismatchError(f"{len(preds)} predictions but {len(gts)} references")
     if len(preds) == 0:
         raise InvalidInputError("no sequences to score")
     keys = [f"{m}/{p}" for m in ("jpe", "pa") for p in PART_KEYS]
     per = {k: np.empty(len(preds)) for k in keys}
-    t_cost = t_dtw = 0.0
+    seconds = {"jpe_cost": 0.0, "pa_cost": 0.0, "dtw": 0.0}
     bar = tqdm(total=len(preds), desc="geometry", unit="seq", disable=not progress)
     for start in range(0, len(preds), chunk):
         idx = range(start, min(start + chunk, len(preds)))
-        t0 = clock()
-        mats = [sequence_costs(preds[i], gts[i]) for i in idx]
-        t1 = clock()
+        mats = [sequence_costs(preds[i], gts[i], timings=seconds) for i in idx]
+        t0 = time.perf_counter()
         flat = dtw_costs([m[k] for m in mats for k in keys]).reshape(len(idx), len(keys))
-        t_dtw += clock() - t1
-        t_cost += t1 - t0
+        seconds["dtw"] += time.perf_counter() - t0
         for c, k in enumerate(keys):
             per[k][start : start + len(idx)] = flat[:, c]
         bar.update(len(idx))
     bar.close()
-    return GeometryScores(per_sequence=per, seconds={"cost": t_cost, "dtw": t_dtw})
+    return GeometryScores(per_sequence=per, seconds=seconds)

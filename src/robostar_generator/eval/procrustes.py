@@ -24,6 +24,7 @@ __all__ = ["SimilarityTransform", "fit_similarity", "pairwise_pa_errors"]
 
 _NEWTON_ITERS = 60
 _FALLBACK_REL = 1e-9  # adjugate column norm below this (relative to bound^3): use eigh
+_BLOCK_PAIRS = 4096  # frame pairs solved per vectorised block
 _MIN_Q0 = 0.1  # |q0| below this (rotation angle above ~169 deg): use eigh
 
 
@@ -87,7 +88,9 @@ def _optimal_rotation(
     # lambda_max <= min(sqrt(|x|^2 |y|^2), sqrt(3)|M|_F): Newton from above is monotone.
     bound = np.sqrt(sq_src * sq_dst)
     nuclear_bound = np.sqrt(3.0 * frob2)  # sum of singular values <= this
-    lam = np.minimum(bound, nuclear_bound) * (1.0 + 1e-12) + 1e-300
+    eps = float(np.finfo(m.dtype).eps)
+    tiny = float(np.finfo(m.dtype).tiny)
+    lam = np.minimum(bound, nuclear_bound) * (1.0 + 8 * eps) + tiny
     for _ in range(_NEWTON_ITERS):
         lam2 = lam * lam
         p = (lam2 + c2) * lam2 + c1 * lam + c0
@@ -95,7 +98,7 @@ def _optimal_rotation(
         with np.errstate(divide="ignore", invalid="ignore"):
             step = np.where(dp > 0, p / dp, 0.0)
         lam -= step
-        if np.all(np.abs(step) <= 1e-13 * lam):
+        if np.all(np.abs(step) <= 400 * eps * lam):
             break
     # Eigenvector: column 0 of adj(N - lam I) = c q0 q (rank one for a simple eigenvalue).
     # It is well conditioned unless q0 ~ 0 (rotations near 180 deg) or lam is repeated
@@ -103,7 +106,7 @@ def _optimal_rotation(
     a = [[n[i][j] - lam if i == j else n[i][j] for j in range(4)] for i in range(4)]
     q = _adjugate_column0(a)  # (4, P)
     qn = np.sqrt((q * q).sum(axis=0))
-    scale3 = np.maximum(bound, 1e-300) ** 3
+    scale3 = np.maximum(bound, tiny) ** 3
     bad = ~np.isfinite(qn) | (qn <= _FALLBACK_REL * scale3)
     bad |= np.abs(q[0]) < _MIN_Q0 * qn
     q = q / np.where(qn > 0, qn, 1.0)
@@ -203,6 +206,8 @@ def pairwise_pa_errors(
     gt_fit: np.ndarray,
     pred_score: np.ndarray | None = None,
     gt_score: np.ndarray | None = None,
+    *,
+    dtype: type = np.float64,
 ) -> np.ndarray:
     """Per-frame-pair PA cost c_PA(i, j) of paper A.5 for all pairs at once.
 
@@ -215,6 +220,9 @@ def pairwise_pa_errors(
         gt_fit: (M, Kf, 3) reference points used for the fit [m].
         pred_score: (N, Ks, 3) prediction points scored (default: the fit points).
         gt_score: (M, Ks, 3) reference points scored (default: the fit points).
+        dtype: working precision of the per-pair solver and the error evaluation
+            (centring and the returned costs are float64). ``np.float32`` is ~2x faster;
+            its cost error is ~1e-7 relative.
 
     Returns:
         (N, M) cost matrix [m].
@@ -238,24 +246,31 @@ def pairwise_pa_errors(
     mu_g = gt_fit.mean(axis=1)  # (M, 3)
     X = pred_fit - mu_p[:, None]  # (N, Kf, 3)
     Y = gt_fit - mu_g[:, None]  # (M, Kf, 3)
-    # Cross-covariance of every pair by one matmul: (N*3, Kf) @ (Kf, M*3).
-    # Cross-covariance of every pair, entry by entry: M_ij[a, b] = X_i[:, a] . Y_j[:, b].
-    Xa = np.ascontiguousarray(X.transpose(2, 0, 1))  # (3, N, Kf)
-    Ya = np.ascontiguousarray(Y.transpose(2, 1, 0))  # (3, Kf, M)
-    m = np.empty((9, N, M))
-    for a in range(3):
-        for b in range(3):
-            np.matmul(Xa[a], Ya[b], out=m[3 * a + b])
-    m = m.reshape(9, N * M)
-    sq_x = np.repeat(np.einsum("nka,nka->n", X, X), M)  # (N*M,) pair (i, j) -> i
-    sq_y = np.tile(np.einsum("mka,mka->m", Y, Y), N)
-    R, lam = _optimal_rotation(m, sq_x, sq_y)
-    scale = np.where(sq_x > 0, lam / np.where(sq_x > 0, sq_x, 1.0), 0.0)  # (N*M,)
-    sR = (scale[:, None, None] * R).reshape(N, M * 3, 3)  # rows (j, a)
-    Xs = (pred_score - mu_p[:, None]).transpose(0, 2, 1)  # (N, 3, Ks)
-    Ys = (gt_score - mu_g[:, None]).transpose(0, 2, 1)  # (M, 3, Ks)
-    moved = np.matmul(sR.astype(np.float32), Xs.astype(np.float32))  # (N, M*3, Ks)
-    diff = moved.reshape(N, M, 3, Ks) - Ys.astype(np.float32)[None]
-    diff *= diff
-    dist = np.sqrt(diff[:, :, 0] + diff[:, :, 1] + diff[:, :, 2])  # (N, M, Ks)
-    return dist.mean(axis=-1, dtype=np.float64)
+    Xa = np.ascontiguousarray(X.transpose(2, 0, 1), dtype=dtype)  # (3, N, Kf)
+    Ya = np.ascontiguousarray(Y.transpose(2, 1, 0), dtype=dtype)  # (3, Kf, M)
+    sq_x = np.einsum("nka,nka->n", X, X).astype(dtype)  # (N,)
+    sq_y = np.einsum("mka,mka->m", Y, Y).astype(dtype)  # (M,)
+    Xs = np.ascontiguousarray((pred_score - mu_p[:, None]).transpose(0, 2, 1), dtype=dtype)
+    Ys = np.ascontiguousarray((gt_score - mu_g[:, None]).transpose(0, 2, 1), dtype=dtype)
+    out = np.empty((N, M))
+    # Blocks of prediction rows keep the ~50 temporaries of the solver in cache.
+    rows = max(1, _BLOCK_PAIRS // M)
+    for i0 in range(0, N, rows):
+        i1 = min(N, i0 + rows)
+        n = i1 - i0
+        # Cross-covariances, entry by entry: M_ij[a, b] = X_i[:, a] . Y_j[:, b].
+        m = np.empty((9, n, M), dtype=dtype)
+        for a in range(3):
+            for b in range(3):
+                np.matmul(Xa[a, i0:i1], Ya[b], out=m[3 * a + b])
+        sx = np.repeat(sq_x[i0:i1], M)  # (n*M,) pair (i, j) -> i
+        sy = np.tile(sq_y, n)
+        R, lam = _optimal_rotation(m.reshape(9, n * M), sx, sy)
+        scale = np.where(sx > 0, lam / np.where(sx > 0, sx, 1.0), 0.0)  # (n*M,)
+        sR = (scale[:, None, None] * R).reshape(n, M * 3, 3)  # rows (j, a)
+        moved = np.matmul(sR, Xs[i0:i1]).reshape(n, M, 3, Ks)  # s R x_ik for every j
+        diff = moved - Ys[None]
+        diff *= diff
+        dist = np.sqrt(diff[:, :, 0] + diff[:, :, 1] + diff[:, :, 2])  # (n, M, Ks)
+        out[i0:i1] = dist.mean(axis=-1)
+    return out

@@ -1,0 +1,392 @@
+"""Training, checkpointing and use of the Hybrid FSQ-T5 back-translator (paper A.5).
+
+The back-translator is trained on the training split, the checkpoint with the best
+validation corpus BLEU-4 is kept, and it is then frozen for every comparison. Generated
+motions are linearly resampled to their reference length before back-translation only.
+
+Checkpoint directory layout::
+
+    out_dir/best/backtranslator.pt     config, weights, validation history
+    out_dir/best/motion_tokenizer.pt   a copy of the frozen motion tokenizer
+    out_dir/best/text_tokenizer/       the text tokenizer (save_pretrained)
+    out_dir/last/...                   the same, after the latest epoch
+
+CLI (tqdm progress, writes checkpoints)::
+
+    python -m robostar_generator.eval.backtranslate --tokenizer TOK.pt --synth --out runs/bt
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from robostar_generator.eval.backtranslator import BackTranslatorConfig, HybridFSQT5
+from robostar_generator.eval.bleu import corpus_bleu, resample_to_length
+from robostar_generator.eval.bt_features import MotionFeatures, extract_features
+from robostar_generator.eval.exceptions import CheckpointError, InvalidInputError, MismatchError
+from robostar_generator.eval.text import (
+    SentenceEncoder,
+    content_vocabulary,
+    content_words,
+    load_text_tokenizer,
+)
+from robostar_generator.tokenizer.model import MotionTokenizer
+
+__all__ = ["BTTrainConfig", "BTTrainResult", "BackTranslator", "train_backtranslator"]
+
+CHECKPOINT_FORMAT = "robostar-backtranslator-v1"
+
+
+class BackTranslator:
+    """A (frozen) back-translator: motion tokenizer + Hybrid FSQ-T5 + text tokenizer.
+
+    Args:
+        model: the network; tokenizer: the frozen motion tokenizer; text_tokenizer: a
+            transformers tokenizer matching the model's vocabulary.
+    """
+
+    def __init__(self, model: HybridFSQT5, tokenizer: MotionTokenizer, text_tokenizer) -> None:
+        self.model = model
+        self.tokenizer = tokenizer
+        self.text_tokenizer = text_tokenizer
+        self.device = next(model.parameters()).device
+
+    # --- inference ----------------------------------------------------------------------------
+    def _batch(self, feats: Sequence[MotionFeatures]) -> tuple[dict, torch.Tensor, torch.Tensor]:
+        return collate_features(feats, self.device)
+
+    @torch.no_grad()
+    def translate_features(
+        self, feats: Sequence[MotionFeatures], *, batch_size: int = 64, progress: bool = False
+    ) -> list[str]:
+        """Texts for precomputed features."""
+        self.model.eval()
+        out: list[str] = []
+        starts = range(0, len(feats), batch_size)
+        for s in tqdm(starts, desc="back-translate", disable=not progress):
+            codes, stats, mask = self._batch(feats[s : s + batch_size])
+            ids = self.model.generate(codes, stats, mask)
+            out += [
+                t.strip() for t in self.text_tokenizer.batch_decode(ids, skip_special_tokens=True)
+            ]
+        return out
+
+    def translate(
+        self,
+        motions: Sequence[np.ndarray],
+        *,
+        lengths: Sequence[int] | None = None,
+        batch_size: int = 64,
+        progress: bool = False,
+    ) -> list[str]:
+        """Back-translate raw motions (T_i, 133) [rad] at the tokenizer's frame rate.
+
+        Args:
+            lengths: optional reference lengths; each motion is first linearly resampled to
+                its reference length (generated motions, paper A.5).
+        """
+        if lengths is not None:
+            if len(lengths) != len(motions):
+                raise MismatchError(f"{len(motions)} motions but {len(lengths)} lengths")
+            motions = [resample_to_length(m, int(n)) for m, n in zip(motions, lengths, strict=True)]
+        feats = extract_features(self.tokenizer, motions)
+        return self.translate_features(feats, batch_size=batch_size, progress=progress)
+
+    def bleu(
+        self,
+        motions: Sequence[np.ndarray],
+        references: Sequence[str],
+        *,
+        lengths: Sequence[int] | None = None,
+        progress: bool = False,
+    ) -> tuple[dict[str, float], list[str]]:
+        """Corpus BLEU-1..4 of the back-translations against ``references``; and the texts."""
+        hyps = self.translate(motions, lengths=lengths, progress=progress)
+        return corpus_bleu(hyps, references), hyps
+
+    # --- persistence --------------------------------------------------------------------------
+    def save(self, directory: str | Path, *, extra: dict | None = None) -> None:
+        """Write the three parts into ``directory`` (see the module docstring)."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        self.tokenizer.save(d / "motion_tokenizer.pt")
+        self.text_tokenizer.save_pretrained(str(d / "text_tokenizer"))
+        payload = {
+            "format": CHECKPOINT_FORMAT,
+            "config": self.model.config.to_dict(),
+            "t5_config": self.model.t5.config.to_dict(),
+            "state_dict": {k: v.detach().cpu() for k, v in self.model.state_dict().items()},
+            "extra": dict(extra or {}),
+        }
+        tmp = d / "backtranslator.pt.tmp"
+        torch.save(payload, tmp)
+        tmp.replace(d / "backtranslator.pt")
+
+    @classmethod
+    def load(cls, directory: str | Path, *, device: str = "cpu") -> BackTranslator:
+        """Read a directory written by :meth:`save`; the model is frozen (eval, no grad)."""
+        from transformers import AutoTokenizer, T5Config
+
+        d = Path(directory)
+        path = d / "backtranslator.pt"
+        if not path.is_file():
+            raise CheckpointError(f"no back-translator checkpoint at {path}")
+        try:
+            payload = torch.load(path, map_location="cpu", weights_only=False)
+        except Exception as exc:  # torch raises many types for corrupt files
+            raise CheckpointError(f"cannot read {path}: {exc}") from None
+        if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+            raise CheckpointError(f"{path} is not a {CHECKPOINT_FORMAT} checkpoint")
+        config = BackTranslatorConfig.from_dict(payload["config"])
+        config.pretrained = None  # the architecture comes from the saved T5 config
+        text_tok = AutoTokenizer.from_pretrained(str(d / "text_tokenizer"))
+        t5c = T5Config.from_dict(payload["t5_config"])
+        model = HybridFSQT5.from_t5_config(config, t5c)
+        try:
+            model.load_state_dict(payload["state_dict"])
+        except RuntimeError as exc:
+            raise CheckpointError(f"{path}: weights do not fit the config: {exc}") from None
+        model.to(device).eval().requires_grad_(False)
+        tokenizer = MotionTokenizer.load(d / "motion_tokenizer.pt", device=device)
+        tokenizer.requires_grad_(False)
+        bt = cls(model, tokenizer, text_tok)
+        bt.extra = payload.get("extra", {})
+        return bt
+
+
+def collate_features(
+    feats: Sequence[MotionFeatures], device: torch.device | str = "cpu"
+) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
+    """Pad features to a batch: codes {part: (B, L)}, stats (B, L, 399), mask (B, L) bool."""
+    if len(feats) == 0:
+        raise InvalidInputError("empty batch")
+    L = max(f.length for f in feats)
+    B = len(feats)
+    parts = list(feats[0].codes)
+    codes = {p: torch.zeros(B, L, dtype=torch.long) for p in parts}
+    stats = torch.zeros(B, L, feats[0].stats.shape[1])
+    mask = torch.zeros(B, L, dtype=torch.bool)
+    for b, f in enumerate(feats):
+        n = f.length
+        for p in parts:
+            codes[p][b, :n] = torch.from_numpy(f.codes[p])
+        stats[b, :n] = torch.from_numpy(f.stats)
+        mask[b, :n] = True
+    return {p: c.to(device) for p, c in codes.items()}, stats.to(device), mask.to(device)
+
+
+@dataclass
+class BTTrainConfig:
+    """Optimisation settings of the back-translator."""
+
+    epochs: int = 30
+    batch_size: int = 32
+    lr: float = 5e-4  # AdamW; ~1e-4 suits a pretrained Flan-T5
+    weight_decay: float = 0.01
+    grad_clip: float = 1.0
+    warmup_steps: int = 100
+    patience: int = 8  # epochs without a better validation BLEU-4 before stopping
+    max_val: int | None = 500  # validation sentences decoded per epoch (None = all)
+    seed: int = 0
+    progress: bool = True
+
+
+@dataclass
+class BTTrainResult:
+    """Outcome of :func:`train_backtranslator`."""
+
+    backtranslator: BackTranslator  # the best (by validation BLEU-4) model, frozen
+    best_bleu4: float
+    best_epoch: int
+    history: list[dict] = field(default_factory=list)
+
+
+def _encode_texts(text_tok, texts: Sequence[str]) -> torch.Tensor:
+    enc = text_tok(list(texts), padding=True, truncation=True, max_length=128, return_tensors="pt")
+    labels = enc["input_ids"].clone()
+    labels[enc["attention_mask"] == 0] = -100
+    return labels
+
+
+def train_backtranslator(
+    train: Sequence[tuple[np.ndarray, str]],
+    val: Sequence[tuple[np.ndarray, str]],
+    *,
+    tokenizer: MotionTokenizer,
+    config: BackTranslatorConfig | None = None,
+    train_config: BTTrainConfig | None = None,
+    out_dir: str | Path | None = None,
+    sentence_encoder: SentenceEncoder | None = None,
+    device: str = "cpu",
+) -> BTTrainResult:
+    """Train on ``train`` (motion (T, 133) [rad], text) pairs, select by val corpus BLEU-4.
+
+    The motion tokenizer is frozen; its codes and the chunk statistics are computed once.
+    With ``out_dir``, ``best/`` and ``last/`` checkpoints are written after every epoch.
+    ``sentence_encoder`` defaults to all-MiniLM-L6-v2 when the semantic loss is on.
+    """
+    cfg = config or BackTranslatorConfig()
+    tc = train_config or BTTrainConfig()
+    if len(train) == 0 or len(val) == 0:
+        raise InvalidInputError(f"need train and val pairs, got {len(train)} and {len(val)}")
+    torch.manual_seed(tc.seed)
+    rng = random.Random(tc.seed)
+    tokenizer = tokenizer.to(device).eval().requires_grad_(False)
+    train_texts = [t for _, t in train]
+    cfg.vocab_sizes = dict(tokenizer.vocab_sizes)
+    cfg.content_vocab = content_vocabulary(train_texts)
+    text_tok = load_text_tokenizer(
+        cfg.text_tokenizer if not cfg.pretrained else cfg.pretrained, train_texts
+    )
+    model = HybridFSQT5(
+        cfg, text_vocab=len(text_tok), pad_id=text_tok.pad_token_id, eos_id=text_tok.eos_token_id
+    ).to(device)
+    bt = BackTranslator(model, tokenizer, text_tok)
+
+    train_feats = extract_features(tokenizer, [m for m, _ in train])
+    val_items = list(val)[: tc.max_val] if tc.max_val else list(val)
+    val_feats = extract_features(tokenizer, [m for m, _ in val_items])
+    val_refs = [t for _, t in val_items]
+    word_id = {w: i + 1 for i, w in enumerate(cfg.content_vocab)}
+    ctc = [[word_id[w] for w in content_words(t) if w in word_id] for t in train_texts]
+    sem = None
+    if cfg.w_sem > 0:
+        enc = sentence_encoder or SentenceEncoder(device=device)
+        sem = torch.from_numpy(enc.encode(train_texts))
+
+    opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    steps_per_epoch = math.ceil(len(train) / tc.batch_size)
+    total = steps_per_epoch * tc.epochs
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt,
+        lambda s: (
+            min(1.0, (s + 1) / max(1, tc.warmup_steps))
+            * max(0.0, 0.5 * (1 + math.cos(math.pi * min(s, total) / max(1, total))))
+        ),
+    )
+    gen = torch.Generator(device=device).manual_seed(tc.seed)
+    history: list[dict] = []
+    best, best_epoch, stale = -1.0, -1, 0
+    order = list(range(len(train)))
+    for epoch in range(tc.epochs):
+        model.train()
+        rng.shuffle(order)
+        sums: dict[str, float] = {}
+        bar = tqdm(range(steps_per_epoch), desc=f"bt epoch {epoch}", disable=not tc.progress)
+        for s in bar:
+            idx = order[s * tc.batch_size : (s + 1) * tc.batch_size]
+            codes, stats, mask = collate_features([train_feats[i] for i in idx], device)
+            labels = _encode_texts(text_tok, [train_texts[i] for i in idx]).to(device)
+            tl = torch.tensor([len(ctc[i]) for i in idx], dtype=torch.long)
+            tg = torch.zeros(len(idx), max(1, int(tl.max())), dtype=torch.long)
+            for b, i in enumerate(idx):
+                tg[b, : len(ctc[i])] = torch.tensor(ctc[i], dtype=torch.long)
+            losses = model(
+                codes, stats, mask, labels,
+                ctc_targets=tg.to(device), ctc_lengths=tl.to(device),
+                sentence_embedding=None if sem is None else sem[idx].to(device),
+                generator=gen,
+            )  # fmt: skip
+            opt.zero_grad(set_to_none=True)
+            losses["loss"].backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
+            opt.step()
+            sched.step()
+            for k, v in losses.items():
+                sums[k] = sums.get(k, 0.0) + float(v.detach())
+            bar.set_postfix(loss=f"{float(losses['loss'].detach()):.3f}")
+        hyps = bt.translate_features(val_feats)
+        bleu = corpus_bleu(hyps, val_refs)
+        row = {"epoch": epoch, **{k: v / steps_per_epoch for k, v in sums.items()}, **bleu}
+        history.append(row)
+        if tc.progress:
+            tqdm.write(
+                json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()})
+            )
+        improved = bleu["bleu4"] > best
+        if improved:
+            best, best_epoch, stale = bleu["bleu4"], epoch, 0
+            best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        else:
+            stale += 1
+        if out_dir is not None:
+            extra = {"history": history, "best_epoch": best_epoch, "best_val_bleu4": best}
+            bt.save(Path(out_dir) / "last", extra=extra)
+            if improved:
+                bt.save(Path(out_dir) / "best", extra=extra)
+        if stale >= tc.patience:
+            break
+    model.load_state_dict(best_state)
+    model.eval().requires_grad_(False)
+    return BTTrainResult(bt, best_bleu4=best, best_epoch=best_epoch, history=history)
+
+
+def _load_pairs(args: argparse.Namespace, split: str) -> list[tuple[np.ndarray, str]]:
+    if args.how2sign:
+        from robostar_generator.data import how2sign
+
+        motions = how2sign.load_split(args.how2sign, split, on_error="skip")
+    else:
+        from robostar_generator.data import synth
+
+        motions = synth.SynthSign(seed=args.data_seed).split(split)
+    return [(m.data, m.text) for m in motions]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """CLI: train a back-translator and write ``--out``/best and ``--out``/last."""
+    ap = argparse.ArgumentParser(description="Train the Hybrid FSQ-T5 back-translator.")
+    ap.add_argument("--tokenizer", required=True, help="frozen MotionTokenizer checkpoint (.pt)")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--synth", action="store_true", help="train on SynthSign")
+    src.add_argument("--how2sign", metavar="ROOT", help="How2Sign SMPL-X root (SOKE layout)")
+    ap.add_argument("--data-seed", type=int, default=0, help="SynthSign seed")
+    ap.add_argument("--out", required=True, help="output directory")
+    ap.add_argument("--pretrained", help="local T5-family checkpoint dir (e.g. Flan-T5-base)")
+    ap.add_argument("--text-tokenizer", default="words", help="words | bytes | a local dir")
+    ap.add_argument("--d-model", type=int, default=256)
+    ap.add_argument("--layers", type=int, default=3)
+    ap.add_argument("--epochs", type=int, default=30)
+    ap.add_argument("--batch-size", type=int, default=32)
+    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--max-train", type=int, help="use only the first N training pairs")
+    ap.add_argument("--max-val", type=int, default=500)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
+    args = ap.parse_args(argv)
+
+    train = _load_pairs(args, "train")[: args.max_train]
+    val = _load_pairs(args, "val")
+    cfg = BackTranslatorConfig(
+        pretrained=args.pretrained, text_tokenizer=args.text_tokenizer,
+        d_model=args.d_model, d_ff=2 * args.d_model, num_layers=args.layers,
+    )  # fmt: skip
+    tc = BTTrainConfig(
+        epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, max_val=args.max_val,
+        seed=args.seed,
+    )  # fmt: skip
+    tok = MotionTokenizer.load(args.tokenizer, device=args.device)
+    res = train_backtranslator(
+        train, val, tokenizer=tok, config=cfg, train_config=tc, out_dir=args.out, device=args.device
+    )
+    summary = {
+        "best_val_bleu4": res.best_bleu4,
+        "best_epoch": res.best_epoch,
+        "n_train": len(train),
+    }
+    print(json.dumps(summary | {"history": res.history}, indent=2))
+    Path(args.out, "train_summary.json").write_text(json.dumps(asdict(tc) | summary, indent=2))
+
+
+if __name__ == "__main__":
+    main()
