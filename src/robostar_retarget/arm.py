@@ -56,7 +56,10 @@ class ArmIKConfig:
         solver: qpsolvers backend name ("daqp", "osqp", "quadprog", ...).
         elbow_position_cost, wrist_position_cost: [1/m].
         wrist_orientation_cost: [1/rad].
-        posture_cost: lambda_post, toward ``posture`` (unlisted joints: 0) [1/rad].
+        posture_cost: lambda_post of the arm joints, toward ``posture`` (unlisted joints:
+            0) [1/rad].
+        waist_posture_cost: lambda_post of the waist joints: the 133-D motion has no spine
+            motion, so the waist only helps reach and is otherwise held upright [1/rad].
         temporal_cost: lambda_temp, toward the previous frame's solution [1/rad].
         damping: Levenberg-Marquardt damping of the QP.
         max_iterations: QP iterations per frame (cap).
@@ -64,6 +67,7 @@ class ArmIKConfig:
         collision_avoidance: enable the CollisionAvoidanceLimit.
         minimum_distance: collision margin between geoms [m].
         detection_distance: distance below which a geom pair becomes a constraint [m].
+        collision_gain: fraction of the remaining gap a QP iteration may close (0-1].
         velocity_limit: enable the VelocityLimit (spec velocity limits).
         posture: nominal joint angles by name [rad].
     """
@@ -72,7 +76,8 @@ class ArmIKConfig:
     elbow_position_cost: float = 0.5
     wrist_position_cost: float = 1.0
     wrist_orientation_cost: float = 0.08
-    posture_cost: float = 0.01
+    posture_cost: float = 0.005
+    waist_posture_cost: float = 0.2
     temporal_cost: float = 0.02
     damping: float = 1e-3
     max_iterations: int = 3
@@ -80,6 +85,7 @@ class ArmIKConfig:
     collision_avoidance: bool = True
     minimum_distance: float = 0.01
     detection_distance: float = 0.05
+    collision_gain: float = 0.85
     velocity_limit: bool = True
     posture: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
 
@@ -89,6 +95,7 @@ class ArmIKConfig:
             "wrist_position_cost",
             "wrist_orientation_cost",
             "posture_cost",
+            "waist_posture_cost",
             "temporal_cost",
             "damping",
             "minimum_distance",
@@ -119,6 +126,25 @@ def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list
         raise RobotModelError(f"robot model lacks body {body!r} (needed for collision groups)")
     ids = mink.get_subtree_geom_ids(model, bid) if subtree else mink.get_body_geom_ids(model, bid)
     return [g for g in ids if model.geom_contype[g] or model.geom_conaffinity[g]]
+
+
+class DisplacementCollisionLimit(mink.Limit):
+    """mink's CollisionAvoidanceLimit with its bound expressed on the QP's displacement.
+
+    mink 1.3 solves for the displacement ``dq`` (its ConfigurationLimit and VelocityLimit
+    bound ``dq``), but CollisionAvoidanceLimit returns ``gain * (d - d_min) / dt``, a
+    velocity. For ``dt`` < 1 s that lets a pair close ``1/dt`` times the gap in one step,
+    and geoms tunnel into each other (measured: 5.6 cm wrist interpenetration on a
+    crossing motion at 24 fps). Evaluating the inner limit with ``dt = 1`` gives the
+    intended ``n^T J dq <= gain * (d - d_min)``.
+    """
+
+    def __init__(self, inner: mink.CollisionAvoidanceLimit) -> None:
+        self.inner = inner
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
+        del dt  # the bound is on the displacement, independent of the step duration
+        return self.inner.compute_qp_inequalities(configuration, 1.0)
 
 
 @dataclass
@@ -168,7 +194,10 @@ class ArmIK:
                            orientation_cost=cfg.wrist_orientation_cost)
             for side in SIDES
         ]  # fmt: skip
-        self.posture_task = mink.PostureTask(model, cost=cfg.posture_cost)
+        posture_cost = np.full(model.nv, cfg.posture_cost)
+        for n in spec.groups["waist"]:
+            posture_cost[model.jnt_dofadr[model.joint(n).id]] = cfg.waist_posture_cost
+        self.posture_task = mink.PostureTask(model, cost=posture_cost)
         q_nom = self.clamp(np.array([cfg.posture.get(n, 0.0) for n in self.joint_names]))
         self.nominal = q_nom
         self.posture_task.set_target(self._qpos(q_nom))
@@ -187,11 +216,14 @@ class ArmIK:
             arms = [_collision_geoms(model, f"{side}_elbow_link", subtree=True) for side in SIDES]
             self.collision_pairs = [(arms[0], arms[1]), (arms[0], body), (arms[1], body)]
             self.limits.append(
-                mink.CollisionAvoidanceLimit(
-                    model,
-                    geom_pairs=self.collision_pairs,
-                    minimum_distance_from_collisions=cfg.minimum_distance,
-                    collision_detection_distance=cfg.detection_distance,
+                DisplacementCollisionLimit(
+                    mink.CollisionAvoidanceLimit(
+                        model,
+                        geom_pairs=self.collision_pairs,
+                        minimum_distance_from_collisions=cfg.minimum_distance,
+                        collision_detection_distance=cfg.detection_distance,
+                        gain=cfg.collision_gain,
+                    )
                 )
             )
         self.q = q_nom.copy()

@@ -118,6 +118,9 @@ class HandModel:
         K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = a[..., 2], -a[..., 1], a[..., 0]
         self._K, self._K2 = K, K @ K
         self.neutral = np.clip(0.0, self.lower, self.upper)
+        zero = self.forward(np.zeros((1, N_FINGERS * N_FINGER_JOINTS)))
+        self.rest_direction = _unit(zero["points"][0, :, 1] - zero["points"][0, :, 0])  # (5, 3)
+        self.rest_axes = zero["axes"][0]  # (5, 4, 3) joint axes at q = 0
         rest = self.forward(self.neutral[None])
         self.base = rest["points"][0, :, 0].copy()  # (5, 3) fixed finger bases A_f
         p = rest["points"][0]
@@ -139,14 +142,23 @@ class HandModel:
         origins = np.empty((B, N_FINGERS, N_FINGER_JOINTS, 3))
         axes = np.empty((B, N_FINGERS, N_FINGER_JOINTS, 3))
         for k in range(N_FINGER_JOINTS):
-            o = o + np.einsum("bfij,fj->bfi", R, self._pos[:, k])
+            o = o + (R @ self._pos[:, k, :, None])[..., 0]
             Rb = R @ self._rot[:, k]  # (B, 5, 3, 3) body frame before the joint turns
             origins[:, :, k] = o
-            axes[:, :, k] = np.einsum("bfij,fj->bfi", Rb, self._axis[:, k])
+            axes[:, :, k] = (Rb @ self._axis[:, k, :, None])[..., 0]
             R = Rb @ Rq[:, :, k]
-        tip = o + np.einsum("bfij,fj->bfi", R, self._tip)
+        tip = o + (R @ self._tip[:, :, None])[..., 0]
         points = np.stack([origins[:, :, 0], origins[:, :, 2], origins[:, :, 3], tip], axis=2)
         return {"points": points, "origins": origins, "axes": axes}
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-9)
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Angle from unit vectors ``a`` to ``b`` about ``axis`` [rad] (broadcasting, last dim 3)."""
+    return np.arctan2(np.sum(np.cross(a, b) * axis, axis=-1), np.sum(a * b, axis=-1))
 
 
 def human_phalanx_directions(hand_kp: np.ndarray) -> np.ndarray:
@@ -188,6 +200,23 @@ class HandRetargeter:
             "pinch_distance": np.linalg.norm(h_pinch, axis=-1),
         }
 
+    def initial_guess(self, hand_kp: np.ndarray) -> np.ndarray:
+        """(B, 21, 3) keypoints -> (B, 20) geometric initial angles [rad] (clipped).
+
+        Fingers 2-5: joint1 = signed angle of the human proximal phalanx from the robot's
+        rest finger direction about the rest joint1 axis, joint3/joint4 = signed angles
+        between consecutive human phalanges about the rest joint3/joint4 axes, joint2 = 0.
+        The thumb starts at the neutral pose.
+        """
+        u = human_phalanx_directions(np.asarray(hand_kp, dtype=float))  # (B, 5, 3, 3)
+        ax = self.hand.rest_axes
+        q = np.broadcast_to(self.hand.neutral, (u.shape[0], 20)).copy().reshape(-1, 5, 4)
+        q[:, 1:, 0] = _signed_angle(self.hand.rest_direction[1:], u[:, 1:, 0], ax[1:, 0])
+        q[:, 1:, 1] = 0.0
+        q[:, 1:, 2] = _signed_angle(u[:, 1:, 0], u[:, 1:, 1], ax[1:, 2])
+        q[:, 1:, 3] = _signed_angle(u[:, 1:, 1], u[:, 1:, 2], ax[1:, 3])
+        return np.clip(q.reshape(-1, 20), self.hand.lower, self.hand.upper)
+
     def solve(
         self,
         hand_kp: np.ndarray,
@@ -199,7 +228,7 @@ class HandRetargeter:
 
         Args:
             hand_kp: (B, 21, 3) palm-normalised human keypoints [m] (robot palm axes).
-            q_init: (B, 20) or (20,) warm start [rad] (default: neutral).
+            q_init: (B, 20) or (20,) warm start [rad] (default: :meth:`initial_guess`).
             q_prev: (B, 20) or (20,) previous solution for the temporal term (default: none).
         Returns:
             q: (B, 20) joint angles within limits [rad]; tip_error: (B, 5) fingertip distance
@@ -209,7 +238,8 @@ class HandRetargeter:
         tgt = self.keypoint_targets(hand_kp)
         B = tgt["points"].shape[0]
         lo, hi = self.hand.lower, self.hand.upper
-        q = np.broadcast_to(self.hand.neutral if q_init is None else q_init, (B, 20)).copy()
+        q0 = self.initial_guess(hand_kp) if q_init is None else q_init
+        q = np.broadcast_to(q0, (B, 20)).copy()
         q = np.clip(q, lo, hi)
         w_pts = cfg.position_weight * np.array([1.0, 1.0, cfg.tip_weight])  # (3,)
         w_pinch = cfg.pinch_weight + cfg.pinch_boost * np.exp(
@@ -229,8 +259,9 @@ class HandRetargeter:
             J_pinch = (J_tip[:, 1:] - J_tip[:, :1]) * w_pinch[..., None, None]
             r = np.concatenate([r_pts.reshape(B, -1), r_pinch.reshape(B, -1)], axis=1)
             J = np.concatenate([J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)], axis=1)
-            H = np.einsum("bmi,bmj->bij", J, J) + (cfg.damping + cfg.neutral_weight) * eye
-            g = np.einsum("bmi,bm->bi", J, r) + cfg.neutral_weight * (q - self.hand.neutral)
+            Jt = J.transpose(0, 2, 1)
+            H = Jt @ J + (cfg.damping + cfg.neutral_weight) * eye
+            g = (Jt @ r[..., None])[..., 0] + cfg.neutral_weight * (q - self.hand.neutral)
             if prev is not None:
                 H = H + cfg.temporal_weight * eye
                 g = g + cfg.temporal_weight * (q - prev)

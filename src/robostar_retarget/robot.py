@@ -67,7 +67,10 @@ MOUNT_QUAT: Final = np.array([0.7071068, 0.0, 0.7071068, 0.0])  # wxyz, palm +z 
 # Fingertip (URDF tip-link origin) in the right hand's link4 frame; left mirrors y.
 WUJI_TIP_OFFSETS: Final = {
     1: (-0.00105, -0.0002, 0.0313),
-    **{f: (-0.00105, 0.0002, 0.0267) for f in range(2, 6)},
+    2: (-0.00105, 0.0002, 0.0267),
+    3: (-0.00104909, 0.00020104, 0.0267),
+    4: (-0.00105961, 0.000190451, 0.0267),
+    5: (-0.00104464, 0.00021131, 0.0267),
 }
 
 

@@ -1,0 +1,92 @@
+"""Hand vector retargeting: Jacobians, self-reproduction, open hand and fist, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robostar_generator.motion import layout
+from robostar_generator.motion.hand import hand_pose, to_mean_relative
+from robostar_retarget import Retargeter, TargetShapeError
+from robostar_retarget.hand import HandModel, HandRetargetConfig, HandRetargeter
+
+FLEXION_JOINTS = [4 * f + k for f in range(1, 5) for k in (0, 2, 3)]  # fingers 2-5: j1, j3, j4
+
+
+@pytest.fixture(scope="module")
+def rt():
+    return Retargeter()
+
+
+def _keypoints_of(hm: HandModel, q: np.ndarray) -> np.ndarray:
+    pts = hm.forward(q[None])["points"][0]  # (5, 4, 3)
+    kp = np.zeros((1, 21, 3))
+    kp[0, 1:] = pts.reshape(20, 3)
+    kp[0, 0] = [0.0, 0.0, -0.03]
+    return kp
+
+
+def test_point_jacobians_match_finite_differences(rt):
+    hr = rt.hands["right"]
+    q = np.random.default_rng(0).uniform(hr.hand.lower, hr.hand.upper)
+    J = hr._point_jacobians(hr.hand.forward(q[None]))[0]
+    eps = 1e-6
+    base = hr.hand.forward(q[None])["points"][0, :, 1:]
+    for i in range(20):
+        dq = q.copy()
+        dq[i] += eps
+        num = (hr.hand.forward(dq[None])["points"][0, :, 1:] - base) / eps
+        np.testing.assert_allclose(J[..., i], num, atol=1e-5)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_robot_hand_geometry_is_reproduced(rt, side):
+    hr = HandRetargeter(rt.hands[side].hand, HandRetargetConfig(iterations=20))
+    rng = np.random.default_rng(3)
+    lo, hi = hr.hand.lower, hr.hand.upper
+    for _ in range(4):
+        q = np.clip(rng.uniform(-0.2, 1.2, 20) * (hi > 0.5), lo, hi)
+        q_hat, tip_err = hr.solve(_keypoints_of(hr.hand, q))
+        assert tip_err[0, 1:].max() < 1e-3  # fingers 2-5 [m]
+        assert tip_err[0, 0] < 5e-3  # thumb: 4 oblique axes, a harder local problem
+        assert np.all((q_hat >= lo) & (q_hat <= hi))
+
+
+def _motion_with_hands(flexion: np.ndarray, opposition: float = 0.0) -> np.ndarray:
+    x = np.zeros((1, layout.DIM), np.float32)
+    for side, sl in (("left", layout.LEFT_HAND), ("right", layout.RIGHT_HAND)):
+        flat = hand_pose(flexion, side=side, thumb_opposition=opposition)
+        x[0, sl] = to_mean_relative(flat, side)
+    return x
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_open_hand_gives_straight_robot_fingers(rt, side):
+    tg = rt.targets(_motion_with_hands(np.zeros(15)))
+    q, tip_err = rt.hands[side].solve(tg.hand[:, ("left", "right").index(side)])
+    assert np.abs(q[0, FLEXION_JOINTS]).max() < 0.2
+    assert np.median(tip_err) < 3e-3
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_fist_gives_fully_flexed_robot_fingers(rt, side):
+    flex = np.r_[np.full(12, 1.5), 0.3, 0.6, 0.6]
+    tg = rt.targets(_motion_with_hands(flex, opposition=0.6))
+    q, tip_err = rt.hands[side].solve(tg.hand[:, ("left", "right").index(side)])
+    assert q[0, FLEXION_JOINTS].min() > 1.3
+    assert tip_err[0, 1:].max() < 0.015  # fingers 2-5 within 1.5 cm of the scaled target
+
+
+def test_temporal_term_pulls_toward_the_previous_solution(rt):
+    hr = rt.hands["right"]
+    kp = rt.targets(_motion_with_hands(np.full(15, 0.6))).hand[:, 1]
+    free, _ = hr.solve(kp)
+    prev = np.clip(free + 0.3, hr.hand.lower, hr.hand.upper)
+    strong = HandRetargeter(hr.hand, HandRetargetConfig(temporal_weight=50.0))
+    pulled, _ = strong.solve(kp, q_prev=prev)
+    assert np.linalg.norm(pulled - prev) < np.linalg.norm(free - prev)
+
+
+def test_bad_keypoint_shape_raises(rt):
+    with pytest.raises(TargetShapeError, match=r"\(B, 21, 3\)"):
+        rt.hands["left"].solve(np.zeros((2, 20, 3)))
