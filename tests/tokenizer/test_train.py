@@ -114,43 +114,47 @@ def test_codebook_stats() -> None:
     assert s["used"] == 1 and s["perplexity"] == pytest.approx(1.0)
 
 
-def _ddp_worker(rank: int, out_dir: str, quantizer: str) -> None:
-    torch.manual_seed(0)
-    train = procedural_motions(8, seed=20)
-    cfg = TokenizerConfig(**TINY, quantizer=quantizer)
-    init = MotionTokenizer(cfg).state_dict()
-    res = train_tokenizer(
-        train,
-        None,
-        model_config=cfg,
-        train_config=_train_cfg(epochs=2, batch_size=4),
-        out_dir=out_dir,
-        resume=False,
-        device="cpu",
-    )
-    state = {k: v.clone() for k, v in res.tokenizer.state_dict().items()}
-    torch.save(
-        {"state": state, "init": init, "history": res.history}, Path(out_dir) / f"r{rank}.pt"
-    )
+def _ddp_worker(rank: int, out_dir: str) -> None:
     from robostar_generator import distributed
 
-    assert distributed.world_size() == 2
+    for quantizer in ("fsq", "vq"):
+        torch.manual_seed(0)
+        train = procedural_motions(8, seed=20)
+        cfg = TokenizerConfig(**TINY, quantizer=quantizer)
+        init = MotionTokenizer(cfg).state_dict()
+        res = train_tokenizer(
+            train,
+            None,
+            model_config=cfg,
+            train_config=_train_cfg(epochs=2, batch_size=4),
+            out_dir=Path(out_dir) / quantizer,
+            resume=False,
+            device="cpu",
+        )
+        assert distributed.world_size() == 2
+        state = {k: v.clone() for k, v in res.tokenizer.state_dict().items()}
+        torch.save(
+            {"state": state, "init": init, "history": res.history},
+            Path(out_dir) / f"{quantizer}_r{rank}.pt",
+        )
     distributed.cleanup()
 
 
-@pytest.mark.parametrize("quantizer", ["fsq", "vq"])
-def test_ddp_two_processes_stay_in_sync(tmp_path: Path, quantizer: str) -> None:
-    run_processes(_ddp_worker, 2, str(tmp_path), quantizer)
-    r0 = torch.load(tmp_path / "r0.pt")
-    r1 = torch.load(tmp_path / "r1.pt")
-    changed = 0
-    for k in r0["state"]:
-        assert torch.allclose(r0["state"][k], r1["state"][k], atol=1e-6), k
-        if r0["state"][k].is_floating_point() and not torch.equal(r0["state"][k], r0["init"][k]):
-            changed += 1
-    assert changed > 10  # the run trained
-    # each rank saw its own shard: 8 clips / 2 ranks / batch 4 = 1 step per epoch
-    assert r0["history"][-1]["step"] == 2
-    # ranks computed different per-shard losses (different data) yet identical weights
-    assert r0["history"][0]["loss"] != r1["history"][0]["loss"]
-    assert (tmp_path / "last.pt").is_file()
+def test_ddp_two_processes_stay_in_sync(tmp_path: Path) -> None:
+    """2 CPU processes (gloo): FSQ and VQ (EMA codebook all-reduced) weights stay identical."""
+    run_processes(_ddp_worker, 2, str(tmp_path))
+    for quantizer in ("fsq", "vq"):
+        r0 = torch.load(tmp_path / f"{quantizer}_r0.pt")
+        r1 = torch.load(tmp_path / f"{quantizer}_r1.pt")
+        changed = 0
+        for k in r0["state"]:
+            assert torch.allclose(r0["state"][k], r1["state"][k], atol=1e-6), (quantizer, k)
+            a, init = r0["state"][k], r0["init"][k]
+            if a.is_floating_point() and not torch.equal(a, init):
+                changed += 1
+        assert changed > 10  # the run trained
+        # each rank saw its own shard: 8 clips / 2 ranks / batch 4 = 1 step per epoch
+        assert r0["history"][-1]["step"] == 2
+        # ranks computed different per-shard losses (different data) yet identical weights
+        assert r0["history"][0]["loss"] != r1["history"][0]["loss"]
+        assert (tmp_path / quantizer / "last.pt").is_file()
