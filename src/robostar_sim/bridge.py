@@ -134,6 +134,9 @@ class G1Bridge:
         max_velocity: Velocity limits [rad/s], shape (n,); default: per-group defaults.
         write_lowcmd: Called with every command when armed (e.g. a DDS writer's `write`).
         hand_sink: Called with (side, names, positions) for hand commands when armed.
+        gravity: Optional feed-forward: measured body-joint positions (in `body_names` order)
+            [rad] -> gravity torques [N·m] (e.g. :meth:`robostar_sim.model.GravityModel.torque`),
+            sent as `tau` (inside the torque clamp). Not used in e-stop (damping only).
 
     Thread safety: :meth:`add_reference`, :meth:`on_hand_state` and :meth:`estop` may be called
     from other threads than :meth:`step` / :meth:`on_lowstate`.
@@ -150,8 +153,10 @@ class G1Bridge:
         max_velocity: np.ndarray | None = None,
         write_lowcmd: Callable[[LowCmd_], object] | None = None,
         hand_sink: HandSink | None = None,
+        gravity: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         self.config = config or BridgeConfig()
+        self._gravity = gravity
         self.names = tuple(names)
         allowed = ARM_SDK_JOINTS if self.config.mode == "arm_sdk" else G1_MOTOR_NAMES
         body, hands = [], []
@@ -167,6 +172,7 @@ class G1Bridge:
                 )
         self._index = {name: i for i, name in enumerate(self.names)}
         self._body = np.array(body, dtype=np.int64)
+        self.body_names = tuple(self.names[i] for i in body)
         self._hands = np.array(hands, dtype=np.int64)
         self._body_motor = np.array([motor_index(self.names[i]) for i in body], dtype=np.int64)
         self.follower = JointReferenceFollower(
@@ -232,6 +238,17 @@ class G1Bridge:
         """Queue a joint reference (see :meth:`JointReferenceFollower.add_reference`)."""
         with self._lock:
             self.follower.add_reference(stamp, names, positions, velocities)
+
+    def set_outputs(
+        self,
+        *,
+        write_lowcmd: Callable[[LowCmd_], object] | None = None,
+        hand_sink: HandSink | None = None,
+    ) -> None:
+        """Set where armed commands go (a DDS writer's `write`, a ROS publisher callback)."""
+        with self._lock:
+            self._write = write_lowcmd
+            self._hand_sink = hand_sink
 
     def on_lowstate(self, msg: LowState_, now: float) -> bool:
         """Take a `LowState_` received at `now` [s]; returns False (and drops it) on a bad CRC."""
@@ -349,14 +366,19 @@ class G1Bridge:
         kp = self._kp * fc.kp_scale * gain_ramp
         kd = self._kd * fc.kd_scale
         q_des, dq_des = fc.q[b], fc.dq[b]
-        q_des = self._torque_clamp(q_des, dq_des, self._q[b], self._dq[b], kp, kd, self._tau_lim)
+        tau_ff = np.zeros(len(b))
+        if self._gravity is not None:
+            tau_ff = np.clip(self._gravity(self._q[b]) * gain_ramp, -self._tau_lim, self._tau_lim)
+        q_des = self._torque_clamp(
+            q_des, dq_des, self._q[b], self._dq[b], kp, kd, self._tau_lim - np.abs(tau_ff)
+        )
 
         cmd = self._cmd
         self._clear(cmd)
         for k, motor in enumerate(self._body_motor):
             m = cmd.motor_cmd[motor]
             m.mode, m.q, m.dq = 1, float(q_des[k]), float(dq_des[k])
-            m.kp, m.kd = float(kp[k]), float(kd[k])
+            m.kp, m.kd, m.tau = float(kp[k]), float(kd[k]), float(tau_ff[k])
         if self._hold_q is not None:
             for k, motor in enumerate(self._hold_motors):
                 m = cmd.motor_cmd[motor]
@@ -406,7 +428,11 @@ class G1Bridge:
         kd: np.ndarray,
         tau_lim: np.ndarray,
     ) -> np.ndarray:
-        """Pull q* towards q so that the drivers' PD torque stays inside the limits."""
+        """Pull q* towards q so that the drivers' predicted PD torque stays inside `tau_lim`.
+
+        The prediction uses the latest measured q, dq; when the damping term alone exceeds the
+        limit, q* is moved to cancel the excess, so the total stays at the limit.
+        """
         damping = kd * (dq_des - dq)
         tau = kp * (q_des - q) + damping
         over = np.abs(tau) > tau_lim

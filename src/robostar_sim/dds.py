@@ -69,14 +69,15 @@ class DdsParticipant:
     def reader(self, name: str, datatype: type) -> LatestReader:
         """A BEST_EFFORT, KEEP_LAST 1 reader on topic `name` that returns the newest sample."""
         reader = DataReader(self.participant, self.topic(name, datatype), qos=_READER_QOS)
-        return LatestReader(reader)
+        return LatestReader(reader, self)
 
 
 class LatestReader(Generic[T]):
     """Non-blocking access to the newest sample of a reader."""
 
-    def __init__(self, reader: DataReader) -> None:
+    def __init__(self, reader: DataReader, owner: DdsParticipant | None = None) -> None:
         self.reader = reader
+        self._owner = owner  # the participant must outlive its readers
 
     def take_latest(self) -> T | None:
         """The newest unread sample, or None if nothing arrived since the last call."""

@@ -25,7 +25,13 @@ import numpy as np
 from robostar_sim.exceptions import MissingTorqueLimitError, UnknownJointError
 from robostar_sim.joints import DEFAULT_GAINS, group_of
 
-__all__ = ["SimModel", "SimModelConfig", "build_sim_model", "default_model_path"]
+__all__ = [
+    "GravityModel",
+    "SimModel",
+    "SimModelConfig",
+    "build_sim_model",
+    "default_model_path",
+]
 
 
 def default_model_path() -> Path:
@@ -170,3 +176,34 @@ def build_sim_model(
         upper=upper,
         torque_limit=np.asarray(limits, dtype=np.float64),
     )
+
+
+class GravityModel:
+    """Gravity torques of the model at a given pose (for feed-forward on hardware).
+
+    `torque(q)` returns the joint torques [N·m] that hold the pose `q` (n,) [rad] still against
+    gravity: MuJoCo's inverse dynamics (`mj_rne`) at zero velocity and acceleration.
+
+    Args:
+        sim_model: The model; `names` gives the joint order of `q` and of the result.
+        names: Joints of `q` (default: all of `sim_model.names`).
+    """
+
+    def __init__(self, sim_model: SimModel, names: tuple[str, ...] | list[str] | None = None):
+        self.sim_model = sim_model
+        self.names = tuple(names) if names is not None else sim_model.names
+        idx = np.array([sim_model.index(n) for n in self.names], dtype=np.int64)
+        self._qadr = sim_model.qpos_adr[idx]
+        self._dadr = sim_model.dof_adr[idx]
+        self._data = mujoco.MjData(sim_model.model)
+        self._out = np.zeros(sim_model.model.nv)
+
+    def torque(self, q: np.ndarray) -> np.ndarray:
+        """Gravity-holding torques [N·m], shape (len(names),), for positions q [rad]."""
+        m, d = self.sim_model.model, self._data
+        d.qpos[self._qadr] = q
+        d.qvel[:] = 0.0
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_rne(m, d, 0, self._out)
+        return self._out[self._dadr].copy()

@@ -1,0 +1,71 @@
+"""`BridgeLoop`: runs a :class:`G1Bridge` at its control rate against the robot's DDS topics.
+
+Each tick: take the newest `rt/lowstate`, :meth:`G1Bridge.step`, and (armed only) write the
+command to `rt/arm_sdk` or `rt/lowcmd`. In dry run no command writer is created at all, so nothing
+can reach the robot. Runs in a background thread (`start` / `stop`) or in the caller's (`run`).
+"""
+
+from __future__ import annotations
+
+import threading
+
+from robostar_sim.bridge import G1Bridge, HandSink
+from robostar_sim.dds import TOPIC_ARM_SDK, TOPIC_LOWCMD, TOPIC_LOWSTATE, DdsParticipant
+from robostar_sim.realtime import RateLoop
+from robostar_sim.unitree_hg import LowCmd_, LowState_
+
+__all__ = ["BridgeLoop"]
+
+
+class BridgeLoop:
+    """Connects a bridge to DDS.
+
+    Args:
+        bridge: The bridge (its config decides mode and arming).
+        participant: DDS participant on the robot's domain / interface.
+        hand_sink: Where armed hand commands go (e.g. the ROS node's publishers).
+    """
+
+    def __init__(
+        self, bridge: G1Bridge, participant: DdsParticipant, *, hand_sink: HandSink | None = None
+    ) -> None:
+        self.bridge = bridge
+        self.participant = participant  # keeps the DDS entities alive
+        self._state_reader = participant.reader(TOPIC_LOWSTATE, LowState_)
+        writer = None
+        if bridge.config.armed:
+            topic = TOPIC_ARM_SDK if bridge.config.mode == "arm_sdk" else TOPIC_LOWCMD
+            writer = participant.writer(topic, LowCmd_)
+        bridge.set_outputs(
+            write_lowcmd=writer.write if writer is not None else None,
+            hand_sink=hand_sink if bridge.config.armed else None,
+        )
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.loop: RateLoop | None = None
+
+    def tick(self, now: float) -> None:
+        """One control step at `now` [s] (monotonic clock)."""
+        state = self._state_reader.take_latest()
+        if state is not None:
+            self.bridge.on_lowstate(state, now)
+        self.bridge.step(now)
+
+    def run(self, duration_s: float | None = None) -> None:
+        """Run in this thread for `duration_s` [s] (None: until :meth:`stop`)."""
+        self.loop = RateLoop(
+            self.bridge.config.control_rate_hz, duration_s=duration_s, stop=self._stop
+        )
+        for now in self.loop:
+            self.tick(now)
+
+    def start(self) -> None:
+        """Run in a background thread."""
+        self._thread = threading.Thread(target=self.run, name="g1-bridge", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the loop and join the thread."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
