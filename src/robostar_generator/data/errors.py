@@ -1,0 +1,33 @@
+"""Errors raised by :mod:`robostar_generator.data` (one base class, named subclasses)."""
+
+from __future__ import annotations
+
+
+class DataError(Exception):
+    """Base class of every error raised by the data package."""
+
+
+class CorruptFileError(DataError, ValueError):
+    """A data file cannot be read or holds invalid content; the message names the file."""
+
+
+class MissingAnnotationError(DataError, KeyError):
+    """A clip has no annotation row (or an annotation row has no clip); names both."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class UnknownSplitError(DataError, ValueError):
+    """A split name is not one of the valid names (the message lists them)."""
+
+
+class UnknownWordError(DataError, KeyError):
+    """A word is neither in the lexicon nor spellable with the fingerspelling alphabet."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class FingerspellingError(DataError, RuntimeError):
+    """The fingerspelling lexicon cannot be found, read or fitted."""

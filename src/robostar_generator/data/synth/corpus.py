@@ -1,0 +1,368 @@
+"""SynthSign: a deterministic, seeded sentence-level sign corpus with ground truth.
+
+``SynthSign(seed=0, n_sentences=3000)`` builds (cheaply, no motion yet):
+
+* the lexicon (:mod:`lexicon`, 539 words) and its sign inventory (:mod:`inventory`,
+  fixed by ``lexicon_seed`` so corpora with different seeds share one sign language);
+* ``n_sentences`` distinct sentences (distinct English text *and* distinct gloss) from the
+  grammar (:mod:`grammar`), split into train / val / test so that every val/test sentence
+  is an unseen combination of words seen in training;
+* an out-of-vocabulary split ``oov``: ``n_oov`` sentences each containing at least one
+  held-out word (about 4 % of the content words never appear in train/val/test) or a
+  held-out name (fingerspelled);
+
+and renders motion on demand (``split(name)``, cached in memory), one rendering per
+sentence with a signer drawn from ``SeedSequence([seed, split, index])``, so the corpus is
+reproducible item by item. ``dictionary()`` gives ``instances_per_word`` isolated
+renderings of every lexicon word (different signers).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from robostar_generator.data.errors import CorruptFileError, UnknownSplitError, UnknownWordError
+from robostar_generator.data.synth import lexicon as lx
+from robostar_generator.data.synth import phonology as ph
+from robostar_generator.data.synth.fingerspelling import FingerspellingAlphabet, default_alphabet
+from robostar_generator.data.synth.grammar import Grammar, Sentence, gloss_string
+from robostar_generator.data.synth.inventory import build_inventory
+from robostar_generator.data.synth.render import (
+    Segment,
+    Signer,
+    fingerspell_segment,
+    rest_segment,
+    segment_to_motion_array,
+    sentence_head_and_face,
+    sign_segment,
+    transition,
+)
+from robostar_generator.motion import Motion, layout
+
+SPLITS = ("train", "val", "test", "oov")
+_SPLIT_ID = {s: i for i, s in enumerate(SPLITS)}
+_CONTENT = ("person", "animal", "food", "object", "place", "verb_t", "verb_i", "adjective")
+CACHE_VERSION = 1
+
+
+class SynthSign:
+    """The embedded corpus (see the module docstring).
+
+    Args:
+        seed: corpus seed (sentences, splits, held-out words, signers).
+        n_sentences: distinct in-vocabulary sentences (train + val + test).
+        n_oov: sentences of the out-of-vocabulary split.
+        val_fraction, test_fraction: shares of ``n_sentences``.
+        oov_word_fraction: share of content words held out of train/val/test.
+        instances_per_word: isolated renderings per word in :meth:`dictionary`.
+        fps: frame rate of the rendered motion [frames/s].
+        lexicon_seed: seed of the word -> sign assignment.
+        alphabet: fingerspelling poses (default: fitted from the installed lexicon).
+        max_seconds: sentences whose estimated duration for an average signer exceeds this
+            are not used [s] (renderings vary by about +-20 % around the estimate).
+    """
+
+    def __init__(
+        self,
+        seed: int = 0,
+        *,
+        n_sentences: int = 3000,
+        n_oov: int = 100,
+        val_fraction: float = 0.08,
+        test_fraction: float = 0.08,
+        oov_word_fraction: float = 0.04,
+        instances_per_word: int = 4,
+        fps: float = layout.DEFAULT_FPS,
+        lexicon_seed: int = 0,
+        alphabet: FingerspellingAlphabet | None = None,
+        max_seconds: float = 11.0,
+    ) -> None:
+        if n_sentences < 10:
+            raise ValueError(f"n_sentences must be >= 10, got {n_sentences}")
+        self.seed = int(seed)
+        self.fps = float(fps)
+        self.instances_per_word = int(instances_per_word)
+        self._alphabet = alphabet
+        self.max_seconds = float(max_seconds)
+        self.lexicon: list[str] = list(lx.all_words())
+        self.signs: dict[str, ph.Sign] = build_inventory(self.lexicon, seed=lexicon_seed)
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x5E17]))
+        content = [w for c in _CONTENT for w in lx.CATEGORIES[c]]
+        n_hold = max(1, round(oov_word_fraction * len(content)))
+        self.oov_words: list[str] = sorted(rng.choice(content, size=n_hold, replace=False).tolist())
+        names = list(lx.NAMES)
+        rng.shuffle(names)
+        self.oov_names: list[str] = sorted(names[: max(1, len(names) // 5)])
+        in_names = tuple(sorted(set(names) - set(self.oov_names)))
+        allowed = set(self.lexicon) - set(self.oov_words)
+        self._sentences = self._make_splits(
+            rng, allowed, in_names, n_sentences, n_oov, val_fraction, test_fraction
+        )
+        self._motions: dict[str, list[Motion]] = {}
+
+    # --- sentences ------------------------------------------------------------------------
+    def _make_splits(self, rng, allowed, in_names, n, n_oov, val_f, test_f):
+        grammar = Grammar(rng, allowed=allowed, names=in_names)
+        texts: set[str] = set()
+        glosses: set[tuple[str, ...]] = set()
+        pool: list[Sentence] = []
+        tries = 0
+        while len(pool) < n:
+            tries += 1
+            if tries > 200 * n:
+                raise RuntimeError(f"grammar produced only {len(pool)} distinct sentences")
+            s = grammar.sample()
+            key = tuple(s.gloss)
+            if (
+                s.text in texts
+                or key in glosses
+                or self.estimate_duration(s.gloss) > self.max_seconds
+            ):
+                continue
+            texts.add(s.text)
+            glosses.add(key)
+            pool.append(s)
+        order = rng.permutation(len(pool))
+        n_val, n_test = round(val_f * n), round(test_f * n)
+        val = [pool[i] for i in order[:n_val]]
+        test = [pool[i] for i in order[n_val : n_val + n_test]]
+        train = [pool[i] for i in order[n_val + n_test :]]
+        seen = {g for s in train for g in s.gloss}
+        # unseen combinations of *seen* words: move sentences with unseen words to train
+        for split in (val, test):
+            keep = []
+            for s in split:
+                (keep if set(s.gloss) <= seen else train).append(s)
+            split[:] = keep
+        oov_grammar = Grammar(rng, allowed=None, names=tuple(self.oov_names) + in_names)
+        held = set(self.oov_words) | {f"fs-{n}" for n in self.oov_names}
+        oov: list[Sentence] = []
+        tries = 0
+        while len(oov) < n_oov and tries < 500 * max(1, n_oov):
+            tries += 1
+            s = oov_grammar.sample()
+            if not (set(s.gloss) & held) or s.text in texts:
+                continue
+            if self.estimate_duration(s.gloss) > self.max_seconds:
+                continue
+            texts.add(s.text)
+            oov.append(s)
+        return {"train": train, "val": val, "test": test, "oov": oov}
+
+    def estimate_duration(self, gloss: list[str]) -> float:
+        """Expected rendered duration of a gloss sequence for an average signer [s]."""
+        total = 0.8  # rest in/out
+        for g in gloss:
+            if g.startswith("fs-"):
+                total += 0.36 * len(g[3:]) + 0.25
+            else:
+                total += ph.MOVEMENTS[ph.MOVEMENT_INDEX[self.signs[g].movement]].duration + 0.42
+        return total
+
+    def _check_split(self, name: str) -> None:
+        if name not in SPLITS:
+            raise UnknownSplitError(f"unknown split {name!r}; expected one of {list(SPLITS)}")
+
+    def sentence_objects(self, split: str) -> list[Sentence]:
+        """The :class:`grammar.Sentence` objects (words, gloss, marker) of a split."""
+        self._check_split(split)
+        return list(self._sentences[split])
+
+    def sentences(self, split: str) -> list[str]:
+        """English sentences of a split, in corpus order."""
+        return [s.text for s in self.sentence_objects(split)]
+
+    def glosses(self, split: str) -> list[str]:
+        """Gloss lines of a split (``TOMORROW WE GO SCHOOL``; names ``FS-ANNA``)."""
+        return [gloss_string(s.gloss) for s in self.sentence_objects(split)]
+
+    # --- motion ---------------------------------------------------------------------------
+    @property
+    def alphabet(self) -> FingerspellingAlphabet:
+        """Fingerspelling poses used for names."""
+        if self._alphabet is None:
+            self._alphabet = default_alphabet()
+        return self._alphabet
+
+    def _gloss_segment(self, g: str, signer: Signer, rng: np.random.Generator) -> Segment:
+        if g.startswith("fs-"):
+            word = g[3:].upper()
+            bad = [c for c in word if c not in self.alphabet.poses]
+            if bad or not word:
+                raise UnknownWordError(f"cannot fingerspell {g!r}: letters {bad} have no pose")
+            return fingerspell_segment(
+                [self.alphabet.poses[c] for c in word], signer, rng, fps=self.fps
+            )
+        if g not in self.signs:
+            raise UnknownWordError(f"word {g!r} is not in the SynthSign lexicon (use 'fs-{g}')")
+        return sign_segment(self.signs[g], signer, rng, fps=self.fps)
+
+    def render_gloss(
+        self,
+        gloss: Iterable[str],
+        *,
+        signer: Signer | None = None,
+        rng: np.random.Generator | None = None,
+        marker: str = "",
+        neg_index: int = -1,
+    ) -> np.ndarray:
+        """Render gloss tokens (lexicon words or ``fs-<word>``) -> (T, 133) float32.
+
+        Raises:
+            UnknownWordError: a token is neither a lexicon word nor spellable.
+        """
+        rng = rng if rng is not None else np.random.default_rng(0)
+        signer = signer if signer is not None else Signer.canonical()
+        gloss = list(gloss)
+        rest_in = rest_segment(int(rng.integers(5, 10)), signer)
+        parts = [rest_in]
+        bounds = []
+        t = rest_in.n
+        prev = rest_in
+        for g in gloss:
+            seg = self._gloss_segment(g, signer, rng)
+            tr = transition(prev, seg, signer, fps=self.fps)
+            parts += [tr, seg]
+            t += tr.n
+            bounds.append((t, t + seg.n))
+            t += seg.n
+            prev = seg
+        rest_out = rest_segment(int(rng.integers(5, 10)), signer)
+        parts += [transition(prev, rest_out, signer, fps=self.fps), rest_out]
+        full = Segment.concat(parts)
+        neg_span = bounds[neg_index] if marker == "neg" and 0 <= neg_index < len(bounds) else None
+        sentence_head_and_face(
+            full, marker=marker, bounds=bounds, neg_span=neg_span, signer=signer, fps=self.fps
+        )
+        return segment_to_motion_array(full, signer)
+
+    def _render_item(self, split: str, i: int) -> Motion:
+        s = self._sentences[split][i]
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, _SPLIT_ID[split], i]))
+        signer = Signer.sample(rng)
+        data = self.render_gloss(
+            s.gloss, signer=signer, rng=rng, marker=s.marker, neg_index=s.neg_index
+        )
+        return Motion(data, fps=self.fps, text=s.text, name=f"synth_{split}_{i:05d}")
+
+    def split(self, name: str, *, progress: bool = False) -> list[Motion]:
+        """Rendered motions of a split (``Motion.text`` = English sentence), cached."""
+        self._check_split(name)
+        if name not in self._motions:
+            idx: Iterable[int] = range(len(self._sentences[name]))
+            if progress:
+                from tqdm import tqdm
+
+                idx = tqdm(idx, desc=f"render {name}", unit="sent")
+            self._motions[name] = [self._render_item(name, i) for i in idx]
+        return self._motions[name]
+
+    def dictionary(self, words: Iterable[str] | None = None) -> dict[str, list[Motion]]:
+        """Isolated-sign dictionary: word -> ``instances_per_word`` renderings (signers vary).
+
+        ``Motion.text`` is the word's written form, ``Motion.name`` ``dict_<word>_<k>``.
+        """
+        out: dict[str, list[Motion]] = {}
+        for w in self.lexicon if words is None else words:
+            if w not in self.signs:
+                raise UnknownWordError(f"word {w!r} is not in the SynthSign lexicon")
+            k_out = []
+            for k in range(self.instances_per_word):
+                wid = self.lexicon.index(w)
+                rng = np.random.default_rng(np.random.SeedSequence([self.seed, 99, wid, k]))
+                signer = Signer.sample(rng)
+                data = self.render_gloss([w], signer=signer, rng=rng)
+                k_out.append(Motion(data, fps=self.fps, text=lx.surface(w), name=f"dict_{w}_{k}"))
+            out[w] = k_out
+        return out
+
+    # --- statistics and cache ---------------------------------------------------------------
+    def stats(self) -> dict[str, object]:
+        """Corpus statistics of the rendered splits (renders what is not cached yet)."""
+        out: dict[str, object] = {
+            "lexicon_size": len(self.lexicon),
+            "handshapes": len(ph.HANDSHAPES),
+            "locations": len(ph.LOCATIONS),
+            "movements": len(ph.MOVEMENTS),
+            "orientations": len(ph.ORIENTATIONS),
+            "oov_words": len(self.oov_words),
+            "oov_names": len(self.oov_names),
+        }
+        for name in SPLITS:
+            lens = np.array([m.duration for m in self.split(name)])
+            out[name] = {
+                "sentences": len(lens),
+                "frames": int(sum(m.n_frames for m in self.split(name))),
+                "seconds_mean": float(lens.mean()) if len(lens) else 0.0,
+                "seconds_p5_p50_p95": [float(v) for v in np.percentile(lens, [5, 50, 95])]
+                if len(lens)
+                else [],
+                "seconds_min_max": [float(lens.min()), float(lens.max())] if len(lens) else [],
+            }
+        return out
+
+    def _config(self) -> dict[str, object]:
+        return {
+            "version": CACHE_VERSION,
+            "seed": self.seed,
+            "fps": self.fps,
+            "sentences": {s: [x.text for x in self._sentences[s]] for s in SPLITS},
+        }
+
+    def save_cache(self, path: str | Path, *, progress: bool = False) -> Path:
+        """Write every split's motion to one ``.npz`` (frames concatenated + offsets)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays: dict[str, np.ndarray] = {"config": np.array(json.dumps(self._config()))}
+        for s in SPLITS:
+            ms = self.split(s, progress=progress)
+            arrays[f"{s}_data"] = (
+                np.concatenate([m.data for m in ms]) if ms else np.zeros((0, 133), np.float32)
+            )
+            arrays[f"{s}_lengths"] = np.array([m.n_frames for m in ms], dtype=np.int64)
+        np.savez(path, **arrays)
+        return path
+
+    def load_cache(self, path: str | Path) -> bool:
+        """Fill the motion cache from ``path`` if it matches this corpus; returns success.
+
+        Raises:
+            CorruptFileError: the file exists but cannot be read.
+        """
+        path = Path(path)
+        if not path.exists():
+            return False
+        try:
+            with np.load(path) as f:
+                if json.loads(str(f["config"])) != json.loads(json.dumps(self._config())):
+                    return False
+                for s in SPLITS:
+                    data, lengths = f[f"{s}_data"], f[f"{s}_lengths"]
+                    cuts = np.cumsum(lengths)[:-1]
+                    chunks = np.split(data, cuts) if len(lengths) else []
+                    self._motions[s] = [
+                        Motion(c, fps=self.fps, text=x.text, name=f"synth_{s}_{i:05d}")
+                        for i, (c, x) in enumerate(zip(chunks, self._sentences[s], strict=True))
+                    ]
+        except (OSError, KeyError, ValueError) as exc:
+            raise CorruptFileError(f"cannot read SynthSign cache {path}: {exc}") from None
+        return True
+
+    @classmethod
+    def cached(
+        cls, cache_dir: str | Path, seed: int = 0, *, progress: bool = False, **kwargs: object
+    ) -> SynthSign:
+        """A corpus whose motion is loaded from / saved to ``cache_dir`` (npz, keyed by config)."""
+        corpus = cls(seed, **kwargs)  # type: ignore[arg-type]
+        cfg = json.dumps(corpus._config(), sort_keys=True)
+        import hashlib
+
+        key = hashlib.sha1(cfg.encode()).hexdigest()[:12]
+        path = Path(cache_dir) / f"synthsign_{seed}_{key}.npz"
+        if not corpus.load_cache(path):
+            corpus.save_cache(path, progress=progress)
+        return corpus
