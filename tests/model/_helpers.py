@@ -64,3 +64,27 @@ def tiny_sign_generator(seed: int = 0, retriever=None, **overrides):
     from robostar_generator.model import SignGenerator
 
     return SignGenerator(tiny_network(seed, **overrides), tiny_tokenizer(seed), retriever)
+
+
+WORDS = ("hello", "thank", "you", "good", "morning", "friend")
+
+
+def toy_motions(n: int, seed: int = 0):
+    """Sentences of 1-3 words; each word contributes 12 frames of its own sinusoid pattern."""
+    import numpy as np
+
+    from robostar_generator.motion import Motion
+
+    rng = np.random.default_rng(seed)
+    dims = np.arange(133)
+    out = []
+    for i in range(n):
+        words = [WORDS[j] for j in rng.integers(0, len(WORDS), size=rng.integers(1, 4))]
+        frames = []
+        for w in words:
+            k = WORDS.index(w) + 1
+            t = np.arange(12)[:, None]
+            frames.append(0.5 * np.sin(0.3 * k * t + 0.1 * k * dims[None]))
+        data = np.concatenate(frames) + rng.normal(0, 0.01, (12 * len(words), 133))
+        out.append(Motion(data.astype(np.float32), 24.0, text=" ".join(words), name=f"toy{i}"))
+    return out

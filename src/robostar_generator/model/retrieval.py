@@ -197,3 +197,23 @@ class SignRetriever:
         """Inverse of :meth:`save`."""
         data = json.loads(Path(path).read_text())
         return cls(data["prototypes"], top_k=data["top_k"], tokens_per_part=data["tokens_per_part"])
+
+
+def build_from_motions(dictionary: Mapping[str, Sequence], tokenizer, **kwargs) -> SignRetriever:
+    """:meth:`SignRetriever.build` with a motion tokenizer's encode and reconstruction MAE.
+
+    Args:
+        dictionary: word -> ``Motion`` instances (``.data`` (T, 133) [rad]).
+        tokenizer: the generator's :class:`~robostar_generator.tokenizer.MotionTokenizer`.
+    """
+
+    def encode(motion) -> dict[str, np.ndarray]:
+        tokens, L = tokenizer.encode(motion.data[None])
+        return {p: tokens[p][0, : int(L[0])].cpu().numpy() for p in PARTS}
+
+    def error(motion) -> float:
+        tokens, _ = tokenizer.encode(motion.data[None])
+        recon = tokenizer.decode(tokens)[0, : len(motion.data)].cpu().numpy()
+        return float(np.abs(recon - motion.data).mean())
+
+    return SignRetriever.build(dictionary, encode, error, **kwargs)

@@ -196,13 +196,17 @@ class Trainer:
                     generator=self.torch_gen,
                 )
                 (out.total / cfg.grad_accum).backward()
-            totals["loss"] = totals.get("loss", 0.0) + float(out.total) / cfg.grad_accum
+            totals["loss"] = totals.get("loss", 0.0) + float(out.total.detach()) / cfg.grad_accum
             for p in PARTS:
                 k = f"ce_finest_{p}"
-                totals[k] = totals.get(k, 0.0) + float(out.token_ce[-1][p]) / cfg.grad_accum
-            totals["length"] = totals.get("length", 0.0) + float(out.length) / cfg.grad_accum
+                totals[k] = (
+                    totals.get(k, 0.0) + float(out.token_ce[-1][p].detach()) / cfg.grad_accum
+                )
+            totals["length"] = (
+                totals.get("length", 0.0) + float(out.length.detach()) / cfg.grad_accum
+            )
             totals["contrastive"] = (
-                totals.get("contrastive", 0.0) + float(out.contrastive) / cfg.grad_accum
+                totals.get("contrastive", 0.0) + float(out.contrastive.detach()) / cfg.grad_accum
             )
         if cfg.grad_clip > 0:
             totals["grad_norm"] = float(

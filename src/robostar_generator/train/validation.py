@@ -5,7 +5,8 @@ lengths, greedy decoding, retrieval without dropout); the decoded motions are sc
 the references with DTW-JPE [m] of :mod:`robostar_generator.eval` (body + mean hand, summed;
 lower is better). References default to the tokenizer's reconstruction of the ground-truth
 finest tokens when raw motions are not given. The teacher-forced validation loss and the
-finest-scale greedy token accuracy at the true lengths are reported alongside.
+finest-scale greedy token accuracy at the true lengths are reported alongside (with
+``metric="loss"`` nothing is decoded and the accuracy is NaN).
 """
 
 from __future__ import annotations
@@ -64,13 +65,14 @@ def validate(
         batch = collate(chunk, prompt=lambda t: generator.prompt(t)[0]).to(dev)
         enc = net.backbone.encode(batch.prompts)
         losses.append(float(net(enc, batch.scales, batch.lengths).total))
+        if metric == "loss":
+            continue
         finest = net.decode(enc, batch.lengths)[-1]
         for p in PARTS:
             valid = torch.arange(finest[p].shape[1])[None] < batch.lengths.cpu()[:, None]
             accs.append(float((finest[p] == batch.scales[-1][p].cpu())[valid].float().mean()))
-        if metric == "dtw_jpe":
-            preds += [g.motion.data for g in generator.generate([ex.text for ex in chunk])]
-    loss, acc = float(np.mean(losses)), float(np.mean(accs))
+        preds += [g.motion.data for g in generator.generate([ex.text for ex in chunk])]
+    loss, acc = float(np.mean(losses)), float(np.mean(accs)) if accs else float("nan")
     details = {"val_loss": loss, "token_accuracy": acc}
     if metric == "loss":
         return ValidationResult(loss, acc, loss, "val_loss", details)

@@ -1,0 +1,113 @@
+"""Short CPU training runs: the loss falls, checkpoints resume, early stopping, DDP (gloo)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from robostar_generator.model import SignGenerator
+from robostar_generator.train import TrainConfig, Trainer, TrainError, tokenize_motions, validate
+
+from ._helpers import tiny_sign_generator, toy_motions
+
+
+@pytest.fixture(scope="module")
+def toy_data():
+    gen = tiny_sign_generator()
+    train = tokenize_motions(toy_motions(48, 0), gen.tokenizer, (8, 4, 2, 1), progress=False)
+    val = tokenize_motions(toy_motions(12, 1), gen.tokenizer, (8, 4, 2, 1), progress=False)
+    return train, val
+
+
+def _config(tmp_path: Path, **kw) -> TrainConfig:
+    base = dict(
+        out_dir=str(tmp_path / "run"),
+        max_updates=16,
+        batch_size=8,
+        eval_every=8,
+        val_metric="loss",
+        lr_new=3e-3,
+        lr_backbone=3e-3,
+        progress=False,
+        log_every=5,
+    )
+    base.update(kw)
+    return TrainConfig(**base)
+
+
+def test_short_training_lowers_validation_loss(tmp_path, toy_data) -> None:
+    train, val = toy_data
+    gen = tiny_sign_generator()
+    before = validate(gen, val, metric="loss")
+    summary = Trainer(gen, train, val, _config(tmp_path)).fit()
+    after = validate(gen, val, metric="loss")
+    assert after.loss < 0.8 * before.loss
+    assert summary["step"] == 16 and len(summary["history"]) == 2
+    rows = [json.loads(x) for x in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    assert any("loss" in r for r in rows) and any("eval" in r for r in rows)
+    best = SignGenerator.load(tmp_path / "run" / "best")
+    assert validate(best, val, metric="loss").loss == pytest.approx(summary["best"], rel=1e-4)
+
+
+def test_validation_by_generation_reports_dtw(toy_data) -> None:
+    _, val = toy_data
+    res = validate(tiny_sign_generator(), val[:3], metric="dtw_jpe")
+    assert res.metric_name == "dtw_jpe_body+hand" and res.metric > 0
+    assert {"jpe_body", "jpe_hand", "pa_body", "pa_hand"} <= set(res.details)
+
+
+def test_resume_continues_from_the_last_state(tmp_path, toy_data) -> None:
+    train, val = toy_data
+    Trainer(tiny_sign_generator(), train, val, _config(tmp_path, max_updates=3)).fit()
+    t = Trainer(tiny_sign_generator(), train, val, _config(tmp_path, max_updates=5))
+    assert t.step == 3
+    assert t.fit()["step"] == 5
+
+
+def test_early_stopping_after_patience(tmp_path, toy_data) -> None:
+    train, val = toy_data
+    cfg = _config(
+        tmp_path,
+        lr_new=0.0,
+        lr_backbone=0.0,
+        eval_every=2,
+        patience=2,
+        max_updates=50,
+        grad_accum=2,
+        batch_size=2,
+    )
+    out = Trainer(tiny_sign_generator(), train, val, cfg).fit()
+    # lr 0: the first evaluation sets the best, the next two do not improve -> stop at step 6
+    assert out["stopped"] and out["step"] == 6
+
+
+def test_bad_options_raise(toy_data) -> None:
+    train, val = toy_data
+    with pytest.raises(TrainError, match="empty"):
+        Trainer(tiny_sign_generator(), [], val, TrainConfig())
+    with pytest.raises(TrainError, match="val_metric"):
+        Trainer(tiny_sign_generator(), train, val, TrainConfig(val_metric="bleu"))
+
+
+def _ddp_worker(rank: int, out_dir: str) -> None:
+    gen = tiny_sign_generator()
+    train = tokenize_motions(toy_motions(8, 0), gen.tokenizer, (8, 4, 2, 1), progress=False)
+    cfg = TrainConfig(
+        out_dir=out_dir, max_updates=2, batch_size=2, eval_every=100, progress=False, lr_new=1e-2
+    )
+    Trainer(gen, train, [], cfg).fit()
+    flat = torch.cat([p.detach().flatten() for p in gen.network.parameters()])
+    torch.save(flat, Path(out_dir) / f"params{rank}.pt")
+    torch.distributed.destroy_process_group()
+
+
+def test_two_process_gloo_training_keeps_replicas_in_sync(tmp_path) -> None:
+    from tests.tokenizer._ddp_utils import run_processes
+
+    run_processes(_ddp_worker, 2, str(tmp_path))
+    a, b = (torch.load(tmp_path / f"params{r}.pt") for r in range(2))
+    assert torch.equal(a, b)
+    assert (tmp_path / "last.pt").is_file()  # rank 0 alone writes
