@@ -215,7 +215,6 @@ class G1Bridge:
         self._hand_every = max(1, round(self.config.control_rate_hz / self.config.hand_rate_hz))
         self.rejected_states = 0  # LowState_ samples discarded for a wrong CRC
         self.sent_commands = 0
-        self._cmd = LowCmd_()
 
     # ----------------------------------------------------------------- inputs
     @property
@@ -352,10 +351,6 @@ class G1Bridge:
         assert self._t_start is not None
         return float(np.clip((now - self._t_start) / self.config.ramp_in_s, 0.0, 1.0))
 
-    def _clear(self, cmd: LowCmd_) -> None:
-        for m in cmd.motor_cmd:
-            m.mode, m.q, m.dq, m.tau, m.kp, m.kd = 0, 0.0, 0.0, 0.0, 0.0, 0.0
-
     def _running_command(
         self, now: float
     ) -> tuple[LowCmd_, dict[str, tuple[list[str], np.ndarray]], FollowerState]:
@@ -373,8 +368,7 @@ class G1Bridge:
             q_des, dq_des, self._q[b], self._dq[b], kp, kd, self._tau_lim - np.abs(tau_ff)
         )
 
-        cmd = self._cmd
-        self._clear(cmd)
+        cmd = LowCmd_()  # a fresh message per step: callers may keep the ones they got
         for k, motor in enumerate(self._body_motor):
             m = cmd.motor_cmd[motor]
             m.mode, m.q, m.dq = 1, float(q_des[k]), float(dq_des[k])
@@ -401,8 +395,7 @@ class G1Bridge:
         return cmd, hands, fc.state
 
     def _estop_command(self, now: float) -> LowCmd_:
-        cmd = self._cmd
-        self._clear(cmd)
+        cmd = LowCmd_()  # a fresh message per step: callers may keep the ones they got
         b = self._body
         kd = self._kd * self.config.estop_kd_scale
         for k, motor in enumerate(self._body_motor):

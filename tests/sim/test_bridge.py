@@ -1,0 +1,243 @@
+"""G1Bridge without DDS: wired by function calls to a FakeG1, on simulated time."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robostar_sim.bridge import BridgeConfig, BridgeState, G1Bridge
+from robostar_sim.controller import FollowerConfig
+from robostar_sim.exceptions import BridgeError
+from robostar_sim.fake_robot import FakeG1, FakeG1Config
+from robostar_sim.g1_motors import ARM_SDK_WEIGHT_SLOT, G1_MOTOR_NAMES, motor_index
+from robostar_sim.model import GravityModel
+from robostar_sim.unitree_hg import LowCmd_, lowcmd_crc
+
+DT = 0.002
+
+
+def make_bridge(sim_model, sent: list, hands: list | None = None, **cfg) -> G1Bridge:
+    config = BridgeConfig(**{"armed": True, "ramp_in_s": 0.2, **cfg})
+    sink = None if hands is None else (lambda side, n, q: hands.append((side, n, q.copy())))
+    return G1Bridge(
+        sim_model.names,
+        sim_model.lower,
+        sim_model.upper,
+        sim_model.torque_limit,
+        config=config,
+        write_lowcmd=sent.append,
+        hand_sink=sink,
+    )
+
+
+def run(bridge: G1Bridge, fake: FakeG1, t0: float, seconds: float, *, state: bool = True):
+    """Closed loop on simulated time: fake physics -> LowState_ -> bridge -> LowCmd_ -> fake."""
+    t = t0
+    for _ in range(round(seconds / DT)):
+        fake.step(t)
+        if state:
+            bridge.on_lowstate(fake.lowstate(), t)
+        out = bridge.step(t)
+        if out.sent and out.lowcmd is not None:
+            deliver = fake.on_arm_sdk if bridge.config.mode == "arm_sdk" else fake.on_lowcmd
+            deliver(out.lowcmd, t)
+        t += DT
+    return t
+
+
+def test_dry_run_computes_but_sends_nothing(test_sim_model) -> None:
+    sent, hands = [], []
+    bridge = make_bridge(test_sim_model, sent, hands, armed=False)
+    fake = FakeG1(test_sim_model)
+    bridge.add_reference(0.0, ["left_elbow_joint", "left_finger2_joint1"], [0.5, 0.5])
+    t = run(bridge, fake, 0.0, 0.3)
+    out = bridge.step(t)
+    assert out.lowcmd is not None and not out.sent
+    assert sent == [] and hands == []
+    assert bridge.state is BridgeState.RUNNING
+    assert fake.accepted == 0
+
+
+def test_nothing_is_sent_before_the_first_state(test_sim_model) -> None:
+    sent = []
+    bridge = make_bridge(test_sim_model, sent)
+    out = bridge.step(0.0)
+    assert out.lowcmd is None and not out.sent and sent == []
+    assert bridge.state is BridgeState.WAITING_FOR_STATE
+
+
+def test_commands_echo_mode_machine_carry_crc_and_ramp_the_blend_weight(test_sim_model) -> None:
+    sent = []
+    bridge = make_bridge(test_sim_model, sent, ramp_in_s=0.2)
+    fake = FakeG1(test_sim_model, config=FakeG1Config(mode_machine=9))
+    run(bridge, fake, 0.0, 0.3)
+    assert all(c.mode_machine == 9 and c.crc == lowcmd_crc(c) for c in sent)
+    assert fake.accepted == len(sent) and fake.rejected_crc == fake.rejected_mode_machine == 0
+    weights = np.array([c.motor_cmd[ARM_SDK_WEIGHT_SLOT].q for c in sent])
+    assert weights[0] == pytest.approx(0.0)
+    assert np.all(np.diff(weights) >= -1e-7) and weights[-1] == pytest.approx(1.0)
+    i = round(0.1 / DT)
+    assert weights[i] == pytest.approx(0.5, abs=0.02)
+    legs = [motor_index(n) for n in G1_MOTOR_NAMES[:12]]
+    assert all(c.motor_cmd[m].mode == 0 for c in sent for m in legs)  # arm_sdk: legs untouched
+    elbow = sent[-1].motor_cmd[motor_index("left_elbow_joint")]
+    assert elbow.mode == 1 and elbow.kp > 0 and elbow.kd > 0
+
+
+def test_closed_loop_tracks_a_reference_and_hands_get_commands(test_sim_model) -> None:
+    sent, hands = [], []
+    bridge = make_bridge(test_sim_model, sent, hands, hand_rate_hz=100.0)
+    fake = FakeG1(test_sim_model)
+    t = run(bridge, fake, 0.0, 0.3)  # ramp in, holding the measured pose
+    names = ["left_elbow_joint", "right_shoulder_pitch_joint", "left_finger2_joint1"]
+    for k in range(50):
+        bridge.add_reference(t + 0.02 * k, names, [0.6, -0.4, 0.8])
+    run(bridge, fake, t, 3.0)
+    _, q, _, _ = bridge.joint_state()
+    assert q[test_sim_model.index("left_elbow_joint")] == pytest.approx(0.6, abs=np.radians(4))
+    assert q[test_sim_model.index("right_shoulder_pitch_joint")] == pytest.approx(
+        -0.4, abs=np.radians(4)
+    )
+    assert fake.joint_position("left_elbow_joint") == pytest.approx(0.6, abs=np.radians(4))
+    # hand commands: 100 Hz, names without the side, last command at the reference
+    left = [h for h in hands if h[0] == "left"]
+    assert len(left) == pytest.approx(3.3 * 100, rel=0.05)
+    names_l, q_l = left[-1][1], left[-1][2]
+    assert names_l[0] == "finger1_joint1" and len(names_l) == 20
+    assert q_l[names_l.index("finger2_joint1")] == pytest.approx(0.8)
+
+
+def test_gravity_feed_forward_reduces_the_sag(test_sim_model) -> None:
+    errors = []
+    body = [n for n in test_sim_model.names if "finger" not in n]
+    for use_gravity in (False, True):
+        sent = []
+        config = BridgeConfig(armed=True, ramp_in_s=0.2)
+        g = GravityModel(test_sim_model, body).torque if use_gravity else None
+        bridge = G1Bridge(
+            test_sim_model.names,
+            test_sim_model.lower,
+            test_sim_model.upper,
+            test_sim_model.torque_limit,
+            config=config,
+            write_lowcmd=sent.append,
+            gravity=g,
+        )
+        fake = FakeG1(test_sim_model)
+        t = run(bridge, fake, 0.0, 0.3)
+        for k in range(40):
+            bridge.add_reference(t + 0.02 * k, ["left_shoulder_roll_joint"], [1.2])  # arm sideways
+        run(bridge, fake, t, 3.5)
+        errors.append(abs(fake.joint_position("left_shoulder_roll_joint") - 1.2))
+    assert errors[1] < 0.3 * errors[0]
+    assert errors[1] < np.radians(0.5)
+
+
+def test_stale_state_latches_estop_with_damping_and_blend_fade(test_sim_model) -> None:
+    sent = []
+    bridge = make_bridge(test_sim_model, sent, state_timeout_s=0.05, ramp_in_s=0.2)
+    fake = FakeG1(test_sim_model)
+    t = run(bridge, fake, 0.0, 0.4)
+    n_before = len(sent)
+    t = run(bridge, fake, t, 0.4, state=False)  # the robot goes silent
+    assert bridge.state is BridgeState.ESTOP
+    after = sent[n_before + round(0.06 / DT) :]
+    elbow = motor_index("left_elbow_joint")
+    assert all(c.motor_cmd[elbow].kp == 0.0 and c.motor_cmd[elbow].kd > 0 for c in after)
+    weights = [c.motor_cmd[ARM_SDK_WEIGHT_SLOT].q for c in after]
+    assert weights[0] > 0.5 and weights[-1] == pytest.approx(0.0)
+    run(bridge, fake, t, 0.1)  # state is back: still latched
+    assert bridge.state is BridgeState.ESTOP
+    bridge.reset_estop()
+    run(bridge, fake, t + 0.1, 0.1)
+    assert bridge.state is BridgeState.RUNNING
+
+
+def test_stale_references_ramp_to_a_damped_stop(test_sim_model) -> None:
+    sent = []
+    follower = FollowerConfig(reference_timeout_s=0.05, hold_s=0.1, stop_ramp_s=0.1)
+    bridge = make_bridge(test_sim_model, sent, follower=follower)
+    fake = FakeG1(test_sim_model)
+    t = run(bridge, fake, 0.0, 0.1)
+    bridge.add_reference(t, ["left_elbow_joint"], [0.0])
+    run(bridge, fake, t, 1.0)
+    elbow = sent[-1].motor_cmd[motor_index("left_elbow_joint")]
+    assert elbow.kp == 0.0 and elbow.kd > 0.0  # damping only
+    assert bridge.state is BridgeState.RUNNING  # the bridge itself is fine
+
+
+def test_every_command_respects_the_torque_limit(test_sim_model) -> None:
+    sent = []
+    bridge = make_bridge(test_sim_model, sent, ramp_in_s=0.01)
+    fake = FakeG1(test_sim_model)
+    t = run(bridge, fake, 0.0, 0.05)
+    rng = np.random.default_rng(3)
+    body = [n for n in test_sim_model.names if "finger" not in n]
+    idx = [test_sim_model.index(n) for n in body]
+    for k in range(20):  # wild references: only the follower's ramp and clamps keep them sane
+        q = rng.uniform(test_sim_model.lower[idx], test_sim_model.upper[idx])
+        bridge.add_reference(t + 0.05 * k, body, q)
+    states: list = []
+    for _ in range(400):
+        fake.step(t)
+        state = fake.lowstate()
+        bridge.on_lowstate(state, t)
+        out = bridge.step(t)
+        fake.on_arm_sdk(out.lowcmd, t)
+        states.append((state, out.lowcmd))
+        t += DT
+    for state, cmd in states:
+        for name in body:
+            i, m = motor_index(name), cmd.motor_cmd[motor_index(name)]
+            s = state.motor_state[i]
+            tau = m.tau + m.kp * (m.q - s.q) + m.kd * (m.dq - s.dq)
+            limit = test_sim_model.torque_limit[test_sim_model.index(name)]
+            assert abs(tau) <= limit * (1 + 1e-4) + 1e-4
+
+
+def test_lowcmd_mode_holds_unnamed_motors_and_ramps_gains(test_sim_model) -> None:
+    sent = []
+    bridge = make_bridge(test_sim_model, sent, mode="lowcmd", ramp_in_s=0.2)
+    fake = FakeG1(test_sim_model)
+    run(bridge, fake, 0.0, 0.3)
+    knee = motor_index("left_knee_joint")
+    assert all(c.motor_cmd[knee].mode == 1 for c in sent)
+    kps = [c.motor_cmd[motor_index("left_elbow_joint")].kp for c in sent]
+    assert kps[0] == pytest.approx(0.0) and kps[-1] > 0 and kps[round(0.1 / DT)] < kps[-1]
+    assert all(c.motor_cmd[ARM_SDK_WEIGHT_SLOT].q == 0.0 for c in sent)
+
+
+def test_bad_state_crc_is_dropped(test_sim_model) -> None:
+    bridge = make_bridge(test_sim_model, [])
+    state = FakeG1(test_sim_model).lowstate()
+    state.crc ^= 1
+    assert not bridge.on_lowstate(state, 0.0)
+    assert bridge.rejected_states == 1 and bridge.mode_machine is None
+
+
+def test_fake_ignores_bad_crc_and_wrong_mode_machine(test_sim_model) -> None:
+    fake = FakeG1(test_sim_model, config=FakeG1Config(mode_machine=5))
+    cmd = LowCmd_()
+    cmd.mode_machine = 5
+    cmd.crc = lowcmd_crc(cmd) ^ 0x1
+    assert not fake.on_lowcmd(cmd, 0.0)
+    cmd.mode_machine = 4
+    cmd.crc = lowcmd_crc(cmd)
+    assert not fake.on_arm_sdk(cmd, 0.0)
+    assert fake.rejected_crc == 1 and fake.rejected_mode_machine == 1 and fake.accepted == 0
+    cmd.mode_machine = 5
+    cmd.crc = lowcmd_crc(cmd)
+    assert fake.on_lowcmd(cmd, 0.0) and fake.accepted == 1
+
+
+def test_joint_sets_and_config_are_validated(test_sim_model) -> None:
+    with pytest.raises(BridgeError, match="left_knee_joint"):
+        G1Bridge(["left_knee_joint"], np.zeros(1), np.ones(1), np.ones(1))
+    G1Bridge(["left_knee_joint"], np.zeros(1), np.ones(1), np.ones(1),
+             config=BridgeConfig(mode="lowcmd"))  # fmt: skip
+    with pytest.raises(BridgeError, match="tail_joint"):
+        G1Bridge(["tail_joint"], np.zeros(1), np.ones(1), np.ones(1))
+    with pytest.raises(BridgeError, match="mode"):
+        BridgeConfig(mode="walk")
+    with pytest.raises(BridgeError, match="state_timeout_s"):
+        BridgeConfig(state_timeout_s=0.0)
