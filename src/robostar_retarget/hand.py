@@ -230,46 +230,75 @@ class HandRetargeter:
             hand_kp: (B, 21, 3) palm-normalised human keypoints [m] (robot palm axes).
             q_init: (B, 20) or (20,) warm start [rad] (default: :meth:`initial_guess`).
             q_prev: (B, 20) or (20,) previous solution for the temporal term (default: none).
+                When given, both ``q_init`` (or the geometric guess) and ``q_prev`` are tried
+                as starts and, per frame, the one with the lower objective is kept: this
+                avoids flips between the PIP/DIP solution branches over time.
         Returns:
             q: (B, 20) joint angles within limits [rad]; tip_error: (B, 5) fingertip distance
             to its palm-normalised target [m].
         """
-        cfg = self.config
         tgt = self.keypoint_targets(hand_kp)
         B = tgt["points"].shape[0]
-        lo, hi = self.hand.lower, self.hand.upper
-        q0 = self.initial_guess(hand_kp) if q_init is None else q_init
-        q = np.broadcast_to(q0, (B, 20)).copy()
-        q = np.clip(q, lo, hi)
+        prev = None if q_prev is None else np.broadcast_to(q_prev, (B, 20))
+        first = self.initial_guess(hand_kp) if q_init is None else q_init
+        starts = [np.broadcast_to(first, (B, 20))] + ([] if prev is None else [prev])
+        best_q, best_cost = None, None
+        for start in starts:
+            q, cost = self._gauss_newton(
+                tgt, np.clip(start, self.hand.lower, self.hand.upper), prev
+            )
+            if best_q is None:
+                best_q, best_cost = q, cost
+            else:
+                better = cost < best_cost
+                best_q = np.where(better[:, None], q, best_q)
+                best_cost = np.where(better, cost, best_cost)
+        fk = self.hand.forward(best_q)
+        tip_err = np.linalg.norm(fk["points"][:, :, 3] - tgt["points"][:, :, 2], axis=-1)
+        return best_q, tip_err
+
+    def _residual(self, tgt, q, prev, *, jacobian: bool):
+        cfg = self.config
+        B = q.shape[0]
+        fk = self.hand.forward(q)
         w_pts = cfg.position_weight * np.array([1.0, 1.0, cfg.tip_weight])  # (3,)
         w_pinch = cfg.pinch_weight + cfg.pinch_boost * np.exp(
             -((tgt["pinch_distance"] / cfg.pinch_distance) ** 2)
         )  # (B, 4)
-        prev = None if q_prev is None else np.broadcast_to(q_prev, (B, 20))
+        P = fk["points"][:, :, 1:]  # (B, 5, 3, 3)
+        tips = fk["points"][:, :, 3]  # (B, 5, 3)
+        r_pts = (P - tgt["points"]) * w_pts[None, None, :, None]
+        r_pinch = (tips[:, 1:] - tips[:, :1] - tgt["pinch"]) * w_pinch[..., None]
+        r = np.concatenate([r_pts.reshape(B, -1), r_pinch.reshape(B, -1)], axis=1)
+        cost = np.sum(r * r, axis=1) + cfg.neutral_weight * np.sum(
+            (q - self.hand.neutral) ** 2, axis=1
+        )
+        if prev is not None:
+            cost = cost + cfg.temporal_weight * np.sum((q - prev) ** 2, axis=1)
+        if not jacobian:
+            return r, None, cost
+        J_all = self._point_jacobians(fk)  # (B, 5, 3, 3, 20)
+        J_pts = J_all * w_pts[None, None, :, None, None]
+        J_tip = J_all[:, :, 2]  # (B, 5, 3, 20)
+        J_pinch = (J_tip[:, 1:] - J_tip[:, :1]) * w_pinch[..., None, None]
+        J = np.concatenate([J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)], axis=1)
+        return r, J, cost
+
+    def _gauss_newton(self, tgt, q, prev):
+        """Bounded damped Gauss-Newton from (B, 20) ``q``; returns (q, objective (B,))."""
+        cfg = self.config
         eye = np.eye(20)
+        lo, hi = self.hand.lower, self.hand.upper
+        reg = cfg.damping + cfg.neutral_weight + (0.0 if prev is None else cfg.temporal_weight)
         for _ in range(max(1, cfg.iterations)):
-            fk = self.hand.forward(q)
-            P = fk["points"][:, :, 1:]  # (B, 5, 3, 3)
-            r_pts = (P - tgt["points"]) * w_pts[None, None, :, None]
-            J_all = self._point_jacobians(fk)  # (B, 5, 3, 3, 20)
-            J_pts = J_all * w_pts[None, None, :, None, None]
-            tips = fk["points"][:, :, 3]  # (B, 5, 3)
-            J_tip = J_all[:, :, 2]  # (B, 5, 3, 20)
-            r_pinch = (tips[:, 1:] - tips[:, :1] - tgt["pinch"]) * w_pinch[..., None]
-            J_pinch = (J_tip[:, 1:] - J_tip[:, :1]) * w_pinch[..., None, None]
-            r = np.concatenate([r_pts.reshape(B, -1), r_pinch.reshape(B, -1)], axis=1)
-            J = np.concatenate([J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)], axis=1)
+            r, J, _ = self._residual(tgt, q, prev, jacobian=True)
             Jt = J.transpose(0, 2, 1)
-            H = Jt @ J + (cfg.damping + cfg.neutral_weight) * eye
+            H = Jt @ J + reg * eye
             g = (Jt @ r[..., None])[..., 0] + cfg.neutral_weight * (q - self.hand.neutral)
             if prev is not None:
-                H = H + cfg.temporal_weight * eye
                 g = g + cfg.temporal_weight * (q - prev)
-            dq = -np.linalg.solve(H, g[..., None])[..., 0]
-            q = np.clip(q + dq, lo, hi)
-        fk = self.hand.forward(q)
-        tip_err = np.linalg.norm(fk["points"][:, :, 3] - tgt["points"][:, :, 2], axis=-1)
-        return q, tip_err
+            q = np.clip(q - np.linalg.solve(H, g[..., None])[..., 0], lo, hi)
+        return q, self._residual(tgt, q, prev, jacobian=False)[2]
 
     def _point_jacobians(self, fk: dict[str, np.ndarray]) -> np.ndarray:
         """(B, 5, 3, 3, 20): d(point)/dq for link3 origin, link4 origin and tip of each finger."""

@@ -19,7 +19,7 @@ reported; only malformed input (wrong shape) raises :class:`TargetShapeError`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -49,8 +49,9 @@ class RetargetConfig:
         blend_frames: frames over which the output blends from ``reset(blend_from=...)``.
         unreachable_tolerance: elbow/wrist residual above which a frame is reported
             unreachable [m].
-        hand_refine_iterations: offline second hand pass (temporal term toward the smoothed
-            first pass) iterations; 0 disables it.
+        hand_refine_iterations: Gauss-Newton iterations of the offline second hand pass
+            (each frame also started from the previous frame's first-pass solution, with the
+            temporal term toward it); 0 disables it.
     """
 
     arm: ArmIKConfig = field(default_factory=ArmIKConfig)
@@ -134,10 +135,15 @@ class Retargeter:
         self.arm = ArmIK(spec, cfg.arm)
         self.anchors = ArmAnchors.from_model(self.arm.model, spec)
         self.hands: dict[str, HandRetargeter] = {}
+        self._hand_refiners: dict[str, HandRetargeter] = {}
         self.hand_index: dict[str, np.ndarray] = {}
         for side in SIDES:
             if cfg.hands and spec.has_hand(side):
-                self.hands[side] = HandRetargeter(HandModel(model, spec, side), cfg.hand)
+                hand = HandModel(model, spec, side)
+                self.hands[side] = HandRetargeter(hand, cfg.hand)
+                self._hand_refiners[side] = HandRetargeter(
+                    hand, replace(cfg.hand, iterations=max(1, cfg.hand_refine_iterations))
+                )
                 self.hand_index[side] = spec.group_indices(f"{side}_hand")
         self.neutral = spec.clamp(np.zeros(spec.n))
         self.neutral[self.arm.spec_index] = self.arm.nominal
@@ -249,11 +255,13 @@ class Retargeter:
                     continue
                 hr, idx = self.hands[side], self.hand_index[side]
                 kp = targets.hand[valid, i]
-                q_h, err = hr.solve(kp, q_init=self._q_solved[idx])
-                if cfg.hand_refine_iterations and q_h.shape[0] > 2 and cfg.smoothing_sigma > 0:
-                    ref = gaussian_filter1d(q_h, cfg.smoothing_sigma * 2.0, axis=0, mode="nearest")
-                    refine = HandRetargeter(hr.hand, _with_iterations(hr.config, cfg))
-                    q_h, err = refine.solve(kp, q_init=q_h, q_prev=ref)
+                q_h, err = hr.solve(kp)
+                if cfg.hand_refine_iterations and q_h.shape[0] > 1:
+                    # temporal pass: each frame is also started from its predecessor's
+                    # solution, with the temporal term toward it; the better start wins
+                    prev = np.concatenate([self._q_solved[idx][None], q_h[:-1]])
+                    refine = self._hand_refiners[side]
+                    q_h, err = refine.solve(kp, q_init=q_h, q_prev=prev)
                 q[np.flatnonzero(valid)[:, None], idx[None, :]] = q_h
                 tip_err[valid, i] = err
                 # hold the hands on invalid frames, too
@@ -316,7 +324,7 @@ class Retargeter:
         report.wrist_orientation_error = e_or
         report.hand_tip_error = tip_err
         report.iterations = iters
-        worst = np.fmax(np.nanmax(e_el, axis=1), np.nanmax(e_wr, axis=1))
+        worst = np.where(targets.valid, np.fmax(e_el, e_wr).max(axis=1, initial=0.0), 0.0)
         tol = self.config.unreachable_tolerance
         report.unreachable_frames = [int(t) for t in np.flatnonzero(worst > tol)]
 
@@ -384,9 +392,3 @@ class Retargeter:
         out = self.spec.clamp(self._q + np.clip(q - self._q, -step, step))
         self._q = out
         return out.copy()
-
-
-def _with_iterations(hand_cfg: HandRetargetConfig, cfg: RetargetConfig) -> HandRetargetConfig:
-    from dataclasses import replace
-
-    return replace(hand_cfg, iterations=cfg.hand_refine_iterations)
