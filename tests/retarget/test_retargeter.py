@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from robostar_generator.motion import Motion, layout
-from robostar_retarget import HumanTargets, Retargeter, RetargetConfig, TargetShapeError
+from robostar_retarget import HumanTargets, RetargetConfig, Retargeter, TargetShapeError
 
 
 @pytest.fixture(scope="module")
