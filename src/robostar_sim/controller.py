@@ -56,8 +56,6 @@ class FollowerConfig:
         hold_s: How long a stale stream holds the last pose at full stiffness [s].
         stop_ramp_s: Duration of the stiffness ramp from full to zero after the hold [s].
         ramp_in_velocity: Joint speed of the ramp to a sentence's first frame [rad/s].
-        playback_delay_s: Playback runs this far behind the newest stamps so that there is always a
-            next sample to interpolate towards (about two reference periods) [s].
         ramp_in_tolerance: Ramp-in ends when every joint is this close to the first frame [rad].
     """
 
@@ -65,11 +63,10 @@ class FollowerConfig:
     hold_s: float = 0.5
     stop_ramp_s: float = 1.0
     ramp_in_velocity: float = 0.5
-    playback_delay_s: float = 0.08
     ramp_in_tolerance: float = 1e-4
 
     def __post_init__(self) -> None:
-        for field in ("reference_timeout_s", "hold_s", "stop_ramp_s", "playback_delay_s"):
+        for field in ("reference_timeout_s", "hold_s", "stop_ramp_s"):
             value = getattr(self, field)
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"FollowerConfig.{field} must be finite and >= 0, got {value!r}")
@@ -117,10 +114,15 @@ class JointReferenceFollower:
             :mod:`robostar_sim.joints`.
         config: Timing and ramp options.
 
+    Stamps are absolute: a reference's pose is commanded at its stamp (the retargeter publishes
+    references ahead of their stamps), linearly interpolated between frames (cubic Hermite when
+    both frames carry velocities), the last frame held until the stream goes stale.
+
     A *sentence* is a run of references without a gap longer than the timeout. Its first frame is
-    reached by a velocity-limited ramp from the current pose; playback of the sentence starts only
-    when the ramp is done, so no frame is skipped. References may name a subset of the joints; the
-    others keep their previous reference (on a sentence's first frame: the current pose).
+    reached by a velocity-limited ramp from the current pose; when that ramp ends after the first
+    stamp, the whole sentence is played late by the difference, so no frame is skipped. References
+    may name a subset of the joints; the others keep their previous reference (on a sentence's
+    first frame: the current pose).
     """
 
     def __init__(
@@ -300,7 +302,8 @@ class JointReferenceFollower:
         if np.max(np.abs(self._ramp_target - q)) <= self.config.ramp_in_tolerance:
             q = self._ramp_target.copy()
             self._state = FollowerState.TRACKING
-            self._offset = now - self._buffer[0].stamp  # playback starts at the first frame
+            # absolute stamps; a sentence whose first stamp passed during the ramp plays late
+            self._offset = max(0.0, now - self._buffer[0].stamp)
         self._q_cmd = q
         return self._command(q, dq, 1.0)
 

@@ -180,15 +180,20 @@ class G1Sim:
         """Queue a joint reference (see :meth:`JointReferenceFollower.add_reference`)."""
         self.follower.add_reference(stamp, names, positions, velocities)
 
-    def step(self) -> None:
-        """Advance one control period: follower, torque PD, `substeps` physics steps."""
+    def step(self, now: float | None = None) -> None:
+        """Advance one control period: follower, torque PD, `substeps` physics steps.
+
+        Args:
+            now: Time on the clock of the reference stamps [s] (e.g. ROS time when the simulator
+                runs in real time behind a node); default: simulation time.
+        """
         m, d = self.model, self.data
         for k in range(self.substeps):
             mujoco.mj_step1(m, d)  # positions/velocities-dependent terms at the current state
             if k == 0:
                 q = d.qpos[self._qadr]
                 dq = d.qvel[self._dadr]
-                cmd = self.follower.update(d.time, q)
+                cmd = self.follower.update(d.time if now is None else now, q)
                 tau_ff = d.qfrc_bias[self._dadr] if self.config.gravity_compensation else None
                 self._tau = self.pd.compute(
                     q,

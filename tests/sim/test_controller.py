@@ -67,10 +67,10 @@ def test_references_are_clamped_to_joint_limits() -> None:
     assert f.clamped_entries == 2
 
 
-def test_ramp_in_is_velocity_limited_and_playback_waits_for_it() -> None:
+def test_ramp_in_is_velocity_limited_and_a_late_sentence_plays_late() -> None:
     f = make(ramp_in_velocity=0.5, reference_timeout_s=1.0)
-    f.add_reference(10.0, NAMES, [1.0, 0.0])
-    f.add_reference(10.5, NAMES, [1.5, 0.0])
+    f.add_reference(0.0, NAMES, [1.0, 0.0])
+    f.add_reference(0.5, NAMES, [1.5, 0.0])
     cmds = run(f, 0.0, 1.0, np.zeros(2))
     assert all(c.state is FollowerState.RAMP_IN for c in cmds)
     steps = np.diff([c.q[0] for c in cmds])
@@ -82,8 +82,19 @@ def test_ramp_in_is_velocity_limited_and_playback_waits_for_it() -> None:
         1.0 + DT + k * DT for k, c in enumerate(cmds) if c.state is FollowerState.TRACKING
     )
     assert t_done == pytest.approx(2.0, abs=2 * DT)
-    # playback started at the first frame (stamp 10.0) when the ramp ended, none skipped
-    assert f.playback_time(t_done) == pytest.approx(10.0)
+    # the first stamp (0.0) passed during the ramp: the sentence plays 2 s late, none skipped
+    assert f.playback_time(t_done) == pytest.approx(0.0)
+    assert f.update(t_done + 0.25, np.zeros(2)).q[0] == pytest.approx(1.25)
+
+
+def test_stamps_in_the_future_are_played_at_their_time() -> None:
+    f = make(reference_timeout_s=1.0)
+    f.add_reference(1.0, NAMES, [0.0, 0.0])
+    f.add_reference(1.5, NAMES, [0.5, 0.0])
+    run(f, 0.0, 0.9, np.zeros(2))  # already at the first frame: waits for its stamp
+    assert f.update(0.9 + DT, np.zeros(2)).q[0] == pytest.approx(0.0)
+    run(f, 0.9 + 2 * DT, 1.25 - DT, np.zeros(2))
+    assert f.update(1.25, np.zeros(2)).q[0] == pytest.approx(0.25)
 
 
 def test_command_velocity_is_clamped() -> None:
