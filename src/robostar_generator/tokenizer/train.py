@@ -30,7 +30,7 @@ from robostar_generator.motion.normalize import Normalizer
 from .config import TokenizerConfig
 from .exceptions import EmptyBatchError, ShapeError
 from .metrics import evaluate_reconstruction
-from .model import MotionTokenizer, fit_normalizer, read_checkpoint
+from .model import MotionTokenizer, fit_normalizer, read_checkpoint, sha256_file
 
 __all__ = ["TrainConfig", "TrainResult", "batches_for_epoch", "collate", "train_tokenizer"]
 
@@ -250,8 +250,8 @@ def train_tokenizer(
         save(last_path)
         dist_utils.barrier()
     bar.close()
-    if info.is_main and not best_path.is_file():
-        sha = save(best_path)
+    if info.is_main:
+        sha = save(best_path) if not best_path.is_file() else sha256_file(best_path)
     dist_utils.barrier()
     return TrainResult(
         tokenizer=model.eval(),

@@ -1,0 +1,79 @@
+"""Where the tokenizer's training / evaluation motion comes from (scripts use this).
+
+Sources:
+
+- ``synthsign``: the embedded corpus (``robostar_generator.data.synth.SynthSign``), splits
+  ``train``/``val``/``test``/``oov``; rendered once and cached as npz under ``cache_dir``.
+- ``how2sign``: SOKE's How2Sign SMPL-X layout at ``root`` (``robostar_generator.data.how2sign``),
+  splits ``train``/``val``/``test``.
+
+Every motion is resampled to the requested frame rate when it differs (slerp on rotations).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from robostar_generator.motion.motion import Motion
+from robostar_generator.motion.resample import resample
+
+from .exceptions import TokenizerError
+
+__all__ = ["SOURCES", "DataSpec", "load_motions"]
+
+SOURCES = ("synthsign", "how2sign")
+
+
+class UnknownSourceError(TokenizerError, ValueError):
+    """The data source name is not one of :data:`SOURCES`, or its arguments are missing."""
+
+
+@dataclass(frozen=True)
+class DataSpec:
+    """Which motion to load.
+
+    Attributes:
+        source: ``"synthsign"`` or ``"how2sign"``.
+        root: How2Sign root folder (required for how2sign).
+        seed: SynthSign corpus seed.
+        n_sentences: SynthSign corpus size (None = its default).
+        cache_dir: SynthSign npz cache folder (None = render in memory each time).
+    """
+
+    source: str = "synthsign"
+    root: Path | None = None
+    seed: int = 0
+    n_sentences: int | None = None
+    cache_dir: Path | None = None
+
+
+def load_motions(
+    spec: DataSpec, split: str, *, fps: float = 24.0, progress: bool = False
+) -> list[Motion]:
+    """Motions of one split at ``fps`` [frames/s]."""
+    if spec.source == "synthsign":
+        from robostar_generator.data.synth import SynthSign
+
+        kw = {} if spec.n_sentences is None else {"n_sentences": spec.n_sentences}
+        if spec.cache_dir is not None:
+            corpus = SynthSign.cached(spec.cache_dir, spec.seed, progress=progress, **kw)
+        else:
+            corpus = SynthSign(spec.seed, **kw)
+        motions = corpus.split(split, progress=progress)
+    elif spec.source == "how2sign":
+        if spec.root is None:
+            raise UnknownSourceError("source 'how2sign' needs a root folder (--root)")
+        from robostar_generator.data import how2sign
+
+        motions = how2sign.load_split(spec.root, split, on_error="skip")
+    else:
+        raise UnknownSourceError(f"unknown data source {spec.source!r}; expected one of {SOURCES}")
+    return [m if abs(m.fps - fps) < 1e-6 else resample(m, fps) for m in motions]
+
+
+def arrays(motions: list[Motion]) -> list[np.ndarray]:
+    """The (T_i, 133) float32 arrays of a list of motions."""
+    return [np.asarray(m.data, dtype=np.float32) for m in motions]
