@@ -8,6 +8,8 @@ can reach the robot. Runs in a background thread (`start` / `stop`) or in the ca
 from __future__ import annotations
 
 import threading
+import time
+from collections.abc import Callable
 
 from robostar_sim.bridge import G1Bridge, HandSink
 from robostar_sim.dds import TOPIC_ARM_SDK, TOPIC_LOWCMD, TOPIC_LOWSTATE, DdsParticipant
@@ -24,12 +26,21 @@ class BridgeLoop:
         bridge: The bridge (its config decides mode and arming).
         participant: DDS participant on the robot's domain / interface.
         hand_sink: Where armed hand commands go (e.g. the ROS node's publishers).
+        clock: Time source [s] of the reference stamps and state arrival times (default: the
+            monotonic clock; the ROS node passes ROS time). The loop's pacing always uses the
+            monotonic clock.
     """
 
     def __init__(
-        self, bridge: G1Bridge, participant: DdsParticipant, *, hand_sink: HandSink | None = None
+        self,
+        bridge: G1Bridge,
+        participant: DdsParticipant,
+        *,
+        hand_sink: HandSink | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.bridge = bridge
+        self.clock = clock
         self.participant = participant  # keeps the DDS entities alive
         self._state_reader = participant.reader(TOPIC_LOWSTATE, LowState_)
         writer = None
@@ -56,8 +67,8 @@ class BridgeLoop:
         self.loop = RateLoop(
             self.bridge.config.control_rate_hz, duration_s=duration_s, stop=self._stop
         )
-        for now in self.loop:
-            self.tick(now)
+        for _ in self.loop:
+            self.tick(self.clock())
 
     def start(self) -> None:
         """Run in a background thread."""

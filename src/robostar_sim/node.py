@@ -1,0 +1,177 @@
+"""robostar_sim node: /robostar/joint_reference in, the simulated robot's /joint_states out.
+
+Thin ROS shell over :class:`robostar_sim.sim.G1Sim`: the simulator runs its 500 Hz torque-PD loop
+in real time (wall clock) in a background thread; references are followed on the ROS clock (their
+header stamps are the times the robot should be at each pose).
+
+    .venv/bin/python -m robostar_sim.node --ros-args -p publish_rate_hz:=100.0
+
+Topics (QoS from :mod:`robostar_generator.topics`):
+    subscribes /robostar/joint_reference (sensor_msgs/JointState; RELIABLE, KEEP_LAST 100,
+        VOLATILE): names + positions [rad] (+ velocities [rad/s]); malformed messages (unknown
+        names, NaN, length mismatch, stamps going backwards) are logged and dropped.
+    publishes /joint_states (sensor_msgs/JointState; RELIABLE, KEEP_LAST 10): measured positions
+        [rad], velocities [rad/s] and applied torques [N·m] at `publish_rate_hz`.
+
+Parameters (read at start-up):
+    model_path (str): robot MJCF; "" = the project robot scene (robostar_retarget's G1 + hands).
+    publish_rate_hz (float): /joint_states rate [Hz] (default 100).
+    kp_scale, kd_scale (float): multipliers on the per-group PD gains.
+    reference_timeout_s (float): stream stale after this long past the newest reference [s].
+    hold_s, stop_ramp_s (float): hold time, then stiffness ramp to a damped stop [s].
+    ramp_in_velocity (float): joint speed of the ramp to a sentence's first frame [rad/s].
+    gravity_compensation (bool): add the bias torques as feed-forward.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from robostar_generator import topics as T
+from robostar_generator.interfaces import (
+    InvalidMessageError,
+    joint_sample_from_msg,
+    joint_state_msg,
+)
+from robostar_sim.controller import FollowerConfig
+from robostar_sim.exceptions import RobostarSimError
+from robostar_sim.model import default_model_path
+from robostar_sim.realtime import RateLoop
+from robostar_sim.sim import G1Sim, SimConfig
+
+__all__ = ["SimNode", "main"]
+
+PARAMETERS: dict[str, tuple[Any, str]] = {
+    "model_path": ("", "robot MJCF; empty = the project robot scene"),
+    "publish_rate_hz": (100.0, "/joint_states publish rate [Hz]"),
+    "kp_scale": (1.0, "multiplier on the per-group stiffness gains"),
+    "kd_scale": (1.0, "multiplier on the per-group damping gains"),
+    "reference_timeout_s": (0.25, "reference stream stale after this long [s]"),
+    "hold_s": (0.5, "hold the last pose this long when stale [s]"),
+    "stop_ramp_s": (1.0, "then ramp the stiffness to zero over this long [s]"),
+    "ramp_in_velocity": (0.5, "joint speed of the ramp to a sentence's first frame [rad/s]"),
+    "gravity_compensation": (True, "add gravity/Coriolis bias torques as feed-forward"),
+}
+
+
+def declare(node: Node, parameters: dict[str, tuple[Any, str]]) -> dict[str, Any]:
+    """Declare read-only parameters with descriptions; return their values."""
+    values = {}
+    for name, (default, description) in parameters.items():
+        descriptor = ParameterDescriptor(description=description, read_only=True)
+        values[name] = node.declare_parameter(name, default, descriptor).value
+    return values
+
+
+def check_positive(values: dict[str, Any], *names: str) -> None:
+    """Raise ValueError naming the first parameter that is not > 0."""
+    for name in names:
+        if not float(values[name]) > 0:
+            raise ValueError(f"parameter {name} must be > 0, got {values[name]!r}")
+
+
+class SimNode(Node):
+    """Runs G1Sim in real time behind the joint-reference / joint-state topics."""
+
+    def __init__(self) -> None:
+        super().__init__("robostar_sim")
+        p = declare(self, PARAMETERS)
+        check_positive(p, "publish_rate_hz", "ramp_in_velocity")
+        check_positive(p, "kp_scale", "kd_scale", "reference_timeout_s")
+        follower = FollowerConfig(
+            reference_timeout_s=p["reference_timeout_s"],
+            hold_s=p["hold_s"],
+            stop_ramp_s=p["stop_ramp_s"],
+            ramp_in_velocity=p["ramp_in_velocity"],
+        )
+        config = SimConfig(
+            kp_scale=p["kp_scale"],
+            kd_scale=p["kd_scale"],
+            gravity_compensation=bool(p["gravity_compensation"]),
+            follower=follower,
+        )
+        model = p["model_path"] or str(default_model_path())
+        self.sim = G1Sim(model, config=config)
+        self.get_logger().info(
+            f"simulating {model}: {len(self.sim.names)} joints, "
+            f"{self.sim.config.control_rate_hz:.0f} Hz torque PD"
+        )
+        self._lock = threading.Lock()
+        self._dropped = 0
+        self._pub = self.create_publisher(JointState, T.JOINT_STATES, T.qos_profile(T.JOINT_STATES))
+        self.create_subscription(
+            JointState,
+            T.JOINT_REFERENCE,
+            self._on_reference,
+            T.qos_profile(T.JOINT_REFERENCE),
+        )
+        self.create_timer(1.0 / p["publish_rate_hz"], self._publish)
+        self._stop = threading.Event()
+        self.loop = RateLoop(self.sim.config.control_rate_hz, stop=self._stop)
+        self._thread = threading.Thread(target=self._run, name="g1-sim", daemon=True)
+        self._thread.start()
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _run(self) -> None:
+        for _ in self.loop:
+            now = self._now()
+            with self._lock:
+                self.sim.step(now)
+
+    def _on_reference(self, msg: JointState) -> None:
+        try:
+            sample = joint_sample_from_msg(msg, known=self.sim.names)
+            with self._lock:
+                self.sim.add_reference(
+                    sample.stamp, sample.names, sample.positions, sample.velocities
+                )
+        except (InvalidMessageError, RobostarSimError) as e:
+            self._dropped += 1
+            self.get_logger().warn(f"dropped joint reference: {e}", throttle_duration_sec=1.0)
+
+    def _publish(self) -> None:
+        with self._lock:
+            js = self.sim.joint_state()
+        self._pub.publish(
+            joint_state_msg(
+                js.names,
+                js.position,
+                js.velocity,
+                js.effort,
+                stamp=self.get_clock().now().to_msg(),
+            )
+        )
+
+    def destroy_node(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        if rclpy.ok() and self.loop.overruns:
+            self.get_logger().warn(f"simulation fell behind real time: {self.loop.overruns} ticks")
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
