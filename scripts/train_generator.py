@@ -1,0 +1,193 @@
+#!/usr/bin/env python
+"""Train the next-scale sign generator (paper sec. 3.2, appendix A.1-A.3).
+
+Examples:
+    # embedded default: pretrained MiniLM encoder + small decoder, on SynthSign
+    python scripts/train_generator.py --tokenizer outputs/tok_fsq/best.pt --out outputs/gen
+    # the paper's backbone from a local checkpoint, on How2Sign, 8 GPUs, effective batch 192
+    torchrun --nproc_per_node=8 scripts/train_generator.py --backbone hf \
+        --backbone-path /models/mt5-large --source how2sign --root /data/how2sign \
+        --tokenizer outputs/tok_h2s/best.pt --batch-size 24 --out outputs/gen_h2s
+    # ablations: --divisors 1 (single scale), --no-sc / --no-gcc, --no-retrieval
+
+Writes OUT/log.jsonl (losses, evaluations), OUT/last.pt (resumable), OUT/best/ (a
+SignGenerator checkpoint: ``SignGenerator.load(OUT/best)``) and OUT/summary.json (validation
+and test metrics of the best checkpoint).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import torch
+
+from robostar_generator import distributed as dist_utils
+from robostar_generator.model import BackboneConfig, GeneratorConfig, SignGenerator
+from robostar_generator.model.retrieval import build_from_motions
+from robostar_generator.train import (
+    TrainConfig,
+    Trainer,
+    load_examples,
+    save_examples,
+    tokenize_motions,
+    validate,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--tokenizer", type=Path, required=True, help="MotionTokenizer checkpoint")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    d = p.add_argument_group("data")
+    d.add_argument("--source", choices=("synthsign", "how2sign"), default="synthsign")
+    d.add_argument("--root", type=Path, help="How2Sign root (source how2sign)")
+    d.add_argument("--seed-corpus", type=int, default=0, help="SynthSign corpus seed")
+    d.add_argument("--n-sentences", type=int, help="SynthSign corpus size (default: its own)")
+    d.add_argument("--cache-dir", type=Path, default=Path("outputs/cache/synthsign"))
+    d.add_argument("--max-train", type=int, help="use only the first N training clips")
+    d.add_argument("--test-split", default="test", help="split scored at the end ('' = none)")
+    m = p.add_argument_group("model")
+    m.add_argument("--backbone", choices=("minilm", "scratch", "hf"), default="minilm")
+    m.add_argument("--backbone-path", help="local checkpoint dir (hf; optional for minilm)")
+    m.add_argument("--max-prompt", type=int, help="prompt limit [backbone tokens]")
+    m.add_argument("--divisors", type=int, nargs="+", default=[8, 4, 2, 1])
+    m.add_argument("--d-model", type=int, default=256)
+    m.add_argument("--layers", type=int, default=4)
+    m.add_argument("--heads", type=int, default=4)
+    m.add_argument("--d-ff", type=int, default=1024)
+    m.add_argument("--dropout", type=float, default=0.1)
+    m.add_argument("--max-tokens", type=int, default=100, help="length classes (paper 100)")
+    m.add_argument("--no-sc", action="store_true", help="disable self-conditioning")
+    m.add_argument("--no-gcc", action="store_true", help="disable generic context corruption")
+    m.add_argument("--no-retrieval", action="store_true", help="disable sign retrieval cues")
+    m.add_argument(
+        "--schedule-scale",
+        type=float,
+        default=1.0,
+        help="multiply the SC/GCC warm-up and ramp lengths (short runs: e.g. 0.1)",
+    )
+    o = p.add_argument_group("optimisation")
+    o.add_argument("--max-updates", type=int, default=100_000)
+    o.add_argument("--batch-size", type=int, default=32, help="per process")
+    o.add_argument("--grad-accum", type=int, default=1)
+    o.add_argument("--lr-backbone", type=float, default=2e-5)
+    o.add_argument("--lr-new", type=float, default=1e-4)
+    o.add_argument("--eval-every", type=int, default=500)
+    o.add_argument("--patience", type=int, default=10)
+    o.add_argument("--val-metric", choices=("dtw_jpe", "loss"), default="dtw_jpe")
+    o.add_argument("--val-max", type=int, default=64, help="validation sentences scored")
+    o.add_argument("--seed", type=int, default=0)
+    o.add_argument("--no-bf16", action="store_true")
+    o.add_argument("--no-resume", action="store_true")
+    o.add_argument("--threads", type=int, help="torch CPU threads")
+    return p
+
+
+def model_config(args: argparse.Namespace, vocab_sizes: dict[str, int], fps: float):
+    s = args.schedule_scale
+    return GeneratorConfig(
+        divisors=tuple(args.divisors),
+        vocab_sizes=dict(vocab_sizes),
+        d_model=args.d_model,
+        n_layers=args.layers,
+        n_heads=args.heads,
+        d_ff=args.d_ff,
+        dropout=args.dropout,
+        max_tokens=args.max_tokens,
+        self_conditioning=not args.no_sc,
+        context_corruption=not args.no_gcc,
+        retrieval=not args.no_retrieval,
+        sc_warmup=round(2000 * s),
+        sc_ramp=round(6000 * s),
+        gcc_warmup=round(1000 * s),
+        gcc_ramp=round(5000 * s),
+        fps=fps,
+        backbone=BackboneConfig(
+            kind=args.backbone, path=args.backbone_path, max_length=args.max_prompt
+        ),
+    )
+
+
+def load_split(args, split: str, tokenizer, divisors):
+    """Tokenised examples of a split (cached under OUT/tokens_<split>.pt) and raw motions."""
+    from robostar_generator.tokenizer.datasets import DataSpec, load_motions
+
+    spec = DataSpec(args.source, args.root, args.seed_corpus, args.n_sentences, args.cache_dir)
+    motions = load_motions(spec, split, fps=tokenizer.config.fps, progress=True)
+    if split == "train" and args.max_train:
+        motions = motions[: args.max_train]
+    cache = args.out / f"tokens_{split}_{'-'.join(map(str, divisors))}_{len(motions)}.pt"
+    if cache.is_file():
+        return load_examples(cache), motions
+    examples = tokenize_motions(motions, tokenizer, divisors, max_tokens=args.max_tokens)
+    if dist_utils.is_main():
+        save_examples(examples, cache)
+    return examples, motions
+
+
+def build_retriever(args, tokenizer):
+    if args.no_retrieval or args.source != "synthsign":
+        return None  # How2Sign: point a dictionary loader here (no isolated-sign set offline)
+    from robostar_generator.data.synth import SynthSign
+
+    kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
+    corpus = SynthSign.cached(args.cache_dir, args.seed_corpus, **kw)
+    return build_from_motions(corpus.dictionary(), tokenizer)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    from robostar_generator.tokenizer import MotionTokenizer
+
+    info = dist_utils.setup_distributed()
+    args.out.mkdir(parents=True, exist_ok=True)
+    tokenizer = MotionTokenizer.load(args.tokenizer, device=info.device)
+    cfg = model_config(args, tokenizer.vocab_sizes, tokenizer.config.fps)
+    train, _ = load_split(args, "train", tokenizer, cfg.divisors)
+    val, val_motions = load_split(args, "val", tokenizer, cfg.divisors)
+    torch.manual_seed(args.seed)
+    generator = SignGenerator.build(cfg, tokenizer, build_retriever(args, tokenizer))
+    tc = TrainConfig(
+        out_dir=str(args.out),
+        max_updates=args.max_updates,
+        batch_size=args.batch_size,
+        grad_accum=args.grad_accum,
+        lr_backbone=args.lr_backbone,
+        lr_new=args.lr_new,
+        eval_every=args.eval_every,
+        patience=args.patience,
+        val_metric=args.val_metric,
+        val_max=args.val_max,
+        seed=args.seed,
+        amp=not args.no_bf16,
+        resume=not args.no_resume,
+    )
+    result = Trainer(generator, train, val, tc).fit()
+    if dist_utils.is_main() and (args.out / "best").is_dir():
+        best = SignGenerator.load(args.out / "best", device=info.device)
+        n = args.val_max
+        summary = {
+            "best_metric": result["best"],
+            "updates": result["step"],
+            "stopped_early": result["stopped"],
+            "val": validate(best, val[:n], references=[m.data for m in val_motions[:n]]).details,
+        }
+        if args.test_split:
+            test, test_motions = load_split(args, args.test_split, tokenizer, cfg.divisors)
+            refs = [m.data for m in test_motions[:n]]
+            summary["test"] = validate(best, test[:n], references=refs).details
+        (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
+        print(json.dumps(summary, indent=1))
+    dist_utils.cleanup()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
