@@ -57,7 +57,7 @@ def solve_arm(
     side: Side,
     twist: np.ndarray | float = 0.0,
     flexion: np.ndarray | float = 0.0,
-    elbow_hint: tuple[float, float, float] = (0.35, -1.0, -0.25),
+    elbow_hint: np.ndarray | tuple[float, float, float] = (0.35, -1.0, -0.25),
     rest_joints: np.ndarray = SMPLX_REST_JOINTS,
     iterations: int = 6,
 ) -> dict[str, np.ndarray]:
@@ -68,8 +68,8 @@ def solve_arm(
         side: which arm.
         twist: (T,) or scalar forearm twist [rad], supination positive.
         flexion: (T,) or scalar wrist flexion [rad], palm-ward positive.
-        elbow_hint: preferred elbow direction from the shoulder for a *left* arm (x = out);
-            mirrored for the right arm.
+        elbow_hint: (3,) or (T, 3) preferred elbow direction from the shoulder for a *left*
+            arm (x = out); mirrored for the right arm.
         rest_joints: (55, 3) rest skeleton [m] (default SMPL-X neutral).
         iterations: residual refinement passes.
     Returns:
@@ -90,7 +90,7 @@ def solve_arm(
     down = np.array([0.0, -1.0, 0.0])  # hinge axis of the T-pose arm, palms down
     h0 = _unit(down - np.dot(down, u0) * u0)
     B_rest = np.stack([u0, h0, np.cross(u0, h0)], axis=-1)  # columns
-    g = _unit(np.asarray(elbow_hint, dtype=np.float64))
+    g = _unit(np.broadcast_to(np.asarray(elbow_hint, dtype=np.float64), (T, 3)))
 
     goal = tgt.copy()
     for _ in range(max(1, iterations)):
@@ -100,7 +100,7 @@ def solve_arm(
         d = np.clip(d, abs(a - b) + 1e-3, 0.995 * (a + b))
         cos_al = np.clip((a * a + d * d - b * b) / (2 * a * d), -1.0, 1.0)
         sin_al = np.sqrt(1.0 - cos_al**2)
-        gp = g - (n @ g)[:, None] * n
+        gp = g - np.sum(n * g, axis=-1, keepdims=True) * n
         bad = np.linalg.norm(gp, axis=-1) < 1e-6
         if bad.any():  # target straight along the hint: use "backward" instead
             alt = np.array([0.0, 0.0, -1.0])

@@ -19,6 +19,7 @@ renderings of every lexicon word (different signers).
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Iterable
 from pathlib import Path
@@ -30,7 +31,7 @@ from robostar_generator.data.synth import lexicon as lx
 from robostar_generator.data.synth import phonology as ph
 from robostar_generator.data.synth.fingerspelling import FingerspellingAlphabet, default_alphabet
 from robostar_generator.data.synth.grammar import Grammar, Sentence, gloss_string
-from robostar_generator.data.synth.inventory import build_inventory
+from robostar_generator.data.synth.inventory import FIXED_SIGNS, build_inventory, draw_distinct
 from robostar_generator.data.synth.render import (
     Segment,
     Signer,
@@ -39,7 +40,9 @@ from robostar_generator.data.synth.render import (
     segment_to_motion_array,
     sentence_head_and_face,
     sign_segment,
+    solve_batched,
     transition,
+    with_signer,
 )
 from robostar_generator.motion import Motion, layout
 
@@ -47,6 +50,79 @@ SPLITS = ("train", "val", "test", "oov")
 _SPLIT_ID = {s: i for i, s in enumerate(SPLITS)}
 _CONTENT = ("person", "animal", "food", "object", "place", "verb_t", "verb_i", "adjective")
 CACHE_VERSION = 1
+
+
+def sign_features(signs: list[ph.Sign], *, fps: float, n_frames: int = 16) -> np.ndarray:
+    """(W, n_frames, 42, 3) both hands' 21 keypoints [m] of each canonical sign.
+
+    The sign segment alone (no rest, no transitions) is rendered with
+    :meth:`Signer.canonical` and linearly resampled to ``n_frames`` frames.
+    """
+    from robostar_generator.motion.fk import BuiltinSkeleton
+
+    sk = BuiltinSkeleton()
+    signer = Signer.canonical()
+    segs = [
+        with_signer(sign_segment(sign, signer, np.random.default_rng(0), fps=fps), signer)
+        for sign in signs
+    ]
+    feats = []
+    for data in solve_batched(segs):
+        fk = sk.forward(data)
+        kp = np.concatenate([fk.hand_keypoints("left"), fk.hand_keypoints("right")], axis=1)
+        t = np.linspace(0, kp.shape[0] - 1, n_frames)
+        i0 = np.floor(t).astype(int)
+        i1 = np.minimum(i0 + 1, kp.shape[0] - 1)
+        a = (t - i0)[:, None, None]
+        feats.append((1 - a) * kp[i0] + a * kp[i1])
+    return np.stack(feats).astype(np.float32)
+
+
+def rms_distances(features: np.ndarray, other: np.ndarray | None = None) -> np.ndarray:
+    """RMS point distance [m] between (W, ..., 3) feature sets -> (W, W') (self: diag = inf).
+
+    Root mean square over all frames and keypoints of the point-to-point distance.
+    """
+    f = features.reshape(features.shape[0], -1).astype(np.float64)
+    g = f if other is None else other.reshape(other.shape[0], -1).astype(np.float64)
+    d2 = (f * f).sum(1)[:, None] + (g * g).sum(1)[None, :] - 2 * f @ g.T
+    D = np.sqrt(np.maximum(d2, 0.0) / (f.shape[1] // 3)).astype(np.float32)
+    if other is None:
+        np.fill_diagonal(D, np.inf)
+    return D
+
+
+MIN_SIGN_DISTANCE = 0.03
+"""[m] smallest RMS hand-keypoint distance between the canonical signs of two words."""
+
+
+@functools.cache
+def distinct_inventory(
+    words: tuple[str, ...], *, seed: int, fps: float, min_distance: float = MIN_SIGN_DISTANCE
+) -> dict[str, ph.Sign]:
+    """:func:`inventory.build_inventory`, then re-draw signs closer than ``min_distance``.
+
+    Words are visited in lexicon order; a word whose canonical sign lies within
+    ``min_distance`` of an earlier word's is re-drawn (up to 40 rounds). Cached per process.
+
+    Raises:
+        RuntimeError: when the inventory cannot be made distinct.
+    """
+    signs = build_inventory(words, seed=seed)
+    feats = sign_features([signs[w] for w in words], fps=fps)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD157]))
+    for _ in range(40):
+        D = rms_distances(feats)
+        close = [i for i in range(1, len(words)) if D[i, :i].min() < min_distance]
+        close = [i for i in close if words[i] not in FIXED_SIGNS]
+        if not close:
+            return signs
+        keys = [signs[w].key() for w in words]
+        for i in close:
+            signs[words[i]] = draw_distinct(words[i], rng, keys[:i] + keys[i + 1 :])
+            keys[i] = signs[words[i]].key()
+        feats[close] = sign_features([signs[words[i]] for i in close], fps=fps)
+    raise RuntimeError(f"could not separate the signs of {[words[i] for i in close]}")
 
 
 class SynthSign:
@@ -89,7 +165,9 @@ class SynthSign:
         self._alphabet = alphabet
         self.max_seconds = float(max_seconds)
         self.lexicon: list[str] = list(lx.all_words())
-        self.signs: dict[str, ph.Sign] = build_inventory(self.lexicon, seed=lexicon_seed)
+        self.signs: dict[str, ph.Sign] = dict(
+            distinct_inventory(tuple(self.lexicon), seed=lexicon_seed, fps=self.fps)
+        )
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x5E17]))
         content = [w for c in _CONTENT for w in lx.CATEGORIES[c]]
         n_hold = max(1, round(oov_word_fraction * len(content)))
@@ -126,18 +204,23 @@ class SynthSign:
             texts.add(s.text)
             glosses.add(key)
             pool.append(s)
-        order = rng.permutation(len(pool))
+        # held-out sentences must be unseen combinations of words seen in training: a
+        # sentence may leave the training pool only while each of its words stays in it
+        from collections import Counter
+
+        counts = Counter(g for x in pool for g in set(x.gloss))
         n_val, n_test = round(val_f * n), round(test_f * n)
-        val = [pool[i] for i in order[:n_val]]
-        test = [pool[i] for i in order[n_val : n_val + n_test]]
-        train = [pool[i] for i in order[n_val + n_test :]]
-        seen = {g for s in train for g in s.gloss}
-        # unseen combinations of *seen* words: move sentences with unseen words to train
-        for split in (val, test):
-            keep = []
-            for s in split:
-                (keep if set(s.gloss) <= seen else train).append(s)
-            split[:] = keep
+        held: list[Sentence] = []
+        train = []
+        for i in rng.permutation(len(pool)):
+            x = pool[i]
+            if len(held) < n_val + n_test and all(counts[g] >= 2 for g in set(x.gloss)):
+                held.append(x)
+                for g in set(x.gloss):
+                    counts[g] -= 1
+            else:
+                train.append(x)
+        val, test = held[:n_val], held[n_val:]
         oov_grammar = Grammar(rng, allowed=None, names=tuple(self.oov_names) + in_names)
         held = set(self.oov_words) | {f"fs-{n}" for n in self.oov_names}
         oov: list[Sentence] = []
@@ -201,7 +284,7 @@ class SynthSign:
             raise UnknownWordError(f"word {g!r} is not in the SynthSign lexicon (use 'fs-{g}')")
         return sign_segment(self.signs[g], signer, rng, fps=self.fps)
 
-    def render_gloss(
+    def timeline(
         self,
         gloss: Iterable[str],
         *,
@@ -209,15 +292,10 @@ class SynthSign:
         rng: np.random.Generator | None = None,
         marker: str = "",
         neg_index: int = -1,
-    ) -> np.ndarray:
-        """Render gloss tokens (lexicon words or ``fs-<word>``) -> (T, 133) float32.
-
-        Raises:
-            UnknownWordError: a token is neither a lexicon word nor spellable.
-        """
+    ) -> Segment:
+        """Per-frame hand/face states of a gloss sequence (before IK); see :meth:`render_gloss`."""
         rng = rng if rng is not None else np.random.default_rng(0)
         signer = signer if signer is not None else Signer.canonical()
-        gloss = list(gloss)
         rest_in = rest_segment(int(rng.integers(5, 10)), signer)
         parts = [rest_in]
         bounds = []
@@ -238,16 +316,38 @@ class SynthSign:
         sentence_head_and_face(
             full, marker=marker, bounds=bounds, neg_span=neg_span, signer=signer, fps=self.fps
         )
-        return segment_to_motion_array(full, signer)
+        return with_signer(full, signer)
 
-    def _render_item(self, split: str, i: int) -> Motion:
+    def render_gloss(
+        self,
+        gloss: Iterable[str],
+        *,
+        signer: Signer | None = None,
+        rng: np.random.Generator | None = None,
+        marker: str = "",
+        neg_index: int = -1,
+    ) -> np.ndarray:
+        """Render gloss tokens (lexicon words or ``fs-<word>``) -> (T, 133) float32.
+
+        Args:
+            gloss: tokens; rest pose before and after, transitions in between.
+            signer: variation (default :meth:`Signer.canonical`).
+            rng: per-sign jitter and rest lengths (default seed 0).
+            marker: sentence non-manual "", "wh", "yn" or "neg".
+            neg_index: gloss index of NOT for "neg".
+        Raises:
+            UnknownWordError: a token is neither a lexicon word nor spellable.
+        """
+        seg = self.timeline(gloss, signer=signer, rng=rng, marker=marker, neg_index=neg_index)
+        return segment_to_motion_array(seg)
+
+    def _item_timeline(self, split: str, i: int) -> Segment:
         s = self._sentences[split][i]
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, _SPLIT_ID[split], i]))
         signer = Signer.sample(rng)
-        data = self.render_gloss(
+        return self.timeline(
             s.gloss, signer=signer, rng=rng, marker=s.marker, neg_index=s.neg_index
         )
-        return Motion(data, fps=self.fps, text=s.text, name=f"synth_{split}_{i:05d}")
 
     def split(self, name: str, *, progress: bool = False) -> list[Motion]:
         """Rendered motions of a split (``Motion.text`` = English sentence), cached."""
@@ -258,7 +358,13 @@ class SynthSign:
                 from tqdm import tqdm
 
                 idx = tqdm(idx, desc=f"render {name}", unit="sent")
-            self._motions[name] = [self._render_item(name, i) for i in idx]
+            sents = self._sentences[name]
+            items = [(self._item_timeline(name, i), i) for i in idx]
+            datas = solve_batched([seg for seg, _ in items])
+            self._motions[name] = [
+                Motion(d, fps=self.fps, text=sents[i].text, name=f"synth_{name}_{i:05d}")
+                for d, (_, i) in zip(datas, items, strict=True)
+            ]
         return self._motions[name]
 
     def dictionary(self, words: Iterable[str] | None = None) -> dict[str, list[Motion]]:
@@ -266,19 +372,34 @@ class SynthSign:
 
         ``Motion.text`` is the word's written form, ``Motion.name`` ``dict_<word>_<k>``.
         """
-        out: dict[str, list[Motion]] = {}
-        for w in self.lexicon if words is None else words:
+        words = list(self.lexicon if words is None else words)
+        segs = []
+        for w in words:
             if w not in self.signs:
                 raise UnknownWordError(f"word {w!r} is not in the SynthSign lexicon")
-            k_out = []
+            wid = self.lexicon.index(w)
             for k in range(self.instances_per_word):
-                wid = self.lexicon.index(w)
                 rng = np.random.default_rng(np.random.SeedSequence([self.seed, 99, wid, k]))
-                signer = Signer.sample(rng)
-                data = self.render_gloss([w], signer=signer, rng=rng)
-                k_out.append(Motion(data, fps=self.fps, text=lx.surface(w), name=f"dict_{w}_{k}"))
-            out[w] = k_out
-        return out
+                segs.append(self.timeline([w], signer=Signer.sample(rng), rng=rng))
+        datas = iter(solve_batched(segs))
+        return {
+            w: [
+                Motion(next(datas), fps=self.fps, text=lx.surface(w), name=f"dict_{w}_{k}")
+                for k in range(self.instances_per_word)
+            ]
+            for w in words
+        }
+
+    def sign_features(
+        self, words: Iterable[str] | None = None, *, n_frames: int = 16
+    ) -> np.ndarray:
+        """(W, n_frames, 42, 3) both hands' keypoints [m] of each word's canonical sign."""
+        words = list(self.lexicon if words is None else words)
+        return sign_features([self.signs[w] for w in words], fps=self.fps, n_frames=n_frames)
+
+    def sign_distances(self, words: Iterable[str] | None = None) -> np.ndarray:
+        """(W, W) RMS keypoint distance between canonical signs [m] (diagonal = inf)."""
+        return rms_distances(self.sign_features(words))
 
     # --- statistics and cache ---------------------------------------------------------------
     def stats(self) -> dict[str, object]:

@@ -36,19 +36,19 @@ _LOCATION_WEIGHT = {
 }
 _HANDS_P = {"one": 0.55, "symmetric": 0.2, "alternating": 0.1, "base": 0.15}
 
-_FIXED = {
+FIXED_SIGNS = {
     "i": ("1", "chest", "repeat", "back", "palm_in_flexed", "one"),
     "you": ("1", "neutral", "straight", "forward", "palm_down", "one"),
     "he": ("1", "neutral_side", "straight", "out", "palm_down_in", "one"),
     "she": ("1", "neutral_side", "repeat", "out", "palm_down_in", "one"),
     "we": ("1", "chest", "arc", "in", "palm_in", "one"),
-    "they": ("1", "neutral_side", "arc", "out", "palm_down", "one"),
+    "they": ("1", "neutral_side", "circle", "horizontal", "palm_down", "one"),
     "my": ("B", "chest", "hold", "", "palm_in_flexed", "one"),
     "your": ("B", "neutral", "straight", "forward", "palm_in_extended", "one"),
     "his": ("B", "neutral_side", "straight", "out", "palm_in_extended", "one"),
     "her": ("B", "neutral_side", "repeat", "out", "palm_in_extended", "one"),
     "our": ("B", "chest", "arc", "in", "palm_in", "one"),
-    "their": ("B", "neutral_side", "arc", "out", "palm_in_extended", "one"),
+    "their": ("B", "neutral_side", "circle", "horizontal", "palm_in_extended", "one"),
 }
 _EMOTION = {
     "happy": "smile", "sad": "frown", "angry": "brow_furrow", "excited": "smile",
@@ -95,6 +95,18 @@ def _draw(word: str, rng: np.random.Generator) -> ph.Sign:
     )
 
 
+def draw_distinct(
+    word: str, rng: np.random.Generator, keys: list[tuple[str, ...]], *, max_shared: int = 3
+) -> ph.Sign:
+    """Draw a sign for ``word`` sharing at most ``max_shared`` parameters with every key."""
+    for _ in range(500):
+        sign = _draw(word, rng)
+        k = sign.key()
+        if all(sum(a == b for a, b in zip(k, o, strict=True)) <= max_shared for o in keys):
+            return sign
+    raise RuntimeError(f"no distinct sign found for word {word!r}")
+
+
 def build_inventory(
     words: tuple[str, ...] | list[str], *, seed: int = 0, max_shared: int = 3
 ) -> dict[str, ph.Sign]:
@@ -107,20 +119,11 @@ def build_inventory(
     signs: dict[str, ph.Sign] = {}
     keys: list[tuple[str, ...]] = []
     for word in words:
-        if word in _FIXED:
-            hs, loc, mov, var, ori, hands = _FIXED[word]
+        if word in FIXED_SIGNS:
+            hs, loc, mov, var, ori, hands = FIXED_SIGNS[word]
             sign = ph.Sign(word, hs, loc, mov, var, ori, hands)
         else:
-            for _ in range(500):
-                sign = _draw(word, rng)
-                k = sign.key()
-                if all(
-                    sum(a == b for a, b in zip(k, other, strict=True)) <= max_shared
-                    for other in keys
-                ):
-                    break
-            else:
-                raise RuntimeError(f"no distinct sign found for word {word!r}")
+            sign = draw_distinct(word, rng, keys, max_shared=max_shared)
         signs[word] = sign
         keys.append(sign.key())
     return signs

@@ -103,7 +103,8 @@ class Segment:
 
     ``pos_*`` (n, 3) wrist targets [m]; ``twist_*``, ``flex_*`` (n,) [rad]; ``shape_*`` (n, 45)
     flat-relative hand poses of that side [rad]; ``face`` (n, 13) jaw + expression;
-    ``head`` (n, 6) neck + head axis-angle added to the posture [rad].
+    ``head`` (n, 6) neck + head axis-angle added to the posture [rad]; ``elbow`` (n, 3) the
+    signer's elbow hint (filled by :func:`with_signer`).
     """
 
     pos_r: np.ndarray
@@ -116,20 +117,25 @@ class Segment:
     shape_l: np.ndarray
     face: np.ndarray
     head: np.ndarray
+    elbow: np.ndarray | None = None
 
     @property
     def n(self) -> int:
         """Number of frames."""
         return int(self.pos_r.shape[0])
 
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The per-frame fields (those that are set)."""
+        return {k: v for k, v in self.__dict__.items() if v is not None}
+
     def frame(self, i: int) -> Segment:
         """A one-frame segment holding frame ``i``."""
-        return Segment(**{k: v[i : i + 1].copy() for k, v in self.__dict__.items()})
+        return Segment(**{k: v[i : i + 1].copy() for k, v in self.arrays().items()})
 
     @staticmethod
     def concat(segments: list[Segment]) -> Segment:
         """Concatenate along time."""
-        keys = segments[0].__dict__.keys()
+        keys = segments[0].arrays().keys()
         return Segment(**{k: np.concatenate([s.__dict__[k] for s in segments]) for k in keys})
 
 
@@ -338,7 +344,7 @@ def transition(a: Segment, b: Segment, signer: Signer, *, fps: float) -> Segment
     n = int(np.clip(round(fps * (0.1 + 0.6 * dist) * signer.transition_time), 3, 12))
     w = min_jerk(np.arange(1, n + 1) / (n + 1))
     out = {}
-    for k, va in last.__dict__.items():
+    for k, va in last.arrays().items():
         vb = first.__dict__[k]
         wk = w.reshape(-1, *([1] * (va.ndim - 1)))
         out[k] = (1 - wk) * va + wk * vb
@@ -390,18 +396,32 @@ def sentence_head_and_face(
         seg.face += w[:, None] * np.r_[jaw, expr]
 
 
-def segment_to_motion_array(seg: Segment, signer: Signer) -> np.ndarray:
-    """Solve the arm IK for every frame and pack the (T, 133) motion array."""
+def with_signer(seg: Segment, signer: Signer) -> Segment:
+    """Set the per-frame elbow hint of ``signer`` on ``seg`` (in place) and return it."""
+    seg.elbow = np.broadcast_to(signer.elbow_hint, (seg.n, 3)).copy()
+    return seg
+
+
+def segment_to_motion_array(seg: Segment, signer: Signer | None = None) -> np.ndarray:
+    """Solve the arm IK for every frame and pack the (T, 133) motion array.
+
+    The elbow hint is ``seg.elbow`` if set (so segments of several signers can be solved
+    in one batch), else ``signer.elbow_hint``.
+    """
     n = seg.n
+    if seg.elbow is not None:
+        hint = seg.elbow
+    elif signer is not None:
+        hint = np.broadcast_to(signer.elbow_hint, (n, 3))
+    else:
+        hint = np.broadcast_to(Signer().elbow_hint, (n, 3))
     out = np.zeros((n, layout.DIM), np.float32)
     slots = {name: 3 * i for i, name in enumerate(layout.BODY_JOINT_NAMES)}
     for side, pos, tw, fl in (
         ("right", seg.pos_r, seg.twist_r, seg.flex_r),
         ("left", seg.pos_l, seg.twist_l, seg.flex_l),
     ):
-        ik = solve_arm(
-            _clamp_front(pos), side=side, twist=tw, flexion=fl, elbow_hint=tuple(signer.elbow_hint)
-        )
+        ik = solve_arm(_clamp_front(pos), side=side, twist=tw, flexion=fl, elbow_hint=hint)
         for joint in ("shoulder", "elbow", "wrist"):
             i = slots[f"{side}_{joint}"]
             out[:, i : i + 3] = ik[joint]
@@ -410,4 +430,20 @@ def segment_to_motion_array(seg: Segment, signer: Signer) -> np.ndarray:
     out[:, layout.RIGHT_HAND] = seg.shape_r - BUILTIN_HAND_MEAN["right"]
     out[:, layout.LEFT_HAND] = seg.shape_l - BUILTIN_HAND_MEAN["left"]
     out[:, layout.FACE] = seg.face
+    return out
+
+
+def solve_batched(segments: list[Segment], *, max_frames: int = 20000) -> list[np.ndarray]:
+    """IK for many timelines at once (each must carry its ``elbow`` hint) -> (T_i, 133) arrays."""
+    out: list[np.ndarray] = []
+    i = 0
+    while i < len(segments):
+        j, frames = i, 0
+        while j < len(segments) and (j == i or frames + segments[j].n <= max_frames):
+            frames += segments[j].n
+            j += 1
+        data = segment_to_motion_array(Segment.concat(segments[i:j]))
+        cuts = np.cumsum([s.n for s in segments[i:j]])[:-1]
+        out += np.split(data, cuts)
+        i = j
     return out
