@@ -223,6 +223,11 @@ class G1Bridge:
         return self._state
 
     @property
+    def has_state(self) -> bool:
+        """Whether a valid `LowState_` has arrived (measured joint states are meaningful)."""
+        return self._last_state_t is not None
+
+    @property
     def mode_machine(self) -> int | None:
         """`mode_machine` of the latest valid LowState_ (echoed in every command)."""
         return self._mode_machine

@@ -1,0 +1,207 @@
+"""robostar_sim bridge node: joint references in, a real G1 + Wuji hands moving, /joint_states out.
+
+Thin ROS shell over :class:`robostar_sim.bridge.G1Bridge` and
+:class:`robostar_sim.bridge_loop.BridgeLoop`.
+The body talks Unitree's low-level DDS directly (`rt/lowstate`, `rt/arm_sdk` or `rt/lowcmd` on the
+robot's DDS domain / network interface); the hands talk to the Wuji driver's ROS topics.
+
+    .venv/bin/python -m robostar_sim.bridge_node --ros-args -p network_interface:=eth0 \\
+        -p armed:=true
+
+It is a DRY RUN unless `armed` is true: commands are computed (and counted) but nothing is
+written, neither to the robot nor to the hand drivers.
+
+Topics:
+    subscribes /robostar/joint_reference (sensor_msgs/JointState; RELIABLE, KEEP_LAST 100).
+    publishes /joint_states (sensor_msgs/JointState; RELIABLE, KEEP_LAST 10): measured body joints
+        (from `rt/lowstate`) and hand joints (from the hand drivers) at `publish_rate_hz`.
+    publishes /{left_hand_ns,right_hand_ns}/joint_commands (sensor_msgs/JointState, sensor-data
+        QoS = BEST_EFFORT, as the Wuji driver subscribes): names `finger{f}_joint{j}` [rad].
+    subscribes /{left_hand_ns,right_hand_ns}/joint_states (sensor-data QoS).
+
+Parameters (read at start-up):
+    armed (bool, false): write commands (else dry run).
+    mode (str, "arm_sdk"): "arm_sdk" (upper-body overlay; the robot keeps balance) or "lowcmd"
+        (every motor; robot on a gantry).
+    network_interface (str, ""): interface of the robot network ("" = Cyclone's choice).
+    dds_domain (int, 0): DDS domain of the robot (Unitree uses 0); independent of ROS_DOMAIN_ID.
+    model_path (str, ""): robot MJCF for joint/torque limits and gravity ("" = project robot).
+    hands (bool, true): drive the hands too.
+    left_hand_ns, right_hand_ns (str): namespaces of the two Wuji drivers.
+    publish_rate_hz, control_rate_hz, kp_scale, kd_scale, reference_timeout_s, hold_s, stop_ramp_s,
+    ramp_in_velocity, state_timeout_s, ramp_in_s, gravity_compensation (default false).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+
+from robostar_generator import topics as T
+from robostar_generator.interfaces import (
+    InvalidMessageError,
+    joint_sample_from_msg,
+    joint_state_msg,
+)
+from robostar_sim.bridge import MODES, BridgeConfig, G1Bridge
+from robostar_sim.bridge_loop import BridgeLoop
+from robostar_sim.controller import FollowerConfig
+from robostar_sim.dds import DdsParticipant
+from robostar_sim.exceptions import BridgeError, RobostarSimError
+from robostar_sim.g1_motors import ARM_SDK_JOINTS, G1_MOTOR_NAMES
+from robostar_sim.model import GravityModel, build_sim_model, default_model_path
+from robostar_sim.node import check_positive, declare
+
+__all__ = ["BridgeNode", "main"]
+
+PARAMETERS: dict[str, tuple[Any, str]] = {
+    "armed": (False, "write commands to the robot and hands (false = dry run)"),
+    "mode": ("arm_sdk", "arm_sdk (upper-body overlay) or lowcmd (all motors, gantry)"),
+    "network_interface": ("", "robot network interface, e.g. eth0 (empty = any)"),
+    "dds_domain": (0, "DDS domain of the robot's low-level topics"),
+    "model_path": ("", "robot MJCF for limits and gravity; empty = the project robot"),
+    "hands": (True, "drive the Wuji hands through their driver topics"),
+    "left_hand_ns": ("left_hand", "namespace of the left Wuji driver"),
+    "right_hand_ns": ("right_hand", "namespace of the right Wuji driver"),
+    "publish_rate_hz": (100.0, "/joint_states publish rate [Hz]"),
+    "control_rate_hz": (500.0, "command rate to the robot [Hz] (Unitree examples: 500)"),
+    "kp_scale": (1.0, "multiplier on the per-group stiffness gains"),
+    "kd_scale": (1.0, "multiplier on the per-group damping gains"),
+    "reference_timeout_s": (0.25, "reference stream stale after this long [s]"),
+    "hold_s": (0.5, "hold the last pose this long when references are stale [s]"),
+    "stop_ramp_s": (1.0, "then ramp the stiffness to zero over this long [s]"),
+    "ramp_in_velocity": (0.5, "joint speed of the ramp to a sentence's first frame [rad/s]"),
+    "state_timeout_s": (0.1, "e-stop when rt/lowstate is silent this long [s]"),
+    "ramp_in_s": (2.0, "blend-weight / gain ramp at start and on e-stop [s]"),
+    "gravity_compensation": (False, "send model gravity torques as feed-forward tau"),
+}
+
+
+class BridgeNode(Node):
+    """Drives the G1 + hands from the joint-reference stream; publishes measured joint states."""
+
+    def __init__(self) -> None:
+        super().__init__("robostar_bridge")
+        p = declare(self, PARAMETERS)
+        check_positive(p, "publish_rate_hz", "ramp_in_velocity", "kp_scale", "kd_scale")
+        check_positive(p, "control_rate_hz")
+        check_positive(p, "reference_timeout_s", "state_timeout_s", "ramp_in_s")
+        if p["mode"] not in MODES:
+            raise BridgeError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
+        sm = build_sim_model(p["model_path"] or default_model_path())
+        allowed = set(ARM_SDK_JOINTS if p["mode"] == "arm_sdk" else G1_MOTOR_NAMES)
+        names = [
+            n for n in sm.names if n in allowed or (p["hands"] and "finger" in n)
+        ]  # joints of the model the bridge may drive
+        idx = [sm.index(n) for n in names]
+        body = [n for n in names if n in allowed]
+        config = BridgeConfig(
+            mode=p["mode"],
+            armed=bool(p["armed"]),
+            state_timeout_s=p["state_timeout_s"],
+            ramp_in_s=p["ramp_in_s"],
+            control_rate_hz=p["control_rate_hz"],
+            kp_scale=p["kp_scale"],
+            kd_scale=p["kd_scale"],
+            follower=FollowerConfig(
+                reference_timeout_s=p["reference_timeout_s"],
+                hold_s=p["hold_s"],
+                stop_ramp_s=p["stop_ramp_s"],
+                ramp_in_velocity=p["ramp_in_velocity"],
+            ),
+        )
+        gravity = GravityModel(sm, body).torque if p["gravity_compensation"] else None
+        self.bridge = G1Bridge(
+            names,
+            sm.lower[idx],
+            sm.upper[idx],
+            sm.torque_limit[idx],
+            config=config,
+            gravity=gravity,
+        )
+        self._known = set(names)
+        self._hand_pubs = {}
+        if p["hands"]:
+            for side in ("left", "right"):
+                ns = p[f"{side}_hand_ns"].strip("/")
+                self._hand_pubs[side] = self.create_publisher(
+                    JointState, f"/{ns}/joint_commands", qos_profile_sensor_data
+                )
+                self.create_subscription(
+                    JointState,
+                    f"/{ns}/joint_states",
+                    lambda msg, side=side: self._on_hand_state(side, msg),
+                    qos_profile_sensor_data,
+                )
+        self._pub = self.create_publisher(JointState, T.JOINT_STATES, T.qos_profile(T.JOINT_STATES))
+        self.create_subscription(
+            JointState, T.JOINT_REFERENCE, self._on_reference, T.qos_profile(T.JOINT_REFERENCE)
+        )
+        self.create_timer(1.0 / p["publish_rate_hz"], self._publish)
+        participant = DdsParticipant(
+            int(p["dds_domain"]), network_interface=p["network_interface"] or None
+        )
+        self.loop = BridgeLoop(self.bridge, participant, hand_sink=self._send_hand, clock=self._now)
+        self.loop.start()
+        self.get_logger().info(
+            f"{'ARMED' if config.armed else 'DRY RUN'}: {config.mode} on DDS domain "
+            f"{p['dds_domain']} ({p['network_interface'] or 'any interface'}), "
+            f"{len(body)} body joints, {len(names) - len(body)} hand joints"
+        )
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_reference(self, msg: JointState) -> None:
+        try:
+            sample = joint_sample_from_msg(msg, known=self._known)
+            self.bridge.add_reference(
+                sample.stamp, sample.names, sample.positions, sample.velocities
+            )
+        except (InvalidMessageError, RobostarSimError) as e:
+            self.get_logger().warn(f"dropped joint reference: {e}", throttle_duration_sec=1.0)
+
+    def _on_hand_state(self, side: str, msg: JointState) -> None:
+        if len(msg.name) != len(msg.position):
+            self.get_logger().warn(f"dropped {side} hand state: names/positions lengths differ")
+            return
+        self.bridge.on_hand_state(side, list(msg.name), np.asarray(msg.position, dtype=float))
+
+    def _send_hand(self, side: str, names: list[str], positions: np.ndarray) -> None:
+        pub = self._hand_pubs.get(side)
+        if pub is not None:
+            pub.publish(joint_state_msg(names, positions, stamp=self.get_clock().now().to_msg()))
+
+    def _publish(self) -> None:
+        if not self.bridge.has_state:  # nothing measured yet: publish nothing rather than zeros
+            return
+        names, q, dq, tau = self.bridge.joint_state()
+        self._pub.publish(joint_state_msg(names, q, dq, tau, stamp=self.get_clock().now().to_msg()))
+
+    def destroy_node(self) -> None:
+        self.loop.stop()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = BridgeNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
