@@ -97,10 +97,11 @@ class FSQ(nn.Module):
             z: unbounded latents, shape (..., d_q).
 
         Returns:
-            ``(z_hat, indices)``: codes in [-1, 1] with straight-through gradients, shape
-            (..., d_q), and token ids in [0, K), shape (...,), dtype long.
+            ``(z_hat, indices)``: float32 codes in [-1, 1] with straight-through gradients,
+            shape (..., d_q), and token ids in [0, K), shape (...,), dtype long.
         """
         self._check_latent(z)
+        z = z.float()  # rounding boundaries in float32, also under bf16 autocast
         s = self._scaled(z)
         digits = torch.round(s)
         s_hat = s + (digits - s).detach()  # straight-through estimator
