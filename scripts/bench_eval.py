@@ -3,8 +3,9 @@
 
 Motions are smooth synthetic 133-D sequences (lengths uniform around ``--mean-frames``),
 turned into joints with the built-in FK; predictions and references are different motions,
-so every DTW path and Procrustes fit does real work. Reports total seconds and the share
-spent in FK, the JPE costs, the per-frame-pair Procrustes (PA) costs and the DTW sweeps.
+so every DTW path and Procrustes fit does real work. Reports wall and process-CPU seconds
+of the geometric metrics (the CPU time is the figure to compare on a shared machine) and
+the share spent in the JPE costs, the per-frame-pair Procrustes (PA) costs and the DTW.
 
     .venv/bin/python scripts/bench_eval.py --n 1000
 """
@@ -53,9 +54,9 @@ def main(argv: list[str] | None = None) -> None:
     pj = [MetricJoints.from_motion(x, sk) for x in tqdm(preds, desc="fk pred")]
     t_fk = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     geo = geometry_scores(pj, gj, progress=True)
-    t_geo = time.perf_counter() - t0
+    t_geo, c_geo = time.perf_counter() - t0, time.process_time() - c0
 
     t0 = time.perf_counter()
     mean, std = zscore_stats(gts)
@@ -68,6 +69,7 @@ def main(argv: list[str] | None = None) -> None:
         "mean_frames_gt": float(np.mean([len(x) for x in gts])),
         "mean_frames_pred": float(np.mean([len(x) for x in preds])),
         "seconds_geometry": round(t_geo, 3),
+        "cpu_seconds_geometry": round(c_geo, 3),  # process CPU time: less sensitive to load
         "seconds_fk": round(t_fk, 3),
         "seconds_dynamics": round(t_dyn, 3),
         "seconds_breakdown": {k: round(v, 3) for k, v in s.items()},
