@@ -1,0 +1,165 @@
+"""The two ROS nodes as processes: sim node tracks references and survives malformed messages;
+bridge node drives the fake G1 (armed) or nothing (dry run)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+from rclpy.time import Time  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from robostar_generator import topics as T  # noqa: E402
+from tests.sim.robot_mjcf import robot_mjcf  # noqa: E402
+
+FAKE = Path(__file__).resolve().parents[2] / "scripts" / "fake_g1.py"
+pytestmark = pytest.mark.slow
+
+
+class Probe:
+    """A test-side node: publishes references, collects joint states and hand commands."""
+
+    def __init__(self) -> None:
+        rclpy.init()
+        self.node = Node("sim_test_probe")
+        self.states: list[JointState] = []
+        self.hands: list[JointState] = []
+        self.node.create_subscription(
+            JointState, T.JOINT_STATES, self.states.append, T.qos_profile(T.JOINT_STATES)
+        )
+        self.node.create_subscription(
+            JointState, "/left_hand/joint_commands", self.hands.append, qos_profile_sensor_data
+        )
+        self.pub = self.node.create_publisher(
+            JointState, T.JOINT_REFERENCE, T.qos_profile(T.JOINT_REFERENCE)
+        )
+
+    def spin(self, seconds: float, until=None) -> bool:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < seconds:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+            if until is not None and until():
+                return True
+        return until is None
+
+    def send(self, names, positions, stamp: float | None = None) -> None:
+        msg = JointState()
+        msg.name = list(names)
+        msg.position = [float(v) for v in positions]
+        if stamp is not None:
+            msg.header.stamp = Time(nanoseconds=int(stamp * 1e9)).to_msg()
+        self.pub.publish(msg)
+
+    def now(self) -> float:
+        return self.node.get_clock().now().nanoseconds * 1e-9
+
+    def position(self, name: str) -> float:
+        last = self.states[-1]
+        return last.position[list(last.name).index(name)]
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        rclpy.shutdown()
+
+
+def start(args: list[str], env: dict[str, str]) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True,
+    )  # fmt: skip
+
+
+def stop(proc: subprocess.Popen) -> str:
+    proc.terminate()
+    try:
+        out, _ = proc.communicate(timeout=15)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out
+
+
+@pytest.fixture()
+def robot_xml(tmp_path: Path) -> Path:
+    path = tmp_path / "robot.xml"
+    path.write_text(robot_mjcf())
+    return path
+
+
+def test_sim_node_tracks_references_and_drops_malformed_ones(ros_env, robot_xml) -> None:
+    node = start(
+        ["-m", "robostar_sim.node", "--ros-args", "-p", f"model_path:={robot_xml}"], ros_env
+    )
+    probe = Probe()
+    try:
+        assert probe.spin(30.0, until=lambda: bool(probe.states)), "no /joint_states"
+        assert len(probe.states[-1].name) == 57
+        probe.send(["nose_joint"], [0.0])  # unknown name
+        probe.send(["left_elbow_joint"], [float("nan")])  # NaN
+        probe.send(["left_elbow_joint"], [0.1, 0.2])  # length mismatch
+        now = probe.now()
+        for k in range(100):
+            probe.send(["left_elbow_joint"], [0.4], stamp=now + 0.02 * k)
+        n_before = len(probe.states)
+        assert probe.spin(10.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.4) < 0.02)
+        probe.spin(0.5)
+        assert len(probe.states) > n_before  # still publishing
+        assert node.poll() is None  # still alive
+    finally:
+        probe.close()
+        out = stop(node)
+    assert "dropped joint reference" in out
+
+
+@pytest.mark.parametrize("armed", [True, False])
+def test_bridge_node_drives_the_fake_robot_only_when_armed(ros_env, robot_xml, armed) -> None:
+    domain = ros_env["ROS_DOMAIN_ID"]
+    fake = start([str(FAKE), "--domain", domain, "--model", str(robot_xml), "--state-every", "2"],
+                 ros_env)  # fmt: skip
+    bridge = start(
+        ["-m", "robostar_sim.bridge_node", "--ros-args", "-p", f"model_path:={robot_xml}",
+         "-p", "network_interface:=lo", "-p", f"dds_domain:={domain}",
+         "-p", f"armed:={'true' if armed else 'false'}", "-p", "ramp_in_s:=0.3",
+         "-p", "state_timeout_s:=0.5", "-p", "control_rate_hz:=250.0"],
+        ros_env,
+    )  # fmt: skip
+    probe = Probe()
+    try:
+        assert probe.spin(40.0, until=lambda: bool(probe.states)), "bridge published no state"
+        now = probe.now()
+        for k in range(150):
+            probe.send(
+                ["left_elbow_joint", "left_finger2_joint1"], [0.5, 0.7], stamp=now + 0.02 * k
+            )
+        moved = probe.spin(8.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.5) < 0.1)
+        assert moved is armed
+        if armed:
+            assert probe.spin(3.0, until=lambda: len(probe.hands) > 5)
+            assert probe.hands[-1].name[0] == "finger1_joint1"
+        else:
+            probe.spin(1.0)
+            assert probe.hands == []
+    finally:
+        probe.close()
+        out_bridge = stop(bridge)
+        out_fake = stop(fake)
+    assert ("ARMED" if armed else "DRY RUN") in out_bridge
+    accepted = int(re.search(r"accepted (\d+)", out_fake).group(1))
+    assert (accepted > 100) if armed else (accepted == 0)
+
+
+def test_bridge_node_rejects_a_bad_mode(ros_env) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "robostar_sim.bridge_node", "--ros-args", "-p", "mode:=walk"],
+        env=ros_env, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode != 0
+    assert "mode must be one of" in out.stdout + out.stderr
