@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from robostar_generator.tokenizer import ShapeError
+from robostar_generator.tokenizer import ShapeError, TokenIndexError
 from robostar_generator.tokenizer.config import TokenizerConfig
 from robostar_generator.tokenizer.model import MotionTokenizer
 from robostar_generator.tokenizer.streaming import StreamingDecoder
@@ -74,3 +74,7 @@ def test_short_stream_and_misuse(tiny_tokenizer: MotionTokenizer) -> None:
     with pytest.raises(ShapeError, match="same number"):
         StreamingDecoder(tiny_tokenizer).push({"body": [1, 2], "left_hand": [1], "right_hand": [1]})
     assert StreamingDecoder(tiny_tokenizer).finish().shape == (0, 133)
+    fresh = StreamingDecoder(tiny_tokenizer)
+    with pytest.raises(TokenIndexError, match="right_hand token id 192"):
+        fresh.push({"body": [0], "left_hand": [0], "right_hand": [192]})
+    assert fresh.num_tokens == 0  # a rejected push leaves the stream unchanged

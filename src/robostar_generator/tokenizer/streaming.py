@@ -26,7 +26,7 @@ import torch
 
 from robostar_generator.motion import layout
 
-from .exceptions import ShapeError
+from .exceptions import ShapeError, TokenIndexError
 from .model import MotionTokenizer
 
 __all__ = ["StreamingDecoder"]
@@ -89,6 +89,10 @@ class StreamingDecoder:
         counts = {p: v.shape[0] for p, v in new.items()}
         if len(new) != len(layout.PARTS) or len(set(counts.values())) != 1:
             raise ShapeError(f"push needs the same number of tokens for every part, got {counts}")
+        for p, K in self.tokenizer.vocab_sizes.items():  # validate before mutating the buffer
+            bad = new[p][(new[p] < 0) | (new[p] >= K)]
+            if bad.size:
+                raise TokenIndexError(f"{p} token id {int(bad[0])} outside the vocabulary [0, {K})")
         for p in layout.PARTS:
             self._tokens[p].extend(int(i) for i in new[p])
         return self._emit(self.final_frames(self.num_tokens))

@@ -145,7 +145,9 @@ def train_tokenizer(
 
     tc = train_config
     info = dist_utils.setup_distributed(device=None if device is None else str(device))
-    dev = torch.device(device) if device is not None else info.device
+    dev = info.device
+    if device is not None and torch.device(device).type != dev.type:
+        dev = torch.device(device)  # e.g. force CPU on a CUDA machine
     out_dir = Path(out_dir)
     last_path, best_path = out_dir / "last.pt", out_dir / "best.pt"
     if info.is_main:
