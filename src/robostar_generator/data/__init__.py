@@ -5,6 +5,7 @@ from robostar_generator.data.errors import (
     DataError,
     FingerspellingError,
     MissingAnnotationError,
+    MissingFileError,
     UnknownSplitError,
     UnknownWordError,
 )
@@ -14,6 +15,7 @@ __all__ = [
     "DataError",
     "FingerspellingError",
     "MissingAnnotationError",
+    "MissingFileError",
     "UnknownSplitError",
     "UnknownWordError",
 ]

@@ -11,6 +11,10 @@ class CorruptFileError(DataError, ValueError):
     """A data file cannot be read or holds invalid content; the message names the file."""
 
 
+class MissingFileError(DataError, FileNotFoundError):
+    """A required file or folder does not exist; the message names the path."""
+
+
 class MissingAnnotationError(DataError, KeyError):
     """A clip has no annotation row (or an annotation row has no clip); names both."""
 
