@@ -13,6 +13,12 @@ floor(t L / 10), which shrinks and stretches alike). Retrieval is lookup, not em
 
 The cues are serialised into the text prompt (``serialise``); in training they are dropped per
 sample with p = 0.10, never at validation or inference.
+
+Fingerspelling cues (an addition to the paper, switchable with ``fingerspell``): names are
+fingerspelled in ASL, and a name the dictionary does not know is otherwise only a few word
+pieces to the text encoder. A capitalised alphabetic word without a dictionary match (the
+sentence-initial word only when it is not a common function word) is serialised letter by
+letter (``"SPELL Q U I N N"``), at most ``max_spelled`` per sentence, after the prototypes.
 """
 
 from __future__ import annotations
@@ -44,6 +50,32 @@ SUFFIX_RULES: tuple[tuple[str, str], ...] = (
     ("LY", ""),
 )
 SEPARATOR = " [SIGNS]"
+SPELL_TAG = "SPELL"
+# sentence-initial capitalised words that are not names
+FUNCTION_WORDS = frozenset(
+    [
+        "THE",
+        "A",
+        "AN",
+        "IN",
+        "ON",
+        "AT",
+        "TO",
+        "OF",
+        "FOR",
+        "WITH",
+        "AND",
+        "BUT",
+        "OR",
+        "IF",
+        "WHEN",
+        "EVERY",
+        "THIS",
+        "THAT",
+        "THESE",
+        "THOSE",
+    ]
+)
 
 
 def normalise_word(word: str) -> str:
@@ -79,10 +111,14 @@ def resample_codes(codes: np.ndarray, n: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RetrievedSign:
-    """One retrieved dictionary entry: the matched word and its prototype {part: (10,)}."""
+    """One retrieved dictionary entry: the matched word and its prototype {part: (10,)}.
+
+    A fingerspelling cue has ``spelled=True`` and no tokens.
+    """
 
     word: str
     tokens: dict[str, np.ndarray]
+    spelled: bool = False
 
 
 class SignRetriever:
@@ -93,6 +129,8 @@ class SignRetriever:
             ``tokens_per_part`` codes.
         top_k: K, the most prototypes per sentence (paper: 3).
         tokens_per_part: codes per part and prototype (paper: 10).
+        fingerspell: add fingerspelling cues for unmatched capitalised words (names).
+        max_spelled: the most fingerspelled words per sentence.
     """
 
     def __init__(
@@ -101,7 +139,11 @@ class SignRetriever:
         *,
         top_k: int = 3,
         tokens_per_part: int = 10,
+        fingerspell: bool = True,
+        max_spelled: int = 3,
     ) -> None:
+        self.fingerspell = bool(fingerspell)
+        self.max_spelled = int(max_spelled)
         self.top_k = int(top_k)
         self.tokens_per_part = int(tokens_per_part)
         self.prototypes: dict[str, dict[str, np.ndarray]] = {}
@@ -137,9 +179,27 @@ class SignRetriever:
                     break
         return out
 
+    def spelled(self, text: str) -> list[str]:
+        """Unmatched capitalised alphabetic words to fingerspell (see the module docstring)."""
+        if not self.fingerspell:
+            return []
+        out: list[str] = []
+        for i, word in enumerate(text.split()):
+            w = normalise_word(word)
+            core = word.strip(".,;:!?\"'()")
+            if not w.isalpha() or not core[:1].isupper() or self.lookup(word) is not None:
+                continue
+            if (i == 0 and w in FUNCTION_WORDS) or w in out:
+                continue
+            out.append(w)
+            if len(out) == self.max_spelled:
+                break
+        return out
+
     def retrieve(self, text: str) -> list[RetrievedSign]:
-        """The prototypes of :meth:`match`."""
-        return [RetrievedSign(k, self.prototypes[k]) for k in self.match(text)]
+        """The prototypes of :meth:`match`, then the fingerspelling cues of :meth:`spelled`."""
+        signs = [RetrievedSign(k, self.prototypes[k]) for k in self.match(text)]
+        return signs + [RetrievedSign(w, {}, spelled=True) for w in self.spelled(text)]
 
     @staticmethod
     def serialise(signs: Sequence[RetrievedSign]) -> str:
@@ -148,7 +208,11 @@ class SignRetriever:
             return ""
         tag = {"body": "B", "left_hand": "L", "right_hand": "R"}
         items = [
-            s.word + " " + " ".join(f"{tag[p]} " + " ".join(map(str, s.tokens[p])) for p in PARTS)
+            f"{SPELL_TAG} " + " ".join(s.word)
+            if s.spelled
+            else s.word
+            + " "
+            + " ".join(f"{tag[p]} " + " ".join(map(str, s.tokens[p])) for p in PARTS)
             for s in signs
         ]
         return SEPARATOR + " " + " | ".join(items)
@@ -186,6 +250,8 @@ class SignRetriever:
         data = {
             "top_k": self.top_k,
             "tokens_per_part": self.tokens_per_part,
+            "fingerspell": self.fingerspell,
+            "max_spelled": self.max_spelled,
             "prototypes": {
                 w: {p: v.tolist() for p, v in d.items()} for w, d in self.prototypes.items()
             },

@@ -146,7 +146,7 @@ class SignGenerator:
         if not (retrieval and self.config.retrieval and self.retriever is not None):
             return text, []
         signs = self.retriever.retrieve(text)
-        return text + self.retriever.serialise(signs), [s.word for s in signs]
+        return text + self.retriever.serialise(signs), [s.word for s in signs if not s.spelled]
 
     def _lengths(self, lengths: Sequence[int | None] | None, n: int) -> list[int | None]:
         if lengths is None:
