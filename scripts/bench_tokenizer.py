@@ -31,6 +31,10 @@ from robostar_generator.tokenizer.model import MotionTokenizer, sha256_file
 from robostar_generator.tokenizer.streaming import StreamingDecoder
 
 
+def _optional_path(value: str) -> Path | None:
+    return Path(value) if value else None
+
+
 def joint_errors_mm(gt: list[np.ndarray], rec: list[np.ndarray]) -> dict[str, float]:
     """Mean per-joint position errors [mm] after built-in FK (pelvis at the origin)."""
     skel = fk.BuiltinSkeleton()
@@ -74,7 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--root", type=Path)
     p.add_argument("--seed-corpus", type=int, default=0)
     p.add_argument("--n-sentences", type=int)
-    p.add_argument("--cache-dir", type=Path, default=Path("outputs/cache/synthsign"))
+    p.add_argument(
+        "--cache-dir",
+        type=_optional_path,
+        default=Path("outputs/cache/synthsign"),
+        help="SynthSign npz cache folder ('' = no cache)",
+    )
     p.add_argument("--split", default="val")
     p.add_argument("--limit", type=int, help="first N sequences only")
     p.add_argument("--batch-size", type=int, default=32)

@@ -21,6 +21,10 @@ from robostar_generator.tokenizer.pyramid import DEFAULT_DIVISORS
 from robostar_generator.tokenizer.token_files import tokenize_motions, write_token_file
 
 
+def _optional_path(value: str) -> Path | None:
+    return Path(value) if value else None
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--tokenizer", type=Path, required=True, help="MotionTokenizer checkpoint")
@@ -29,7 +33,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--root", type=Path, help="How2Sign root (source how2sign)")
     p.add_argument("--seed-corpus", type=int, default=0)
     p.add_argument("--n-sentences", type=int)
-    p.add_argument("--cache-dir", type=Path, default=Path("outputs/cache/synthsign"))
+    p.add_argument(
+        "--cache-dir",
+        type=_optional_path,
+        default=Path("outputs/cache/synthsign"),
+        help="SynthSign npz cache folder ('' = no cache)",
+    )
     p.add_argument("--splits", nargs="+", default=["train", "val", "test"])
     p.add_argument("--divisors", type=int, nargs="+", default=list(DEFAULT_DIVISORS))
     p.add_argument("--batch-size", type=int, default=64)

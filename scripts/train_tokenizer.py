@@ -25,6 +25,10 @@ from robostar_generator.tokenizer.datasets import SOURCES, DataSpec, arrays, loa
 from robostar_generator.tokenizer.train import TrainConfig, train_tokenizer
 
 
+def _optional_path(value: str) -> Path | None:
+    return Path(value) if value else None
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--out", type=Path, required=True, help="output folder (checkpoints, history)")
@@ -35,9 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--n-sentences", type=int, help="SynthSign corpus size (default: its own)")
     g.add_argument(
         "--cache-dir",
-        type=Path,
+        type=_optional_path,
         default=Path("outputs/cache/synthsign"),
-        help="SynthSign npz cache folder",
+        help="SynthSign npz cache folder ('' = no cache)",
     )
     g.add_argument("--train-split", default="train")
     g.add_argument("--val-split", default="val")
