@@ -53,7 +53,7 @@ SEPARATOR = " [SIGNS]"
 SPELL_TAG = "SPELL"
 # sentence-initial capitalised words that are not names
 FUNCTION_WORDS = frozenset(
-    [
+    {
         "THE",
         "A",
         "AN",
@@ -74,7 +74,7 @@ FUNCTION_WORDS = frozenset(
         "THAT",
         "THESE",
         "THOSE",
-    ]
+    }
 )
 
 
