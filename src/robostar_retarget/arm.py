@@ -69,24 +69,26 @@ class ArmIKConfig:
         detection_distance: distance below which a geom pair becomes a constraint [m].
         collision_gain: fraction of the remaining gap a QP iteration may close (0-1].
         velocity_limit: enable the VelocityLimit (spec velocity limits).
+        max_step: trust region of one QP iteration per dof [rad]; 0 disables it.
         posture: nominal joint angles by name [rad].
     """
 
     solver: str = "daqp"
     elbow_position_cost: float = 0.5
     wrist_position_cost: float = 1.0
-    wrist_orientation_cost: float = 0.08
+    wrist_orientation_cost: float = 0.15
     posture_cost: float = 0.005
     waist_posture_cost: float = 0.2
-    temporal_cost: float = 0.02
+    temporal_cost: float = 0.005
     damping: float = 1e-3
     max_iterations: int = 3
-    tolerance: float = 2e-3
+    tolerance: float = 0.02
     collision_avoidance: bool = True
     minimum_distance: float = 0.01
-    detection_distance: float = 0.05
+    detection_distance: float = 0.12
     collision_gain: float = 0.85
     velocity_limit: bool = True
+    max_step: float = 0.15
     posture: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
 
     def __post_init__(self) -> None:
@@ -100,6 +102,7 @@ class ArmIKConfig:
             "damping",
             "minimum_distance",
             "detection_distance",
+            "max_step",
         ):
             v = getattr(self, name)
             if not np.isfinite(v) or v < 0:
@@ -126,6 +129,24 @@ def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list
         raise RobotModelError(f"robot model lacks body {body!r} (needed for collision groups)")
     ids = mink.get_subtree_geom_ids(model, bid) if subtree else mink.get_body_geom_ids(model, bid)
     return [g for g in ids if model.geom_contype[g] or model.geom_conaffinity[g]]
+
+
+class StepLimit(mink.Limit):
+    """Trust region of one QP iteration: ``|dq_i| <= max_step`` for every dof [rad].
+
+    Keeps each linearised step small enough that the collision constraints (linearised at
+    the current configuration) stay valid; without it unreachable or conflicting targets
+    produce 0.3-0.6 rad steps that tunnel forearms into each other.
+    """
+
+    def __init__(self, model: mujoco.MjModel, max_step: float) -> None:
+        nv = model.nv
+        self._G = np.vstack([np.eye(nv), -np.eye(nv)])
+        self._h = np.full(2 * nv, float(max_step))
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
+        del configuration, dt
+        return mink.Constraint(G=self._G, h=self._h)
 
 
 class DisplacementCollisionLimit(mink.Limit):
@@ -205,6 +226,8 @@ class ArmIK:
         self.tasks = [*self.elbow_tasks, *self.wrist_tasks, self.posture_task, self.temporal_task]
 
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model)]
+        if cfg.max_step > 0:
+            self.limits.append(StepLimit(model, cfg.max_step))
         if cfg.velocity_limit:
             vel = spec.velocity_limits[self.spec_index]
             self.limits.append(

@@ -54,7 +54,7 @@ class HandRetargetConfig:
     temporal_weight: float = 0.05
     neutral_weight: float = 0.002
     damping: float = 1e-4
-    iterations: int = 8
+    iterations: int = 6
 
 
 class HandModel:

@@ -9,7 +9,7 @@ should be at each pose, the decoded motion on /robostar/motion_decoded, and even
     .venv/bin/python -m robostar_retarget.node --ros-args -p checkpoint:=/path/to/gen
 
 Parameters:
-    checkpoint (str): generator checkpoint dir whose ``tokenizer/`` decodes the tokens;
+    checkpoint (str): generator checkpoint dir whose ``tokenizer.pt`` decodes the tokens;
         "" = the embedded default model.
     tokenizer (str): explicit tokenizer checkpoint (overrides ``checkpoint``).
     robot_model (str): robot MJCF; "" = the embedded G1 + Wuji-style hands.
@@ -86,7 +86,7 @@ class RetargetNode(Node):
 
         model, spec = load_robot(p["robot_model"] or None)
         self.retargeter = Retargeter(spec, model=model)
-        self.joint_names = list(spec.names)
+        self.joint_names = list(spec.joint_names)
         self._last_q = None  # last reference sent (n,), blended from at the next sentence
         self.get_logger().info(
             f"robot: {len(self.joint_names)} joints; face channels are not retargeted"
@@ -121,7 +121,7 @@ class RetargetNode(Node):
         path = Path(p["tokenizer"]) if p["tokenizer"] else None
         if path is None:
             gen = Path(p["checkpoint"]) if p["checkpoint"] else _default_generator_checkpoint()
-            path = gen / "tokenizer"
+            path = gen / "tokenizer.pt"
         if not path.exists():
             self.get_logger().error(
                 f"no tokenizer at {path}: /robostar/sign_tokens will be rejected "

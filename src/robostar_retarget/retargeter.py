@@ -60,7 +60,7 @@ class RetargetConfig:
     smoothing_sigma: float = 1.0
     blend_frames: int = 12
     unreachable_tolerance: float = 0.05
-    hand_refine_iterations: int = 3
+    hand_refine_iterations: int = 2
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.smoothing_sigma) or self.smoothing_sigma < 0:
@@ -145,9 +145,49 @@ class Retargeter:
                     hand, replace(cfg.hand, iterations=max(1, cfg.hand_refine_iterations))
                 )
                 self.hand_index[side] = spec.group_indices(f"{side}_hand")
+        self._mirror_batch = len(self.hands) == 2 and _is_mirror(
+            self.hands["left"].hand, self.hands["right"].hand
+        )
         self.neutral = spec.clamp(np.zeros(spec.n))
         self.neutral[self.arm.spec_index] = self.arm.nominal
         self.reset()
+
+    def _solve_hands(
+        self,
+        kp: np.ndarray,
+        *,
+        q_init: dict[str, np.ndarray] | None = None,
+        q_prev: dict[str, np.ndarray] | None = None,
+        refine: bool = False,
+    ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Solve (B, 2, 21, 3) keypoints for every present hand -> {side: (q (B,20), err)}.
+
+        When the left hand is the exact mirror of the right (the embedded model), both are
+        solved in one batch on the right hand with the left keypoints mirrored (y -> -y):
+        joint angles are the same under the mirror.
+        """
+        solvers = self._hand_refiners if refine else self.hands
+        sides = [s for s in SIDES if s in self.hands]
+        if not self._mirror_batch:
+            return {
+                s: solvers[s].solve(
+                    kp[:, SIDES.index(s)],
+                    q_init=None if q_init is None else q_init[s],
+                    q_prev=None if q_prev is None else q_prev[s],
+                )
+                for s in sides
+            }
+        B = kp.shape[0]
+        mirrored = kp[:, 0] * np.array([1.0, -1.0, 1.0])
+        both = np.concatenate([mirrored, kp[:, 1]])
+
+        def stack(d: dict[str, np.ndarray] | None) -> np.ndarray | None:
+            if d is None:
+                return None
+            return np.concatenate([np.broadcast_to(d[s], (B, 20)) for s in SIDES])
+
+        q, err = solvers["right"].solve(both, q_init=stack(q_init), q_prev=stack(q_prev))
+        return {"left": (q[:B], err[:B]), "right": (q[B:], err[B:])}
 
     # ------------------------------------------------------------------ state
     def reset(
@@ -249,23 +289,24 @@ class Retargeter:
             q[t] = cur
         # hands: batch over valid frames, then a temporal refinement pass
         tip_err = np.full((T, 2, 5), np.nan) if self.hands else None
-        if targets.hand is not None and valid.any():
-            for i, side in enumerate(SIDES):
-                if side not in self.hands:
-                    continue
-                hr, idx = self.hands[side], self.hand_index[side]
-                kp = targets.hand[valid, i]
-                q_h, err = hr.solve(kp)
-                if cfg.hand_refine_iterations and q_h.shape[0] > 1:
-                    # temporal pass: each frame is also started from its predecessor's
-                    # solution, with the temporal term toward it; the better start wins
-                    prev = np.concatenate([self._q_solved[idx][None], q_h[:-1]])
-                    refine = self._hand_refiners[side]
-                    q_h, err = refine.solve(kp, q_init=q_h, q_prev=prev)
-                q[np.flatnonzero(valid)[:, None], idx[None, :]] = q_h
-                tip_err[valid, i] = err
-                # hold the hands on invalid frames, too
-                last = self._q_solved[idx]
+        if targets.hand is not None and valid.any() and self.hands:
+            kp = targets.hand[valid]
+            sol = self._solve_hands(kp)
+            if cfg.hand_refine_iterations and kp.shape[0] > 1:
+                # temporal pass: each frame is also started from its predecessor's solution,
+                # with the temporal term toward it; the better start wins per frame
+                init = {s: q_h for s, (q_h, _) in sol.items()}
+                prev = {
+                    s: np.concatenate([self._q_solved[self.hand_index[s]][None], q_h[:-1]])
+                    for s, q_h in init.items()
+                }
+                sol = self._solve_hands(kp, q_init=init, q_prev=prev, refine=True)
+            rows = np.flatnonzero(valid)
+            for side, (q_h, err) in sol.items():
+                idx = self.hand_index[side]
+                q[rows[:, None], idx[None, :]] = q_h
+                tip_err[valid, SIDES.index(side)] = err
+                last = self._q_solved[idx]  # hold the hands on invalid frames, too
                 for t in range(T):
                     if valid[t]:
                         last = q[t, idx]
@@ -357,14 +398,10 @@ class Retargeter:
         sol = self.arm.solve(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], 1.0 / fps)
         q = self._q_solved.copy()
         q[self.arm.spec_index] = sol.q
-        if tg.hand is not None:
-            for i, side in enumerate(SIDES):
-                if side in self.hands:
-                    idx = self.hand_index[side]
-                    q_h, _ = self.hands[side].solve(
-                        tg.hand[0:1, i], q_init=q[idx], q_prev=self._q_solved[idx]
-                    )
-                    q[idx] = q_h[0]
+        if tg.hand is not None and self.hands:
+            prev = {s: self._q_solved[self.hand_index[s]] for s in self.hands}
+            for side, (q_h, _) in self._solve_hands(tg.hand, q_prev=prev).items():
+                q[self.hand_index[side]] = q_h[0]
         self._q_solved = q
         prev = self._q.copy()
         out = self._emit(q, fps)
@@ -392,3 +429,14 @@ class Retargeter:
         out = self.spec.clamp(self._q + np.clip(q - self._q, -step, step))
         self._q = out
         return out.copy()
+
+
+def _is_mirror(left: HandModel, right: HandModel) -> bool:
+    """True when ``left`` is ``right`` reflected through its palm's y = 0 plane."""
+    q = np.random.default_rng(0).uniform(right.lower, right.upper, (4, 20))
+    pl, pr = left.forward(q)["points"], right.forward(q)["points"]
+    return bool(
+        np.allclose(pl, pr * np.array([1.0, -1.0, 1.0]), atol=1e-9)
+        and np.array_equal(left.lower, right.lower)
+        and np.array_equal(left.upper, right.upper)
+    )
