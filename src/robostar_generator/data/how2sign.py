@@ -10,7 +10,7 @@ Each pickle is a dict with ``smplx_root_pose`` (3), ``smplx_body_pose`` (63),
 ``smplx_shape`` (10), ``smplx_expr`` (10) (axis-angle [rad] / coefficients). The CSV (comma
 or tab separated) has at least ``SENTENCE_NAME, SENTENCE, START_REALIGNED, END_REALIGNED``
 and ``fps``; the official How2Sign split CSVs (no ``fps`` column) load with ``default_fps``.
-The split is the folder: ``train``, ``val``, ``test`` (official splits).
+The split is the folder: ``train``, ``val``, ``test`` (official splits; SynthSign adds ``oov``).
 
 As in SOKE: sentences with ``END_REALIGNED - START_REALIGNED >= 30`` s are dropped, clips
 above 24 fps are subsampled to 24 fps by uniform frame selection (frame
@@ -45,7 +45,8 @@ from robostar_generator.data.errors import (
 )
 from robostar_generator.motion import Motion, layout
 
-SPLITS = ("train", "val", "test")
+SPLITS = ("train", "val", "test", "oov")
+"""Official How2Sign splits, plus SynthSign's out-of-vocabulary split written in the same layout."""
 FRAME_KEYS = {
     "smplx_root_pose": 3,
     "smplx_body_pose": 63,
