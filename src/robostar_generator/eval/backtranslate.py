@@ -19,6 +19,7 @@ CLI (tqdm progress, writes checkpoints)::
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import random
@@ -60,6 +61,8 @@ class BackTranslator:
         self.tokenizer = tokenizer
         self.text_tokenizer = text_tokenizer
         self.device = next(model.parameters()).device
+        self.extra: dict = {}  # training history of a loaded checkpoint
+        self.sha256: str | None = None  # of the loaded backtranslator.pt
 
     # --- inference ----------------------------------------------------------------------------
     def _batch(self, feats: Sequence[MotionFeatures]) -> tuple[dict, torch.Tensor, torch.Tensor]:
@@ -142,7 +145,7 @@ class BackTranslator:
         if not path.is_file():
             raise CheckpointError(f"no back-translator checkpoint at {path}")
         try:
-            payload = torch.load(path, map_location="cpu", weights_only=False)
+            payload = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as exc:  # torch raises many types for corrupt files
             raise CheckpointError(f"cannot read {path}: {exc}") from None
         if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
@@ -161,6 +164,7 @@ class BackTranslator:
         tokenizer.requires_grad_(False)
         bt = cls(model, tokenizer, text_tok)
         bt.extra = payload.get("extra", {})
+        bt.sha256 = hashlib.sha256(path.read_bytes()).hexdigest()
         return bt
 
 
@@ -237,6 +241,8 @@ def train_backtranslator(
     """
     cfg = config or BackTranslatorConfig()
     tc = train_config or BTTrainConfig()
+    if tc.epochs < 1:
+        raise InvalidInputError(f"epochs must be >= 1, got {tc.epochs}")
     if len(train) == 0 or len(val) == 0:
         raise InvalidInputError(f"need train and val pairs, got {len(train)} and {len(val)}")
     torch.manual_seed(tc.seed)
@@ -337,9 +343,9 @@ def _load_pairs(args: argparse.Namespace, split: str) -> list[tuple[np.ndarray, 
 
         motions = how2sign.load_split(args.how2sign, split, on_error="skip")
     else:
-        from robostar_generator.data import synth
+        from robostar_generator.data.synth import SynthSign
 
-        motions = synth.SynthSign(seed=args.data_seed).split(split)
+        motions = SynthSign.cached(args.synth_cache, args.data_seed).split(split)
     return [(m.data, m.text) for m in motions]
 
 
@@ -351,10 +357,13 @@ def main(argv: list[str] | None = None) -> None:
     src.add_argument("--synth", action="store_true", help="train on SynthSign")
     src.add_argument("--how2sign", metavar="ROOT", help="How2Sign SMPL-X root (SOKE layout)")
     ap.add_argument("--data-seed", type=int, default=0, help="SynthSign seed")
+    ap.add_argument("--synth-cache", default="outputs/cache/synthsign", help="SynthSign npz cache")
+    ap.add_argument("--threads", type=int, help="torch CPU threads")
     ap.add_argument("--out", required=True, help="output directory")
     ap.add_argument("--pretrained", help="local T5-family checkpoint dir (e.g. Flan-T5-base)")
     ap.add_argument("--text-tokenizer", default="words", help="words | bytes | a local dir")
     ap.add_argument("--d-model", type=int, default=256)
+    ap.add_argument("--heads", type=int, default=8)
     ap.add_argument("--layers", type=int, default=3)
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--batch-size", type=int, default=32)
@@ -364,12 +373,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     args = ap.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
 
     train = _load_pairs(args, "train")[: args.max_train]
     val = _load_pairs(args, "val")
     cfg = BackTranslatorConfig(
         pretrained=args.pretrained, text_tokenizer=args.text_tokenizer,
         d_model=args.d_model, d_ff=2 * args.d_model, num_layers=args.layers,
+        num_heads=args.heads, d_kv=args.d_model // args.heads,
     )  # fmt: skip
     tc = BTTrainConfig(
         epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, max_val=args.max_val,

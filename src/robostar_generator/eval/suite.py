@@ -187,8 +187,8 @@ class EvalSuite:
         """Dynamics of GT against itself and the GT back-translation BLEU (reference row)."""
         row = dynamics_scores([m.data for m in self.gt], self.reference).summary()
         if self.backtranslator is not None:
-            bt_key = getattr(self.backtranslator, "extra", {}).get("best_val_bleu4", "")
-            path = self._cache(f"gt_bleu_{self._key}_{_digest(bt_key)}.json")
+            bt_sha = getattr(self.backtranslator, "sha256", None)  # only loaded ones are cached
+            path = self._cache(f"gt_bleu_{self._key}_{bt_sha[:16]}.json") if bt_sha else None
             if path is not None and path.is_file():
                 row |= json.loads(path.read_text())
             else:
