@@ -1,0 +1,134 @@
+#!/usr/bin/env python
+"""Benchmark and evaluate the retargeter; prints one JSON object.
+
+Sections (``--what``, default all):
+
+* ``throughput``: frames/s of ``Retargeter.retarget`` (arms + hands, collision avoidance
+  on) over SynthSign test sentences on one thread (BLAS/OpenMP threads pinned to 1 before
+  numpy loads), best of ``--repeats``; also arms-only and streaming (``retarget_frame``).
+  Target: >= 50x real time at 24 fps (1200 frames/s).
+* ``table6``: the paper's Table 6 retargeting rows on SynthSign GT motion: elbow / wrist
+  position error [cm], wrist orientation geodesic error [deg] (mean +- std over
+  sequences), fraction of arm-joint entries on a bound.
+* ``fingerspelling``: the 26 real ASL letters on the robot right hand, fingertip error
+  after palm normalisation per letter [mm].
+
+Example: ``python scripts/bench_retarget.py --sequences 15 --repeats 3``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+
+def _parse() -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--what", choices=["all", "throughput", "table6", "fingerspelling"],
+                   default="all")  # fmt: skip
+    p.add_argument("--sequences", type=int, default=15, help="SynthSign sentences to use")
+    p.add_argument("--split", default="test", help="SynthSign split")
+    p.add_argument("--seed", type=int, default=0, help="SynthSign corpus seed")
+    p.add_argument("--repeats", type=int, default=3, help="throughput: best of N runs")
+    p.add_argument("--stream-frames", type=int, default=240, help="streaming frames to time")
+    p.add_argument("--threads", type=int, default=1, help="BLAS/OpenMP threads")
+    p.add_argument("--robot", default=None, help="robot MJCF (default: embedded G1 + Wuji)")
+    return p.parse_args()
+
+
+def main() -> int:
+    args = _parse()
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = str(args.threads)
+    import json
+    import time
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from robostar_generator.data.synth.corpus import SynthSign
+    from robostar_retarget import RetargetConfig, Retargeter, load_robot
+    from robostar_retarget.fingerspelling import check_letters, default_letter_poses
+    from robostar_retarget.metrics import table6_rows
+
+    model, spec = load_robot(args.robot)
+    out: dict[str, object] = {
+        "robot": spec.source or "embedded g1_wuji",
+        "threads": args.threads,
+        "cpu_count": os.cpu_count(),
+        "load_average_start": os.getloadavg(),
+    }
+    motions = []
+    if args.what in ("all", "throughput", "table6"):
+        corpus = SynthSign(seed=args.seed)
+        motions = corpus.split(args.split)[: args.sequences]
+        out["motions"] = {
+            "split": args.split,
+            "sequences": len(motions),
+            "frames": int(sum(m.n_frames for m in motions)),
+            "fps": motions[0].fps if motions else None,
+        }
+    rt = Retargeter(spec, model=model)
+    if args.what in ("all", "throughput"):
+        frames = sum(m.n_frames for m in motions)
+        fps = motions[0].fps
+
+        def best_rate(r: Retargeter, label: str) -> float:
+            best = np.inf
+            for _ in tqdm(range(args.repeats), desc=label, file=sys.stderr):
+                t0 = time.perf_counter()
+                for m in motions:
+                    r.retarget(m)
+                best = min(best, time.perf_counter() - t0)
+            return frames / best
+
+        full = best_rate(rt, "arms+hands")
+        arms = best_rate(Retargeter(spec, model=model, config=RetargetConfig(hands=False)), "arms")
+        stream = np.concatenate([m.data for m in motions])[: args.stream_frames]
+        rt.reset()
+        t0 = time.perf_counter()
+        for x in tqdm(stream, desc="streaming", file=sys.stderr):
+            rt.retarget_frame(x, fps=fps)
+        stream_rate = len(stream) / (time.perf_counter() - t0)
+        out["throughput"] = {
+            "frames_per_s": full,
+            "x_realtime": full / fps,
+            "target_x_realtime": 50.0,
+            "arms_only_frames_per_s": arms,
+            "streaming_frames_per_s": stream_rate,
+            "streaming_x_realtime": stream_rate / fps,
+            "collision_avoidance": rt.config.arm.collision_avoidance,
+            "qp_solver": rt.config.arm.solver,
+        }
+    if args.what in ("all", "table6"):
+        trajs = [rt.retarget(m) for m in tqdm(motions, desc="table6", file=sys.stderr)]
+        out["table6_gt"] = table6_rows(trajs, spec)
+        out["table6_gt"]["unreachable_frames"] = int(
+            sum(len(t.report.unreachable_frames) for t in trajs)
+        )
+        out["table6_gt"]["qp_failures"] = int(sum(len(t.report.qp_failures) for t in trajs))
+        out["table6_gt"]["mean_qp_iterations"] = float(
+            np.mean(np.concatenate([t.report.iterations for t in trajs]))
+        )
+    if args.what in ("all", "fingerspelling"):
+        res = check_letters(rt, default_letter_poses())
+        out["fingerspelling"] = {
+            "per_letter_mean_tip_error_mm": {
+                c: round(r.mean_tip_error_mm, 2) for c, r in res.items()
+            },
+            "per_letter_tip_error_mm": {
+                c: r.tip_error_mm.round(1).tolist() for c, r in res.items()
+            },
+            "mean_tip_error_mm": float(np.mean([r.mean_tip_error_mm for r in res.values()])),
+            "median_tip_error_mm": float(
+                np.median(np.concatenate([r.tip_error_mm for r in res.values()]))
+            ),
+        }
+    out["load_average_end"] = os.getloadavg()
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

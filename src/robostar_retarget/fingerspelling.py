@@ -1,0 +1,82 @@
+"""Fingerspelling check: the 26 real ASL letters reproduced on the robot's right hand.
+
+The letters come from the data stage (``robostar_generator.data.synth.fingerspelling``:
+right-hand 45-D poses fitted to real MediaPipe landmarks of the ``spoken-to-signed``
+lexicon). Each letter is posed on the built-in SMPL-X skeleton, its 21 hand keypoints are
+palm-normalised and retargeted to the robot hand (:mod:`hand`), and the report gives, per
+letter, the fingertip error after palm normalisation: the distance of each robot fingertip
+to its per-phalanx-scaled human target in the palm frame [mm], plus the thumb-to-fingertip
+pinch distances of human (scaled to the robot hand) and robot [mm], which show whether
+contacts such as the O or F shapes are kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robostar_generator.motion import layout
+from robostar_retarget.errors import RobotModelError
+from robostar_retarget.retargeter import Retargeter
+
+FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+
+
+@dataclass
+class LetterResult:
+    """One letter. Distances in [mm]; arrays ordered thumb, index, middle, ring, pinky."""
+
+    letter: str
+    tip_error_mm: np.ndarray  # (5,)
+    human_pinch_mm: np.ndarray  # (4,) thumb tip to index..pinky tips, scaled to the robot
+    robot_pinch_mm: np.ndarray  # (4,)
+    joints: np.ndarray  # (20,) robot hand angles [rad]
+
+    @property
+    def mean_tip_error_mm(self) -> float:
+        """Mean fingertip error over the five fingers [mm]."""
+        return float(self.tip_error_mm.mean())
+
+
+def letter_motion(pose: np.ndarray) -> np.ndarray:
+    """(45,) right-hand pose -> a (1, 133) frame (rest body, relaxed left hand, no face)."""
+    x = np.zeros((1, layout.DIM), np.float32)
+    x[0, layout.RIGHT_HAND] = np.asarray(pose, dtype=np.float32).reshape(45)
+    return x
+
+
+def check_letters(retargeter: Retargeter, poses: dict[str, np.ndarray]) -> dict[str, LetterResult]:
+    """Retarget each letter's right-hand pose; see the module docstring.
+
+    Raises:
+        RobotModelError: the robot has no right hand.
+    """
+    if "right" not in retargeter.hands:
+        raise RobotModelError("fingerspelling needs a 20-DoF right hand")
+    letters = list(poses)
+    data = np.concatenate([letter_motion(poses[c]) for c in letters])
+    kp = retargeter.targets(data).hand[:, 1]  # (L, 21, 3) palm-normalised, right hand
+    solver = retargeter.hands["right"]
+    q, tip_err = solver.solve(kp)
+    tgt = solver.keypoint_targets(kp)
+    tips = solver.hand.forward(q)["points"][:, :, 3]
+    robot_pinch = np.linalg.norm(tips[:, 1:] - tips[:, :1], axis=-1)
+    human_pinch = np.linalg.norm(tgt["pinch"], axis=-1)
+    return {
+        c: LetterResult(
+            letter=c,
+            tip_error_mm=tip_err[i] * 1e3,
+            human_pinch_mm=human_pinch[i] * 1e3,
+            robot_pinch_mm=robot_pinch[i] * 1e3,
+            joints=q[i],
+        )
+        for i, c in enumerate(letters)
+    }
+
+
+def default_letter_poses() -> dict[str, np.ndarray]:
+    """A-Z right-hand poses fitted from the installed ASL lexicon (data stage, cached)."""
+    from robostar_generator.data.synth.fingerspelling import default_alphabet
+
+    return dict(default_alphabet().poses)
