@@ -124,7 +124,7 @@ def _check_side(side: str) -> None:
         raise UnknownJointError(f"side must be 'left' or 'right', got {side!r}")
 
 
-@dataclass
+@dataclass(eq=False)
 class FKResult:
     """Forward-kinematics output for T frames and J points.
 
@@ -261,15 +261,16 @@ class BuiltinSkeleton:
 
     def rest_positions(self) -> np.ndarray:
         """(J, 3) rest positions of all points (joints + landmarks) [m], pelvis at the origin."""
-        return self.forward(np.zeros((1, layout.DIM), np.float32), _hand_mean=False).positions[0]
+        return self._forward(np.zeros((1, layout.DIM), np.float32), add_mean=False).positions[0]
 
-    def forward(self, data: np.ndarray, *, _hand_mean: bool | None = None) -> FKResult:
+    def forward(self, data: np.ndarray) -> FKResult:
         """(T, 133) motion -> :class:`FKResult` with J = 70 points.
 
         Raises the :mod:`motion.errors` shape/finite errors on bad input.
         """
-        data = check_motion_array(data, what="FK input")
-        add_mean = self.hand_mean if _hand_mean is None else _hand_mean
+        return self._forward(check_motion_array(data, what="FK input"), add_mean=self.hand_mean)
+
+    def _forward(self, data: np.ndarray, *, add_mean: bool) -> FKResult:
         local = axis_angle_to_matrix(full_pose_from_motion(data, add_hand_mean=add_mean))
         world = chain_rotations(local, self.parents)  # (T, 55, 3, 3)
         T = data.shape[0]
