@@ -1,0 +1,69 @@
+"""scripts/evaluate.py end to end on a tiny split (the data loader is swapped for a fixture)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from robostar_generator.motion.motion import Motion
+from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
+from tests.eval._motions import motion_set
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "evaluate.py"
+
+
+@pytest.fixture
+def evaluate(monkeypatch):
+    spec = importlib.util.spec_from_file_location("evaluate_script", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    splits = {
+        s: [
+            Motion(x, fps=24.0, text=f"{s} sentence {i}", name=f"{s}_{i}")
+            for i, x in enumerate(motion_set(seed, 4, 20, 36))
+        ]
+        for s, seed in (("train", 40), ("test", 41))
+    }
+    monkeypatch.setattr(mod, "_load_split", lambda args, split: splits[split])
+    return mod, splits
+
+
+def test_cli_prints_table_and_writes_json(evaluate, tmp_path, capsys) -> None:
+    mod, splits = evaluate
+    preds = tmp_path / "preds"
+    preds.mkdir()
+    for m in splits["test"]:
+        np.savez(preds / f"{m.name}.npz", motion=np.repeat(m.data[:1], m.n_frames, axis=0))
+    torch.manual_seed(0)
+    tok_path = tmp_path / "tok.pt"
+    MotionTokenizer(TokenizerConfig(width=8, latent_dim=8, depth=1)).save(tok_path)
+    emb = tmp_path / "emb.json"
+    emb.write_text(json.dumps({"tracking_rmse": 0.1}))
+    out = tmp_path / "res.json"
+    rc = mod.main([
+        "--synth", "--method", f"Still={preds}", "--tokenizer-recon", f"Recon={tok_path}",
+        "--embodiment", f"Still={emb}", "--cache-dir", str(tmp_path / "cache"),
+        "--json", str(out), "--markdown", str(tmp_path / "t.md"), "--details",
+    ])  # fmt: skip
+    assert rc == 0
+    table = capsys.readouterr().out
+    assert "| GT |" in table and "| Still |" in table and "| Recon |" in table
+    assert "tracking_rmse" in table and "B-1" not in table  # no back-translator given
+    res = json.loads(out.read_text())
+    assert res["n_sequences"] == 4
+    assert res["methods"]["Still"]["freeze_tail"] == 1.0
+    assert res["methods"]["Still"]["dynamic_degree"] == 0.0
+    assert res["gt"]["magnitude_ratio"] == pytest.approx(1.0)
+    assert len(res["details"]["Recon"]["geometry_per_sequence"]["pa/body"]) == 4
+    assert (tmp_path / "t.md").read_text().strip() == table.strip()
+
+
+def test_cli_needs_a_data_source(evaluate) -> None:
+    mod, _ = evaluate
+    with pytest.raises(SystemExit):
+        mod.main(["--split", "test"])
