@@ -30,6 +30,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--backend", choices=("pocketsphinx", "granite"), default="pocketsphinx")
     p.add_argument("--lm", default="adapted", help="adapted | generic | ARPA path")
     p.add_argument("--dict", default="", help="pronunciation dictionary for an ARPA --lm")
+    p.add_argument(
+        "--fallback",
+        action="store_true",
+        help="also decode with the generic LM when unsure; keep the more confident transcript",
+    )
     p.add_argument("--checkpoint", default="", help="Granite Speech checkpoint directory")
     p.add_argument("--device", default="cpu", help="torch device for Granite")
     p.add_argument("--whole", action="store_true", help="transcribe the file as one utterance")
@@ -41,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         audio = load_audio(args.file)
         rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict,
-                               checkpoint=args.checkpoint, device=args.device)  # fmt: skip
+                               checkpoint=args.checkpoint, device=args.device,
+                               fallback=args.fallback)  # fmt: skip
         if args.whole:
             spans = [(0.0, audio.size / 16000, audio)]
         else:

@@ -10,14 +10,17 @@ from robostar_asr.exceptions import RecognizerError
 __all__ = ["BACKENDS", "build_recognizer"]
 
 
-def _pocketsphinx(*, lm: str, dict_path: str, **_: Any) -> Any:
+def _pocketsphinx(*, lm: str, dict_path: str, fallback: bool, **_: Any) -> Any:
+    from robostar_asr.fallback import FallbackRecognizer
     from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 
     if lm == "generic":
         return PocketsphinxRecognizer.generic()
     if lm == "adapted":
-        return PocketsphinxRecognizer.adapted()
-    return PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
+        rec = PocketsphinxRecognizer.adapted()
+    else:
+        rec = PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
+    return FallbackRecognizer(rec, PocketsphinxRecognizer.generic()) if fallback else rec
 
 
 def _granite(*, checkpoint: str, device: str, **_: Any) -> Any:
@@ -36,6 +39,7 @@ def build_recognizer(
     dict_path: str = "",
     checkpoint: str = "",
     device: str = "cpu",
+    fallback: bool = False,
 ) -> Any:
     """A recogniser for ``backend`` ("pocketsphinx" or "granite").
 
@@ -44,6 +48,8 @@ def build_recognizer(
         dict_path: pronunciation dictionary to go with an LM path ("" = CMUdict).
         checkpoint: Granite Speech checkpoint directory.
         device: torch device for Granite.
+        fallback: pocketsphinx with a domain LM also decodes with the generic LM when
+            unsure and keeps the more confident transcript (``fallback.FallbackRecognizer``).
     """
     try:
         make = BACKENDS[backend]
@@ -51,4 +57,4 @@ def build_recognizer(
         raise RecognizerError(
             f"unknown ASR backend {backend!r}; valid: {', '.join(BACKENDS)}"
         ) from None
-    return make(lm=lm, dict_path=dict_path, checkpoint=checkpoint, device=device)
+    return make(lm=lm, dict_path=dict_path, checkpoint=checkpoint, device=device, fallback=fallback)

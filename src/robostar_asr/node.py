@@ -22,6 +22,8 @@ Parameters (declared with descriptions; read once at start):
     backend (str): "pocketsphinx" or "granite".
     lm (str): pocketsphinx LM: "adapted" (SynthSign, cached), "generic", or an ARPA path.
     dict (str): pronunciation dictionary for an ARPA path given in ``lm``.
+    fallback (bool): with a domain LM, also decode with the generic LM when unsure and keep
+        the more confident transcript (open speech; about twice the CPU).
     checkpoint (str): Granite Speech checkpoint directory (backend=granite).
     device (str): torch device for Granite ("cpu", "cuda").
     hangover_s, min_speech_s, max_utterance_s, threshold_db (float): endpointer settings.
@@ -67,6 +69,9 @@ class AsrNode(Node):
         self.declare_parameter("backend", "pocketsphinx", d(description="pocketsphinx | granite"))
         self.declare_parameter("lm", "adapted", d(description="adapted | generic | ARPA path"))
         self.declare_parameter("dict", "", d(description="dictionary for an ARPA lm path"))
+        self.declare_parameter(
+            "fallback", False, d(description="also try the generic LM when unsure (open speech)")
+        )
         self.declare_parameter("checkpoint", "", d(description="Granite Speech checkpoint dir"))
         self.declare_parameter("device", "cpu", d(description="torch device for Granite"))
         self.declare_parameter("hangover_s", cfg.hangover_s, d(description="end silence [s]"))
@@ -78,9 +83,10 @@ class AsrNode(Node):
             "threshold_db", cfg.threshold_db, d(description="speech above noise floor [dB]")
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        p = {name: self.get_parameter(name).value for name in (
-            "source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "checkpoint",
-            "device", "hangover_s", "min_speech_s", "max_utterance_s", "threshold_db")}  # fmt: skip
+        names = ("source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "fallback",
+                 "checkpoint", "device", "hangover_s", "min_speech_s", "max_utterance_s",
+                 "threshold_db")  # fmt: skip
+        p = {name: self.get_parameter(name).value for name in names}
         if p["source"] not in SOURCES:
             raise ValueError(f"parameter source={p['source']!r} is not one of {SOURCES}")
         if p["backend"] not in BACKENDS:
@@ -89,7 +95,8 @@ class AsrNode(Node):
 
         t0 = time.perf_counter()
         recognizer = build_recognizer(p["backend"], lm=p["lm"], dict_path=p["dict"],
-                                      checkpoint=p["checkpoint"], device=p["device"])  # fmt: skip
+                                      checkpoint=p["checkpoint"], device=p["device"],
+                                      fallback=bool(p["fallback"]))  # fmt: skip
         self.get_logger().info(
             f"{p['backend']} recogniser ready in {time.perf_counter() - t0:.2f} s "
             f"(lm={p['lm']}, source={self.source})"
@@ -189,6 +196,8 @@ class AsrNode(Node):
                 f"end_s={u.end_s:.3f} audio_s={t.audio_s:.2f} decode_s={t.decode_s:.3f} "
                 f"rtf={t.rtf:.3f} endpoint_to_text_s={r.endpoint_to_text_s:.3f} conf={conf}"
             )
+            if r.transcript.source:
+                detail += f" model={r.transcript.source}"
             self.get_logger().info(f"text {r.text!r} ({detail})")
             self._event(PipelineEvent.FINISHED, r.text, detail)
 

@@ -65,6 +65,7 @@ class Transcript:
     confidence: float | None  # in [0, 1]; None if the backend gives none
     timing: Timing
     words: tuple[WordSegment, ...] = field(default=())
+    source: str = ""  # which model produced it, where a recogniser combines several
 
 
 def check_audio(audio: np.ndarray) -> np.ndarray:

@@ -1,0 +1,145 @@
+"""pocketsphinx recogniser: the adapted LM beats the generic one on held-out espeak-ng speech."""
+
+from __future__ import annotations
+
+import jiwer
+import numpy as np
+import pytest
+
+from robostar_asr.exceptions import AudioFormatError, CheckpointError, RecognizerError
+from robostar_asr.fallback import FallbackRecognizer
+from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
+from robostar_asr.recognizer import (
+    BufferedStream,
+    Recognizer,
+    StreamingRecognizer,
+    Timing,
+    Transcript,
+)
+from robostar_asr.text import normalize
+from tests.asr.conftest import low_noise
+
+
+@pytest.fixture(scope="module")
+def generic() -> PocketsphinxRecognizer:
+    return PocketsphinxRecognizer.generic()
+
+
+@pytest.fixture(scope="module")
+def adapted(adapted_model) -> PocketsphinxRecognizer:
+    return PocketsphinxRecognizer.adapted(adapted_model)
+
+
+def _wer(rec, clips) -> float:
+    refs = [normalize(t) for t, _ in clips]
+    hyps = [rec.transcribe(a).text or "<empty>" for _, a in clips]
+    return jiwer.wer(refs, hyps)
+
+
+def test_adapted_lm_improves_wer_on_held_out_espeak_speech(generic, adapted, test_clips) -> None:
+    clips = test_clips[:4]  # the generic LM is slow: keep the set small
+    w_generic, w_adapted = _wer(generic, clips), _wer(adapted, clips)
+    assert w_adapted <= w_generic / 2, (w_adapted, w_generic)
+    assert w_adapted < 0.35
+
+
+def test_transcript_fields(adapted, test_clips) -> None:
+    _, audio = test_clips[0]
+    t = adapted.transcribe(audio)
+    assert isinstance(t, Transcript) and t.text
+    assert t.confidence is not None and 0.0 <= t.confidence <= 1.0
+    assert np.isclose(t.timing.audio_s, audio.size / 16000)
+    assert 0 < t.timing.rtf < 2.0
+    assert [w.word for w in t.words] == t.text.split()
+    assert all(0 <= w.start_s < w.end_s <= t.timing.audio_s + 0.02 for w in t.words)
+
+
+def test_streaming_matches_the_protocols_and_transcribes(adapted, test_clips) -> None:
+    assert isinstance(adapted, Recognizer) and isinstance(adapted, StreamingRecognizer)
+    wer_stream = []
+    for text, audio in test_clips[:3]:
+        adapted.start()
+        for i in range(0, audio.size, 1600):
+            adapted.feed(audio[i : i + 1600])
+        t = adapted.finish()
+        wer_stream.append(jiwer.wer(normalize(text), t.text or "<empty>"))
+        assert t.timing.finish_s < t.timing.decode_s
+    assert np.mean(wer_stream) < 0.5
+
+
+class _Fixed:
+    """A recogniser double returning a fixed transcript, counting its calls."""
+
+    def __init__(self, text: str, confidence: float) -> None:
+        self.text, self.confidence, self.calls, self.fed = text, confidence, 0, 0
+
+    def _t(self) -> Transcript:
+        self.calls += 1
+        return Transcript(self.text, self.confidence, Timing(1.0, 0.1, 0.01))
+
+    def transcribe(self, audio):
+        return self._t()
+
+    def start(self):
+        pass
+
+    def feed(self, audio):
+        self.fed += audio.size
+
+    def finish(self):
+        return self._t()
+
+
+def test_fallback_choice_by_confidence() -> None:
+    audio = np.zeros(1600, np.float32)
+    primary, generic = _Fixed("my brother finds an apple", 0.9), _Fixed("other words", 0.95)
+    both = FallbackRecognizer(primary, generic, threshold=0.6, margin=0.1)
+    t = both.transcribe(audio)
+    assert (t.text, t.source, generic.calls) == (primary.text, "primary", 0)  # confident
+    primary.confidence = 0.3
+    t = both.transcribe(audio)
+    assert (t.text, t.source, generic.calls) == ("other words", "fallback", 1)
+    assert np.isclose(t.timing.decode_s, 0.2)  # both decodes counted
+    generic.confidence = 0.35  # not more confident by the margin: keep the domain transcript
+    assert both.transcribe(audio).source == "primary"
+    both.start()
+    both.feed(audio)
+    assert primary.fed == generic.fed == audio.size  # streaming drives both
+    assert both.finish().text == primary.text
+    assert both.n_fallback == 1
+
+
+def test_silence_noise_and_empty_input(adapted) -> None:
+    assert adapted.transcribe(np.zeros(0, np.float32)).text == ""
+    assert adapted.transcribe(np.zeros(16000, np.float32)).text == ""
+    t = adapted.transcribe(low_noise(1.0))
+    assert isinstance(t.text, str)  # defined: some text or none, never an error
+
+
+def test_bad_input_and_misuse(adapted, adapted_model, tmp_path) -> None:
+    with pytest.raises(AudioFormatError, match="float"):
+        adapted.transcribe(np.zeros(100, np.int16))
+    with pytest.raises(AudioFormatError, match="mono"):
+        adapted.transcribe(np.zeros((100, 2), np.float32))
+    with pytest.raises(AudioFormatError, match="non-finite"):
+        adapted.transcribe(np.array([np.nan], np.float32))
+    fresh = PocketsphinxRecognizer.adapted(adapted_model)
+    with pytest.raises(RecognizerError, match="before start"):
+        fresh.feed(np.zeros(10, np.float32))
+    with pytest.raises(CheckpointError, match="does not exist"):
+        PocketsphinxRecognizer(lm_path=tmp_path / "missing.arpa")
+
+
+def test_buffered_stream_wraps_a_plain_recognizer(adapted, test_clips) -> None:
+    class WholeOnly:  # a Recognizer without streaming
+        def transcribe(self, audio):
+            return adapted.transcribe(audio)
+
+    _, audio = test_clips[1]
+    s = BufferedStream(WholeOnly())
+    with pytest.raises(RecognizerError):
+        s.feed(audio)
+    s.start()
+    for i in range(0, audio.size, 999):
+        s.feed(audio[i : i + 999])
+    assert s.finish().text == adapted.transcribe(audio).text
