@@ -34,6 +34,7 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--stream-frames", type=int, default=240, help="streaming frames to time")
     p.add_argument("--threads", type=int, default=1, help="BLAS/OpenMP threads")
     p.add_argument("--robot", default=None, help="robot MJCF (default: embedded G1 + Wuji)")
+    p.add_argument("--max-iterations", type=int, default=None, help="arm QP iteration cap")
     return p.parse_args()
 
 
@@ -48,7 +49,7 @@ def main() -> int:
     from tqdm import tqdm
 
     from robostar_generator.data.synth.corpus import SynthSign
-    from robostar_retarget import RetargetConfig, Retargeter, load_robot
+    from robostar_retarget import ArmIKConfig, RetargetConfig, Retargeter, load_robot
     from robostar_retarget.fingerspelling import check_letters, default_letter_poses
     from robostar_retarget.metrics import table6_rows
 
@@ -69,7 +70,12 @@ def main() -> int:
             "frames": int(sum(m.n_frames for m in motions)),
             "fps": motions[0].fps if motions else None,
         }
-    rt = Retargeter(spec, model=model)
+    arm_cfg = ArmIKConfig()
+    if args.max_iterations is not None:
+        arm_cfg = ArmIKConfig(max_iterations=args.max_iterations)
+    cfg = RetargetConfig(arm=arm_cfg)
+    out["arm_max_iterations"] = arm_cfg.max_iterations
+    rt = Retargeter(spec, model=model, config=cfg)
     if args.what in ("all", "throughput"):
         frames = sum(m.n_frames for m in motions)
         fps = motions[0].fps
@@ -84,7 +90,8 @@ def main() -> int:
             return frames / best
 
         full = best_rate(rt, "arms+hands")
-        arms = best_rate(Retargeter(spec, model=model, config=RetargetConfig(hands=False)), "arms")
+        arms_only = Retargeter(spec, model=model, config=RetargetConfig(arm=arm_cfg, hands=False))
+        arms = best_rate(arms_only, "arms")
         stream = np.concatenate([m.data for m in motions])[: args.stream_frames]
         rt.reset()
         t0 = time.perf_counter()

@@ -67,7 +67,11 @@ def table6_rows(trajs: Sequence[JointTrajectory], spec: RobotSpec) -> dict[str, 
     out: dict[str, object] = {}
     for key in per[0] if per else ():
         vals = np.array([p[key] for p in per], dtype=float)
-        out[key] = {"mean": float(np.nanmean(vals)), "std": float(np.nanstd(vals))}
+        vals = vals[np.isfinite(vals)]
+        out[key] = {
+            "mean": float(vals.mean()) if vals.size else float("nan"),
+            "std": float(vals.std()) if vals.size else float("nan"),
+        }
     out["sequences"] = len(per)
     out["frames"] = int(sum(t.n_frames for t in trajs))
     return out
