@@ -41,6 +41,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--mean-frames", type=int, default=160, help="average sequence length")
     ap.add_argument("--spread", type=int, default=40, help="lengths uniform in mean +- spread")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=1, help="processes for the geometry")
     args = ap.parse_args(argv)
 
     rng = np.random.default_rng(args.seed)
@@ -55,7 +56,7 @@ def main(argv: list[str] | None = None) -> None:
     t_fk = time.perf_counter() - t0
 
     t0, c0 = time.perf_counter(), time.process_time()
-    geo = geometry_scores(pj, gj, progress=True)
+    geo = geometry_scores(pj, gj, workers=args.workers, progress=True)
     t_geo, c_geo = time.perf_counter() - t0, time.process_time() - c0
 
     t0 = time.perf_counter()
@@ -66,10 +67,11 @@ def main(argv: list[str] | None = None) -> None:
     s = geo.seconds
     out = {
         "n_sequences": args.n,
+        "workers": args.workers,
         "mean_frames_gt": float(np.mean([len(x) for x in gts])),
         "mean_frames_pred": float(np.mean([len(x) for x in preds])),
         "seconds_geometry": round(t_geo, 3),
-        "cpu_seconds_geometry": round(c_geo, 3),  # process CPU time: less sensitive to load
+        "cpu_seconds_geometry": round(c_geo, 3),  # this process only: meaningful for workers=1
         "seconds_fk": round(t_fk, 3),
         "seconds_dynamics": round(t_dyn, 3),
         "seconds_breakdown": {k: round(v, 3) for k, v in s.items()},

@@ -60,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cache-dir", type=Path, default=Path("outputs/cache/eval"))
     p.add_argument("--synth-cache", type=Path, default=Path("outputs/cache/synthsign"))
     p.add_argument("--device", default="cpu")
+    p.add_argument("--workers", type=int, default=1, help="processes for the geometric metrics")
     p.add_argument("--json", type=Path, default=Path("outputs/eval/results.json"))
     p.add_argument("--markdown", type=Path, help="also write the table to this file")
     p.add_argument("--details", action="store_true", help="per-sequence scores in the JSON")
@@ -103,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         bt = BackTranslator.load(args.backtranslator, device=args.device)
     suite = EvalSuite(
         gt, stats_motions=stats, skeleton=skeleton, backtranslator=bt,
-        cache_dir=args.cache_dir, progress=True,
+        cache_dir=args.cache_dir, workers=args.workers, progress=True,
     )  # fmt: skip
     rows: dict[str, dict[str, float]] = {}
     details: dict[str, dict] = {}

@@ -134,3 +134,13 @@ def test_bad_input_raises(pairs) -> None:
             preds[0].body, preds[0].root, preds[0].body_fit, preds[0].left_hand[:, :20],
             preds[0].right_hand,
         )  # fmt: skip
+
+
+def test_parallel_workers_give_the_same_scores(pairs) -> None:
+    preds, gts = pairs
+    a = geometry_scores(preds, gts, chunk=1).per_sequence
+    b = geometry_scores(preds, gts, chunk=1, workers=2).per_sequence
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    with pytest.raises(InvalidInputError, match="workers must be >= 1"):
+        geometry_scores(preds, gts, workers=0)

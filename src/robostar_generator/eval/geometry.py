@@ -202,11 +202,27 @@ class GeometryScores:
         return out
 
 
+_KEYS = tuple(f"{m}/{p}" for m in ("jpe", "pa") for p in PART_KEYS)
+
+
+def _score_chunk(
+    pairs: list[tuple[MetricJoints, MetricJoints]],
+) -> tuple[np.ndarray, dict[str, float]]:
+    """(len(pairs), 6) DTW scores in :data:`_KEYS` order and the seconds spent."""
+    seconds = {"jpe_cost": 0.0, "pa_cost": 0.0, "dtw": 0.0}
+    mats = [sequence_costs(p, g, timings=seconds) for p, g in pairs]
+    t0 = time.perf_counter()
+    flat = dtw_costs([m[k] for m in mats for k in _KEYS]).reshape(len(pairs), len(_KEYS))
+    seconds["dtw"] += time.perf_counter() - t0
+    return flat, seconds
+
+
 def geometry_scores(
     preds: Sequence[MetricJoints],
     gts: Sequence[MetricJoints],
     *,
     chunk: int = 32,
+    workers: int = 1,
     progress: bool = False,
 ) -> GeometryScores:
     """DTW-JPE and DTW-PA-JPE of every (prediction, reference) pair.
@@ -214,27 +230,36 @@ def geometry_scores(
     Args:
         preds, gts: paired sequences (same count, >= 1), native lengths.
         chunk: pairs whose cost matrices are built before one batched DTW sweep.
+        workers: processes scoring chunks in parallel (1 = in this process).
         progress: show a tqdm bar.
 
     Returns:
-        Scores; ``seconds`` holds ``jpe_cost``, ``pa_cost`` and ``dtw`` wall times [s].
+        Scores; ``seconds`` holds ``jpe_cost``, ``pa_cost`` and ``dtw`` times [s] (summed
+        over workers).
     """
     if len(preds) != len(gts):
         raise MismatchError(f"{len(preds)} predictions but {len(gts)} references")
     if len(preds) == 0:
         raise InvalidInputError("no sequences to score")
-    keys = [f"{m}/{p}" for m in ("jpe", "pa") for p in PART_KEYS]
-    per = {k: np.empty(len(preds)) for k in keys}
-    seconds = {"jpe_cost": 0.0, "pa_cost": 0.0, "dtw": 0.0}
+    if workers < 1:
+        raise InvalidInputError(f"workers must be >= 1, got {workers}")
+    starts = list(range(0, len(preds), chunk))
+    jobs = [list(zip(preds[s : s + chunk], gts[s : s + chunk], strict=True)) for s in starts]
     bar = tqdm(total=len(preds), desc="geometry", unit="seq", disable=not progress)
-    for start in range(0, len(preds), chunk):
-        idx = range(start, min(start + chunk, len(preds)))
-        mats = [sequence_costs(preds[i], gts[i], timings=seconds) for i in idx]
-        t0 = time.perf_counter()
-        flat = dtw_costs([m[k] for m in mats for k in keys]).reshape(len(idx), len(keys))
-        seconds["dtw"] += time.perf_counter() - t0
-        for c, k in enumerate(keys):
-            per[k][start : start + len(idx)] = flat[:, c]
-        bar.update(len(idx))
+    results: list[tuple[np.ndarray, dict[str, float]]] = []
+    if workers == 1:
+        for job in jobs:
+            results.append(_score_chunk(job))
+            bar.update(len(job))
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for job, res in zip(jobs, pool.map(_score_chunk, jobs), strict=True):
+                results.append(res)
+                bar.update(len(job))
     bar.close()
+    flat = np.concatenate([r[0] for r in results], axis=0)
+    seconds = {k: sum(r[1][k] for r in results) for k in ("jpe_cost", "pa_cost", "dtw")}
+    per = {k: flat[:, c].copy() for c, k in enumerate(_KEYS)}
     return GeometryScores(per_sequence=per, seconds=seconds)

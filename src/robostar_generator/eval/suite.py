@@ -115,6 +115,7 @@ class EvalSuite:
         backtranslator: a frozen :class:`~robostar_generator.eval.backtranslate.BackTranslator`
             or ``None`` (no BLEU columns).
         cache_dir: where GT joints, dynamics calibration and GT BLEU are cached.
+        workers: processes for the geometric metrics.
         progress: tqdm bars.
     """
 
@@ -126,6 +127,7 @@ class EvalSuite:
         skeleton: Skeleton | None = None,
         backtranslator=None,
         cache_dir: str | Path | None = None,
+        workers: int = 1,
         progress: bool = False,
     ) -> None:
         if len(gt) == 0:
@@ -135,6 +137,7 @@ class EvalSuite:
         self.backtranslator = backtranslator
         self.cache_dir = Path(cache_dir) if cache_dir else None
         self.progress = progress
+        self.workers = workers
         self.names = [m.name or f"seq_{i:05d}" for i, m in enumerate(self.gt)]
         self.texts = [m.text for m in self.gt]
         self._key = _digest(type(self.skeleton).__name__, *[m.data for m in self.gt])
@@ -209,7 +212,10 @@ class EvalSuite:
         if len(predictions) != len(self.gt):
             raise MismatchError(f"{len(predictions)} predictions for {len(self.gt)} references")
         preds = [_check_prediction(p, n) for p, n in zip(predictions, self.names, strict=True)]
-        geo = geometry_scores(self.joints(preds, "fk pred"), self.gt_joints, progress=self.progress)
+        pred_joints = self.joints(preds, "fk pred")
+        geo = geometry_scores(
+            pred_joints, self.gt_joints, workers=self.workers, progress=self.progress
+        )
         row = geo.summary() | dynamics_scores(preds, self.reference).summary()
         details: dict = {
             "geometry_per_sequence": {k: v.tolist() for k, v in geo.per_sequence.items()},
