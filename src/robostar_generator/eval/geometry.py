@@ -7,8 +7,10 @@ along the optimal monotonic DTW path [m] (not length-normalised):
 * JPE: body points translation-aligned at the root (pelvis), each hand at its wrist
   (keypoint 0); cost = mean Euclidean distance over the part's K_p points.
 * PA-JPE: a similarity transform (scale, rotation, translation; Umeyama) fitted per frame
-  pair, for the body on all skeleton points and scored on the 12 metric joints, for each
-  hand fitted and scored on its 21 keypoints.
+  pair, for the body on all skeleton points (``FKResult.positions``: the 55 SMPL-X joints
+  and the 15 landmarks of the FK backend) and scored on the 12 metric joints, for each hand
+  fitted and scored on its 21 keypoints. The per-pair solver runs in float32 by default
+  (costs change by ~1e-6 relative against float64).
 
 Sequences keep their native lengths (N and M may differ). The hand score is the mean of the
 two hands, and the reported numbers are means over the test set.

@@ -6,10 +6,12 @@ eigenvalue of a 4x4 symmetric "key" matrix built from their cross-covariance. Th
 eigenvalue equals ``trace(D S)`` of Umeyama's SVD solution (reflections are excluded by
 construction), so it also gives the optimal uniform scale. The eigenvalue is found by Newton
 iterations on the characteristic quartic from a guaranteed upper bound (monotone
-convergence) and the eigenvector from the adjugate of ``N - lambda I``; everything is
-elementwise numpy over all pairs, which is ~10x faster than one LAPACK SVD per 3x3 matrix.
-Pairs whose eigenvalue is (nearly) repeated, e.g. collinear point sets, fall back to
-``numpy.linalg.eigh``.
+convergence; 5-6 iterations on motion data) and the eigenvector from column 0 of the
+adjugate of ``N - lambda I``. Everything is elementwise numpy over blocks of frame pairs
+(structure of arrays, sized to stay in cache); on this CPU that was ~5-10x faster than one
+LAPACK SVD per 3x3 matrix. Pairs where column 0 is ill-conditioned (rotations near 180 deg,
+or a repeated eigenvalue from degenerate, e.g. collinear, point sets) fall back to
+``numpy.linalg.eigh``; tests compare every case against the SVD solution.
 """
 
 from __future__ import annotations
