@@ -158,3 +158,27 @@ def test_generated_motions_are_resampled_to_the_reference_length(trained) -> Non
 def test_load_rejects_a_missing_checkpoint(tmp_path) -> None:
     with pytest.raises(CheckpointError, match="no back-translator checkpoint"):
         BackTranslator.load(tmp_path)
+
+
+def test_pretrained_backbone_from_a_local_directory(tmp_path, tokenizer) -> None:
+    from transformers import ByT5Tokenizer, T5Config, T5ForConditionalGeneration
+
+    from robostar_generator.eval.backtranslator import HybridFSQT5
+
+    torch.manual_seed(0)
+    t5c = T5Config(
+        vocab_size=384, d_model=16, d_ff=32, d_kv=4, num_heads=2, num_layers=1,
+        decoder_start_token_id=0, pad_token_id=0, eos_token_id=1,
+    )  # fmt: skip
+    T5ForConditionalGeneration(t5c).save_pretrained(tmp_path / "t5")
+    ByT5Tokenizer().save_pretrained(tmp_path / "t5")
+    cfg = BackTranslatorConfig(pretrained=str(tmp_path / "t5"), code_dim=4, max_new_tokens=3)
+    cfg.vocab_sizes = dict(tokenizer.vocab_sizes)
+    model = HybridFSQT5(cfg, text_vocab=384, pad_id=0, eos_id=1)
+    assert model.t5.config.d_model == 16  # the checkpoint's size, not the config default
+    feats = extract_features(tokenizer, [m for m, _ in _toy_pairs(2, 5)])
+    codes, stats, mask = collate_features(feats)
+    labels = torch.tensor([[5, 6, 1], [7, 1, -100]])
+    losses = model(codes, stats, mask, labels)
+    assert torch.isfinite(losses["loss"]) and losses["ctc"] == 0  # no CTC targets given
+    assert model.generate(codes, stats, mask).shape[0] == 2
