@@ -54,6 +54,8 @@ class SimModelConfig:
             and fails on any MuJoCo warning.
         fixed_base: Remove free joints so the pelvis is welded to the world.
         integrator: MuJoCo integrator; implicitfast treats joint damping implicitly.
+        jacobian: Constraint Jacobian layout; sparse is ~20 % faster than dense on the 57-DoF
+            robot, whose joint frictionloss adds one constraint row per joint.
         use_default_torque_limits: Fall back to the G1/Wuji defaults when a joint has no
             actuatorfrcrange (else raise :class:`MissingTorqueLimitError`).
     """
@@ -61,6 +63,7 @@ class SimModelConfig:
     timestep: float = 0.002
     fixed_base: bool = True
     integrator: mujoco.mjtIntegrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    jacobian: mujoco.mjtJacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     use_default_torque_limits: bool = True
 
     def __post_init__(self) -> None:
@@ -115,6 +118,7 @@ def build_sim_model(
     spec = source if isinstance(source, mujoco.MjSpec) else mujoco.MjSpec.from_file(str(source))
     spec.option.timestep = config.timestep
     spec.option.integrator = config.integrator
+    spec.option.jacobian = config.jacobian
     if config.fixed_base:
         free = [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
         for joint in free:
