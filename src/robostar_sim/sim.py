@@ -22,6 +22,7 @@ from robostar_sim.controller import (
     TorquePD,
 )
 from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError
+from robostar_sim.metrics import ExecutionMetrics, execution_metrics
 from robostar_sim.model import SimModel, SimModelConfig, build_sim_model
 
 __all__ = ["G1Sim", "JointStateSample", "SimConfig", "TrackingResult"]
@@ -290,3 +291,23 @@ class G1Sim:
             fps=float(fps),
             max_torque_ratio=self.max_torque_ratio,
         )
+
+    def evaluate(
+        self,
+        names: Sequence[str],
+        positions: np.ndarray,
+        fps: float,
+        velocities: np.ndarray | None = None,
+    ) -> tuple[ExecutionMetrics, TrackingResult]:
+        """Execute a reference trajectory (:meth:`track`) and score it (Table 6 execution rows).
+
+        Args:
+            names, positions, fps, velocities: As for :meth:`track` (e.g. the fields of a
+                retargeted `robostar_retarget` `JointTrajectory`).
+
+        Returns:
+            The metrics of this sequence and the tracking result they were computed from.
+        """
+        result = self.track(names, positions, fps, velocities)
+        metrics = execution_metrics(self.sim_model, result.names, result.reference, result.executed)
+        return metrics, result

@@ -146,3 +146,14 @@ def test_track_rejects_bad_input(sim: G1Sim) -> None:
         sim.track(["nose_joint"], np.zeros((5, 1)), 20.0)
     with pytest.raises(UnknownJointError):
         sim.reset({"nose_joint": 0.0})
+
+
+def test_evaluate_scores_the_executed_trajectory(sim: G1Sim) -> None:
+    names = ["left_elbow_joint", "right_elbow_joint", "left_wrist_pitch_joint"]
+    t = np.arange(30) / 20.0
+    ref = 0.3 + 0.2 * np.sin(2 * np.pi * 0.5 * t)[:, None] * np.ones(3)
+    metrics, result = sim.evaluate(names, ref, 20.0)
+    assert metrics.frames == 30
+    expected = np.degrees(np.abs(result.executed - result.reference)).mean()
+    assert metrics.joint_mae_deg == pytest.approx(expected)
+    assert 0 < metrics.wrist_cm < 2.0 and metrics.elbow_cm < 0.5  # elbows only move by waist
