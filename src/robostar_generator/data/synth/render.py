@@ -28,6 +28,7 @@ from robostar_generator.motion.hand import BUILTIN_HAND_MEAN, FINGER_JOINTS, han
 
 _XM = np.array([-1.0, 1.0, 1.0])  # mirror a position across the midline
 MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face height
+MIN_HAND_SEPARATION = 0.15  # [m] smallest |x| of each wrist's centre in two-handed signs
 _HANDSHAPES = {h.name: h for h in ph.HANDSHAPES}
 
 
@@ -244,7 +245,7 @@ def sign_segment(sign: ph.Sign, signer: Signer, rng: np.random.Generator, *, fps
     loc = np.array(ph.LOCATIONS[sign.location]) + signer.location_offset + jitter
     if sign.hands == "base":
         base_pos = np.array(ph.BASE_LOCATION) * _XM + signer.location_offset * _XM
-        loc = base_pos * _XM + np.array([-0.02, 0.08, -0.01]) + jitter  # above the base palm
+        loc = base_pos * _XM + np.array([-0.02, 0.10, -0.01]) + jitter  # above the base palm
     off, dtw, dfl, blend, wig = _movement(sign, u, signer.amplitude)
     twist0, flex0 = ph.ORIENTATIONS[sign.orientation]
     shape_jit = rng.normal(0.0, signer.handshape_jitter, 45)
@@ -258,6 +259,15 @@ def sign_segment(sign: ph.Sign, signer: Signer, rng: np.random.Generator, *, fps
         return out + (mirror_hand(extra) if side == "left" else extra)
 
     pos_r = loc + off
+    if sign.hands in ("symmetric", "alternating"):
+        # each hand stays on its own side so the two hands never interpenetrate
+        loc = loc.copy()
+        loc[0] = min(loc[0], -MIN_HAND_SEPARATION)
+        pos_r = loc + off
+        pos_r[:, 0] = np.minimum(pos_r[:, 0], -MIN_HAND_SEPARATION / 2)
+        off = pos_r - loc
+    if sign.hands == "base":  # act on top of the base hand, never through it
+        pos_r[:, 1] = np.maximum(pos_r[:, 1], loc[1] - 0.01)
     seg = dict(
         pos_r=pos_r,
         twist_r=twist0 + signer.twist_offset + dtw,
@@ -269,8 +279,10 @@ def sign_segment(sign: ph.Sign, signer: Signer, rng: np.random.Generator, *, fps
             off2, dtw2, dfl2, blend2, wig2 = _movement(sign, 1.0 - u, signer.amplitude)
         else:
             off2, dtw2, dfl2, blend2, wig2 = off, dtw, dfl, blend, wig
+        pos_l = (loc + off2) * _XM
+        pos_l[:, 0] = np.maximum(pos_l[:, 0], MIN_HAND_SEPARATION / 2)
         seg.update(
-            pos_l=(loc + off2) * _XM,
+            pos_l=pos_l,
             twist_l=twist0 + signer.twist_offset + dtw2,
             flex_l=flex0 + dfl2,
             shape_l=shape("left", blend2, wig2),
