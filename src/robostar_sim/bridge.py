@@ -26,7 +26,8 @@ Safety:
 * stale references: the follower holds, then ramps the stiffness to a damped stop;
 * stale state (no valid `rt/lowstate` for `state_timeout_s`) or :meth:`G1Bridge.estop`: latched
   e-stop, damping only (kp = 0, kd > 0); on `rt/arm_sdk` the blend weight also ramps to 0 (the
-  robot's own controller takes the arms back). :meth:`G1Bridge.reset_estop` clears it.
+  robot's own controller takes the arms back); hand commands stop (the Wuji driver holds its last
+  target). :meth:`G1Bridge.reset_estop` clears it.
 * each `LowCmd_` echoes `mode_machine` from the latest `LowState_` and carries the right CRC (the
   robot silently ignores anything else); a `LowState_` with a wrong CRC is discarded.
 """
