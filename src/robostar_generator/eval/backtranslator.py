@@ -90,7 +90,7 @@ def _build_t5(config: BackTranslatorConfig, text_vocab: int, pad_id: int, eos_id
         eos_token_id=eos_id,
         decoder_start_token_id=pad_id,
         feed_forward_proj="gated-gelu",
-        tie_word_embeddings=False,
+        tie_word_embeddings=True,  # scales decoder outputs by d^-0.5: sane initial logits
     )
     return T5ForConditionalGeneration(t5c)
 
