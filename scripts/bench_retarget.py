@@ -80,30 +80,39 @@ def main() -> int:
         frames = sum(m.n_frames for m in motions)
         fps = motions[0].fps
 
-        def best_rate(r: Retargeter, label: str) -> float:
-            best = np.inf
+        def best_rate(r: Retargeter, label: str) -> tuple[float, float]:
+            """(frames per wall second, frames per CPU second of this process), best run."""
+            best_wall = best_cpu = np.inf
             for _ in tqdm(range(args.repeats), desc=label, file=sys.stderr):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 for m in motions:
                     r.retarget(m)
-                best = min(best, time.perf_counter() - t0)
-            return frames / best
+                best_wall = min(best_wall, time.perf_counter() - t0)
+                best_cpu = min(best_cpu, time.process_time() - c0)
+            return frames / best_wall, frames / best_cpu
 
-        full = best_rate(rt, "arms+hands")
+        full, full_cpu = best_rate(rt, "arms+hands")
         arms_only = Retargeter(spec, model=model, config=RetargetConfig(arm=arm_cfg, hands=False))
-        arms = best_rate(arms_only, "arms")
+        arms, arms_cpu = best_rate(arms_only, "arms")
         stream = np.concatenate([m.data for m in motions])[: args.stream_frames]
         rt.reset()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for x in tqdm(stream, desc="streaming", file=sys.stderr):
             rt.retarget_frame(x, fps=fps)
         stream_rate = len(stream) / (time.perf_counter() - t0)
+        stream_cpu = len(stream) / (time.process_time() - c0)
         out["throughput"] = {
+            "note": "wall rates include waiting for a shared, loaded CPU; cpu rates count "
+            "only this process's CPU time (closer to an idle core)",
             "frames_per_s": full,
             "x_realtime": full / fps,
+            "frames_per_cpu_s": full_cpu,
+            "x_realtime_cpu": full_cpu / fps,
             "target_x_realtime": 50.0,
             "arms_only_frames_per_s": arms,
+            "arms_only_frames_per_cpu_s": arms_cpu,
             "streaming_frames_per_s": stream_rate,
+            "streaming_frames_per_cpu_s": stream_cpu,
             "streaming_x_realtime": stream_rate / fps,
             "collision_avoidance": rt.config.arm.collision_avoidance,
             "qp_solver": rt.config.arm.solver,

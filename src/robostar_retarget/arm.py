@@ -69,7 +69,10 @@ class ArmIKConfig:
         detection_distance: distance below which a geom pair becomes a constraint [m].
         collision_gain: fraction of the remaining gap a QP iteration may close (0-1].
         velocity_limit: enable the VelocityLimit (spec velocity limits).
-        max_step: trust region of one QP iteration per dof [rad]; 0 disables it.
+        max_step: trust region of one QP iteration per dof [rad] (folded into the velocity
+            limit box); keeps each linearised step small enough for the collision
+            constraints, which otherwise tunnel on unreachable or conflicting targets; 0
+            disables it.
         posture: nominal joint angles by name [rad].
     """
 
@@ -111,8 +114,22 @@ class ArmIKConfig:
             raise ConfigError(f"max_iterations must be >= 1, got {self.max_iterations}")
 
 
-def arm_ik_model(spec: RobotSpec) -> mujoco.MjModel:
-    """The reduced QP model of ``spec``'s robot: only waist and arm joints remain."""
+# IK-only proxy of fingers 2-5 of a Wuji-style hand, in the palm frame of the RIGHT hand
+# (left: y mirrored) [m]: a box over the finger bases to the tips of the straight fingers
+# (kinematics.md 2.4: MCPs at z 0.074-0.092, tips at z <= 0.197, y from -0.057 to 0.044).
+FINGERS_PROXY_HALF_SIZE = (0.018, 0.056, 0.06)
+FINGERS_PROXY_POS = (-0.008, -0.0065, 0.14)
+
+
+def arm_ik_model(spec: RobotSpec, *, coarse_hands: bool = True) -> mujoco.MjModel:
+    """The reduced QP model of ``spec``'s robot: only waist and arm joints remain.
+
+    With ``coarse_hands`` and a Wuji-style hand, the hand's per-phalanx collision capsules
+    are replaced, in this IK model only, by the palm box plus one box over fingers 2-5
+    (the fingers are welded straight here, so their exact capsules carry no extra
+    information); the thumb has no proxy. This cuts the collision pairs the QP checks
+    per iteration from 437 to 45. The physics model is not changed.
+    """
     mjspec = load_mjspec(spec.source, fix_base=spec.fix_base)
     keep = set(spec.groups["waist"]) | set(spec.groups["left_arm"]) | set(spec.groups["right_arm"])
     for j in list(mjspec.joints):
@@ -120,6 +137,25 @@ def arm_ik_model(spec: RobotSpec) -> mujoco.MjModel:
             mjspec.delete(j)
     for k in list(mjspec.keys):
         mjspec.delete(k)
+    if coarse_hands:
+        for side in SIDES:
+            palm = mjspec.body(f"{side}_palm_link")
+            if not spec.groups[f"{side}_hand"] or palm is None:
+                continue
+            for g in mjspec.geoms:
+                if "_finger" in g.parent.name and g.parent.name.startswith(side):
+                    g.contype, g.conaffinity = 0, 0
+            sign = 1.0 if side == "right" else -1.0
+            x, y, z = FINGERS_PROXY_POS
+            palm.add_geom(
+                name=f"{side}_fingers_ik_proxy",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(FINGERS_PROXY_HALF_SIZE),
+                pos=[x, sign * y, z],
+                contype=1,
+                conaffinity=1,
+                group=4,
+            )
     return compile_mjspec(mjspec, spec.source)
 
 
@@ -129,24 +165,6 @@ def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list
         raise RobotModelError(f"robot model lacks body {body!r} (needed for collision groups)")
     ids = mink.get_subtree_geom_ids(model, bid) if subtree else mink.get_body_geom_ids(model, bid)
     return [g for g in ids if model.geom_contype[g] or model.geom_conaffinity[g]]
-
-
-class StepLimit(mink.Limit):
-    """Trust region of one QP iteration: ``|dq_i| <= max_step`` for every dof [rad].
-
-    Keeps each linearised step small enough that the collision constraints (linearised at
-    the current configuration) stay valid; without it unreachable or conflicting targets
-    produce 0.3-0.6 rad steps that tunnel forearms into each other.
-    """
-
-    def __init__(self, model: mujoco.MjModel, max_step: float) -> None:
-        nv = model.nv
-        self._G = np.vstack([np.eye(nv), -np.eye(nv)])
-        self._h = np.full(2 * nv, float(max_step))
-
-    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
-        del configuration, dt
-        return mink.Constraint(G=self._G, h=self._h)
 
 
 class DisplacementCollisionLimit(mink.Limit):
@@ -165,7 +183,11 @@ class DisplacementCollisionLimit(mink.Limit):
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
         del dt  # the bound is on the displacement, independent of the step duration
-        return self.inner.compute_qp_inequalities(configuration, 1.0)
+        c = self.inner.compute_qp_inequalities(configuration, 1.0)
+        active = np.isfinite(c.h)  # pairs beyond the detection distance give h = inf
+        if not active.any():
+            return mink.Constraint()
+        return mink.Constraint(G=c.G[active], h=c.h[active])
 
 
 @dataclass
@@ -225,18 +247,20 @@ class ArmIK:
         self.temporal_task = mink.PostureTask(model, cost=cfg.temporal_cost)
         self.tasks = [*self.elbow_tasks, *self.wrist_tasks, self.posture_task, self.temporal_task]
 
+        # Limits: configuration, then the per-iteration box (velocity limit x dt, tightened
+        # to the max_step trust region; built per dt), then collision avoidance.
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model)]
-        if cfg.max_step > 0:
-            self.limits.append(StepLimit(model, cfg.max_step))
-        if cfg.velocity_limit:
-            vel = spec.velocity_limits[self.spec_index]
-            self.limits.append(
-                mink.VelocityLimit(model, dict(zip(self.joint_names, vel, strict=True)))
-            )
+        self._box_limits: dict[float, mink.Limit] = {}
+        self._box_slot = None
+        if cfg.velocity_limit or cfg.max_step > 0:
+            self._box_slot = len(self.limits)
+            self.limits.append(self._box_limit(1.0 / 24.0))
         self.collision_pairs: list[tuple[list[int], list[int]]] = []
         if cfg.collision_avoidance:
             body = _collision_geoms(model, "torso_link", subtree=False)
-            arms = [_collision_geoms(model, f"{side}_elbow_link", subtree=True) for side in SIDES]
+            arms = [
+                _collision_geoms(model, f"{side}_shoulder_yaw_link", subtree=True) for side in SIDES
+            ]
             self.collision_pairs = [(arms[0], arms[1]), (arms[0], body), (arms[1], body)]
             self.limits.append(
                 DisplacementCollisionLimit(
@@ -251,6 +275,23 @@ class ArmIK:
             )
         self.q = q_nom.copy()
         self.configuration.update(self._qpos(self.q))
+
+    def _box_limit(self, dt: float) -> mink.Limit:
+        """mink VelocityLimit for iteration step ``dt`` [s] with ``|dq| <= max_step``."""
+        key = round(dt, 9)
+        if key not in self._box_limits:
+            cfg = self.config
+            vel = (
+                self.spec.velocity_limits[self.spec_index].copy()
+                if cfg.velocity_limit
+                else np.full(len(self.joint_names), np.inf)
+            )
+            if cfg.max_step > 0:
+                vel = np.minimum(vel, cfg.max_step / dt)
+            self._box_limits[key] = mink.VelocityLimit(
+                self.model, dict(zip(self.joint_names, vel, strict=True))
+            )
+        return self._box_limits[key]
 
     def clamp(self, q: np.ndarray) -> np.ndarray:
         """Clip (..., 17) arm joint angles to their limits [rad]."""
@@ -294,6 +335,8 @@ class ArmIK:
         try:
             n_iter = cfg.max_iterations
             sub_dt = dt / n_iter  # the velocity limit then bounds the whole frame's motion
+            if self._box_slot is not None:
+                self.limits[self._box_slot] = self._box_limit(sub_dt)
             for _ in range(n_iter):
                 v = mink.solve_ik(
                     self.configuration,
