@@ -12,8 +12,9 @@ Examples:
     python scripts/evaluate.py --how2sign /data/how2sign --split test --method PT=preds/pt/
 
 Embodiment metrics (retargeting / simulation) join the table with ``--embodiment
-NAME=metrics.json`` (a flat JSON object of numbers; keys ending in ``_max`` or named in
-``--higher-better`` rank higher-is-better, others lower-is-better).
+NAME=metrics.json``: a JSON object of numbers, or of ``{"mean": m, "std": s}`` entries as
+``robostar_retarget.metrics.table6_rows`` returns; keys ending in ``_max`` or named in
+``--higher-better`` rank higher-is-better, others lower-is-better.
 """
 
 from __future__ import annotations
@@ -88,6 +89,19 @@ def _tokenizer_recon(path: Path, gt, device: str) -> list[np.ndarray]:
     return out
 
 
+def embodiment_metrics(obj: dict) -> dict[str, float]:
+    """Numbers of an embodiment JSON: flat ``{key: number}`` or ``{key: {"mean": m, ...}}``
+    (as ``robostar_retarget.metrics.table6_rows`` writes); counts and other values are dropped.
+    """
+    out = {}
+    for k, v in obj.items():
+        if isinstance(v, dict) and isinstance(v.get("mean"), int | float):
+            out[k] = float(v["mean"])
+        elif isinstance(v, float) or (isinstance(v, int) and k not in ("sequences", "frames")):
+            out[k] = float(v)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     gt = _load_split(args, args.split)[: args.max_seqs]
@@ -121,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         rows[name], details[name] = suite.score(preds)
     extra: list[Column] = []
     for name, path in args.embodiment:
-        metrics = {k: float(v) for k, v in json.loads(path.read_text()).items()}
+        metrics = embodiment_metrics(json.loads(path.read_text()))
         rows.setdefault(name, {}).update(metrics)
         known = {c.key for c in (*COLUMNS, *extra)}
         for k in metrics:

@@ -43,7 +43,7 @@ def test_cli_prints_table_and_writes_json(evaluate, tmp_path, capsys) -> None:
     tok_path = tmp_path / "tok.pt"
     MotionTokenizer(TokenizerConfig(width=8, latent_dim=8, depth=1)).save(tok_path)
     emb = tmp_path / "emb.json"
-    emb.write_text(json.dumps({"tracking_rmse": 0.1}))
+    emb.write_text(json.dumps({"tracking_rmse": {"mean": 0.1, "std": 0.0}, "sequences": 4}))
     out = tmp_path / "res.json"
     rc = mod.main([
         "--synth", "--method", f"Still={preds}", "--tokenizer-recon", f"Recon={tok_path}",
@@ -67,3 +67,9 @@ def test_cli_needs_a_data_source(evaluate) -> None:
     mod, _ = evaluate
     with pytest.raises(SystemExit):
         mod.main(["--split", "test"])
+
+
+def test_embodiment_json_forms(evaluate) -> None:
+    mod, _ = evaluate
+    got = mod.embodiment_metrics({"a": 1.5, "b": {"mean": 2.0, "std": 1.0}, "frames": 9, "c": "x"})
+    assert got == {"a": 1.5, "b": 2.0}
