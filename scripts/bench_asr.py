@@ -8,8 +8,11 @@ adapted LM (whole utterance and streamed in 0.1 s chunks). Prints one JSON objec
 
     .venv/bin/python scripts/bench_asr.py --n 50 [--train FILE --test FILE] [--latency]
 
---latency also streams a file of several utterances through the ASR node logic
-(``StreamTranscriber``) in real time and reports end-of-speech -> text latency.
+--latency also streams several utterances through the ASR node logic (``StreamTranscriber``)
+in real time and reports end-of-speech -> text latency; --node-latency does the same through
+the real node (subprocess, /robostar/audio -> /robostar/text over DDS, localhost-only and a
+private ROS_DOMAIN_ID); --long-stream runs the endpointer over an hour of synthetic audio
+and reports its peak memory.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import time
 from pathlib import Path
 
 import jiwer
+import numpy as np
 from tqdm import tqdm
 
 from robostar_asr.adapted import (
@@ -59,6 +63,112 @@ def evaluate(name: str, rec: PocketsphinxRecognizer, clips: list, refs: list[str
     ]}  # fmt: skip
 
 
+def node_latency(model, clips: list, *, chunk_s: float = 0.1) -> dict:
+    """Stream clips (1.5 s gaps) to a real ASR node in real time; time text arrivals."""
+    import os
+    import random
+    import re
+    import subprocess
+
+    import rclpy
+    from rclpy.node import Node
+    from robostar_msgs.msg import AudioChunk, PipelineEvent
+    from std_msgs.msg import String
+
+    from robostar_asr.audio import float_to_int16
+    from robostar_generator import topics as T
+
+    os.environ["ROS_DOMAIN_ID"] = str(random.Random().randint(100, 199))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    rng = np.random.default_rng(0)
+    gap = (1e-3 * rng.standard_normal(round(1.5 * 16000))).astype(np.float32)
+    pcm = float_to_int16(np.concatenate([gap, *[np.concatenate([c, gap]) for c in clips]]))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "robostar_asr.node", "--ros-args", "-p", "source:=topic",
+         "-p", f"lm:={model.lm_path}", "-p", f"dict:={model.dict_path}"],
+        env=dict(os.environ), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    rclpy.init()
+    node = Node("asr_latency_bench")
+    texts: list[tuple[float, str]] = []
+    events: list[str] = []
+    node.create_subscription(String, T.TEXT, lambda m: texts.append((time.perf_counter(), m.data)),
+                             T.qos_profile(T.TEXT))  # fmt: skip
+    node.create_subscription(PipelineEvent, T.EVENTS,
+                             lambda e: events.append(e.detail) if e.state == e.FINISHED else None,
+                             T.qos_profile(T.EVENTS))  # fmt: skip
+    pub = node.create_publisher(AudioChunk, T.AUDIO, T.qos_profile(T.AUDIO))
+    try:
+        deadline = time.monotonic() + 60
+        while pub.get_subscription_count() == 0 or node.count_publishers(T.TEXT) == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError("ASR node did not start")
+            rclpy.spin_once(node, timeout_sec=0.1)
+        t_settle = time.monotonic() + 2.0
+        while time.monotonic() < t_settle:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        n = round(chunk_s * 16000)
+        sent: list[float] = []
+        t0 = time.perf_counter()
+        for k, i in enumerate(range(0, pcm.size, n)):
+            while time.perf_counter() < t0 + (i + n) / 16000:
+                rclpy.spin_once(node, timeout_sec=0.005)
+            sent.append(time.perf_counter())
+            pub.publish(AudioChunk(sample_rate=16000, channels=1, samples=pcm[i : i + n].tolist()))
+            del k
+        t_end = time.monotonic() + 5
+        while time.monotonic() < t_end and len(texts) < len(clips):
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        proc.terminate()
+        proc.wait(timeout=10)
+    rows = []
+    for (t_text, text), detail in zip(texts, events, strict=False):
+        m = re.search(r"speech_end_s=([0-9.]+)", detail)
+        end_chunk = min(int(float(m.group(1)) * 16000 - 1) // n, len(sent) - 1) if m else None
+        lat = round(t_text - sent[end_chunk], 4) if end_chunk is not None else None
+        rows.append({"text": text, "speech_end_to_text_s": lat})
+    lat = [r["speech_end_to_text_s"] for r in rows if r["speech_end_to_text_s"] is not None]
+    return {
+        "n_clips": len(clips), "n_messages": len(texts), "chunk_s": chunk_s,
+        "speech_end_to_text_s_mean": round(float(np.mean(lat)), 4) if lat else None,
+        "speech_end_to_text_s_max": round(float(np.max(lat)), 4) if lat else None,
+        "utterances": rows,
+    }  # fmt: skip
+
+
+def long_stream_memory(hours: float = 1.0) -> dict:
+    """Endpointer over ``hours`` of alternating tone bursts and noise; peak traced memory."""
+    import tracemalloc
+
+    from robostar_asr.endpoint import Endpointer, EndpointerConfig, SpeechEnded
+
+    t = np.arange(16000 * 8) / 16000
+    burst = 0.1 * np.sin(2 * np.pi * 200 * t) * (0.6 + 0.4 * np.sin(2 * np.pi * 4 * t))
+    block = np.concatenate([burst, 1e-3 * np.random.default_rng(0).standard_normal(16000 * 4)])
+    block = block.astype(np.float32)
+    ep = Endpointer(EndpointerConfig(keep_audio=False))
+    n_blocks = int(hours * 3600 / 12)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    n_utt, peak_buf = 0, 0
+    for _ in tqdm(range(n_blocks), desc="long stream", leave=False):
+        for i in range(0, block.size, 1600):
+            n_utt += sum(isinstance(e, SpeechEnded) for e in ep.process(block[i : i + 1600]))
+            peak_buf = max(peak_buf, ep.buffered_samples())
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "hours": hours,
+        "utterances": n_utt,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "peak_traced_mb": round(peak / 2**20, 2),
+        "peak_buffered_samples": peak_buf,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--n", type=int, default=50, help="number of test sentences (default 50)")
@@ -68,7 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--open-weight", type=float, default=AdaptedModelConfig.open_weight)
     p.add_argument("--open-vocab", type=int, default=AdaptedModelConfig.open_vocab_size)
     p.add_argument("--no-stream", action="store_true", help="skip the streamed-decoding rows")
-    p.add_argument("--latency", action="store_true", help="also measure node latency")
+    p.add_argument("--latency", action="store_true", help="also measure stream latency")
+    p.add_argument("--node-latency", action="store_true", help="latency through the ROS node")
+    p.add_argument("--long-stream", action="store_true", help="hour-long endpointer memory")
     p.add_argument("--workdir", type=Path, help="keep WAVs and the LM here (default: temp)")
     args = p.parse_args(argv)
 
@@ -121,6 +233,10 @@ def main(argv: list[str] | None = None) -> int:
             from robostar_asr.stream import measure_latency
 
             out["latency"] = measure_latency(adapted, clips[:5], work=work)
+        if args.node_latency:
+            out["node_latency"] = node_latency(model, clips[:5])
+        if args.long_stream:
+            out["long_stream"] = long_stream_memory(1.0)
     print(json.dumps(out, indent=1))
     return 0
 

@@ -61,7 +61,7 @@ class EndpointerConfig:
     speech_band_hz: tuple[float, float] = (100.0, 4000.0)  # band of voiced speech [Hz]
     min_band_ratio: float = 0.6  # least fraction of frame energy in the speech band
     onset_s: float = 0.06  # consecutive speech needed to start an utterance [s]
-    hangover_s: float = 0.35  # non-speech that ends an utterance [s]
+    hangover_s: float = 0.3  # non-speech that ends an utterance [s] (no espeak-ng sentence split)
     min_speech_s: float = 0.2  # utterances with less voiced time are discarded [s]
     max_utterance_s: float = 15.0  # longer utterances are cut here [s]
     pre_roll_s: float = 0.2  # audio kept before the first speech frame [s]

@@ -64,7 +64,7 @@ def test_three_utterances_with_boundaries() -> None:
     for (start, speech_end, end, forced), on, off in zip(got, onsets, ends, strict=True):
         assert on - 0.2 - 0.05 <= start <= on  # pre-roll before the onset
         assert abs(speech_end - off) <= 0.05
-        assert abs(end - (off + 0.35)) <= 0.05  # hangover
+        assert abs(end - (off + EndpointerConfig.hangover_s)) <= 0.05  # hangover
         assert not forced
 
 
