@@ -17,6 +17,7 @@ Wrist targets are kept at least :data:`MIN_FORWARD` [m] in front of the torso/fa
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,6 +31,18 @@ _XM = np.array([-1.0, 1.0, 1.0])  # mirror a position across the midline
 MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face height
 MIN_HAND_SEPARATION = 0.15  # [m] smallest |x| of each wrist's centre in two-handed signs
 _HANDSHAPES = {h.name: h for h in ph.HANDSHAPES}
+
+
+@functools.cache
+def _handshape_pose(name: str, side: str) -> np.ndarray:
+    pose = _HANDSHAPES[name].pose(side)
+    pose.setflags(write=False)
+    return pose
+
+
+def handshape_pose(name: str, side: str) -> np.ndarray:
+    """(45,) flat-relative pose of handshape ``name`` on ``side`` (cached, read-only)."""
+    return _handshape_pose(name, side)
 
 
 def min_jerk(u: np.ndarray) -> np.ndarray:
@@ -251,10 +264,11 @@ def sign_segment(sign: ph.Sign, signer: Signer, rng: np.random.Generator, *, fps
     shape_jit = rng.normal(0.0, signer.handshape_jitter, 45)
 
     def shape(side: str, blend_: np.ndarray, wig_: np.ndarray) -> np.ndarray:
-        a = _HANDSHAPES[sign.change[0] if sign.change else sign.handshape].pose(side)
-        b = _HANDSHAPES[sign.change[1]].pose(side) if sign.change else a
+        a = handshape_pose(sign.change[0] if sign.change else sign.handshape, side)
+        b = handshape_pose(sign.change[1], side) if sign.change else a
         out = (1 - blend_)[:, None] * a + blend_[:, None] * b
-        out = out + hand_pose(_wiggle_flex(wig_), side=side)  # type: ignore[arg-type]
+        if wig_.any():
+            out = out + hand_pose(_wiggle_flex(wig_), side=side)  # type: ignore[arg-type]
         extra = signer.hand_offset + shape_jit
         return out + (mirror_hand(extra) if side == "left" else extra)
 
@@ -288,7 +302,7 @@ def sign_segment(sign: ph.Sign, signer: Signer, rng: np.random.Generator, *, fps
             shape_l=shape("left", blend2, wig2),
         )
     elif sign.hands == "base":
-        base_pose = _HANDSHAPES[sign.base_handshape].pose("left")
+        base_pose = handshape_pose(sign.base_handshape, "left")
         seg.update(
             pos_l=_constant(n, np.array(ph.BASE_LOCATION) * _XM + signer.location_offset * _XM),
             twist_l=_constant(n, 0.9),
