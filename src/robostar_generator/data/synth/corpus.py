@@ -49,7 +49,8 @@ from robostar_generator.motion import Motion, layout
 SPLITS = ("train", "val", "test", "oov")
 _SPLIT_ID = {s: i for i, s in enumerate(SPLITS)}
 _CONTENT = ("person", "animal", "food", "object", "place", "verb_t", "verb_i", "adjective")
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+"""Bump when the renderer changes the motion of an unchanged corpus (invalidates npz caches)."""
 
 
 def sign_features(signs: list[ph.Sign], *, fps: float, n_frames: int = 16) -> np.ndarray:
@@ -427,8 +428,13 @@ class SynthSign:
         return out
 
     def _config(self) -> dict[str, object]:
+        import dataclasses
+        import hashlib
+
+        signs = json.dumps([dataclasses.asdict(self.signs[w]) for w in self.lexicon])
         return {
             "version": CACHE_VERSION,
+            "signs_sha1": hashlib.sha1(signs.encode()).hexdigest(),
             "seed": self.seed,
             "fps": self.fps,
             "sentences": {s: [x.text for x in self._sentences[s]] for s in SPLITS},
