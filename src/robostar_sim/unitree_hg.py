@@ -18,6 +18,7 @@ time and cannot resolve them as strings.)
 import struct
 import zlib
 from dataclasses import dataclass, field
+from typing import Any
 
 import cyclonedds.idl as idl
 import cyclonedds.idl.annotations as annotate
@@ -44,6 +45,13 @@ __all__ = [
 NUM_MOTORS = 35
 LOWCMD_FORMAT = "<2B2x" + "B3x5fI" * NUM_MOTORS + "5I"  # 1004 bytes
 LOWSTATE_FORMAT = "<2I2B2xI" + "13fh2x" + "B3x4f2hf7I" * NUM_MOTORS + "40B5I"  # 2092 bytes
+
+# The XCDR1 wire layout differs from the C struct: CDR aligns each primitive to its size relative
+# to the stream, not to the enclosing struct, so the first motor's `mode` byte follows
+# `mode_machine` (LowCmd_) / the IMU temperature (LowState_) with 1 pad byte instead of 3.
+_CDR1_LE = b"\x00\x01\x00\x00"  # encapsulation: CDR, little endian
+_LOWCMD_CDR = "<2B" + "Bx5fI" + "B3x5fI" * (NUM_MOTORS - 1) + "5I"  # 1000 bytes
+_LOWSTATE_CDR = "<2I2B2xI13fh" + "Bx4f2hf7I" + "B3x4f2hf7I" * (NUM_MOTORS - 1) + "40B5I"  # 2088
 
 
 @dataclass
@@ -74,6 +82,26 @@ class LowCmd_(idl.IdlStruct, typename="unitree_hg.msg.dds_.LowCmd_"):  # noqa: N
     )
     reserve: types.array[types.uint32, 4] = field(default_factory=lambda: [0, 0, 0, 0])
     crc: types.uint32 = 0
+
+    def serialize(
+        self, buffer: Any = None, endianness: Any = None, use_version_2: bool | None = None
+    ) -> bytes:
+        """XCDR1 little-endian bytes via one `struct.pack` (identical to Cyclone's generic
+        serializer, ~15x faster: the bridge writes this at 500 Hz); other encodings: generic."""
+        if buffer is not None or endianness is not None or use_version_2:
+            return super().serialize(buffer, endianness, use_version_2)
+        return _CDR1_LE + struct.pack(_LOWCMD_CDR, *_lowcmd_values(self))
+
+    @classmethod
+    def deserialize(
+        cls, data: bytes, has_header: bool = True, use_version_2: bool | None = None
+    ) -> "LowCmd_":
+        """Inverse of :meth:`serialize` (fast path for XCDR1 little-endian, else generic)."""
+        if not (has_header and use_version_2 is None and bytes(data[:4]) == _CDR1_LE):
+            return super().deserialize(data, has_header=has_header, use_version_2=use_version_2)
+        v = struct.unpack_from(_LOWCMD_CDR, data, 4)
+        motors = [MotorCmd_(*v[2 + 7 * k : 9 + 7 * k]) for k in range(NUM_MOTORS)]
+        return cls(v[0], v[1], motors, list(v[-5:-1]), v[-1])
 
 
 @dataclass
@@ -125,6 +153,43 @@ class LowState_(idl.IdlStruct, typename="unitree_hg.msg.dds_.LowState_"):  # noq
     reserve: types.array[types.uint32, 4] = field(default_factory=lambda: [0, 0, 0, 0])
     crc: types.uint32 = 0
 
+    def serialize(
+        self, buffer: Any = None, endianness: Any = None, use_version_2: bool | None = None
+    ) -> bytes:
+        """XCDR1 little-endian bytes via one `struct.pack` (identical to Cyclone's generic
+        serializer, much faster); other encodings: generic."""
+        if buffer is not None or endianness is not None or use_version_2:
+            return super().serialize(buffer, endianness, use_version_2)
+        return _CDR1_LE + struct.pack(_LOWSTATE_CDR, *_lowstate_values(self))
+
+    @classmethod
+    def deserialize(
+        cls, data: bytes, has_header: bool = True, use_version_2: bool | None = None
+    ) -> "LowState_":
+        """Inverse of :meth:`serialize` (fast path for XCDR1 little-endian, else generic)."""
+        if not (has_header and use_version_2 is None and bytes(data[:4]) == _CDR1_LE):
+            return super().deserialize(data, has_header=has_header, use_version_2=use_version_2)
+        v = struct.unpack_from(_LOWSTATE_CDR, data, 4)
+        imu = IMUState_(list(v[5:9]), list(v[9:12]), list(v[12:15]), list(v[15:18]), v[18])
+        motors = []
+        for k in range(NUM_MOTORS):  # 15 values per motor
+            m = v[19 + 15 * k : 34 + 15 * k]
+            motors.append(
+                MotorState_(*m[0:5], list(m[5:7]), m[7], list(m[8:10]), m[10], list(m[11:15]))
+            )
+        tail = 19 + 15 * NUM_MOTORS
+        return cls(
+            list(v[0:2]),
+            v[2],
+            v[3],
+            v[4],
+            imu,
+            motors,
+            bytes(v[tail : tail + 40]),
+            list(v[tail + 40 : tail + 44]),
+            v[tail + 44],
+        )
+
 
 def make_lowcmd() -> LowCmd_:
     """A zeroed `LowCmd_` (every motor disabled)."""
@@ -161,17 +226,15 @@ def _crc_of_packed(packed: bytes) -> int:
     return crc32_mpeg2(struct.pack(f">{n_words}I", *words))
 
 
-def pack_lowcmd(cmd: LowCmd_) -> bytes:
-    """`LowCmd_` packed as its C struct (1004 bytes, crc field last)."""
+def _lowcmd_values(cmd: LowCmd_) -> list[float | int]:
     values: list[float | int] = [cmd.mode_pr, cmd.mode_machine]
     for m in cmd.motor_cmd:
         values += [m.mode, m.q, m.dq, m.tau, m.kp, m.kd, m.reserve]
     values += [*cmd.reserve, cmd.crc]
-    return struct.pack(LOWCMD_FORMAT, *values)
+    return values
 
 
-def pack_lowstate(state: LowState_) -> bytes:
-    """`LowState_` packed as its C struct (2092 bytes, crc field last)."""
+def _lowstate_values(state: LowState_) -> list[float | int]:
     imu = state.imu_state
     values: list[float | int] = [*state.version, state.mode_pr, state.mode_machine, state.tick]
     values += [*imu.quaternion, *imu.gyroscope, *imu.accelerometer, *imu.rpy, imu.temperature]
@@ -179,7 +242,17 @@ def pack_lowstate(state: LowState_) -> bytes:
         values += [m.mode, m.q, m.dq, m.ddq, m.tau_est, *m.temperature, m.vol]
         values += [*m.sensor, m.motorstate, *m.reserve]
     values += [*state.wireless_remote, *state.reserve, state.crc]
-    return struct.pack(LOWSTATE_FORMAT, *values)
+    return values
+
+
+def pack_lowcmd(cmd: LowCmd_) -> bytes:
+    """`LowCmd_` packed as its C struct (1004 bytes, crc field last)."""
+    return struct.pack(LOWCMD_FORMAT, *_lowcmd_values(cmd))
+
+
+def pack_lowstate(state: LowState_) -> bytes:
+    """`LowState_` packed as its C struct (2092 bytes, crc field last)."""
+    return struct.pack(LOWSTATE_FORMAT, *_lowstate_values(state))
 
 
 def lowcmd_crc(cmd: LowCmd_) -> int:

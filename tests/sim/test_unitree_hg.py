@@ -95,3 +95,43 @@ def test_cdr_round_trip(cls) -> None:
     msg.crc = 0xDEADBEEF
     back = cls.deserialize(msg.serialize())
     assert back == msg
+
+
+def _random_lowcmd(rng: np.random.Generator) -> LowCmd_:
+    cmd = LowCmd_()
+    cmd.mode_pr, cmd.mode_machine = 1, int(rng.integers(0, 256))
+    for k, m in enumerate(cmd.motor_cmd):
+        m.mode = int(rng.integers(0, 2))
+        m.q, m.dq, m.tau, m.kp, m.kd = (float(np.float32(x)) for x in rng.normal(size=5))
+        m.reserve = k
+    cmd.reserve = [int(x) for x in rng.integers(0, 2**32, size=4, dtype=np.uint64)]
+    cmd.crc = lowcmd_crc(cmd)
+    return cmd
+
+
+def _random_lowstate(rng: np.random.Generator) -> LowState_:
+    state = LowState_()
+    state.version, state.mode_pr, state.mode_machine, state.tick = [3, 4], 0, 5, 123456
+    imu = state.imu_state
+    imu.quaternion = [float(np.float32(x)) for x in rng.normal(size=4)]
+    imu.rpy, imu.temperature = [0.5, -0.25, 0.125], -7
+    for k, m in enumerate(state.motor_state):
+        m.mode, m.q, m.dq, m.tau_est = k % 3, float(np.float32(rng.normal())), 0.5, -1.5
+        m.temperature, m.vol, m.sensor, m.motorstate = [k, -k], 24.0, [k, 2 * k], k
+        m.reserve = [k, k + 1, k + 2, k + 3]
+    state.wireless_remote = bytes(range(40))
+    state.crc = lowstate_crc(state)
+    return state
+
+
+@pytest.mark.parametrize("make", [_random_lowcmd, _random_lowstate])
+def test_fast_cdr_path_is_byte_identical_to_cyclone(make) -> None:
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        msg = make(rng)
+        cls = type(msg)
+        generic = cls.__idl__.serialize(msg)  # Cyclone's own serializer
+        assert msg.serialize() == generic
+        assert cls.deserialize(generic) == cls.__idl__.deserialize(generic)
+        # XCDR2 is not fast-pathed: it goes through Cyclone and still round-trips
+        assert cls.deserialize(msg.serialize(use_version_2=True)) == msg
