@@ -275,6 +275,12 @@ class ArmIK:
             )
         self.q = q_nom.copy()
         self.configuration.update(self._qpos(self.q))
+        self._fk_data = mujoco.MjData(model)  # scratch data of frames()
+        self._fk_sites = {
+            k: [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s[f"{side}_{k}"])
+                for side in SIDES]
+            for k in ("elbow", "wrist")
+        }  # fmt: skip
 
     def _box_limit(self, dt: float) -> mink.Limit:
         """mink VelocityLimit for iteration step ``dt`` [s] with ``|dq| <= max_step``."""
@@ -366,12 +372,7 @@ class ArmIK:
         (T, 2, 3, 3) of the elbow/wrist sites in the robot task space.
         """
         q = np.atleast_2d(q)
-        data = mujoco.MjData(self.model)
-        sid = {
-            k: [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, self.spec.sites[f"{s}_{k}"])
-                for s in SIDES]
-            for k in ("elbow", "wrist")
-        }  # fmt: skip
+        data, sid = self._fk_data, self._fk_sites
         T = q.shape[0]
         out = {
             "elbow": np.empty((T, 2, 3)),

@@ -23,10 +23,12 @@ from typing import Final
 import mujoco
 import numpy as np
 
-from robostar_retarget.errors import RobotModelError, TargetShapeError
+from robostar_retarget.errors import ConfigError, RobotModelError, TargetShapeError
 from robostar_retarget.robot import N_FINGER_JOINTS, N_FINGERS, RobotSpec, Side, hand_joint_names
 
 N_KEYPOINTS: Final = 21
+# (3 points, 1, 4 joints): link3 origin depends on joints 1-2, link4 origin on 1-3, tip on 1-4
+_JAC_MASK: Final = np.array([[k < m + 2 for k in range(4)] for m in range(3)], float)[:, None, :]
 
 
 @dataclass(frozen=True)
@@ -223,6 +225,7 @@ class HandRetargeter:
         *,
         q_init: np.ndarray | None = None,
         q_prev: np.ndarray | None = None,
+        select: str = "iterate",
     ) -> tuple[np.ndarray, np.ndarray]:
         """Retarget B frames at once.
 
@@ -233,6 +236,9 @@ class HandRetargeter:
                 When given, both ``q_init`` (or the geometric guess) and ``q_prev`` are tried
                 as starts and, per frame, the one with the lower objective is kept: this
                 avoids flips between the PIP/DIP solution branches over time.
+            select: with two starts, ``"iterate"`` runs Gauss-Newton from both and keeps the
+                better result; ``"evaluate"`` (half the cost, for streaming) keeps the start
+                with the lower initial objective and iterates from it only.
         Returns:
             q: (B, 20) joint angles within limits [rad]; tip_error: (B, 5) fingertip distance
             to its palm-normalised target [m].
@@ -242,6 +248,13 @@ class HandRetargeter:
         prev = None if q_prev is None else np.broadcast_to(q_prev, (B, 20))
         first = self.initial_guess(hand_kp) if q_init is None else q_init
         starts = [np.broadcast_to(first, (B, 20))] + ([] if prev is None else [prev])
+        if select not in ("iterate", "evaluate"):
+            raise ConfigError(f"select must be 'iterate' or 'evaluate', got {select!r}")
+        if select == "evaluate" and len(starts) > 1:
+            lo, hi = self.hand.lower, self.hand.upper
+            c0 = self._residual(tgt, np.clip(starts[0], lo, hi), prev, jacobian=False)[2]
+            c1 = self._residual(tgt, np.clip(starts[1], lo, hi), prev, jacobian=False)[2]
+            starts = [np.where((c1 < c0)[:, None], starts[1], starts[0])]
         best_q, best_cost = None, None
         for start in starts:
             q, cost = self._gauss_newton(
@@ -307,9 +320,17 @@ class HandRetargeter:
         B = P.shape[0]
         J = np.zeros((B, N_FINGERS, 3, 3, N_FINGERS, N_FINGER_JOINTS))
         # point m (0: link3 origin, 1: link4 origin, 2: tip) depends on joints k < m + 2
-        cross = np.cross(a[:, :, None, :, :], P[:, :, :, None, :] - o[:, :, None, :, :])
-        mask = np.array([[k < m + 2 for k in range(4)] for m in range(3)], dtype=float)  # (3, 4)
-        cross = cross * mask[None, None, :, :, None]  # (B, 5, 3pts, 4 joints, 3)
-        for f in range(N_FINGERS):
-            J[:, f, :, :, f, :] = np.moveaxis(cross[:, f], -1, -2)  # (B, 3pts, 3, 4)
+        a_ = a[:, :, None, :, :]  # (B, 5, 1, 4, 3)
+        d = P[:, :, :, None, :] - o[:, :, None, :, :]  # (B, 5, 3pts, 4 joints, 3)
+        cross = np.stack(
+            [
+                a_[..., 1] * d[..., 2] - a_[..., 2] * d[..., 1],
+                a_[..., 2] * d[..., 0] - a_[..., 0] * d[..., 2],
+                a_[..., 0] * d[..., 1] - a_[..., 1] * d[..., 0],
+            ],
+            axis=-2,
+        )  # (B, 5, 3pts, 3 xyz, 4 joints)
+        cross *= _JAC_MASK  # point m depends on joints k < m + 2
+        f = np.arange(N_FINGERS)
+        J[:, f, :, :, f, :] = cross.transpose(1, 0, 2, 3, 4)  # block diagonal per finger
         return J.reshape(B, N_FINGERS, 3, 3, N_FINGERS * N_FINGER_JOINTS)

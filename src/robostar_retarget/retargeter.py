@@ -159,6 +159,7 @@ class Retargeter:
         q_init: dict[str, np.ndarray] | None = None,
         q_prev: dict[str, np.ndarray] | None = None,
         refine: bool = False,
+        select: str = "iterate",
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Solve (B, 2, 21, 3) keypoints for every present hand -> {side: (q (B,20), err)}.
 
@@ -174,6 +175,7 @@ class Retargeter:
                     kp[:, SIDES.index(s)],
                     q_init=None if q_init is None else q_init[s],
                     q_prev=None if q_prev is None else q_prev[s],
+                    select=select,
                 )
                 for s in sides
             }
@@ -186,7 +188,9 @@ class Retargeter:
                 return None
             return np.concatenate([np.broadcast_to(d[s], (B, 20)) for s in SIDES])
 
-        q, err = solvers["right"].solve(both, q_init=stack(q_init), q_prev=stack(q_prev))
+        q, err = solvers["right"].solve(
+            both, q_init=stack(q_init), q_prev=stack(q_prev), select=select
+        )
         return {"left": (q[:B], err[:B]), "right": (q[B:], err[B:])}
 
     # ------------------------------------------------------------------ state
@@ -400,7 +404,8 @@ class Retargeter:
         q[self.arm.spec_index] = sol.q
         if tg.hand is not None and self.hands:
             prev = {s: self._q_solved[self.hand_index[s]] for s in self.hands}
-            for side, (q_h, _) in self._solve_hands(tg.hand, q_prev=prev).items():
+            hands = self._solve_hands(tg.hand, q_prev=prev, select="evaluate")
+            for side, (q_h, _) in hands.items():
                 q[self.hand_index[side]] = q_h[0]
         self._q_solved = q
         prev = self._q.copy()
