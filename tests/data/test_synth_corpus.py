@@ -190,3 +190,12 @@ def test_npz_cache_round_trip(tmp_path):
             np.testing.assert_array_equal(a.data, b.data)
             assert a.text == b.text
     assert not SynthSign(seed=6, n_sentences=20, n_oov=2).load_cache(files[0])
+
+
+def test_fingerspelling_palm_faces_forward_fingers_up(small_corpus):
+    data = small_corpus.render_gloss(["fs-abc"])
+    fk = BuiltinSkeleton().forward(data)
+    t = data.shape[0] // 2
+    palm = fk.wrist_rotation("right")[t] @ np.array([0.0, -1.0, 0.0])
+    fingers = fk.joint("right_middle1")[t] - fk.joint("right_wrist")[t]
+    assert palm[2] > 0.8 and fingers[1] / np.linalg.norm(fingers) > 0.8

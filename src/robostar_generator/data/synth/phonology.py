@@ -192,7 +192,7 @@ LOCATIONS: Final[dict[str, tuple[float, float, float]]] = {
 REST_LOCATION: Final = (-0.15, -0.07, 0.19)  # hands lowered in front of the thighs
 PASSIVE_LOCATION: Final = (-0.13, 0.03, 0.22)  # inactive hand during one-handed signs
 BASE_LOCATION: Final = (-0.04, 0.13, 0.31)  # non-dominant base hand (mirrored to x > 0)
-FINGERSPELL_LOCATION: Final = (-0.15, 0.33, 0.30)
+FINGERSPELL_LOCATION: Final = (-0.17, 0.34, 0.26)  # beside the shoulder, in front
 
 # unit directions in dominant-side coordinates: "out" = away from the midline
 DIRECTIONS: Final[dict[str, tuple[float, float, float]]] = {

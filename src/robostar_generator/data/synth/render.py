@@ -29,6 +29,10 @@ from robostar_generator.motion.hand import BUILTIN_HAND_MEAN, FINGER_JOINTS, han
 
 _XM = np.array([-1.0, 1.0, 1.0])  # mirror a position across the midline
 MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face height
+# forearm pronation and wrist extension [rad] that put the fingerspelling palm forward and the
+# fingers up at FINGERSPELL_LOCATION (palm normal ~ +z, fingers ~ +y, found by a grid search)
+FINGERSPELL_TWIST = -1.4
+FINGERSPELL_FLEXION = -0.75
 MIN_HAND_SEPARATION = 0.15  # [m] smallest |x| of each wrist's centre in two-handed signs
 _HANDSHAPES = {h.name: h for h in ph.HANDSHAPES}
 
@@ -327,8 +331,9 @@ def fingerspell_segment(
 ) -> Segment:
     """Fingerspell a word: one 45-D right-hand pose (133-D convention) per letter.
 
-    The dominant hand sits beside the shoulder, palm forward, drifting outward 1.5 cm per
-    letter; each letter is held ~0.25 s with 3-frame transitions; the other hand is passive.
+    The dominant hand sits beside the shoulder, palm forward, fingers up, drifting outward
+    1.5 cm per letter; each letter is held ~0.25 s with 3-frame transitions; the other hand
+    is passive.
     """
     hold = max(3, round(fps * 0.25 * signer.sign_time))
     tr = 3
@@ -351,8 +356,8 @@ def fingerspell_segment(
     passive = np.array(ph.PASSIVE_LOCATION) + signer.location_offset * 0.5
     return Segment(
         pos_r=pos_r,
-        twist_r=_constant(n, -0.6 + signer.twist_offset),
-        flex_r=_constant(n, -0.1),
+        twist_r=_constant(n, FINGERSPELL_TWIST + signer.twist_offset),
+        flex_r=_constant(n, FINGERSPELL_FLEXION),
         shape_r=shape_r,
         pos_l=_constant(n, passive * _XM),
         twist_l=_constant(n, 0.2),
