@@ -215,6 +215,7 @@ class G1Bridge:
         self._step_count = 0
         self._hand_every = max(1, round(self.config.control_rate_hz / self.config.hand_rate_hz))
         self.rejected_states = 0  # LowState_ samples discarded for a wrong CRC
+        self.estop_reason: str | None = None
         self.sent_commands = 0
 
     # ----------------------------------------------------------------- inputs
@@ -286,7 +287,7 @@ class G1Bridge:
     def estop(self) -> None:
         """Latch the e-stop (damping only) until :meth:`reset_estop`."""
         with self._lock:
-            self._enter_estop(self._last_state_t or 0.0)
+            self._enter_estop(self._last_state_t or 0.0, "requested")
 
     def reset_estop(self) -> None:
         """Leave the e-stop: restart from the measured pose (blend/gain ramp, fresh follower)."""
@@ -303,6 +304,7 @@ class G1Bridge:
             self._t_start = None
             self._t_estop = None
             self._weight = 0.0
+            self.estop_reason = None
 
     def joint_state(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
         """Measured (names, positions [rad], velocities [rad/s], torque estimates [N·m])."""
@@ -323,7 +325,8 @@ class G1Bridge:
                 self._state is BridgeState.RUNNING
                 and now - self._last_state_t > self.config.state_timeout_s
             ):
-                self._enter_estop(now)
+                silent = now - self._last_state_t
+                self._enter_estop(now, f"no valid rt/lowstate for {silent:.3f} s")
             self._step_count += 1
             if self._state is BridgeState.ESTOP:
                 cmd = self._estop_command(now)
@@ -347,8 +350,9 @@ class G1Bridge:
             return BridgeStep(cmd, hands, sent, self._state, follower_state)
 
     # ---------------------------------------------------------------- helpers
-    def _enter_estop(self, now: float) -> None:
+    def _enter_estop(self, now: float, reason: str) -> None:
         if self._state is not BridgeState.ESTOP:
+            self.estop_reason = reason
             self._state = BridgeState.ESTOP
             self._t_estop = now
             self._weight_at_estop = self._weight

@@ -49,7 +49,7 @@ from robostar_generator.interfaces import (
     joint_sample_from_msg,
     joint_state_msg,
 )
-from robostar_sim.bridge import MODES, BridgeConfig, G1Bridge
+from robostar_sim.bridge import MODES, BridgeConfig, BridgeState, G1Bridge
 from robostar_sim.bridge_loop import BridgeLoop
 from robostar_sim.controller import FollowerConfig
 from robostar_sim.dds import DdsParticipant
@@ -148,6 +148,7 @@ class BridgeNode(Node):
             int(p["dds_domain"]), network_interface=p["network_interface"] or None
         )
         self.loop = BridgeLoop(self.bridge, participant, hand_sink=self._send_hand, clock=self._now)
+        self._last_state = self.bridge.state
         self.loop.start()
         self.get_logger().info(
             f"{'ARMED' if config.armed else 'DRY RUN'}: {config.mode} on DDS domain "
@@ -174,11 +175,23 @@ class BridgeNode(Node):
         self.bridge.on_hand_state(side, list(msg.name), np.asarray(msg.position, dtype=float))
 
     def _send_hand(self, side: str, names: list[str], positions: np.ndarray) -> None:
+        """Called from the bridge thread; the ROS context may be shutting down meanwhile."""
         pub = self._hand_pubs.get(side)
-        if pub is not None:
+        if pub is None or not self.context.ok():
+            return
+        try:
             pub.publish(joint_state_msg(names, positions, stamp=self.get_clock().now().to_msg()))
+        except RuntimeError:  # rclpy's RCLError once the context is gone (shutdown race)
+            if self.context.ok():
+                raise
 
     def _publish(self) -> None:
+        state = self.bridge.state
+        if state is not self._last_state:
+            log = self.get_logger().error if state is BridgeState.ESTOP else self.get_logger().info
+            reason = f" ({self.bridge.estop_reason})" if state is BridgeState.ESTOP else ""
+            log(f"bridge {state.value}{reason}")
+            self._last_state = state
         if not self.bridge.has_state:  # nothing measured yet: publish nothing rather than zeros
             return
         names, q, dq, tau = self.bridge.joint_state()

@@ -141,6 +141,7 @@ def test_stale_state_latches_estop_with_damping_and_blend_fade(test_sim_model) -
     n_before = len(sent)
     t = run(bridge, fake, t, 0.4, state=False)  # the robot goes silent
     assert bridge.state is BridgeState.ESTOP
+    assert bridge.estop_reason.startswith("no valid rt/lowstate")
     after = sent[n_before + round(0.06 / DT) :]
     elbow = motor_index("left_elbow_joint")
     assert all(c.motor_cmd[elbow].kp == 0.0 and c.motor_cmd[elbow].kd > 0 for c in after)
