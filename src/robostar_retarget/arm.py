@@ -13,7 +13,11 @@ iterated from the previous solution (warm start) until the step is below a toler
 iteration cap.
 
 The QP runs on a reduced model holding only the waist and arm joints (the hands welded at
-q = 0, their collision geoms kept), so its size is 17 regardless of the hands.
+q = 0 and represented by coarse IK-only collision proxies, see :func:`arm_ik_model`), so
+its size is 17 regardless of the hands. Two deviations from plain mink, both measured on a
+hands-crossing motion: the collision bound is applied to the QP displacement (mink 1.3
+divides it by dt, see :class:`DisplacementCollisionLimit`), and a per-iteration trust region
+(``max_step``) is folded into the velocity-limit box.
 """
 
 from __future__ import annotations

@@ -151,3 +151,22 @@ def test_bad_frame_and_blend_shapes_raise(rt):
         rt.retarget_frame(np.zeros(134, np.float32))
     with pytest.raises(TargetShapeError, match="blend_from"):
         rt.reset(blend_from=np.zeros(3))
+
+
+def test_human_left_arm_forward_moves_the_robot_left_arm_forward(rt_raw):
+    x = np.zeros((30, layout.DIM), np.float32)
+    left_shoulder = layout.BODY_JOINT_NAMES.index("left_shoulder")
+    x[:, 3 * left_shoulder + 1] = -np.pi / 2  # about +y (up): body-left arm -> forward
+    right_shoulder = layout.BODY_JOINT_NAMES.index("right_shoulder")
+    x[:, 3 * right_shoulder + 2] = 1.3  # about +z (forward): right arm (-x) down by the side
+    traj = rt_raw.retarget(x)
+    fr = rt_raw.arm.frames(traj.positions[-1:, rt_raw.arm.spec_index])
+    shoulder = rt_raw.anchors.shoulder
+    left = fr["wrist"][0, 0] - shoulder[0]
+    right = fr["wrist"][0, 1] - shoulder[1]
+    assert left[0] > 0.3 and abs(left[1]) < 0.05 and abs(left[2]) < 0.05  # straight ahead
+    assert right[2] < -0.3  # hanging down
+    palm_x = fr["wrist_rotation"][0, 0][:, 0]  # palmar axis of the left palm
+    assert palm_x @ np.array([0.0, 0.0, -1.0]) > 0.9  # palm still faces down
+    summary = traj.report.summary()
+    assert summary["wrist_cm"] < 2.0 and summary["nan_frames"] == 0
