@@ -284,10 +284,10 @@ class G1Bridge:
                     self._q[i] = float(q)
                     self._hand_measured[i] = True
 
-    def estop(self) -> None:
+    def estop(self, reason: str = "requested") -> None:
         """Latch the e-stop (damping only) until :meth:`reset_estop`."""
         with self._lock:
-            self._enter_estop(self._last_state_t or 0.0, "requested")
+            self._enter_estop(self._last_state_t or 0.0, reason)
 
     def reset_estop(self) -> None:
         """Leave the e-stop: restart from the measured pose (blend/gain ramp, fresh follower)."""

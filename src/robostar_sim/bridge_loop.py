@@ -3,6 +3,8 @@
 Each tick: take the newest `rt/lowstate`, :meth:`G1Bridge.step`, and (armed only) write the
 command to `rt/arm_sdk` or `rt/lowcmd`. In dry run no command writer is created at all, so nothing
 can reach the robot. Runs in a background thread (`start` / `stop`) or in the caller's (`run`).
+An exception inside a tick latches the bridge's e-stop (damping commands keep flowing) and is kept
+in :attr:`BridgeLoop.error`.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class BridgeLoop:
         )
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self.error: Exception | None = None  # first exception raised inside the loop
         self.loop: RateLoop | None = None
 
     def tick(self, now: float) -> None:
@@ -68,7 +71,12 @@ class BridgeLoop:
             self.bridge.config.control_rate_hz, duration_s=duration_s, stop=self._stop
         )
         for _ in self.loop:
-            self.tick(self.clock())
+            try:
+                self.tick(self.clock())
+            except Exception as e:  # never let the 500 Hz loop die silently: e-stop, go on
+                if self.error is None:
+                    self.error = e
+                self.bridge.estop(f"exception in the control loop: {e!r}")
 
     def start(self) -> None:
         """Run in a background thread."""

@@ -20,6 +20,8 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
+from robostar_sim.exceptions import BridgeError
+
 __all__ = ["TOPIC_ARM_SDK", "TOPIC_LOWCMD", "TOPIC_LOWSTATE", "DdsParticipant", "LatestReader"]
 
 TOPIC_LOWSTATE = "rt/lowstate"
@@ -27,6 +29,7 @@ TOPIC_LOWCMD = "rt/lowcmd"
 TOPIC_ARM_SDK = "rt/arm_sdk"
 
 T = TypeVar("T")
+_DOMAINS: dict[int, tuple[Domain, str | None]] = {}  # configured domains of this process
 
 _READER_QOS = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))
 _WRITER_QOS = Qos(Policy.Reliability.Reliable(max_blocking_time=0), Policy.History.KeepLast(1))
@@ -52,7 +55,15 @@ class DdsParticipant:
 
     def __init__(self, domain_id: int = 0, *, network_interface: str | None = None) -> None:
         config = _config_xml(network_interface)
-        self._domain = Domain(domain_id, config) if config else None  # must outlive participant
+        if config:  # one configured Domain per id and process; it must outlive participants
+            known = _DOMAINS.get(domain_id)
+            if known is None:
+                _DOMAINS[domain_id] = (Domain(domain_id, config), network_interface)
+            elif known[1] != network_interface:
+                raise BridgeError(
+                    f"DDS domain {domain_id} is already bound to interface {known[1]!r} in this "
+                    f"process, not {network_interface!r}"
+                )
         self.participant = DomainParticipant(domain_id)
         self._topics: dict[str, Topic] = {}
 

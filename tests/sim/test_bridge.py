@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -242,3 +244,37 @@ def test_joint_sets_and_config_are_validated(test_sim_model) -> None:
         BridgeConfig(mode="walk")
     with pytest.raises(BridgeError, match="state_timeout_s"):
         BridgeConfig(state_timeout_s=0.0)
+
+
+def test_exception_in_the_loop_latches_estop_and_keeps_damping(test_sim_model) -> None:
+    """BridgeLoop.run against an in-process FakeG1 on a private DDS domain; the hand sink
+    raises: the loop must survive, latch the e-stop and keep sending damping commands."""
+    import threading
+
+    from robostar_sim.bridge_loop import BridgeLoop
+    from robostar_sim.dds import DdsParticipant
+
+    def broken_sink(side, names, q):
+        raise OSError("hand driver gone")
+
+    domain = 100 + (os.getpid() % 100)
+    fake = FakeG1(test_sim_model)
+    stop = threading.Event()
+    server = threading.Thread(
+        target=fake.serve,
+        args=(DdsParticipant(domain, network_interface="lo"),),
+        kwargs={"stop": stop, "state_every": 2},
+        daemon=True,
+    )
+    server.start()
+    bridge = make_bridge(test_sim_model, [], hand_rate_hz=100.0, control_rate_hz=250.0)
+    loop = BridgeLoop(bridge, DdsParticipant(domain, network_interface="lo"),
+                      hand_sink=broken_sink)  # fmt: skip
+    try:
+        loop.run(duration_s=3.0)
+    finally:
+        stop.set()
+        server.join(timeout=5)
+    assert isinstance(loop.error, OSError)
+    assert bridge.state is BridgeState.ESTOP and "hand driver gone" in bridge.estop_reason
+    assert fake.accepted > 10  # commands kept flowing after the error (damping)
