@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Benchmarks of the motion/data layer; prints one JSON object.
 
-Measures (wall-clock seconds on this machine):
+Measures:
+
+Wall-clock and process CPU seconds are both given: on a shared machine the wall time
+includes waiting for a core.
 
 * ``fk_seconds``: built-in skeleton FK of ``--fk-sequences`` sequences of 160 frames;
 * ``synthsign``: corpus construction (inventory + sentences), rendering of every split,
@@ -52,12 +55,13 @@ def main(argv: list[str] | None = None) -> int:
     t = time.perf_counter()
     corpus = SynthSign(0, n_sentences=args.n_sentences)
     t_build = time.perf_counter() - t
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     frames = sum(m.n_frames for s in SPLITS for m in corpus.split(s))
-    t_render = time.perf_counter() - t
+    t_render, c_render = time.perf_counter() - t, time.process_time() - c
     out["synthsign"] = {
         "build_seconds": t_build,
         "render_seconds": t_render,
+        "render_cpu_seconds": c_render,
         "render_frames_per_second": frames / t_render,
         "stats": corpus.stats(),
     }

@@ -61,6 +61,15 @@ _TIP_LENGTH: Final = {
     "pinky": 0.020,
 }
 _HEAD: Final = SMPLX_JOINT_NAMES.index("head")
+# joints the 133-D format can rotate (body 12-21, jaw, hands); all others are identity
+_DRIVEN: Final = np.array(
+    [
+        *layout.BODY_JOINT_SMPLX_IDS,
+        layout.JAW_SMPLX_ID,
+        *layout.LEFT_HAND_SMPLX_IDS,
+        *layout.RIGHT_HAND_SMPLX_IDS,
+    ]
+)
 
 # Landmark name -> (parent joint name, absolute rest position [m] in the SMPL-X model frame).
 _FACE_LANDMARKS_REST: Final = {
@@ -212,14 +221,28 @@ def full_pose_from_motion(data: np.ndarray, *, add_hand_mean: bool = True) -> np
     return pose
 
 
+def tree_levels(parents: tuple[int, ...]) -> list[np.ndarray]:
+    """Joint indices grouped by depth in the tree (level 0 = the root), for batched FK."""
+    depth = []
+    for p in parents:
+        depth.append(0 if p < 0 else depth[p] + 1)
+    d = np.array(depth)
+    return [np.flatnonzero(d == k) for k in range(d.max() + 1)]
+
+
 def chain_rotations(local: np.ndarray, parents: tuple[int, ...]) -> np.ndarray:
     """Compose (T, J, 3, 3) local rotations down a tree into world-from-joint rotations.
 
-    ``parents[j] < j`` is required (topological order); ``parents[0] == -1``.
+    ``parents[j] < j`` is required (topological order); ``parents[0] == -1``. Joints of
+    one tree depth are composed together (one matmul per level).
     """
     world = np.empty_like(local)
-    for j, p in enumerate(parents):
-        world[:, j] = local[:, j] if p < 0 else world[:, p] @ local[:, j]
+    par = np.asarray(parents)
+    for level in tree_levels(parents):
+        if par[level[0]] < 0:
+            world[:, level] = local[:, level]
+        else:
+            world[:, level] = world[:, par[level]] @ local[:, level]
     return world
 
 
@@ -257,6 +280,7 @@ class BuiltinSkeleton:
             # keep the estimate's offset from its SMPL-X neutral joint
             lm_offset.append(np.asarray(pos) - SMPLX_REST_JOINTS[pj])
         self._lm_parent = np.array(lm_parent)
+        self._levels = tree_levels(self.parents)
         self._lm_offset = np.array(lm_offset)  # (15, 3)
 
     def rest_positions(self) -> np.ndarray:
@@ -271,13 +295,21 @@ class BuiltinSkeleton:
         return self._forward(check_motion_array(data, what="FK input"), add_mean=self.hand_mean)
 
     def _forward(self, data: np.ndarray, *, add_mean: bool) -> FKResult:
-        local = axis_angle_to_matrix(full_pose_from_motion(data, add_hand_mean=add_mean))
-        world = chain_rotations(local, self.parents)  # (T, 55, 3, 3)
         T = data.shape[0]
+        pose = full_pose_from_motion(data, add_hand_mean=add_mean)  # (T, 55, 3)
+        local = np.broadcast_to(np.eye(3), (T, 55, 3, 3)).copy()
+        local[:, _DRIVEN] = axis_angle_to_matrix(pose[:, _DRIVEN])  # others stay identity
+        world = chain_rotations(local, self.parents)  # (T, 55, 3, 3)
         pos = np.empty((T, 55, 3))
-        pos[:, 0] = self._offsets[0]
-        for j, p in enumerate(self.parents[1:], start=1):
-            pos[:, j] = pos[:, p] + world[:, p] @ self._offsets[j]
+        par = np.asarray(self.parents)
+        for level in self._levels:
+            if par[level[0]] < 0:
+                pos[:, level] = self._offsets[level]
+            else:
+                p = par[level]
+                pos[:, level] = pos[:, p] + np.einsum(
+                    "tjab,jb->tja", world[:, p], self._offsets[level]
+                )
         lm_rot = world[:, self._lm_parent]  # (T, 15, 3, 3)
         lm_pos = pos[:, self._lm_parent] + np.einsum("tlij,lj->tli", lm_rot, self._lm_offset)
         return FKResult(

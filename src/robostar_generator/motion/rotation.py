@@ -14,23 +14,34 @@ _SMALL = 1e-8  # [rad] below this angle the first-order Taylor forms are used
 
 
 def axis_angle_to_matrix(r: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula: (..., 3) axis-angle [rad] -> (..., 3, 3) rotation matrices."""
+    """Rodrigues' formula: (..., 3) axis-angle [rad] -> (..., 3, 3) rotation matrices.
+
+    ``R = cos(t) I + sin(t) [k]x + (1 - cos(t)) k k^T`` written out entry by entry; below
+    1e-8 rad the first-order form ``I + [r]x`` is used.
+    """
     r = np.asarray(r, dtype=np.float64)
     theta = np.linalg.norm(r, axis=-1)  # (...)
     small = theta < _SMALL
     safe = np.where(small, 1.0, theta)
-    k = r / safe[..., None]  # unit axis where theta is not small
-    kx, ky, kz = k[..., 0], k[..., 1], k[..., 2]
-    zero = np.zeros_like(kx)
-    K = np.stack([zero, -kz, ky, kz, zero, -kx, -ky, kx, zero], axis=-1).reshape(*r.shape, 3)
-    s = np.where(small, 1.0, np.sin(theta))[..., None, None]
-    c = np.where(small, 0.0, 1.0 - np.cos(theta))[..., None, None]
-    R = np.eye(3) + s * K + c * (K @ K)
-    if np.any(small):
-        # first order: R = I + [r]x (exact to O(theta^2))
-        rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
-        Kr = np.stack([zero, -rz, ry, rz, zero, -rx, -ry, rx, zero], axis=-1).reshape(*r.shape, 3)
-        R = np.where(small[..., None, None], np.eye(3) + Kr, R)
+    x, y, z = r[..., 0] / safe, r[..., 1] / safe, r[..., 2] / safe
+    s = np.where(small, 0.0, np.sin(theta))
+    c = np.where(small, 1.0, np.cos(theta))
+    C = 1.0 - c
+    if np.any(small):  # first order: sin(t) k = r, 1 - cos(t) = 0
+        x = np.where(small, r[..., 0], x)
+        y = np.where(small, r[..., 1], y)
+        z = np.where(small, r[..., 2], z)
+        s = np.where(small, 1.0, s)
+    R = np.empty((*r.shape[:-1], 3, 3))
+    R[..., 0, 0] = c + C * x * x
+    R[..., 0, 1] = C * x * y - s * z
+    R[..., 0, 2] = C * x * z + s * y
+    R[..., 1, 0] = C * y * x + s * z
+    R[..., 1, 1] = c + C * y * y
+    R[..., 1, 2] = C * y * z - s * x
+    R[..., 2, 0] = C * z * x - s * y
+    R[..., 2, 1] = C * z * y + s * x
+    R[..., 2, 2] = c + C * z * z
     return R
 
 
