@@ -1,0 +1,116 @@
+"""A small training loop shared by the two baselines.
+
+Same optimisation as the generator's :class:`~robostar_generator.train.Trainer` where it
+applies (AdamW, two learning rates: pretrained backbone vs new modules, gradient clipping at
+1.0, shuffled micro-batches from a seeded ``random.Random``), with an update budget and an
+optional wall-time budget. A model provides ``network``, ``loss(batch, rng) -> (loss, logs)``,
+``new_parameters()`` and ``pretrained_parameters()``.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from tqdm import tqdm
+
+from robostar_generator.baselines.errors import BaselineConfigError, BaselineInputError
+
+
+@dataclass
+class BaselineTrainConfig:
+    """Optimisation options of :func:`train_baseline`.
+
+    Attributes:
+        max_updates: optimizer updates; max_seconds: optional wall-time cap [s].
+        batch_size: examples per update.
+        lr_new, lr_backbone: AdamW learning rates (paper values 1e-4 / 2e-5).
+        weight_decay, grad_clip: AdamW decay and max gradient norm.
+        log_every: updates between log rows (the first update is always logged).
+        seed: data order and torch seed.
+        progress: tqdm bar.
+    """
+
+    max_updates: int = 1000
+    max_seconds: float | None = None
+    batch_size: int = 16
+    lr_new: float = 1e-4
+    lr_backbone: float = 2e-5
+    weight_decay: float = 0.01
+    grad_clip: float = 1.0
+    log_every: int = 10
+    seed: int = 0
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.max_updates < 1 or self.batch_size < 1 or self.log_every < 1:
+            raise BaselineConfigError(
+                f"max_updates={self.max_updates}, batch_size={self.batch_size}, "
+                f"log_every={self.log_every} must all be >= 1"
+            )
+
+
+def train_baseline(
+    model: Any,
+    examples: Sequence[Any],
+    config: BaselineTrainConfig,
+    *,
+    log_path: str | Path | None = None,
+) -> list[dict[str, float]]:
+    """Train ``model`` in place; returns the log rows (``step``, ``sec``, ``loss``, ...).
+
+    ``log_path`` (optional) receives the rows as JSON lines, like the generator's log.
+    """
+    if not examples:
+        raise BaselineInputError("the training split is empty")
+    rng = random.Random(config.seed)
+    torch.manual_seed(config.seed)
+    net = model.network
+    pre = model.pretrained_parameters()
+    groups = [{"params": model.new_parameters(), "lr": config.lr_new}]
+    if pre:
+        groups.append({"params": pre, "lr": config.lr_backbone})
+    opt = torch.optim.AdamW(groups, weight_decay=config.weight_decay)
+    order = list(range(len(examples)))
+    bs = min(config.batch_size, len(order))
+    rows: list[dict[str, float]] = []
+    log_file = Path(log_path) if log_path is not None else None
+    if log_file is not None:
+        log_file.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    bar = tqdm(total=config.max_updates, desc=f"train {model.kind}", disable=not config.progress)
+    pos = len(order)
+    for step in range(1, config.max_updates + 1):
+        if pos + bs > len(order):
+            rng.shuffle(order)
+            pos = 0
+        batch = [examples[i] for i in order[pos : pos + bs]]
+        pos += bs
+        net.train()
+        loss, logs = model.loss(batch, rng)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if config.grad_clip > 0:
+            logs["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0))
+        opt.step()
+        bar.update(1)
+        elapsed = time.perf_counter() - t0
+        out_of_time = config.max_seconds is not None and elapsed >= config.max_seconds
+        if step == 1 or step % config.log_every == 0 or step == config.max_updates or out_of_time:
+            row = {"step": step, "sec": round(elapsed, 3), **logs}
+            rows.append(row)
+            bar.set_postfix(loss=f"{logs['loss']:.3f}")
+            if log_file is not None:
+                with open(log_file, "a") as f:
+                    f.write(json.dumps(row) + "\n")
+        if out_of_time:
+            break
+    bar.close()
+    net.eval()
+    return rows

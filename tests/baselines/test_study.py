@@ -1,0 +1,172 @@
+"""The ablation study end to end (quick mode on a tiny corpus), its variants and its report."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from robostar_generator.baselines import (
+    TABLES,
+    VARIANTS,
+    BaselineConfigError,
+    ModelSize,
+    SOKEGenerator,
+    Study,
+    StudyConfig,
+    compression_ratio,
+    get_variant,
+    load_generator,
+    write_report,
+)
+from robostar_generator.baselines.report import FIGURES
+from robostar_generator.model.retrieval import SEPARATOR
+
+from ._toy import toy_corpus
+
+
+def _config(tmp_path) -> StudyConfig:
+    return StudyConfig.quick(
+        out_dir=str(tmp_path / "study"),
+        report_dir=str(tmp_path / "report"),
+        n_train=12,
+        n_test=2,
+        max_frames=48,
+        tokenizer_updates=4,
+        updates=4,
+        batch_size=6,
+        max_tokens=12,
+        sizes={
+            "small": ModelSize(16, 1, 2, 32, 16, 1, 2),
+            "large": ModelSize(32, 1, 2, 64, 16, 1, 2),
+        },
+        progress=False,
+    )
+
+
+@pytest.fixture(scope="module")
+def done(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("ablate")
+    config = _config(tmp)
+    study = Study(config, toy_corpus())
+    rows = study.run()
+    return study, rows, tmp
+
+
+def test_every_variant_and_tokenizer_has_a_row(done) -> None:
+    study, rows, _ = done
+    want = {f"{v.name}/seed0" for v in VARIANTS} | {
+        "gt/seed0", "tokenizer_fsq/seed0", "tokenizer_vq/seed0",
+    }  # fmt: skip
+    assert set(rows) == want
+    for v in VARIANTS:
+        m = rows[f"{v.name}/seed0"]["metrics"]
+        for k in ("pa_body", "pa_hand", "jpe_body", "jpe_hand"):
+            assert m[k] > 0.0
+        assert 0.0 <= m["dynamic_degree"] <= 1.0 and m["magnitude_ratio"] >= 0.0
+        assert len(rows[f"{v.name}/seed0"]["curve"]) >= 2
+        ckpt = study.out / rows[f"{v.name}/seed0"]["checkpoint"]
+        assert load_generator(ckpt).generate(["hello"])[0].motion.data.shape[1] == 133
+    gt = rows["gt/seed0"]["metrics"]
+    assert 0.7 <= gt["dynamic_degree"] <= 0.9 and gt["magnitude_ratio"] == pytest.approx(1.0)
+    assert rows["tokenizer_vq/seed0"]["metrics"]["compression_ratio"] == pytest.approx(
+        rows["tokenizer_fsq/seed0"]["metrics"]["compression_ratio"]
+    )
+
+
+def test_rerun_skips_finished_pairs(done) -> None:
+    study, rows, _ = done
+    lines = study.store.path.read_text().splitlines()
+    again = Study(study.config, toy_corpus()).run()
+    assert study.store.path.read_text().splitlines() == lines
+    assert again == rows
+
+
+def test_single_scale_has_one_scale(done) -> None:
+    study, _, _ = done
+    model, examples = study.build(get_variant("single_scale"), 0)
+    assert model.config.divisors == (1,) and model.config.num_scales == 1
+    assert all(len(ex.scales) == 1 for ex in examples)
+    ours, ex4 = study.build(get_variant("ours"), 0)
+    assert ours.config.divisors == (8, 4, 2, 1) and len(ex4[0].scales) == 4
+
+
+def test_gcc_actually_corrupts_contexts(done) -> None:
+    study, _, _ = done
+    truth = {p: torch.zeros(4, 50, dtype=torch.long) for p in ("body", "left_hand", "right_hand")}
+    pred = {p: torch.ones_like(t) for p, t in truth.items()}
+    valid = torch.ones(4, 50, dtype=torch.bool)
+    step = study.config.updates  # past every (scaled) warm-up and ramp
+    changed = {}
+    for name in ("neither", "gcc_only", "sc_only", "ours"):
+        model, _ = study.build(get_variant(name), 0)
+        corr = model.network.corruption
+        g = torch.Generator().manual_seed(0)
+        vocab = model.config.vocab_sizes
+        out = corr(truth, pred, valid, vocab, step, g)
+        changed[name] = sum(int((out[p] != truth[p]).sum()) for p in out)
+        assert (corr.p_gcc(step) > 0) == name in ("gcc_only", "ours")
+        assert (corr.p_sc(step) > 0) == name in ("sc_only", "ours")
+    assert changed["neither"] == 0
+    assert changed["gcc_only"] > 0
+
+
+def test_vq_variant_and_soke_use_vq_tokens(done) -> None:
+    study, _, _ = done
+    vq, _ = study.build(get_variant("vq"), 0)
+    ours, _ = study.build(get_variant("ours"), 0)
+    soke, _ = study.build(get_variant("soke"), 0)
+    assert vq.tokenizer.config.quantizer == "vq" and soke.tokenizer.config.quantizer == "vq"
+    assert ours.tokenizer.config.quantizer == "fsq"
+    assert isinstance(soke, SOKEGenerator)
+    assert vq.tokenizer.vocab_sizes == ours.tokenizer.vocab_sizes  # matched compression
+
+
+def test_retrieval_off_has_no_cues_in_the_prompt(done) -> None:
+    study, _, _ = done
+    off, _ = study.build(get_variant("no_retrieval"), 0)
+    ours, _ = study.build(get_variant("ours"), 0)
+    assert SEPARATOR not in off.prompt("hello friend")[0]
+    assert SEPARATOR in ours.prompt("hello friend")[0]
+
+
+def test_large_backbone_is_larger(done) -> None:
+    _study, rows, _ = done
+    assert rows["large/seed0"]["parameters"] > rows["ours/seed0"]["parameters"]
+
+
+def test_report_structure(done) -> None:
+    _study, rows, tmp = done
+    path = write_report(rows, tmp / "report", setup={"seeds": [0], "budget": "4 updates"},
+                        command="python scripts/ablate.py --quick")  # fmt: skip
+    text = path.read_text()
+    assert "python scripts/ablate.py --quick" in text and "**seeds**: [0]" in text
+    for title, table_rows in TABLES.values():
+        assert f"### {title}" in text
+        for label, _ in table_rows:
+            assert f"| {label} |" in text
+    assert text.count("*Check*:") == len(TABLES)
+    assert "| GT |" in text and "n/a" not in text.split("## Figures")[0].split("| GT |")[1]
+    for f in FIGURES:
+        png = tmp / "report" / "figures" / f
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_store_rows_are_json_lines_with_fingerprint(done) -> None:
+    study, _, _ = done
+    for line in study.store.path.read_text().splitlines():
+        row = json.loads(line)
+        assert row["fingerprint"] == study.store.fingerprint and "/seed" in row["key"]
+
+
+def test_bad_options_raise() -> None:
+    with pytest.raises(BaselineConfigError, match="unknown variant 'nope'"):
+        StudyConfig(variants=("nope",))
+    with pytest.raises(BaselineConfigError, match="max_frames"):
+        StudyConfig(max_frames=500, max_tokens=60)
+
+
+def test_compression_ratio_matches_the_paper() -> None:
+    ratio = compression_ratio(4, {"body": 96, "left_hand": 192, "right_hand": 192})
+    assert ratio == pytest.approx(740.17, abs=0.01)
