@@ -199,3 +199,10 @@ def test_fingerspelling_palm_faces_forward_fingers_up(small_corpus):
     palm = fk.wrist_rotation("right")[t] @ np.array([0.0, -1.0, 0.0])
     fingers = fk.joint("right_middle1")[t] - fk.joint("right_wrist")[t]
     assert palm[2] > 0.8 and fingers[1] / np.linalg.norm(fingers) > 0.8
+
+
+def test_shipped_inventory_matches_a_fresh_computation():
+    from robostar_generator.data.synth.corpus import distinct_inventory, sign_inventory
+
+    words = lx.all_words()
+    assert sign_inventory(words, seed=0, fps=24.0) == distinct_inventory(words, seed=0, fps=24.0)

@@ -126,6 +126,38 @@ def distinct_inventory(
     raise RuntimeError(f"could not separate the signs of {[words[i] for i in close]}")
 
 
+SHIPPED_INVENTORY = Path(__file__).parent / "assets" / "inventory_seed0.json"
+""":func:`distinct_inventory` for the lexicon, ``seed=0`` and 24 fps, shipped so that building a
+corpus does not re-render every sign (``python -m robostar_generator.data.synth.build_assets``
+rewrites it; a test checks it equals a fresh computation)."""
+
+
+def sign_inventory(words: tuple[str, ...], *, seed: int, fps: float) -> dict[str, ph.Sign]:
+    """The distinct sign inventory: the shipped one when it applies, else computed."""
+    if seed == 0 and fps == layout.DEFAULT_FPS and SHIPPED_INVENTORY.exists():
+        shipped = json.loads(SHIPPED_INVENTORY.read_text())
+        if tuple(shipped["words"]) == words:
+            signs = {}
+            for d in shipped["signs"]:
+                change = tuple(d.pop("change")) if d.get("change") else None
+                d.pop("change", None)
+                signs[d["word"]] = ph.Sign(**d, change=change)  # type: ignore[arg-type]
+            return signs
+    return dict(distinct_inventory(words, seed=seed, fps=fps))
+
+
+def write_shipped_inventory(path: Path = SHIPPED_INVENTORY) -> Path:
+    """Recompute the seed-0 inventory of the current lexicon and write it to ``path``."""
+    import dataclasses
+
+    words = lx.all_words()
+    signs = distinct_inventory(words, seed=0, fps=layout.DEFAULT_FPS)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"words": list(words), "signs": [dataclasses.asdict(signs[w]) for w in words]}
+    path.write_text(json.dumps(payload, indent=0))
+    return path
+
+
 class SynthSign:
     """The embedded corpus (see the module docstring).
 
@@ -166,8 +198,8 @@ class SynthSign:
         self._alphabet = alphabet
         self.max_seconds = float(max_seconds)
         self.lexicon: list[str] = list(lx.all_words())
-        self.signs: dict[str, ph.Sign] = dict(
-            distinct_inventory(tuple(self.lexicon), seed=lexicon_seed, fps=self.fps)
+        self.signs: dict[str, ph.Sign] = sign_inventory(
+            tuple(self.lexicon), seed=lexicon_seed, fps=self.fps
         )
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x5E17]))
         content = [w for c in _CONTENT for w in lx.CATEGORIES[c]]

@@ -287,7 +287,7 @@ def fit_alphabet(
 
 SHIPPED_ALPHABET = Path(__file__).parent / "assets" / "fingerspelling_ase.npz"
 """The alphabet fitted by :func:`fit_alphabet` on ``spoken-to-signed`` 0.4.0, shipped so that
-rendering does not refit; ``python -m robostar_generator.data.synth.fingerspelling`` rewrites it."""
+rendering does not refit; ``python -m robostar_generator.data.synth.build_assets`` rewrites it."""
 
 
 @functools.cache
@@ -296,33 +296,3 @@ def default_alphabet() -> FingerspellingAlphabet:
     if SHIPPED_ALPHABET.exists():
         return FingerspellingAlphabet.load(SHIPPED_ALPHABET)
     return fit_alphabet()
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Refit the alphabet, print the per-letter fit errors [mm] as JSON, write the npz."""
-    import argparse
-    import json
-
-    parser = argparse.ArgumentParser(description=main.__doc__)
-    parser.add_argument("--out", type=Path, default=SHIPPED_ALPHABET, help="npz to write")
-    parser.add_argument(
-        "--lexicon-dir", type=Path, default=None, help="fingerspelling lexicon folder"
-    )
-    args = parser.parse_args(argv)
-    alphabet = fit_alphabet(args.lexicon_dir, progress=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    alphabet.save(args.out)
-    print(
-        json.dumps(
-            {
-                "mean_rmse_mm": alphabet.mean_rmse_mm,
-                "rmse_mm": alphabet.rmse_mm,
-                "max_mm": alphabet.max_mm,
-            }
-        )
-    )
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
