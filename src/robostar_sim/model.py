@@ -58,6 +58,8 @@ class SimModelConfig:
             robot, whose joint frictionloss adds one constraint row per joint.
         use_default_torque_limits: Fall back to the G1/Wuji defaults when a joint has no
             actuatorfrcrange (else raise :class:`MissingTorqueLimitError`).
+        passive_unknown_joints: Leave joints whose name matches no G1/Wuji group unactuated
+            (e.g. another hand in a user model) instead of raising :class:`UnknownJointError`.
     """
 
     timestep: float = 0.002
@@ -65,6 +67,7 @@ class SimModelConfig:
     integrator: mujoco.mjtIntegrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     jacobian: mujoco.mjtJacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     use_default_torque_limits: bool = True
+    passive_unknown_joints: bool = False
 
     def __post_init__(self) -> None:
         if not (0 < self.timestep <= 0.01):
@@ -112,7 +115,8 @@ def build_sim_model(
 
     Raises:
         MissingTorqueLimitError: A joint has no actuatorfrcrange and defaults are disabled.
-        UnknownJointError: A joint name matches no G1/Wuji group (its gains would be undefined).
+        UnknownJointError: A joint name matches no G1/Wuji group (its gains would be undefined)
+            and `passive_unknown_joints` is off.
     """
     config = config or SimModelConfig()
     spec = source if isinstance(source, mujoco.MjSpec) else mujoco.MjSpec.from_file(str(source))
@@ -140,7 +144,12 @@ def build_sim_model(
         ):
             continue
         name = mujoco.mj_id2name(probe, mujoco.mjtObj.mjOBJ_JOINT, j)
-        group = group_of(name)
+        try:
+            group = group_of(name)
+        except UnknownJointError:
+            if config.passive_unknown_joints:
+                continue
+            raise
         if probe.jnt_actfrclimited[j]:
             lo, hi = probe.jnt_actfrcrange[j]
             limit = float(min(-lo, hi))

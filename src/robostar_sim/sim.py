@@ -257,6 +257,12 @@ class G1Sim:
             raise InvalidReferenceError(f"fps must be > 0, got {fps!r}")
         if not np.all(np.isfinite(ref)):
             raise InvalidReferenceError("reference trajectory has non-finite entries")
+        if velocities is not None:
+            velocities = np.asarray(velocities, dtype=np.float64)
+            if velocities.shape != ref.shape:
+                raise ShapeMismatchError(
+                    f"velocities {velocities.shape} must match positions {ref.shape}"
+                )
         idx = np.array([self.sim_model.index(n) for n in names])
         sm = self.sim_model
         ref = np.clip(ref, sm.lower[idx], sm.upper[idx])

@@ -67,6 +67,19 @@ def test_unknown_joint_name_raises() -> None:
         build_sim_model(mujoco.MjSpec.from_string(xml))
 
 
+def test_unknown_joints_can_be_left_passive() -> None:
+    xml = ARM_XML.format(frc="").replace(
+        '<geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.02" mass="0.5"/>',
+        '<geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.02" mass="0.5"/>'
+        '<body name="tip"><joint name="left_hand_thumb_0_joint"/><geom size="0.01" mass="0.1"/>'
+        "</body>",
+    )
+    sm = build_sim_model(
+        mujoco.MjSpec.from_string(xml), config=SimModelConfig(passive_unknown_joints=True)
+    )
+    assert sm.names == ("left_elbow_joint",) and sm.model.nu == 1 and sm.model.njnt == 2
+
+
 def test_bad_timestep_rejected() -> None:
     with pytest.raises(ValueError, match="timestep"):
         SimModelConfig(timestep=0.0)

@@ -142,6 +142,8 @@ def test_track_rejects_bad_input(sim: G1Sim) -> None:
         sim.track(["left_elbow_joint"], np.full((5, 1), np.nan), 20.0)
     with pytest.raises(InvalidReferenceError):
         sim.track(["left_elbow_joint"], np.zeros((5, 1)), 0.0)
+    with pytest.raises(ShapeMismatchError, match="velocities"):
+        sim.track(["left_elbow_joint"], np.zeros((5, 1)), 20.0, np.zeros((4, 1)))
     with pytest.raises(UnknownJointError):
         sim.track(["nose_joint"], np.zeros((5, 1)), 20.0)
     with pytest.raises(UnknownJointError):
