@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from robostar_generator.data import UnknownSplitError, UnknownWordError
+from robostar_generator.data import CorpusConfigError, UnknownSplitError, UnknownWordError
 from robostar_generator.data.synth import HANDSHAPES, SPLITS, Signer, SynthSign
 from robostar_generator.data.synth import lexicon as lx
 from robostar_generator.data.synth.corpus import MIN_SIGN_DISTANCE
@@ -167,6 +167,20 @@ def test_fingerspelled_names(small_corpus):
     assert d.min() < 1e-4
     with pytest.raises(UnknownWordError, match="fs-an1"):
         small_corpus.render_gloss(["fs-an1"])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n_sentences": 5}, "n_sentences"),
+        ({"val_fraction": 0.4, "test_fraction": 0.2}, "fractions"),
+        ({"oov_word_fraction": 0.0}, "oov_word_fraction"),
+        ({"instances_per_word": 0}, "instances"),
+    ],
+)
+def test_bad_config_raises(kwargs, match):
+    with pytest.raises(CorpusConfigError, match=match):
+        SynthSign(**kwargs)
 
 
 def test_bad_names_raise(small_corpus):

@@ -1,6 +1,7 @@
 """Data: How2Sign (SOKE layout) and dictionary loaders, and the embedded SynthSign corpus."""
 
 from robostar_generator.data.errors import (
+    CorpusConfigError,
     CorruptFileError,
     DataError,
     FingerspellingError,
@@ -11,6 +12,7 @@ from robostar_generator.data.errors import (
 )
 
 __all__ = [
+    "CorpusConfigError",
     "CorruptFileError",
     "DataError",
     "FingerspellingError",

@@ -33,5 +33,9 @@ class UnknownWordError(DataError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
+class CorpusConfigError(DataError, ValueError):
+    """A SynthSign option is out of range (the message names it and its value)."""
+
+
 class FingerspellingError(DataError, RuntimeError):
     """The fingerspelling lexicon cannot be found, read or fitted."""

@@ -26,7 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.data.errors import CorruptFileError, UnknownSplitError, UnknownWordError
+from robostar_generator.data.errors import (
+    CorpusConfigError,
+    CorruptFileError,
+    UnknownSplitError,
+    UnknownWordError,
+)
 from robostar_generator.data.synth import lexicon as lx
 from robostar_generator.data.synth import phonology as ph
 from robostar_generator.data.synth.fingerspelling import FingerspellingAlphabet, default_alphabet
@@ -191,7 +196,19 @@ class SynthSign:
         max_seconds: float = 11.0,
     ) -> None:
         if n_sentences < 10:
-            raise ValueError(f"n_sentences must be >= 10, got {n_sentences}")
+            raise CorpusConfigError(f"n_sentences must be >= 10, got {n_sentences}")
+        if n_oov < 0 or instances_per_word < 1:
+            raise CorpusConfigError(
+                f"need n_oov >= 0 and instances_per_word >= 1, got {n_oov}, {instances_per_word}"
+            )
+        if min(val_fraction, test_fraction) < 0 or val_fraction + test_fraction >= 0.5:
+            raise CorpusConfigError(
+                f"val/test fractions must be >= 0, sum < 0.5; got {val_fraction}, {test_fraction}"
+            )
+        if not 0 < oov_word_fraction < 0.5:
+            raise CorpusConfigError(
+                f"oov_word_fraction must be in (0, 0.5), got {oov_word_fraction}"
+            )
         self.seed = int(seed)
         self.fps = float(fps)
         self.instances_per_word = int(instances_per_word)
