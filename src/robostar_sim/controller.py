@@ -155,6 +155,8 @@ class JointReferenceFollower:
         self._ramp_target: np.ndarray | None = None
         self._stale_since: float | None = None
         self._new_sentence = False
+        self._segment_ab: tuple[_Sample, _Sample] | None = None
+        self._segment: tuple[np.ndarray, ...] = ()
         self.clamped_entries = 0  # reference entries clamped into the joint limits so far
 
     # ------------------------------------------------------------------ input
@@ -318,17 +320,28 @@ class JointReferenceFollower:
         b = buf[1]
         h = b.stamp - a.stamp
         s = (t - a.stamp) / h
-        if a.dq is not None and b.dq is not None:
-            h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-            h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-            q = h00 * a.q + h10 * h * a.dq + h01 * b.q + h11 * h * b.dq
-            d00, d10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
-            d01, d11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-            dq = (d00 * a.q + d10 * h * a.dq + d01 * b.q + d11 * h * b.dq) / h
-        else:
-            q = (1 - s) * a.q + s * b.q
-            dq = (b.q - a.q) / h
+        c0, c1, c2, c3 = self._segment_coefficients(a, b, h)
+        q = c0 + s * (c1 + s * (c2 + s * c3))  # Horner
+        dq = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) / h
         return q, dq
+
+    def _segment_coefficients(self, a: _Sample, b: _Sample, h: float) -> tuple[np.ndarray, ...]:
+        """q(s) = c0 + c1 s + c2 s² + c3 s³ on s ∈ [0, 1] between samples a and b (cached).
+
+        Cubic Hermite when both samples carry velocities (tangents h·dq), else linear (c2 = c3 =
+        0). Computed once per segment: the 500 Hz loop then needs a handful of array operations.
+        """
+        cached = self._segment_ab
+        if cached is None or cached[0] is not a or cached[1] is not b:  # identity, not id():
+            # holding the pair keeps it alive, so a new sample can never alias a cached one
+            if a.dq is not None and b.dq is not None:
+                m0, m1 = h * a.dq, h * b.dq
+                coeffs = (a.q, m0, 3.0 * (b.q - a.q) - 2.0 * m0 - m1, 2.0 * (a.q - b.q) + m0 + m1)
+            else:
+                zero = np.zeros_like(a.q)
+                coeffs = (a.q, b.q - a.q, zero, zero)
+            self._segment_ab, self._segment = (a, b), coeffs
+        return self._segment
 
     def _limited(
         self, q_des: np.ndarray, dq_des: np.ndarray, dt: float, kp_scale: float
