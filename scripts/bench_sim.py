@@ -2,7 +2,9 @@
 """Benchmark the simulator: real-time factor and the Table 6 execution rows, as JSON.
 
 * Real-time factor of simulation + control (follower + torque PD + MuJoCo, both 20-DoF hands) on
-  one core: simulated seconds per wall second and per CPU second, next to bare `mj_step`.
+  one core: simulated seconds per wall second and per CPU second, next to bare `mj_step`
+  (the machine's load average is recorded: wall-clock numbers on a shared machine are low).
+* CPU cost of the hardware bridge's work per 500 Hz period (state decode, step, command encode).
 * Table 6 "Execution (sim.)": SynthSign test sentences (the embedded GT corpus) retargeted by
   robostar_retarget and executed by G1Sim; elbow / wrist position error [cm], wrist orientation
   error [deg], joint MAE [deg], mean ± std across sequences; plus the kinematic-feasibility
@@ -68,6 +70,41 @@ def rtf(sim_model, trajectory, repeats: int) -> dict[str, float]:
     }
 
 
+def bridge_costs(sim_model, n: int = 500) -> dict[str, float]:
+    """CPU cost [µs] of the hardware bridge's 500 Hz work (budget: 2000 µs per period)."""
+    from robostar_sim.bridge import BridgeConfig, G1Bridge
+    from robostar_sim.fake_robot import FakeG1
+    from robostar_sim.unitree_hg import LowCmd_, LowState_
+
+    fake = FakeG1(sim_model)
+    bridge = G1Bridge(sim_model.names, sim_model.lower, sim_model.upper, sim_model.torque_limit,
+                      config=BridgeConfig(armed=False))  # fmt: skip
+    state = fake.lowstate()
+    wire = state.serialize()
+
+    def per_call(fn) -> float:
+        c0 = time.process_time()
+        for i in range(n):
+            fn(i)
+        return (time.process_time() - c0) / n * 1e6
+
+    out = {
+        "lowstate_deserialize_us": per_call(lambda i: LowState_.deserialize(wire)),
+        "on_lowstate_us": per_call(lambda i: bridge.on_lowstate(state, 0.002 * i)),
+        "bridge_step_us": per_call(lambda i: bridge.step(0.002 * i)),
+    }
+    cmd = bridge.step(1.0).lowcmd
+    out["lowcmd_serialize_us"] = per_call(lambda i: cmd.serialize())
+    out["lowcmd_serialize_generic_us"] = per_call(lambda i: LowCmd_.__idl__.serialize(cmd))
+    out["period_total_us"] = (
+        out["lowstate_deserialize_us"]
+        + out["on_lowstate_us"]
+        + out["bridge_step_us"]
+        + out["lowcmd_serialize_us"]
+    )
+    return out
+
+
 def execution_rows(sim_model, retargeter, motions, label: str) -> dict:
     from robostar_sim.metrics import aggregate, execution_metrics
     from robostar_sim.sim import G1Sim
@@ -100,7 +137,10 @@ def main(argv: list[str] | None = None) -> int:
     retargeter = Retargeter()
     report: dict = {
         "model": str(args.model or default_model_path()),
+        "load_average_1min": os.getloadavg()[0],
+        "cpus": os.cpu_count(),
         "rtf": rtf(sim_model, retargeter.retarget(motions[0]), args.rtf_repeats),
+        "bridge_cpu": bridge_costs(sim_model),
         "execution": {"GT (SynthSign test)": execution_rows(sim_model, retargeter, motions, "GT")},
     }
     if args.generator is not None:
