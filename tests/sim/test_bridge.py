@@ -278,3 +278,14 @@ def test_exception_in_the_loop_latches_estop_and_keeps_damping(test_sim_model) -
     assert isinstance(loop.error, OSError)
     assert bridge.state is BridgeState.ESTOP and "hand driver gone" in bridge.estop_reason
     assert fake.accepted > 10  # commands kept flowing after the error (damping)
+
+
+def test_hand_state_is_taken_by_name_with_or_without_side(test_sim_model) -> None:
+    bridge = make_bridge(test_sim_model, [])
+    assert not bridge.has_state
+    bridge.on_hand_state("left", ["finger2_joint1", "left_finger3_joint1", "nope"], [0.3, 0.4, 9])
+    names, q, _, _ = bridge.joint_state()
+    assert q[names.index("left_finger2_joint1")] == pytest.approx(0.3)
+    assert q[names.index("left_finger3_joint1")] == pytest.approx(0.4)
+    bridge.on_lowstate(FakeG1(test_sim_model).lowstate(), 0.0)
+    assert bridge.has_state

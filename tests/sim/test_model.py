@@ -92,3 +92,23 @@ def test_project_robot_model_builds() -> None:
     sm = build_sim_model(path)
     assert {"left_elbow_joint", "right_finger5_joint4", "waist_pitch_joint"} <= set(sm.names)
     assert sm.model.nu == len(sm.names)
+
+
+def test_gravity_model_matches_mujoco_bias_at_rest(test_sim_model) -> None:
+    from robostar_sim.model import GravityModel
+
+    rng = np.random.default_rng(0)
+    sm = test_sim_model
+    q = np.clip(rng.uniform(-0.5, 0.5, len(sm.names)), sm.lower, sm.upper)
+    data = mujoco.MjData(sm.model)
+    data.qpos[sm.qpos_adr] = q
+    mujoco.mj_forward(sm.model, data)  # zero velocity: qfrc_bias is gravity only
+    full = GravityModel(sm).torque(q)
+    np.testing.assert_allclose(full, data.qfrc_bias[sm.dof_adr], atol=1e-9)
+    # a subset: the named joints at q, every other joint at 0
+    names = ["left_shoulder_roll_joint", "waist_pitch_joint"]
+    idx = [sm.index(n) for n in names]
+    q_sub = np.zeros(len(sm.names))
+    q_sub[idx] = q[idx]
+    tau = GravityModel(sm, names).torque(q[idx])
+    np.testing.assert_allclose(tau, GravityModel(sm).torque(q_sub)[idx], atol=1e-9)
