@@ -66,3 +66,17 @@ def test_unreachable_targets_are_clamped_and_bad_shape_raises():
     assert np.isfinite(sol["shoulder"]).all() and sol["reached"][0] > 1.0
     with pytest.raises(MotionShapeError):
         solve_arm(np.zeros((4, 2)), side="left")
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_ik_with_collar_rotation(side):
+    tgt = _targets(side, n=64, seed=5)
+    shoulder = SK.rest_positions()[SK.names.index(f"{side}_shoulder")]
+    tgt = tgt[np.linalg.norm(tgt - shoulder, axis=1) < 0.44]
+    collar = np.array([0.05, -0.1, 0.15])
+    sol = solve_arm(tgt, side=side, collar=collar)
+    x = _pack(sol, side)
+    i = layout.BODY_JOINT_NAMES.index(f"{side}_collar") * 3
+    x[:, i : i + 3] = collar
+    err = np.linalg.norm(SK.forward(x).joint(f"{side}_wrist") - tgt, axis=1)
+    assert err.max() < 1e-3

@@ -40,12 +40,10 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _rest_arm(side: Side, rest_joints: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Shoulder, elbow, wrist rest positions (pelvis at 0), mirrored into x > 0 for right."""
+    """Collar, shoulder, elbow, wrist rest positions (pelvis at 0), mirrored to x > 0 if right."""
     pel = rest_joints[0]
-    pts = [
-        rest_joints[SMPLX_JOINT_NAMES.index(f"{side}_{j}")] - pel
-        for j in ("shoulder", "elbow", "wrist")
-    ]
+    names = ("collar", "shoulder", "elbow", "wrist")
+    pts = [rest_joints[SMPLX_JOINT_NAMES.index(f"{side}_{j}")] - pel for j in names]
     if side == "right":
         pts = [p * _X_MIRROR for p in pts]
     return tuple(pts)
@@ -58,6 +56,7 @@ def solve_arm(
     twist: np.ndarray | float = 0.0,
     flexion: np.ndarray | float = 0.0,
     elbow_hint: np.ndarray | tuple[float, float, float] = (0.35, -1.0, -0.25),
+    collar: np.ndarray | None = None,
     rest_joints: np.ndarray = SMPLX_REST_JOINTS,
     iterations: int = 6,
 ) -> dict[str, np.ndarray]:
@@ -70,6 +69,9 @@ def solve_arm(
         flexion: (T,) or scalar wrist flexion [rad], palm-ward positive.
         elbow_hint: (3,) or (T, 3) preferred elbow direction from the shoulder for a *left*
             arm (x = out); mirrored for the right arm.
+        collar: (3,) or (T, 3) axis-angle of this side's collar joint as stored in the 133-D
+            format [rad] (default zero); the shoulder moves with it and the returned shoulder
+            rotation is local to the collar.
         rest_joints: (55, 3) rest skeleton [m] (default SMPL-X neutral).
         iterations: residual refinement passes.
     Returns:
@@ -81,11 +83,16 @@ def solve_arm(
     if target.ndim != 2 or target.shape[1] != 3:
         raise MotionShapeError(f"target must have shape (T, 3), got {target.shape}")
     T = target.shape[0]
-    S, E0, W0 = _rest_arm(side, np.asarray(rest_joints, dtype=np.float64))
+    C0, S0, E0, W0 = _rest_arm(side, np.asarray(rest_joints, dtype=np.float64))
+    aa_c = (
+        np.zeros((T, 3)) if collar is None else np.broadcast_to(np.asarray(collar, float), (T, 3))
+    )
+    P = axis_angle_to_matrix(aa_c * MIRROR if side == "right" else aa_c)  # world-from-collar
+    S = C0 + np.einsum("tij,j->ti", P, S0 - C0)  # (T, 3) shoulder positions
     tgt = target * _X_MIRROR if side == "right" else target.copy()
-    a = np.linalg.norm(E0 - S)
+    a = np.linalg.norm(E0 - S0)
     b = np.linalg.norm(W0 - E0)
-    u0 = _unit(E0 - S)
+    u0 = _unit(E0 - S0)
     f0 = _unit(W0 - E0)
     down = np.array([0.0, -1.0, 0.0])  # hinge axis of the T-pose arm, palms down
     h0 = _unit(down - np.dot(down, u0) * u0)
@@ -118,7 +125,7 @@ def solve_arm(
         cos_t = v_loc @ f0p
         theta = np.arctan2(sin_t, cos_t)
         R_e = axis_angle_to_matrix(theta[:, None] * h0)
-        wrist = S + R_s @ (E0 - S) + np.einsum("tij,tjk,k->ti", R_s, R_e, W0 - E0)
+        wrist = S + R_s @ (E0 - S0) + np.einsum("tij,tjk,k->ti", R_s, R_e, W0 - E0)
         err = tgt - wrist
         goal = goal + err
     twist = np.broadcast_to(np.asarray(twist, dtype=np.float64), (T,))
@@ -126,7 +133,7 @@ def solve_arm(
     R_tw = axis_angle_to_matrix(-twist[:, None] * f0)  # left supination: about -forearm
     R_fl = axis_angle_to_matrix(flexion[:, None] * np.array([0.0, 0.0, -1.0]))
     out = {
-        "shoulder": matrix_to_axis_angle(R_s),
+        "shoulder": matrix_to_axis_angle(np.swapaxes(P, -1, -2) @ R_s),
         "elbow": theta[:, None] * h0,
         "wrist": matrix_to_axis_angle(R_tw @ R_fl),
     }

@@ -25,7 +25,13 @@ import numpy as np
 from robostar_generator.data.synth import phonology as ph
 from robostar_generator.motion import layout
 from robostar_generator.motion.arm_ik import solve_arm
-from robostar_generator.motion.hand import BUILTIN_HAND_MEAN, FINGER_JOINTS, hand_pose, mirror_hand
+from robostar_generator.motion.hand import (
+    BUILTIN_HAND_MEAN,
+    FINGER_JOINTS,
+    MIRROR,
+    hand_pose,
+    mirror_hand,
+)
 
 _XM = np.array([-1.0, 1.0, 1.0])  # mirror a position across the midline
 MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face height
@@ -72,6 +78,8 @@ class Signer:
         elbow_hint: (3,) preferred elbow direction (left-arm convention, see ``solve_arm``).
         hold_frames: frames held before and after each sign's movement.
         idle_phase: phase of the slow idle sway of the head [rad].
+        collar_left, collar_right: (3,) collar (shoulder girdle) axis-angles [rad], as stored
+            in the 133-D format (the IK moves the shoulders with them).
     """
 
     sign_time: float = 1.0
@@ -88,6 +96,8 @@ class Signer:
     elbow_hint: np.ndarray = field(default_factory=lambda: np.array([0.35, -1.0, -0.25]))
     hold_frames: int = 2
     idle_phase: float = 0.0
+    collar_left: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    collar_right: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @classmethod
     def canonical(cls) -> Signer:
@@ -112,6 +122,8 @@ class Signer:
             elbow_hint=np.array([0.35, -1.0, -0.25]) + rng.normal(0.0, [0.1, 0.0, 0.1]),
             hold_frames=int(rng.integers(1, 4)),
             idle_phase=float(rng.uniform(0, 2 * np.pi)),
+            collar_left=(collar := rng.normal(0.0, 0.04, 3)),
+            collar_right=collar * MIRROR + rng.normal(0.0, 0.015, 3),
         )
 
 
@@ -122,7 +134,8 @@ class Segment:
     ``pos_*`` (n, 3) wrist targets [m]; ``twist_*``, ``flex_*`` (n,) [rad]; ``shape_*`` (n, 45)
     flat-relative hand poses of that side [rad]; ``face`` (n, 13) jaw + expression;
     ``head`` (n, 6) neck + head axis-angle added to the posture [rad]; ``elbow`` (n, 3) the
-    signer's elbow hint (filled by :func:`with_signer`).
+    signer's elbow hint and ``collar`` (n, 6) left + right collar axis-angles [rad] (both
+    filled by :func:`with_signer`).
     """
 
     pos_r: np.ndarray
@@ -136,6 +149,7 @@ class Segment:
     face: np.ndarray
     head: np.ndarray
     elbow: np.ndarray | None = None
+    collar: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -428,31 +442,38 @@ def sentence_head_and_face(
 
 
 def with_signer(seg: Segment, signer: Signer) -> Segment:
-    """Set the per-frame elbow hint of ``signer`` on ``seg`` (in place) and return it."""
+    """Set the per-frame elbow hint and collars of ``signer`` on ``seg`` (in place); return it."""
     seg.elbow = np.broadcast_to(signer.elbow_hint, (seg.n, 3)).copy()
+    t = np.arange(seg.n)
+    # breathing: 0.25 Hz at 24 fps, 0.01 rad of collar elevation
+    sway = 0.01 * np.sin(2 * np.pi * 0.25 * t / 24.0 + signer.idle_phase)[:, None]
+    collars = np.r_[signer.collar_left, signer.collar_right][None, :] + sway * [0, 0, 1, 0, 0, -1]
+    seg.collar = collars
     return seg
 
 
 def segment_to_motion_array(seg: Segment, signer: Signer | None = None) -> np.ndarray:
     """Solve the arm IK for every frame and pack the (T, 133) motion array.
 
-    The elbow hint is ``seg.elbow`` if set (so segments of several signers can be solved
-    in one batch), else ``signer.elbow_hint``.
+    Elbow hints and collars are ``seg.elbow`` / ``seg.collar`` if set (so segments of several
+    signers can be solved in one batch), else taken from ``signer`` (default canonical).
     """
     n = seg.n
-    if seg.elbow is not None:
-        hint = seg.elbow
-    elif signer is not None:
-        hint = np.broadcast_to(signer.elbow_hint, (n, 3))
-    else:
-        hint = np.broadcast_to(Signer().elbow_hint, (n, 3))
+    if seg.elbow is None:
+        seg = with_signer(Segment(**seg.arrays()), signer if signer is not None else Signer())
+    hint, collar = seg.elbow, seg.collar
     out = np.zeros((n, layout.DIM), np.float32)
     slots = {name: 3 * i for i, name in enumerate(layout.BODY_JOINT_NAMES)}
     for side, pos, tw, fl in (
         ("right", seg.pos_r, seg.twist_r, seg.flex_r),
         ("left", seg.pos_l, seg.twist_l, seg.flex_l),
     ):
-        ik = solve_arm(_clamp_front(pos), side=side, twist=tw, flexion=fl, elbow_hint=hint)
+        c = collar[:, :3] if side == "left" else collar[:, 3:]
+        ik = solve_arm(
+            _clamp_front(pos), side=side, twist=tw, flexion=fl, elbow_hint=hint, collar=c
+        )
+        i = slots[f"{side}_collar"]
+        out[:, i : i + 3] = c
         for joint in ("shoulder", "elbow", "wrist"):
             i = slots[f"{side}_{joint}"]
             out[:, i : i + 3] = ik[joint]
