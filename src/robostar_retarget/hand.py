@@ -46,6 +46,12 @@ class HandRetargetConfig:
         neutral_weight: pull toward the neutral pose (0 clipped into range) [1/rad].
         damping: Levenberg-Marquardt damping.
         iterations: Gauss-Newton iterations per solve (warm started).
+        thumb_starts: extra thumb joint1-4 starts [rad] for whole sequences
+            (:meth:`HandRetargeter.solve_sequence`): the thumb's four oblique joints make
+            the objective multi-modal, so each frame is solved from the geometric guess and
+            from these, and a dynamic programme picks one branch per frame.
+        branch_weight: weight of the squared joint change between consecutive frames in
+            that programme [1/rad^2]; higher values switch branches less often.
     """
 
     position_weight: float = 100.0
@@ -56,7 +62,9 @@ class HandRetargetConfig:
     temporal_weight: float = 0.05
     neutral_weight: float = 0.002
     damping: float = 1e-4
-    iterations: int = 6
+    iterations: int = 4
+    thumb_starts: tuple[tuple[float, float, float, float], ...] = ((0.8, 0.4, 0.5, 0.3),)
+    branch_weight: float = 30.0
 
 
 class HandModel:
@@ -270,6 +278,42 @@ class HandRetargeter:
         tip_err = np.linalg.norm(fk["points"][:, :, 3] - tgt["points"][:, :, 2], axis=-1)
         return best_q, tip_err
 
+    def candidates(self, hand_kp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per-frame solutions from the geometric guess and each of ``thumb_starts``.
+
+        Args:
+            hand_kp: (B, 21, 3) palm-normalised keypoints [m].
+        Returns:
+            q (K, B, 20) [rad], objective (K, B), tip_error (K, B, 5) [m].
+        """
+        tgt = self.keypoint_targets(hand_kp)
+        guess = self.initial_guess(hand_kp)
+        qs, costs, errs = [], [], []
+        for thumb in (None, *self.config.thumb_starts):
+            start = guess.copy()
+            if thumb is not None:
+                start[:, :N_FINGER_JOINTS] = thumb
+            start = np.clip(start, self.hand.lower, self.hand.upper)
+            q, cost = self._gauss_newton(tgt, start, None)
+            tips = self.hand.forward(q)["points"][:, :, 3]
+            qs.append(q)
+            costs.append(cost)
+            errs.append(np.linalg.norm(tips - tgt["points"][:, :, 2], axis=-1))
+        return np.stack(qs), np.stack(costs), np.stack(errs)
+
+    def solve_sequence(
+        self, hand_kp: np.ndarray, *, q_start: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Retarget a (T, 21, 3) keypoint sequence with temporally consistent branches.
+
+        Returns q (T, 20) [rad] and tip_error (T, 5) [m]; ``q_start`` (20,) is the pose
+        before the first frame (its distance enters the first transition).
+        """
+        Q, C, E = self.candidates(hand_kp)
+        k = select_branches(Q, C, self.config.branch_weight, q_start=q_start)
+        t = np.arange(Q.shape[1])
+        return Q[k, t], E[k, t]
+
     def _residual(self, tgt, q, prev, *, jacobian: bool):
         cfg = self.config
         B = q.shape[0]
@@ -334,3 +378,35 @@ class HandRetargeter:
         f = np.arange(N_FINGERS)
         J[:, f, :, :, f, :] = cross.transpose(1, 0, 2, 3, 4)  # block diagonal per finger
         return J.reshape(B, N_FINGERS, 3, 3, N_FINGERS * N_FINGER_JOINTS)
+
+
+def select_branches(
+    q: np.ndarray, cost: np.ndarray, weight: float, *, q_start: np.ndarray | None = None
+) -> np.ndarray:
+    """Viterbi choice of one candidate per frame.
+
+    Minimises ``sum_t cost[k_t, t] + weight * ||q[k_t, t] - q[k_{t-1}, t-1]||^2`` over the
+    candidate index sequence ``k`` (dynamic programming, O(T K^2)).
+
+    Args:
+        q: (K, T, n) candidate joint vectors; cost: (K, T) their per-frame objective.
+        weight: transition weight [1/rad^2].
+        q_start: optional (n,) pose before frame 0.
+    Returns:
+        (T,) chosen candidate index per frame.
+    """
+    K, T = cost.shape
+    acc = cost[:, 0].copy()
+    if q_start is not None:
+        acc += weight * np.sum((q[:, 0] - q_start) ** 2, axis=-1)
+    back = np.zeros((T, K), dtype=int)
+    for t in range(1, T):
+        trans = weight * np.sum((q[:, t, None] - q[None, :, t - 1]) ** 2, axis=-1)  # (K, K)
+        total = acc[None, :] + trans
+        back[t] = total.argmin(axis=1)
+        acc = total.min(axis=1) + cost[:, t]
+    k = np.empty(T, dtype=int)
+    k[-1] = int(acc.argmin())
+    for t in range(T - 1, 0, -1):
+        k[t - 1] = back[t, k[t]]
+    return k

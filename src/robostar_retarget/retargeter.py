@@ -19,7 +19,7 @@ reported; only malformed input (wrong shape) raises :class:`TargetShapeError`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -30,7 +30,12 @@ from robostar_generator.motion.fk import BuiltinSkeleton
 from robostar_generator.motion.motion import Motion, check_fps
 from robostar_retarget.arm import ArmIK, ArmIKConfig
 from robostar_retarget.errors import ConfigError, TargetShapeError
-from robostar_retarget.hand import HandModel, HandRetargetConfig, HandRetargeter
+from robostar_retarget.hand import (
+    HandModel,
+    HandRetargetConfig,
+    HandRetargeter,
+    select_branches,
+)
 from robostar_retarget.robot import SIDES, RobotSpec, compile_mjspec, load_mjspec, load_robot
 from robostar_retarget.targets import ArmAnchors, HumanTargets, targets_from_fk
 from robostar_retarget.trajectory import JointTrajectory, RetargetReport
@@ -49,9 +54,6 @@ class RetargetConfig:
         blend_frames: frames over which the output blends from ``reset(blend_from=...)``.
         unreachable_tolerance: elbow/wrist residual above which a frame is reported
             unreachable [m].
-        hand_refine_iterations: Gauss-Newton iterations of the offline second hand pass
-            (each frame also started from the previous frame's first-pass solution, with the
-            temporal term toward it); 0 disables it.
     """
 
     arm: ArmIKConfig = field(default_factory=ArmIKConfig)
@@ -60,17 +62,12 @@ class RetargetConfig:
     smoothing_sigma: float = 1.0
     blend_frames: int = 12
     unreachable_tolerance: float = 0.05
-    hand_refine_iterations: int = 2
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.smoothing_sigma) or self.smoothing_sigma < 0:
             raise ConfigError(f"smoothing_sigma must be >= 0, got {self.smoothing_sigma!r}")
         if self.blend_frames < 0:
             raise ConfigError(f"blend_frames must be >= 0, got {self.blend_frames!r}")
-        if self.hand_refine_iterations < 0:
-            raise ConfigError(
-                f"hand_refine_iterations must be >= 0, got {self.hand_refine_iterations!r}"
-            )
 
 
 @dataclass
@@ -135,15 +132,11 @@ class Retargeter:
         self.arm = ArmIK(spec, cfg.arm)
         self.anchors = ArmAnchors.from_model(self.arm.model, spec)
         self.hands: dict[str, HandRetargeter] = {}
-        self._hand_refiners: dict[str, HandRetargeter] = {}
         self.hand_index: dict[str, np.ndarray] = {}
         for side in SIDES:
             if cfg.hands and spec.has_hand(side):
                 hand = HandModel(model, spec, side)
                 self.hands[side] = HandRetargeter(hand, cfg.hand)
-                self._hand_refiners[side] = HandRetargeter(
-                    hand, replace(cfg.hand, iterations=max(1, cfg.hand_refine_iterations))
-                )
                 self.hand_index[side] = spec.group_indices(f"{side}_hand")
         self._mirror_batch = len(self.hands) == 2 and _is_mirror(
             self.hands["left"].hand, self.hands["right"].hand
@@ -152,13 +145,38 @@ class Retargeter:
         self.neutral[self.arm.spec_index] = self.arm.nominal
         self.reset()
 
+    def _solve_hand_sequences(self, kp: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """(T, 2, 21, 3) keypoints of consecutive frames -> {side: (q (T, 20), tip_err (T, 5))}.
+
+        Candidates of both hands are computed in one mirrored batch when possible; the
+        branch choice (:func:`hand.select_branches`) runs per hand.
+        """
+        T = kp.shape[0]
+        start = {s: self._q_solved[self.hand_index[s]] for s in self.hands}
+        if not self._mirror_batch:
+            return {
+                s: self.hands[s].solve_sequence(kp[:, SIDES.index(s)], q_start=start[s])
+                for s in self.hands
+            }
+        both = np.concatenate([kp[:, 0] * np.array([1.0, -1.0, 1.0]), kp[:, 1]])
+        solver = self.hands["right"]
+        Q, C, E = solver.candidates(both)
+        out = {}
+        for i, side in enumerate(SIDES):
+            sl = slice(i * T, (i + 1) * T)
+            k = select_branches(
+                Q[:, sl], C[:, sl], solver.config.branch_weight, q_start=start[side]
+            )
+            t = np.arange(T)
+            out[side] = (Q[:, sl][k, t], E[:, sl][k, t])
+        return out
+
     def _solve_hands(
         self,
         kp: np.ndarray,
         *,
         q_init: dict[str, np.ndarray] | None = None,
         q_prev: dict[str, np.ndarray] | None = None,
-        refine: bool = False,
         select: str = "iterate",
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Solve (B, 2, 21, 3) keypoints for every present hand -> {side: (q (B,20), err)}.
@@ -167,7 +185,7 @@ class Retargeter:
         solved in one batch on the right hand with the left keypoints mirrored (y -> -y):
         joint angles are the same under the mirror.
         """
-        solvers = self._hand_refiners if refine else self.hands
+        solvers = self.hands
         sides = [s for s in SIDES if s in self.hands]
         if not self._mirror_batch:
             return {
@@ -271,7 +289,6 @@ class Retargeter:
     ) -> JointTrajectory:
         """Retarget precomputed task-space targets (offline, zero-phase smoothing)."""
         fps = check_fps(fps)
-        cfg = self.config
         self.reset(blend_from)
         T, n = targets.n_frames, self.spec.n
         report = RetargetReport(n_frames=T, hands={s: s in self.hands for s in SIDES})
@@ -291,20 +308,10 @@ class Retargeter:
                     report.qp_failures.append((t, sol.message))
                 cur[arm_idx] = sol.q
             q[t] = cur
-        # hands: batch over valid frames, then a temporal refinement pass
+        # hands: per-frame candidates (batch), then one branch per frame by dynamic programming
         tip_err = np.full((T, 2, 5), np.nan) if self.hands else None
         if targets.hand is not None and valid.any() and self.hands:
-            kp = targets.hand[valid]
-            sol = self._solve_hands(kp)
-            if cfg.hand_refine_iterations and kp.shape[0] > 1:
-                # temporal pass: each frame is also started from its predecessor's solution,
-                # with the temporal term toward it; the better start wins per frame
-                init = {s: q_h for s, (q_h, _) in sol.items()}
-                prev = {
-                    s: np.concatenate([self._q_solved[self.hand_index[s]][None], q_h[:-1]])
-                    for s, q_h in init.items()
-                }
-                sol = self._solve_hands(kp, q_init=init, q_prev=prev, refine=True)
+            sol = self._solve_hand_sequences(targets.hand[valid])
             rows = np.flatnonzero(valid)
             for side, (q_h, err) in sol.items():
                 idx = self.hand_index[side]

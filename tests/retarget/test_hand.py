@@ -90,3 +90,36 @@ def test_temporal_term_pulls_toward_the_previous_solution(rt):
 def test_bad_keypoint_shape_raises(rt):
     with pytest.raises(TargetShapeError, match=r"\(B, 21, 3\)"):
         rt.hands["left"].solve(np.zeros((2, 20, 3)))
+
+
+def test_select_branches_hand_computed():
+    from robostar_retarget.hand import select_branches
+
+    q = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])[..., None]  # (K=2, T=3, n=1)
+    cost = np.array([[0.0, 5.0, 0.0], [1.0, 0.0, 1.0]])
+    # staying on branch 1 costs 2; switching 0 -> 1 -> 0 costs 0 + 2 * weight
+    np.testing.assert_array_equal(select_branches(q, cost, 10.0), [1, 1, 1])
+    np.testing.assert_array_equal(select_branches(q, cost, 0.0), [0, 1, 0])
+    # a start pose near branch 0 with a heavy weight keeps branch 0
+    np.testing.assert_array_equal(
+        select_branches(q, cost, 10.0, q_start=np.array([0.0])), [0, 0, 0]
+    )
+
+
+def test_sequence_solution_switches_branches_less_than_per_frame_minimum(rt):
+    from robostar_generator.data.synth.corpus import SynthSign
+
+    motion = SynthSign(seed=0, n_sentences=60, n_oov=2).split("val")[0]
+    kp = rt.targets(motion.data).hand[:, 1]
+    hr = rt.hands["right"]
+    Q, C, _ = hr.candidates(kp)
+    t = np.arange(kp.shape[0])
+    greedy = Q[C.argmin(axis=0), t]
+    seq, _ = hr.solve_sequence(kp)
+    k = np.array([np.argmin(np.abs(Q[:, i] - seq[i]).sum(-1)) for i in t])
+    assert C[k, t].sum() <= 1.2 * C.min(axis=0).sum()  # consistency costs little accuracy
+
+    def jumps(q):
+        return int((np.abs(np.diff(q, axis=0)) > 0.5).sum())
+
+    assert jumps(seq) <= jumps(greedy)

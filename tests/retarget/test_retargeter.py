@@ -20,7 +20,7 @@ def rt():
 
 @pytest.fixture(scope="module")
 def rt_raw():
-    return Retargeter(config=RetargetConfig(smoothing_sigma=0.0, hand_refine_iterations=0))
+    return Retargeter(config=RetargetConfig(smoothing_sigma=0.0))
 
 
 def _random_motion(T: int, seed: int, amplitude: float = 0.6) -> np.ndarray:
