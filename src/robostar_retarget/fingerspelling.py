@@ -58,7 +58,9 @@ def check_letters(retargeter: Retargeter, poses: dict[str, np.ndarray]) -> dict[
     data = np.concatenate([letter_motion(poses[c]) for c in letters])
     kp = retargeter.targets(data).hand[:, 1]  # (L, 21, 3) palm-normalised, right hand
     solver = retargeter.hands["right"]
-    q, tip_err = solver.solve(kp)
+    Q, C, E = solver.candidates(kp)  # letters are independent: best candidate each
+    best, rows = C.argmin(axis=0), np.arange(len(letters))
+    q, tip_err = Q[best, rows], E[best, rows]
     tgt = solver.keypoint_targets(kp)
     tips = solver.hand.forward(q)["points"][:, :, 3]
     robot_pinch = np.linalg.norm(tips[:, 1:] - tips[:, :1], axis=-1)

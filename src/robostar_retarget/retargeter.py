@@ -8,7 +8,9 @@ no face (stated in every report).
 
 Two entry points share the state (warm start, temporal terms, blending):
 
-* :meth:`Retargeter.retarget` for a whole motion (hands vectorised, zero-phase smoothing);
+* :meth:`Retargeter.retarget` for a whole motion (hands vectorised over frames from
+  several starts, one solution branch per frame chosen by dynamic programming; zero-phase
+  smoothing);
 * :meth:`Retargeter.retarget_frame` for streaming frames (causal), with
   :meth:`Retargeter.reset` (``blend_from=``) at sentence boundaries.
 
