@@ -56,6 +56,26 @@ def gloss_string(gloss: list[str]) -> str:
     return " ".join(g.upper() for g in gloss)
 
 
+# word groups the templates draw from (restricted to the allowed pool)
+_EXTRA_OBJECTS = (
+    "music", "art", "weather", "news", "job", "color", "word", "moon", "sun", "star", "rain",
+    "snow", "world", "life", "time", "vacation", "number", "sentence", "english",
+)  # fmt: skip
+_FUTURE_TIMES = ("tomorrow", "later", "soon", "today")
+_DAYS = (
+    "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend",
+    "birthday", "holiday",
+)  # fmt: skip
+_PERIODS = ("morning", "afternoon", "evening", "night", "day", "week", "month", "year")
+_SEASONS = ("summer", "winter", "spring", "fall_season")
+_FREQUENCY = ("always", "often", "sometimes", "never")
+_MOTION_VERBS = ("go", "come", "travel", "drive", "walk", "run", "fly", "move")
+_PLACE_VERBS = (
+    "work", "sleep", "stay", "wait", "live", "rest", "dance", "sing", "play", "exercise", "shop",
+)  # fmt: skip
+_THING_ONLY_ADJECTIVES = ("delicious", "expensive", "cheap", "empty", "full", "sour", "wet", "dry")
+
+
 @dataclass
 class _NP:
     en: list[str]
@@ -84,83 +104,19 @@ class Grammar:
         ok = (lambda w: True) if allowed is None else (lambda w: w in allowed)
         self.pool = {k: [w for w in v if ok(w)] for k, v in lx.CATEGORIES.items()}
         self.things = self.pool["object"] + self.pool["food"] + self.pool["animal"]
-        self.extra_objects = [
-            w
-            for w in (
-                "music",
-                "art",
-                "weather",
-                "news",
-                "job",
-                "color",
-                "word",
-                "moon",
-                "sun",
-                "star",
-                "rain",
-                "snow",
-                "world",
-                "life",
-                "time",
-                "vacation",
-                "number",
-                "sentence",
-                "english",
-            )
-            if ok(w)
-        ]
         self.names = list(names)
         self.ok = ok
-        self.future_times = [w for w in ("tomorrow", "later", "soon", "today") if ok(w)]
-        self.days = [
-            w
-            for w in (
-                "monday",
-                "tuesday",
-                "wednesday",
-                "thursday",
-                "friday",
-                "saturday",
-                "sunday",
-                "weekend",
-                "birthday",
-                "holiday",
-            )
-            if ok(w)
-        ]
-        self.periods = [
-            w
-            for w in ("morning", "afternoon", "evening", "night", "day", "week", "month", "year")
-            if ok(w)
-        ]
-        self.seasons = [w for w in ("summer", "winter", "spring", "fall_season") if ok(w)]
-        self.freq = [w for w in ("always", "often", "sometimes", "never") if ok(w)]
-        self.motion_verbs = [
-            w for w in ("go", "come", "travel", "drive", "walk", "run", "fly", "move") if ok(w)
-        ]
-        self.place_verbs = [
-            w
-            for w in (
-                "work",
-                "sleep",
-                "stay",
-                "wait",
-                "live",
-                "rest",
-                "dance",
-                "sing",
-                "play",
-                "exercise",
-                "shop",
-            )
-            if ok(w)
-        ]
-        self.person_adj = [
-            w
-            for w in self.pool["adjective"]
-            if w not in ("delicious", "expensive", "cheap", "empty", "full", "sour", "wet", "dry")
-        ]
-        self.person_adj += [w for w in ("deaf", "hearing") if ok(w)]
+        keep = self._keep
+        self.extra_objects = keep(_EXTRA_OBJECTS)
+        self.future_times = keep(_FUTURE_TIMES)
+        self.days = keep(_DAYS)
+        self.periods = keep(_PERIODS)
+        self.seasons = keep(_SEASONS)
+        self.freq = keep(_FREQUENCY)
+        self.motion_verbs = keep(_MOTION_VERBS)
+        self.place_verbs = keep(_PLACE_VERBS)
+        self.person_adj = [w for w in self.pool["adjective"] if w not in _THING_ONLY_ADJECTIVES]
+        self.person_adj += keep(("deaf", "hearing"))
         self.templates = [
             ("svo", self._svo, 5.0),
             ("sv", self._sv, 2.0),
@@ -178,6 +134,9 @@ class Grammar:
         ]
 
     # --- small helpers -------------------------------------------------------------------
+    def _keep(self, words: tuple[str, ...]) -> list[str]:
+        return [w for w in words if self.ok(w)]
+
     def _pick(self, items: list[str]) -> str:
         if not items:
             raise LookupError("empty word pool")
