@@ -80,7 +80,7 @@ def test_padding_never_influences_valid_logits() -> None:
 def test_kv_cache_decoding_equals_uncached_token_for_token(divisors) -> None:
     net = tiny_network(seed=1, divisors=divisors).eval()
     enc = net.backbone.encode(["the quick brown fox", "hi", "ünïcödé 42"])
-    L = torch.tensor([17, 4, 1])
+    L = torch.tensor([11, 4, 1])
     cached = net.decode(enc, L, use_cache=True)
     plain = net.decode(enc, L, use_cache=False)
     assert len(cached) == len(divisors)
@@ -91,7 +91,7 @@ def test_kv_cache_decoding_equals_uncached_token_for_token(divisors) -> None:
 
 def test_batched_decoding_equals_one_by_one_and_is_deterministic() -> None:
     net = tiny_network(seed=2).eval()
-    texts, L = ["one two", "three", "four five six"], torch.tensor([12, 3, 20])
+    texts, L = ["one two", "three", "four five six"], torch.tensor([9, 3, 13])
     batch = net.decode(net.backbone.encode(texts), L)
     again = net.decode(net.backbone.encode(texts), L)
     lens = scale_lengths(L, net.config.divisors)

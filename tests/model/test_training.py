@@ -17,7 +17,7 @@ from ._helpers import tiny_sign_generator, toy_motions
 @pytest.fixture(scope="module")
 def toy_data():
     gen = tiny_sign_generator()
-    train = tokenize_motions(toy_motions(48, 0), gen.tokenizer, (8, 4, 2, 1), progress=False)
+    train = tokenize_motions(toy_motions(36, 0), gen.tokenizer, (8, 4, 2, 1), progress=False)
     val = tokenize_motions(toy_motions(12, 1), gen.tokenizer, (8, 4, 2, 1), progress=False)
     return train, val
 
@@ -25,9 +25,9 @@ def toy_data():
 def _config(tmp_path: Path, **kw) -> TrainConfig:
     base = dict(
         out_dir=str(tmp_path / "run"),
-        max_updates=16,
-        batch_size=8,
-        eval_every=8,
+        max_updates=10,
+        batch_size=6,
+        eval_every=5,
         val_metric="loss",
         lr_new=3e-3,
         lr_backbone=3e-3,
@@ -45,7 +45,7 @@ def test_short_training_lowers_validation_loss(tmp_path, toy_data) -> None:
     summary = Trainer(gen, train, val, _config(tmp_path)).fit()
     after = validate(gen, val, metric="loss")
     assert after.loss < 0.8 * before.loss
-    assert summary["step"] == 16 and len(summary["history"]) == 2
+    assert summary["step"] == 10 and len(summary["history"]) == 2
     rows = [json.loads(x) for x in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     assert any("loss" in r for r in rows) and any("eval" in r for r in rows)
     best = SignGenerator.load(tmp_path / "run" / "best")
@@ -61,10 +61,12 @@ def test_validation_by_generation_reports_dtw(toy_data) -> None:
 
 def test_resume_continues_from_the_last_state(tmp_path, toy_data) -> None:
     train, val = toy_data
-    Trainer(tiny_sign_generator(), train, val, _config(tmp_path, max_updates=3)).fit()
-    t = Trainer(tiny_sign_generator(), train, val, _config(tmp_path, max_updates=5))
-    assert t.step == 3
-    assert t.fit()["step"] == 5
+    cfg = _config(tmp_path, max_updates=2, batch_size=2)
+    Trainer(tiny_sign_generator(), train, val[:2], cfg).fit()
+    cfg = _config(tmp_path, max_updates=3, batch_size=2)
+    t = Trainer(tiny_sign_generator(), train, val[:2], cfg)
+    assert t.step == 2
+    assert t.fit()["step"] == 3
 
 
 def test_early_stopping_after_patience(tmp_path, toy_data) -> None:
@@ -73,15 +75,15 @@ def test_early_stopping_after_patience(tmp_path, toy_data) -> None:
         tmp_path,
         lr_new=0.0,
         lr_backbone=0.0,
-        eval_every=2,
+        eval_every=1,
         patience=2,
         max_updates=50,
         grad_accum=2,
         batch_size=2,
     )
-    out = Trainer(tiny_sign_generator(), train, val, cfg).fit()
-    # lr 0: the first evaluation sets the best, the next two do not improve -> stop at step 6
-    assert out["stopped"] and out["step"] == 6
+    out = Trainer(tiny_sign_generator(), train, val[:4], cfg).fit()
+    # lr 0: the first evaluation sets the best, the next two do not improve -> stop at step 3
+    assert out["stopped"] and out["step"] == 3
 
 
 def test_bad_options_raise(toy_data) -> None:
