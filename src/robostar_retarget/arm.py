@@ -318,7 +318,13 @@ class ArmIK:
         self.configuration.update(self._qpos(self.q))
 
     def solve(
-        self, elbow: np.ndarray, wrist: np.ndarray, wrist_rotation: np.ndarray, dt: float
+        self,
+        elbow: np.ndarray,
+        wrist: np.ndarray,
+        wrist_rotation: np.ndarray,
+        dt: float,
+        *,
+        max_iterations: int | None = None,
     ) -> ArmSolution:
         """Solve one frame from the current state; never raises on QP failure.
 
@@ -326,6 +332,8 @@ class ArmIK:
             elbow, wrist: (2, 3) left/right targets, robot task space [m].
             wrist_rotation: (2, 3, 3) world-from-palm orientation targets.
             dt: frame period [s] (the velocity limit allows ``v_max * dt`` per frame).
+            max_iterations: override of ``config.max_iterations`` (e.g. to settle the first
+                frame of a sentence).
         Returns:
             the solution (on failure ``q`` is the previous solution, ``failed`` is True).
         """
@@ -343,7 +351,7 @@ class ArmIK:
         self.configuration.update(self._qpos(q_prev))
         iterations = 0
         try:
-            n_iter = cfg.max_iterations
+            n_iter = cfg.max_iterations if max_iterations is None else max(1, max_iterations)
             sub_dt = dt / n_iter  # the velocity limit then bounds the whole frame's motion
             if self._box_slot is not None:
                 self.limits[self._box_slot] = self._box_limit(sub_dt)

@@ -54,6 +54,9 @@ class RetargetConfig:
         smoothing_sigma: std of the zero-phase Gaussian smoothing of an offline trajectory
             [frames]; 0 disables it.
         blend_frames: frames over which the output blends from ``reset(blend_from=...)``.
+        settle_iterations: QP iterations for the first valid frame after a reset, without a
+            velocity limit (the solver state jumps to the first pose; the output is still
+            blended/rate-limited from ``blend_from`` when one is given).
         unreachable_tolerance: elbow/wrist residual above which a frame is reported
             unreachable [m].
     """
@@ -62,6 +65,7 @@ class RetargetConfig:
     hand: HandRetargetConfig = field(default_factory=HandRetargetConfig)
     hands: bool = True
     smoothing_sigma: float = 1.0
+    settle_iterations: int = 30
     blend_frames: int = 12
     unreachable_tolerance: float = 0.05
 
@@ -70,6 +74,8 @@ class RetargetConfig:
             raise ConfigError(f"smoothing_sigma must be >= 0, got {self.smoothing_sigma!r}")
         if self.blend_frames < 0:
             raise ConfigError(f"blend_frames must be >= 0, got {self.blend_frames!r}")
+        if self.settle_iterations < 1:
+            raise ConfigError(f"settle_iterations must be >= 1, got {self.settle_iterations!r}")
 
 
 @dataclass
@@ -226,6 +232,8 @@ class Retargeter:
                 start from the neutral posture without blending.
             blend_frames: override of ``config.blend_frames``.
         """
+        self._settle = True  # the first valid frame is solved to convergence
+        self._has_pose = blend_from is not None  # output rate-limited from a known pose
         if blend_from is None:
             start = self.neutral.copy()
             self._blend_left = 0
@@ -302,8 +310,8 @@ class Retargeter:
         arm_idx = self.arm.spec_index
         for t in range(T):
             if valid[t]:
-                sol = self.arm.solve(
-                    targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], 1.0 / fps
+                sol = self._solve_arm(
+                    targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], fps
                 )
                 iters[t] = sol.iterations
                 if sol.failed:
@@ -353,7 +361,8 @@ class Retargeter:
         q = self.spec.clamp(q)
         step = self.spec.velocity_limits / fps
         out = np.empty_like(q)
-        prev = self._q
+        prev = self._q if self._has_pose else q[0]
+        self._has_pose = True
         for t in range(T):
             prev = prev + np.clip(q[t] - prev, -step, step)
             out[t] = prev
@@ -408,7 +417,7 @@ class Retargeter:
             out = self._emit(self._q_solved, fps)
             return FrameResult(out, np.zeros_like(out), False, False, "non-finite frame held",
                                nan2, nan2.copy(), nan2.copy())  # fmt: skip
-        sol = self.arm.solve(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], 1.0 / fps)
+        sol = self._solve_arm(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], fps)
         q = self._q_solved.copy()
         q[self.arm.spec_index] = sol.q
         if tg.hand is not None and self.hands:
@@ -417,8 +426,11 @@ class Retargeter:
             for side, (q_h, _) in hands.items():
                 q[self.hand_index[side]] = q_h[0]
         self._q_solved = q
+        had_pose = self._has_pose
         prev = self._q.copy()
         out = self._emit(q, fps)
+        if not had_pose:
+            prev = out  # no pose before the first frame: report zero velocity
         fr = self.arm.frames(out[self.arm.spec_index][None])
         return FrameResult(
             positions=out,
@@ -431,8 +443,20 @@ class Retargeter:
             wrist_orientation_error=geodesic_angle(fr["wrist_rotation"][0], tg.wrist_rotation[0]),
         )
 
+    def _solve_arm(self, elbow, wrist, rotation, fps: float):
+        """Arm QP for one frame; the first valid frame after a reset is settled."""
+        if self._settle:
+            self._settle = False
+            return self.arm.solve(
+                elbow, wrist, rotation, 1.0, max_iterations=self.config.settle_iterations
+            )
+        return self.arm.solve(elbow, wrist, rotation, 1.0 / fps)
+
     def _emit(self, q: np.ndarray, fps: float) -> np.ndarray:
         """Causal output stage: blend, clamp, velocity-limit; updates the output state."""
+        if not self._has_pose:  # nothing known before the first frame: no rate limit
+            self._q = self.spec.clamp(q)
+            self._has_pose = True
         if self._blend_left > 0:
             k = self._blend_total - self._blend_left + 1
             s = float(_smoothstep(np.array(k / self._blend_total)))

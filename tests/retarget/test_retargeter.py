@@ -170,3 +170,20 @@ def test_human_left_arm_forward_moves_the_robot_left_arm_forward(rt_raw):
     assert palm_x @ np.array([0.0, 0.0, -1.0]) > 0.9  # palm still faces down
     summary = traj.report.summary()
     assert summary["wrist_cm"] < 2.0 and summary["nan_frames"] == 0
+
+
+def test_single_frame_is_reached_without_a_known_start_pose(rt):
+    traj = rt.retarget(Motion(np.zeros((1, layout.DIM), np.float32), fps=30.0))
+    assert traj.positions.shape == (1, 57) and traj.fps == 30.0
+    assert np.nanmax(traj.report.wrist_error) < 0.01  # settled, not rate-limited from neutral
+    rt.reset()
+    out = rt.retarget_frame(np.zeros(layout.DIM, np.float32), fps=30.0)
+    assert out.wrist_error.max() < 0.01
+
+
+@pytest.mark.parametrize(("field", "value"), [("smoothing_sigma", -1.0), ("settle_iterations", 0)])
+def test_bad_retarget_config_raises(field, value):
+    from robostar_retarget import ConfigError
+
+    with pytest.raises(ConfigError, match=field):
+        RetargetConfig(**{field: value})
