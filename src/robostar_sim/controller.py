@@ -77,7 +77,7 @@ class FollowerConfig:
             )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class FollowerCommand:
     """Desired joint state for one control step.
 
@@ -373,7 +373,7 @@ class JointReferenceFollower:
         return FollowerCommand(
             q=_clip(q, self.lower, self.upper),
             dq=_clip(dq, -self.max_velocity, self.max_velocity),
-            kp_scale=float(np.clip(kp_scale, 0.0, 1.0)),
+            kp_scale=min(1.0, max(0.0, float(kp_scale))),
             kd_scale=1.0,
             state=self._state,
         )

@@ -130,8 +130,9 @@ class G1Sim:
             kp_scale=self.config.kp_scale,
             kd_scale=self.config.kd_scale,
         )
-        self._qadr = sm.qpos_adr
-        self._dadr = sm.dof_adr
+        # contiguous joints (the usual fixed-base case): slices are views, no fancy-index copies
+        self._qadr = _as_slice(sm.qpos_adr)
+        self._dadr = _as_slice(sm.dof_adr)
         self._tau = np.zeros(len(sm.names))
         self.max_torque_ratio = 0.0
         self.reset(initial_positions)
@@ -220,8 +221,8 @@ class G1Sim:
         return JointStateSample(
             stamp=self.time,
             names=self.names,
-            position=self.data.qpos[self._qadr].copy(),
-            velocity=self.data.qvel[self._dadr].copy(),
+            position=np.array(self.data.qpos[self._qadr]),
+            velocity=np.array(self.data.qvel[self._dadr]),
             effort=self._tau.copy(),
         )
 
@@ -275,13 +276,14 @@ class G1Sim:
         play_t: list[float] = []
         play_q: list[np.ndarray] = []
         end = times[-1] + 2 * self.control_period
+        track_adr = sm.qpos_adr[idx]
         self.step()  # the ramp-in to the (already reached) first frame ends on the first update
         while True:
             t_play = self.follower.playback_time(self.time)
             if t_play is None:
                 raise InvalidReferenceError(f"follower left tracking ({self.follower.state})")
             play_t.append(t_play)
-            play_q.append(self.data.qpos[sm.qpos_adr[idx]].copy())
+            play_q.append(self.data.qpos[track_adr])  # fancy indexing copies
             if t_play >= end:
                 break
             self.step()
@@ -317,3 +319,10 @@ class G1Sim:
         result = self.track(names, positions, fps, velocities)
         metrics = execution_metrics(self.sim_model, result.names, result.reference, result.executed)
         return metrics, result
+
+
+def _as_slice(adr: np.ndarray) -> slice | np.ndarray:
+    """`adr` as a slice when it is a contiguous increasing run, else unchanged."""
+    if len(adr) and np.array_equal(adr, np.arange(adr[0], adr[0] + len(adr))):
+        return slice(int(adr[0]), int(adr[0]) + len(adr))
+    return adr
