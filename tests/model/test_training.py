@@ -113,3 +113,9 @@ def test_two_process_gloo_training_keeps_replicas_in_sync(tmp_path) -> None:
     a, b = (torch.load(tmp_path / f"params{r}.pt") for r in range(2))
     assert torch.equal(a, b)
     assert (tmp_path / "last.pt").is_file()  # rank 0 alone writes
+
+
+def test_a_split_smaller_than_the_batch_still_trains(tmp_path, toy_data) -> None:
+    train, _ = toy_data
+    cfg = _config(tmp_path, max_updates=1, batch_size=8)
+    assert Trainer(tiny_sign_generator(), train[:3], [], cfg).fit()["step"] == 1

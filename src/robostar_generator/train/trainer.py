@@ -136,7 +136,7 @@ class Trainer:
         shard = list(range(self.info.rank, len(self.train_set), self.info.world_size))
         while True:
             self.rng.shuffle(shard)
-            for s in range(0, len(shard) - cfg.batch_size + 1 or 1, cfg.batch_size):
+            for s in range(0, max(1, len(shard) - cfg.batch_size + 1), cfg.batch_size):
                 chunk = [self.train_set[i] for i in shard[s : s + cfg.batch_size]]
                 yield collate(
                     chunk,
