@@ -152,6 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": {
             "threads": args.threads,
             "cpu_count": os.cpu_count(),
+            "load_average_1min_at_start": os.getloadavg()[0],
             "torch": torch.__version__,
         },
         "parameters": n_params,
@@ -162,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     if tuple(gen.config.divisors) != (1,):
         out["results"].append(bench(with_divisors(gen, (1,)), "single-scale", args))
+    out["load_average_1min_at_end"] = os.getloadavg()[0]
     print(json.dumps(out, indent=1))
     return 0
 
