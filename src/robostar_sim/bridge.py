@@ -23,7 +23,9 @@ Safety:
   reached by the follower's velocity-limited ramp;
 * every command is clamped: joint limits and velocity limits (follower), and torque: q* is
   pulled towards the measured q so that |kp (q* - q) + kd (dq* - dq) + tau| <= the torque limit;
-* stale references: the follower holds, then ramps the stiffness to a damped stop;
+* stale references: the follower holds, then ramps the stiffness to a damped stop; on
+  `rt/arm_sdk` the blend weight fades to 0 meanwhile (Unitree's controller takes the arms back
+  after the stop) and blends in again with the next sentence's ramp-in;
 * stale state (no valid `rt/lowstate` for `state_timeout_s`) or :meth:`G1Bridge.estop`: latched
   e-stop, damping only (kp = 0, kd > 0); on `rt/arm_sdk` the blend weight also ramps to 0 (the
   robot's own controller takes the arms back); hand commands stop (the Wuji driver holds its last
@@ -212,6 +214,7 @@ class G1Bridge:
         self._t_estop: float | None = None
         self._weight_at_estop = 0.0
         self._weight = 0.0
+        self._t_prev: float | None = None  # time of the previous running step [s]
         self._step_count = 0
         self._hand_every = max(1, round(self.config.control_rate_hz / self.config.hand_rate_hz))
         self.rejected_states = 0  # LowState_ samples discarded for a wrong CRC
@@ -304,6 +307,7 @@ class G1Bridge:
             self._t_start = None
             self._t_estop = None
             self._weight = 0.0
+            self._t_prev = None
             self.estop_reason = None
 
     def joint_state(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
@@ -389,8 +393,15 @@ class G1Bridge:
                 m.mode, m.q = 1, float(self._hold_q[k])
                 m.kp, m.kd = float(self._hold_kp[k] * gain_ramp), float(self._hold_kd[k])
         if self.config.mode == "arm_sdk":
-            self._weight = ramp
+            # towards 1 while following, towards 0 once the follower stops: after a damped stop
+            # Unitree's own controller takes the arms back; the next sentence blends back in
+            stopping = fc.state in (FollowerState.STOPPING, FollowerState.STOPPED)
+            target = 0.0 if stopping else 1.0
+            dt = 0.0 if self._t_prev is None else max(0.0, now - self._t_prev)
+            rate = dt / self.config.ramp_in_s
+            self._weight = float(np.clip(target, self._weight - rate, self._weight + rate))
             cmd.motor_cmd[ARM_SDK_WEIGHT_SLOT].q = self._weight
+        self._t_prev = now
 
         hands: dict[str, tuple[list[str], np.ndarray]] = {}
         if len(self._hands) and self._step_count % self._hand_every == 0:

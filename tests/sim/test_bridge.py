@@ -156,17 +156,23 @@ def test_stale_state_latches_estop_with_damping_and_blend_fade(test_sim_model) -
     assert bridge.state is BridgeState.RUNNING
 
 
-def test_stale_references_ramp_to_a_damped_stop(test_sim_model) -> None:
+def test_stale_references_ramp_to_a_damped_stop_and_hand_the_arms_back(test_sim_model) -> None:
     sent = []
     follower = FollowerConfig(reference_timeout_s=0.05, hold_s=0.1, stop_ramp_s=0.1)
-    bridge = make_bridge(test_sim_model, sent, follower=follower)
+    bridge = make_bridge(test_sim_model, sent, follower=follower, ramp_in_s=0.2)
     fake = FakeG1(test_sim_model)
-    t = run(bridge, fake, 0.0, 0.1)
+    t = run(bridge, fake, 0.0, 0.3)
+    assert sent[-1].motor_cmd[ARM_SDK_WEIGHT_SLOT].q == pytest.approx(1.0)
     bridge.add_reference(t, ["left_elbow_joint"], [0.0])
-    run(bridge, fake, t, 1.0)
+    t = run(bridge, fake, t, 1.0)
     elbow = sent[-1].motor_cmd[motor_index("left_elbow_joint")]
     assert elbow.kp == 0.0 and elbow.kd > 0.0  # damping only
     assert bridge.state is BridgeState.RUNNING  # the bridge itself is fine
+    assert sent[-1].motor_cmd[ARM_SDK_WEIGHT_SLOT].q == pytest.approx(0.0)  # arms handed back
+    bridge.add_reference(t, ["left_elbow_joint"], [0.1])  # the next sentence blends back in
+    run(bridge, fake, t, 0.1)
+    assert 0.3 < sent[-1].motor_cmd[ARM_SDK_WEIGHT_SLOT].q < 0.7
+    assert sent[-1].motor_cmd[motor_index("left_elbow_joint")].kp > 0
 
 
 def test_every_command_respects_the_torque_limit(test_sim_model) -> None:
