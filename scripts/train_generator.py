@@ -84,6 +84,11 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--no-bf16", action="store_true")
     o.add_argument("--no-resume", action="store_true")
     o.add_argument("--threads", type=int, help="torch CPU threads")
+    o.add_argument(
+        "--eval-only",
+        action="store_true",
+        help="skip training: score OUT/best on the validation and test splits",
+    )
     return p
 
 
@@ -150,26 +155,11 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     tokenizer = MotionTokenizer.load(args.tokenizer, device=info.device)
     cfg = model_config(args, tokenizer.vocab_sizes, tokenizer.config.fps)
-    train, _ = load_split(args, "train", tokenizer, cfg.divisors)
+    train_set, _ = load_split(args, "train", tokenizer, cfg.divisors)
     val, val_motions = load_split(args, "val", tokenizer, cfg.divisors)
-    torch.manual_seed(args.seed)
-    generator = SignGenerator.build(cfg, tokenizer, build_retriever(args, tokenizer))
-    tc = TrainConfig(
-        out_dir=str(args.out),
-        max_updates=args.max_updates,
-        batch_size=args.batch_size,
-        grad_accum=args.grad_accum,
-        lr_backbone=args.lr_backbone,
-        lr_new=args.lr_new,
-        eval_every=args.eval_every,
-        patience=args.patience,
-        val_metric=args.val_metric,
-        val_max=args.val_max,
-        seed=args.seed,
-        amp=not args.no_bf16,
-        resume=not args.no_resume,
-    )
-    result = Trainer(generator, train, val, tc).fit()
+    result = {"best": None, "step": None, "stopped": None}
+    if not args.eval_only:
+        result = train(args, cfg, tokenizer, train_set, val)
     if dist_utils.is_main() and (args.out / "best").is_dir():
         best = SignGenerator.load(args.out / "best", device=info.device)
         n = args.val_max
@@ -187,6 +177,27 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, indent=1))
     dist_utils.cleanup()
     return 0
+
+
+def train(args, cfg, tokenizer, train_set, val) -> dict:
+    torch.manual_seed(args.seed)
+    generator = SignGenerator.build(cfg, tokenizer, build_retriever(args, tokenizer))
+    tc = TrainConfig(
+        out_dir=str(args.out),
+        max_updates=args.max_updates,
+        batch_size=args.batch_size,
+        grad_accum=args.grad_accum,
+        lr_backbone=args.lr_backbone,
+        lr_new=args.lr_new,
+        eval_every=args.eval_every,
+        patience=args.patience,
+        val_metric=args.val_metric,
+        val_max=args.val_max,
+        seed=args.seed,
+        amp=not args.no_bf16,
+        resume=not args.no_resume,
+    )
+    return Trainer(generator, train_set, val, tc).fit()
 
 
 if __name__ == "__main__":
