@@ -29,7 +29,7 @@ from robostar_generator.model.exceptions import (
     TokenRangeError,
 )
 from robostar_generator.model.generator import LossOutput, NextScaleGenerator, scale_lengths
-from robostar_generator.model.retrieval import RetrievedSign, SignRetriever
+from robostar_generator.model.retrieval import RetrievedSign, SignRetriever, build_from_motions
 from robostar_generator.model.sign_generator import Generation, SignGenerator, TokenChunk
 
 __all__ = [
@@ -60,6 +60,7 @@ __all__ = [
     "align",
     "alignment_indices",
     "build_backbone",
+    "build_from_motions",
     "scale_lengths",
     "schedule",
 ]

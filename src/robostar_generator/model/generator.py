@@ -80,14 +80,14 @@ class NextScaleGenerator(nn.Module):
         self.length = LengthPredictor(backbone.hidden_size, D, config.max_tokens)
         self.text_proj = nn.Linear(backbone.hidden_size, D)  # contrastive text embedding
         self.corruption = ContextCorruption(
-            config.self_conditioning,
-            config.context_corruption,
-            config.sc_max,
-            config.sc_warmup,
-            config.sc_ramp,
-            config.gcc_max,
-            config.gcc_warmup,
-            config.gcc_ramp,
+            self_conditioning=config.self_conditioning,
+            context_corruption=config.context_corruption,
+            sc_max=config.sc_max,
+            sc_warmup=config.sc_warmup,
+            sc_ramp=config.sc_ramp,
+            gcc_max=config.gcc_max,
+            gcc_warmup=config.gcc_warmup,
+            gcc_ramp=config.gcc_ramp,
         )
         self.scale_weights = config.scale_weights or default_scale_weights(M)
         for emb in [*self.token_embed.values(), self.scale_embed, self.pos_embed]:
