@@ -220,3 +220,25 @@ def test_shipped_inventory_matches_a_fresh_computation():
 
     words = lx.all_words()
     assert sign_inventory(words, seed=0, fps=24.0) == distinct_inventory(words, seed=0, fps=24.0)
+
+
+def test_elbows_stay_beside_the_torso(small_corpus):
+    data = np.concatenate([m.data for m in small_corpus.split("val")])
+    fk = BuiltinSkeleton().forward(data)
+    for side in ("left", "right"):
+        e = fk.joint(f"{side}_elbow")
+        inside = (np.abs(e[:, 0]) < 0.14) & (e[:, 2] < 0.09) & (e[:, 1] > 0) & (e[:, 1] < 0.45)
+        assert inside.mean() < 0.01
+
+
+def test_two_handed_signs_keep_hands_on_their_side(small_corpus):
+    words = [
+        w
+        for w in small_corpus.lexicon
+        if small_corpus.signs[w].hands in ("symmetric", "alternating")
+    ]
+    f = small_corpus.sign_features(words)  # (W, 16, 42, 3): left hand 0-20, right 21-41
+    crossing = (f[:, :, :21, 0] < -0.01).any(axis=(1, 2)) | (f[:, :, 21:, 0] > 0.01).any(
+        axis=(1, 2)
+    )
+    assert crossing.mean() < 0.05

@@ -5,7 +5,7 @@ spine and collars at zero, and orients the hand by a forearm twist and a wrist f
 
 1. Law of cosines on the rest upper-arm / forearm lengths gives the elbow angle; the elbow
    lies on the circle around the shoulder->target axis, at the point closest to a preferred
-   "elbow down, slightly out and back" direction (the natural swivel of a signer).
+   "elbow down and out" direction (:data:`DEFAULT_ELBOW_HINT`, the swivel of a signer).
 2. The shoulder rotation maps the rest upper-arm direction and the rest elbow hinge axis
    (vertical in the T-pose with palms down) onto the solved upper arm and the hinge
    ``upper x forearm``; the elbow is a rotation about the rest hinge axis.
@@ -33,6 +33,9 @@ from robostar_generator.motion.skeleton_rest import SMPLX_JOINT_NAMES, SMPLX_RES
 
 Side = Literal["left", "right"]
 _X_MIRROR = np.array([-1.0, 1.0, 1.0])
+DEFAULT_ELBOW_HINT = (0.8, -1.0, -0.1)
+"""Preferred elbow direction (left arm: out, down, slightly back). With it the elbow stays
+beside the torso (upper arm ~20 deg abducted at the median on SynthSign) instead of inside it."""
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -55,7 +58,7 @@ def solve_arm(
     side: Side,
     twist: np.ndarray | float = 0.0,
     flexion: np.ndarray | float = 0.0,
-    elbow_hint: np.ndarray | tuple[float, float, float] = (0.35, -1.0, -0.25),
+    elbow_hint: np.ndarray | tuple[float, float, float] = DEFAULT_ELBOW_HINT,
     collar: np.ndarray | None = None,
     rest_joints: np.ndarray = SMPLX_REST_JOINTS,
     iterations: int = 6,

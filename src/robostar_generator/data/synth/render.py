@@ -24,7 +24,7 @@ import numpy as np
 
 from robostar_generator.data.synth import phonology as ph
 from robostar_generator.motion import layout
-from robostar_generator.motion.arm_ik import solve_arm
+from robostar_generator.motion.arm_ik import DEFAULT_ELBOW_HINT, solve_arm
 from robostar_generator.motion.hand import (
     BUILTIN_HAND_MEAN,
     FINGER_JOINTS,
@@ -39,7 +39,7 @@ MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face he
 # fingers up at FINGERSPELL_LOCATION (palm normal ~ +z, fingers ~ +y, found by a grid search)
 FINGERSPELL_TWIST = -1.4
 FINGERSPELL_FLEXION = -0.75
-MIN_HAND_SEPARATION = 0.15  # [m] smallest |x| of each wrist's centre in two-handed signs
+MIN_HAND_SEPARATION = 0.17  # [m] smallest |x| of each wrist's centre in two-handed signs
 _HANDSHAPES = {h.name: h for h in ph.HANDSHAPES}
 
 
@@ -93,7 +93,7 @@ class Signer:
     head_pitch: float = 0.0
     neck_roll: float = 0.0
     twist_offset: float = 0.0
-    elbow_hint: np.ndarray = field(default_factory=lambda: np.array([0.35, -1.0, -0.25]))
+    elbow_hint: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_ELBOW_HINT))
     hold_frames: int = 2
     idle_phase: float = 0.0
     collar_left: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -119,7 +119,7 @@ class Signer:
             head_pitch=float(rng.uniform(-0.05, 0.1)),
             neck_roll=float(rng.normal(0.0, 0.03)),
             twist_offset=float(rng.normal(0.0, 0.08)),
-            elbow_hint=np.array([0.35, -1.0, -0.25]) + rng.normal(0.0, [0.1, 0.0, 0.1]),
+            elbow_hint=np.array(DEFAULT_ELBOW_HINT) + rng.normal(0.0, [0.1, 0.0, 0.1]),
             hold_frames=int(rng.integers(1, 4)),
             idle_phase=float(rng.uniform(0, 2 * np.pi)),
             collar_left=(collar := rng.normal(0.0, 0.04, 3)),
