@@ -341,13 +341,13 @@ class HandRetargeter:
         J = np.concatenate([J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)], axis=1)
         return r, J, cost
 
-    def _gauss_newton(self, tgt, q, prev):
+    def _gauss_newton(self, tgt, q, prev, *, iterations: int | None = None):
         """Bounded damped Gauss-Newton from (B, 20) ``q``; returns (q, objective (B,))."""
         cfg = self.config
         eye = np.eye(20)
         lo, hi = self.hand.lower, self.hand.upper
         reg = cfg.damping + cfg.neutral_weight + (0.0 if prev is None else cfg.temporal_weight)
-        for _ in range(max(1, cfg.iterations)):
+        for _ in range(max(1, cfg.iterations if iterations is None else iterations)):
             r, J, _ = self._residual(tgt, q, prev, jacobian=True)
             Jt = J.transpose(0, 2, 1)
             H = Jt @ J + reg * eye
