@@ -6,7 +6,8 @@ inventories with weights (neutral space and the common handshapes are frequent, 
 lexicons). A drawn sign is rejected while its parameter tuple (handshape, location,
 movement + variant, orientation, hands) agrees with an earlier sign in more than
 ``max_shared`` of the 5 parameters, so every pair of signs differs in at least two
-parameters; the rendered distance between signs is checked in :func:`sign_distances`.
+parameters; :func:`corpus.distinct_inventory` then re-draws signs whose rendered hand
+keypoints lie closer than 3 cm (RMS) to an earlier sign.
 """
 
 from __future__ import annotations
