@@ -185,3 +185,14 @@ def test_writer_round_trip(tmp_path):
     for a, b in zip(ms, back, strict=True):
         assert a.text == b.text and a.fps == b.fps
         np.testing.assert_allclose(a.data, b.data)
+
+
+def test_cached_loading(tmp_path):
+    from robostar_generator.data.how2sign import load_split_cached
+
+    _write_release(tmp_path / "h2s", "val", [("c1", "x y", 5, 24, 0.2), ("c2", "z", 7, 30, 0.3)])
+    cache = tmp_path / "val.npz"
+    first = load_split_cached(tmp_path / "h2s", "val", cache)
+    assert cache.is_file()
+    second = load_split_cached(tmp_path / "nowhere", "val", cache)  # served from the cache
+    assert first == second and [m.n_frames for m in first] == [5, 5]

@@ -370,3 +370,21 @@ def write_split(
                     pickle.dump(frame, fp, protocol=4)
             writer.writerow([m.name, m.text, 0.0, f"{m.duration:.4f}", m.fps])
     return csv_path
+
+
+def load_split_cached(
+    root: str | Path, split: str, cache_path: str | Path, **kwargs: object
+) -> list[Motion]:
+    """:func:`load_split` through a single-file npz cache (:mod:`data.cache`).
+
+    Loads ``cache_path`` if it exists, else loads the split (``kwargs`` as for
+    :func:`load_split`) and writes the cache. Delete the file after changing options.
+    """
+    from robostar_generator.data.cache import load_motions, save_motions
+
+    cache_path = Path(cache_path)
+    if cache_path.is_file():
+        return load_motions(cache_path)
+    motions = load_split(root, split, **kwargs)  # type: ignore[arg-type]
+    save_motions(cache_path, motions)
+    return motions
