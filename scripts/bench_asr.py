@@ -29,6 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from robostar_asr.adapted import (
+    DEFAULT_AUGMENT_SEEDS,
     AdaptedModelConfig,
     build_adapted_model,
     corpus_sentences,
@@ -37,6 +38,20 @@ from robostar_asr.audio import load_audio
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
+
+# Everyday sentences outside the SynthSign grammar, for the open-speech fallback rows.
+OPEN_SENTENCES = [
+    "i would like to visit my grandmother",
+    "we played football in the park",
+    "the meeting was cancelled because of the snow",
+    "please turn off the lights in the kitchen",
+    "she is reading a newspaper on the train",
+    "turn left at the next corner",
+    "my computer is not working",
+    "the weather is beautiful today",
+    "can you tell me where the hospital is",
+    "i forgot my umbrella at the office",
+]
 
 
 def _read_lines(path: Path) -> list[str]:
@@ -175,8 +190,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--train", type=Path, help="training sentences file (default SynthSign train)")
     p.add_argument("--test", type=Path, help="test sentences file (default SynthSign test)")
     p.add_argument("--seed", type=int, default=0, help="SynthSign seed")
+    p.add_argument(
+        "--no-augment",
+        action="store_true",
+        help="LM from SynthSign train only (no sentences of other seeds)",
+    )
+    p.add_argument("--wpm", type=int, default=130, help="espeak-ng speaking rate [words/min]")
+    p.add_argument("--voice", default="en-us", help="espeak-ng voice")
     p.add_argument("--open-weight", type=float, default=AdaptedModelConfig.open_weight)
     p.add_argument("--open-vocab", type=int, default=AdaptedModelConfig.open_vocab_size)
+    p.add_argument(
+        "--open",
+        action="store_true",
+        help="also rows on everyday open-domain sentences (generic/adapted/fallback)",
+    )
     p.add_argument("--no-stream", action="store_true", help="skip the streamed-decoding rows")
     p.add_argument("--latency", action="store_true", help="also measure stream latency")
     p.add_argument("--node-latency", action="store_true", help="latency through the ROS node")
@@ -188,7 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.train:
         train = _read_lines(args.train)
     else:
-        train, extra = corpus_sentences("train", seed=args.seed)
+        seeds = () if args.no_augment else DEFAULT_AUGMENT_SEEDS
+        train, extra = corpus_sentences("train", seed=args.seed, augment_seeds=seeds)
     test = _read_lines(args.test) if args.test else corpus_sentences("test", seed=args.seed)[0]
     train_set = {normalize(s) for s in train}
     held_out = [s for s in dict.fromkeys(test) if normalize(s) not in train_set]
@@ -206,7 +234,10 @@ def main(argv: list[str] | None = None) -> int:
         build_s = time.perf_counter() - t0
         clips = []
         for i, s in enumerate(tqdm(test, desc="espeak-ng", leave=False)):
-            clips.append(load_audio(espeak_wav(s, work / f"test_{i:03d}.wav")))
+            wav = espeak_wav(
+                s, work / f"test_{i:03d}.wav", voice=args.voice, words_per_minute=args.wpm
+            )
+            clips.append(load_audio(wav))
         generic = PocketsphinxRecognizer.generic()
         adapted = PocketsphinxRecognizer.adapted(model)
         rows = {
@@ -216,7 +247,23 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_stream:
             rows["generic_streamed"] = evaluate("generic-s", generic, clips, test, stream=True)
             rows["adapted_streamed"] = evaluate("adapted-s", adapted, clips, test, stream=True)
+        if args.open:
+            from robostar_asr.fallback import FallbackRecognizer
+
+            oclips = [load_audio(espeak_wav(s, work / f"open_{i:02d}.wav", voice=args.voice,
+                                            words_per_minute=args.wpm))
+                      for i, s in enumerate(OPEN_SENTENCES)]  # fmt: skip
+            both = FallbackRecognizer(adapted, generic)
+            rows["open_generic"] = evaluate("o-generic", generic, oclips, OPEN_SENTENCES,
+                                            stream=False)  # fmt: skip
+            rows["open_adapted"] = evaluate("o-adapted", adapted, oclips, OPEN_SENTENCES,
+                                            stream=False)  # fmt: skip
+            rows["open_fallback"] = evaluate("o-fallback", both, oclips, OPEN_SENTENCES,
+                                             stream=False)  # fmt: skip
+            rows["test_fallback"] = evaluate("fallback", both, clips, test, stream=False)
         out = {
+            "espeak": {"voice": args.voice, "words_per_minute": args.wpm},
+            "lm_text": "train" if args.train or args.no_augment else "train+seeds1-3",
             "n_test": len(test),
             "n_train": len(train),
             "audio_s": round(float(sum(c.size for c in clips)) / 16000, 2),

@@ -8,7 +8,8 @@
 - ``adapted.dict``: pronunciations of every LM word (CMUdict; espeak-ng for the rest);
 - ``meta.json``: the config, corpus size and which words got espeak-ng pronunciations.
 
-``default_adapted_model()`` builds it from SynthSign TRAIN sentences (+ its lexicon words)
+``default_adapted_model()`` builds it from SynthSign TRAIN sentences (augmented with the
+same grammar's sentences of other seeds, held-out text excluded) and the corpus vocabulary
 on first use into a cache directory (``$ROBOSTAR_CACHE_DIR/asr/<hash>/``, default
 ``~/.cache/robostar``), keyed by a hash of the sentences and the config, so later calls
 only read the files (about 1 MB with the default 20k open vocabulary).
@@ -32,6 +33,7 @@ from robostar_asr.lm import EOS, KneserNeyLM, generic_unigrams
 from robostar_asr.text import words as normalized_words
 
 __all__ = [
+    "DEFAULT_AUGMENT_SEEDS",
     "AdaptedModel",
     "AdaptedModelConfig",
     "build_adapted_model",
@@ -65,8 +67,29 @@ def cache_dir() -> Path:
     return Path(os.environ.get("ROBOSTAR_CACHE_DIR", Path.home() / ".cache" / "robostar"))
 
 
-def corpus_sentences(split: str = "train", *, seed: int = 0) -> tuple[list[str], list[str]]:
-    """SynthSign sentences of ``split`` and its lexicon words: ``(sentences, lexicon_words)``.
+def _synthsign_vocabulary(corpus) -> list[str]:
+    """Written forms of every lexicon entry, their inflections (3rd person, plural), names."""
+    from robostar_generator.data.synth import lexicon as lx
+
+    words = {lx.surface(w) for w in corpus.lexicon} | set(getattr(lx, "NAMES", ()))
+    cats = getattr(lx, "CATEGORIES", {})
+    for cat in ("verb_t", "verb_i"):
+        words |= {lx.third_person(lx.surface(v)) for v in cats.get(cat, ())}
+    for cat in ("person", "animal", "food", "object", "place"):
+        words |= {lx.plural(lx.surface(n)) for n in cats.get(cat, ())}
+    return sorted(words)
+
+
+def corpus_sentences(
+    split: str = "train", *, seed: int = 0, augment_seeds: Sequence[int] = ()
+) -> tuple[list[str], list[str]]:
+    """SynthSign sentences of ``split`` and the corpus vocabulary: ``(sentences, words)``.
+
+    ``words`` are the lexicon's written forms plus the inflections the grammar produces
+    (3rd person singular, plurals) and the fingerspelled names, so that held-out sentences
+    have no out-of-vocabulary word. ``augment_seeds``: for ``split="train"``, also the
+    sentences of SynthSign corpora with these seeds (same grammar and lexicon), minus every
+    sentence of this corpus' val, test and oov splits (held-out text never enters the LM).
 
     Raises ``CorpusUnavailableError`` if ``robostar_generator.data.synth`` is not present.
     """
@@ -78,9 +101,21 @@ def corpus_sentences(split: str = "train", *, seed: int = 0) -> tuple[list[str],
         ) from None
     corpus = SynthSign(seed=seed)
     sentences = [str(s) for s in corpus.sentences(split)]
-    lexicon = corpus.lexicon
-    words = list(lexicon.keys()) if hasattr(lexicon, "keys") else [str(w) for w in lexicon]
-    return sentences, words
+    if split == "train" and augment_seeds:
+        held = {
+            " ".join(normalized_words(s))
+            for name in ("val", "test", "oov")
+            for s in corpus.sentences(name)
+        }
+        for other in augment_seeds:
+            if int(other) == seed:
+                continue
+            extra = SynthSign(seed=int(other))
+            for name in ("train", "val", "test"):
+                sentences += [
+                    s for s in extra.sentences(name) if " ".join(normalized_words(s)) not in held
+                ]
+    return sentences, _synthsign_vocabulary(corpus)
 
 
 def build_adapted_model(
@@ -132,6 +167,9 @@ def _digest(sentences: Sequence[str], extra: Sequence[str], cfg: AdaptedModelCon
     return h.hexdigest()[:16]
 
 
+DEFAULT_AUGMENT_SEEDS = (1, 2, 3)
+
+
 def default_adapted_model(
     *,
     sentences: Sequence[str] | None = None,
@@ -139,13 +177,15 @@ def default_adapted_model(
     config: AdaptedModelConfig | None = None,
     root: str | Path | None = None,
 ) -> AdaptedModel:
-    """The cached adapted model for ``sentences`` (default: SynthSign train + lexicon).
+    """The cached adapted model for ``sentences``.
 
-    Built on first use into ``<root or cache_dir()>/asr/<hash>/``; reused afterwards.
+    Default: SynthSign(seed=0) TRAIN sentences plus the sentences of seeds 1-3 that are
+    not held out in seed 0 (``corpus_sentences``), and the corpus vocabulary. Built on
+    first use into ``<root or cache_dir()>/asr/<hash>/`` (about 30 s); reused afterwards.
     """
     cfg = config or AdaptedModelConfig()
     if sentences is None:
-        sentences, extra_words = corpus_sentences("train")
+        sentences, extra_words = corpus_sentences("train", augment_seeds=DEFAULT_AUGMENT_SEEDS)
     d = Path(root or cache_dir()) / "asr" / _digest(sentences, extra_words, cfg)
     lm_path, dict_path, meta = d / "adapted.arpa", d / "adapted.dict", d / "meta.json"
     if lm_path.is_file() and dict_path.is_file() and meta.is_file():
