@@ -126,3 +126,17 @@ def test_lm_cli_writes_the_model(tmp_path: Path) -> None:
     assert main(["--sentences", str(src), "--out", str(tmp_path / "o"), "--open-weight", "0"]) == 0
     assert (tmp_path / "o" / "adapted.arpa").is_file()
     assert "ngram 3=" in (tmp_path / "o" / "adapted.arpa").read_text()
+
+
+def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
+    pytest.importorskip("robostar_generator.data.synth")
+    from robostar_asr.adapted import corpus_sentences
+    from robostar_asr.text import words
+
+    train, vocab = corpus_sentences("train")
+    test, _ = corpus_sentences("test")
+    known = set(vocab) | {w for s in train for w in words(s)}
+    missing = {w for s in test for w in words(s)} - known
+    assert not missing
+    lm = KneserNeyLM.fit(train, order=3, extra_words=vocab)
+    assert math.isfinite(lm.perplexity(test))
