@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 import time
 
@@ -43,13 +44,14 @@ def main(argv: list[str] | None = None) -> int:
 
     sk = BuiltinSkeleton()
     x = np.random.default_rng(0).normal(0, 0.5, (160, 133)).astype(np.float32)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for _ in range(args.fk_sequences):
         sk.forward(x)
     out["fk_seconds"] = {
         "sequences": args.fk_sequences,
         "frames_each": 160,
-        "seconds": time.perf_counter() - t,
+        "wall_seconds": time.perf_counter() - t,
+        "cpu_seconds": time.process_time() - c,
     }
 
     t = time.perf_counter()
@@ -81,6 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         back = load_split(tmp, "train")
         t_load = time.perf_counter() - t
     n = sum(m.n_frames for m in back)
+    out["load_average_1min"] = os.getloadavg()[0]
     out["how2sign"] = {
         "clips": len(back),
         "write_frames_per_second": n / t_write,
