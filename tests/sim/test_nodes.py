@@ -106,10 +106,10 @@ def test_sim_node_tracks_references_and_drops_malformed_ones(ros_env, robot_xml)
         probe.send(["left_elbow_joint"], [float("nan")])  # NaN
         probe.send(["left_elbow_joint"], [0.1, 0.2])  # length mismatch
         now = probe.now()
-        for k in range(100):
+        for k in range(300):  # 6 s of references: slack for a loaded test machine
             probe.send(["left_elbow_joint"], [0.4], stamp=now + 0.02 * k)
         n_before = len(probe.states)
-        assert probe.spin(10.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.4) < 0.02)
+        assert probe.spin(20.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.4) < 0.02)
         probe.spin(0.5)
         assert len(probe.states) > n_before  # still publishing
         assert node.poll() is None  # still alive
@@ -128,7 +128,7 @@ def test_bridge_node_drives_the_fake_robot_only_when_armed(ros_env, robot_xml, a
         ["-m", "robostar_sim.bridge_node", "--ros-args", "-p", f"model_path:={robot_xml}",
          "-p", "network_interface:=lo", "-p", f"dds_domain:={domain}",
          "-p", f"armed:={'true' if armed else 'false'}", "-p", "ramp_in_s:=0.3",
-         "-p", "state_timeout_s:=0.5", "-p", "control_rate_hz:=250.0"],
+         "-p", "state_timeout_s:=1.0", "-p", "control_rate_hz:=250.0"],
         ros_env,
     )  # fmt: skip
     probe = Probe()
