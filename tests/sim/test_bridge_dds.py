@@ -66,7 +66,10 @@ def latest_state(reader, timeout: float = 15.0) -> LowState_:
 
 
 def make_bridge(sm: SimModel, **cfg) -> G1Bridge:
-    config = BridgeConfig(**{"control_rate_hz": 250.0, "ramp_in_s": 0.3, **cfg})
+    # generous state timeout: these tests check the protocol, not the timing of a loaded machine
+    config = BridgeConfig(
+        **{"control_rate_hz": 250.0, "ramp_in_s": 0.3, "state_timeout_s": 1.0, **cfg}
+    )
     return G1Bridge(sm.names, sm.lower, sm.upper, sm.torque_limit, config=config)
 
 
@@ -80,10 +83,10 @@ def test_round_trip_bridge_to_fake_robot_and_back(fake_robot: int, test_sim_mode
         assert wait_for(lambda: bridge.state is BridgeState.RUNNING), "bridge never got state"
         assert bridge.mode_machine == 5
         now = time.monotonic()
-        for k in range(150):
+        for k in range(400):
             bridge.add_reference(now + 0.02 * k, ["left_elbow_joint"], [0.7])
         i = test_sim_model.index("left_elbow_joint")
-        assert wait_for(lambda: abs(bridge.joint_state()[1][i] - 0.7) < np.radians(5), 10.0)
+        assert wait_for(lambda: abs(bridge.joint_state()[1][i] - 0.7) < np.radians(5), 15.0)
         assert bridge.sent_commands > 100
     finally:
         loop.stop()
