@@ -242,3 +242,13 @@ def test_two_handed_signs_keep_hands_on_their_side(small_corpus):
         axis=(1, 2)
     )
     assert crossing.mean() < 0.05
+
+
+def test_soft_limit_is_identity_inside_and_bounded_outside():
+    from robostar_generator.data.synth.render import soft_limit
+
+    x = np.linspace(-5, 5, 1001)
+    y = soft_limit(x, knee=1.2, limit=1.7)
+    inside = np.abs(x) <= 1.2
+    np.testing.assert_array_equal(y[inside], x[inside])
+    assert np.abs(y).max() < 1.7 and (np.diff(y) > 0).all()

@@ -54,7 +54,7 @@ from robostar_generator.motion import Motion, layout
 SPLITS = ("train", "val", "test", "oov")
 _SPLIT_ID = {s: i for i, s in enumerate(SPLITS)}
 _CONTENT = ("person", "animal", "food", "object", "place", "verb_t", "verb_i", "adjective")
-CACHE_VERSION = 5
+CACHE_VERSION = 6
 """Bump when the renderer changes the motion of an unchanged corpus (invalidates npz caches)."""
 
 

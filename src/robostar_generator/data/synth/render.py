@@ -39,6 +39,8 @@ MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face he
 # fingers up at FINGERSPELL_LOCATION (palm normal ~ +z, fingers ~ +y, found by a grid search)
 FINGERSPELL_TWIST = -1.4
 FINGERSPELL_FLEXION = -0.75
+TWIST_LIMIT = 1.7  # [rad] forearm pronation/supination range from the thumb-up neutral
+FLEXION_LIMIT = 0.95  # [rad] wrist flexion / extension range
 MIN_HAND_SEPARATION = 0.17  # [m] smallest |x| of each wrist's centre in two-handed signs
 _HANDSHAPES = {h.name: h for h in ph.HANDSHAPES}
 
@@ -53,6 +55,15 @@ def _handshape_pose(name: str, side: str) -> np.ndarray:
 def handshape_pose(name: str, side: str) -> np.ndarray:
     """(45,) flat-relative pose of handshape ``name`` on ``side`` (cached, read-only)."""
     return _handshape_pose(name, side)
+
+
+def soft_limit(x: np.ndarray, *, knee: float, limit: float) -> np.ndarray:
+    """Identity on [-knee, knee], then a tanh saturation that never exceeds +-limit."""
+    x = np.asarray(x, dtype=np.float64)
+    ax = np.abs(x)
+    span = limit - knee
+    sat = knee + span * np.tanh((ax - knee) / span)
+    return np.where(ax <= knee, x, np.sign(x) * sat)
 
 
 def min_jerk(u: np.ndarray) -> np.ndarray:
@@ -469,6 +480,8 @@ def segment_to_motion_array(seg: Segment, signer: Signer | None = None) -> np.nd
         ("left", seg.pos_l, seg.twist_l, seg.flex_l),
     ):
         c = collar[:, :3] if side == "left" else collar[:, 3:]
+        tw = soft_limit(tw, knee=1.2, limit=TWIST_LIMIT)
+        fl = soft_limit(fl, knee=0.7, limit=FLEXION_LIMIT)
         ik = solve_arm(
             _clamp_front(pos), side=side, twist=tw, flexion=fl, elbow_hint=hint, collar=c
         )
