@@ -6,10 +6,14 @@ Examples::
     .venv/bin/python scripts/say.py "Where is the library?"
     .venv/bin/python scripts/say.py --wait --timeout 120 "Nice to meet you."
 
-With --wait the command returns when the retarget node has streamed the last joint
-reference of this sentence and /joint_states shows the robot settled (every joint slower
-than --settle-velocity for --settle-time). Exit status: 0 done, 1 failed or dropped by a
-stage (its reason is printed), 2 timed out.
+The command waits until the generator subscribes to /robostar/text, publishes, and stays
+until every subscriber has acknowledged the sentence (the topic is TRANSIENT_LOCAL, so a
+subscriber whose side of the discovery is still catching up fetches it then).
+
+With --wait it returns when the retarget node has streamed the last joint reference of
+this sentence and /joint_states shows the robot settled (every joint slower than
+--settle-velocity for --settle-time). Exit status: 0 done, 1 failed or dropped by a stage
+(its reason is printed), 2 timed out or nobody listening.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import time
 
 import numpy as np
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from robostar_msgs.msg import PipelineEvent
 from sensor_msgs.msg import JointState
@@ -29,7 +34,7 @@ from std_msgs.msg import String
 from robostar_generator import topics as T
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("text", help="the sentence to sign")
     ap.add_argument("--wait", action="store_true", help="wait until the robot has signed it")
@@ -38,23 +43,40 @@ def main(argv: list[str] | None = None) -> int:
         "--discovery-timeout",
         type=float,
         default=15.0,
-        help="[s] to wait for a subscriber of /robostar/text",
+        help="[s] to wait for the generator to subscribe to /robostar/text",
+    )
+    ap.add_argument(
+        "--subscriber-node",
+        default="robostar_generator",
+        help="node whose subscription to wait for ('' = any subscriber)",
+    )
+    ap.add_argument(
+        "--ack-timeout",
+        type=float,
+        default=10.0,
+        help="[s] to wait for the subscribers to acknowledge the sentence",
     )
     ap.add_argument("--settle-velocity", type=float, default=0.05, help="[rad/s]")
     ap.add_argument("--settle-time", type=float, default=0.5, help="[s]")
     ap.add_argument("--json", action="store_true", help="print the events as JSON lines")
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     if not args.text.strip():
         print("say: the sentence is empty", file=sys.stderr)
         return 1
+    text = " ".join(args.text.split())  # as the generator normalises it
 
     rclpy.init()
     node = Node("robostar_say")
     events: list[PipelineEvent] = []
-    state = {"last_moving": time.monotonic(), "moved": False}
+    state = {"last_moving": time.monotonic()}
 
     def on_event(ev: PipelineEvent) -> None:
-        if ev.text == args.text or (events and ev.utterance_id == events[-1].utterance_id):
+        mine = ev.text == text or any(ev.utterance_id == e.utterance_id for e in events)
+        if mine and ev.utterance_id:
             events.append(ev)
             if args.json:
                 print(
@@ -73,7 +95,6 @@ def main(argv: list[str] | None = None) -> int:
         v = np.abs(np.asarray(js.velocity)) if len(js.velocity) else np.zeros(1)
         if v.size and float(v.max()) > args.settle_velocity:
             state["last_moving"] = time.monotonic()
-            state["moved"] = True
 
     pub = node.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
     if args.wait:
@@ -81,37 +102,46 @@ def main(argv: list[str] | None = None) -> int:
         node.create_subscription(
             JointState, T.JOINT_STATES, on_joints, T.qos_profile(T.JOINT_STATES)
         )
+
+    def generator_listening() -> bool:
+        # other subscribers (a recorder) do not count: wait for the generator itself
+        return (
+            any(
+                not args.subscriber_node or s.node_name == args.subscriber_node
+                for s in node.get_subscriptions_info_by_topic(T.TEXT)
+            )
+            and pub.get_subscription_count() > 0
+        )
+
     try:
         t_disc = time.monotonic() + args.discovery_timeout
-        while pub.get_subscription_count() == 0 and time.monotonic() < t_disc:
+        while not generator_listening() and time.monotonic() < t_disc:
             rclpy.spin_once(node, timeout_sec=0.05)
-        if pub.get_subscription_count() == 0:
+        if not generator_listening():
+            who = args.subscriber_node or "anybody"
             print(
-                "say: nobody subscribes to /robostar/text (is the graph running?)", file=sys.stderr
+                f"say: {who} does not subscribe to /robostar/text (is the graph running?)",
+                file=sys.stderr,
             )
             return 2
-        time.sleep(0.2)  # let the matched subscription settle before publishing
-        pub.publish(String(data=args.text))
-        print(f"say: published {args.text!r}", flush=True)
+        pub.publish(String(data=text))
+        acked = pub.wait_for_all_acked(Duration(nanoseconds=int(args.ack_timeout * 1e9)))
+        note = "" if acked else " (not acknowledged by every subscriber)"
+        print(f"say: published {text!r}{note}", flush=True)
         if not args.wait:
-            time.sleep(0.3)
-            return 0
+            return 0 if acked else 2
         t_end = time.monotonic() + args.timeout
         streamed = False
         while time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.05)
             for ev in events:
                 if ev.state in (PipelineEvent.FAILED, PipelineEvent.DROPPED):
-                    print(
-                        f"say: {ev.stage} {'failed' if ev.state == 3 else 'dropped'} the "
-                        f"sentence: {ev.detail}",
-                        file=sys.stderr,
-                    )
+                    what = "failed" if ev.state == PipelineEvent.FAILED else "dropped"
+                    print(f"say: {ev.stage} {what} the sentence: {ev.detail}", file=sys.stderr)
                     return 1
                 if ev.stage == "retarget" and ev.state == PipelineEvent.FINISHED:
                     streamed = True
-            settled = time.monotonic() - state["last_moving"] > args.settle_time
-            if streamed and settled:
+            if streamed and time.monotonic() - state["last_moving"] > args.settle_time:
                 print("say: done", flush=True)
                 return 0
         print("say: timed out", file=sys.stderr)

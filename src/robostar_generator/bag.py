@@ -81,13 +81,16 @@ def _rosbags_qos(topic: T.Topic) -> Any:
     )
 
     zero = QosTime(sec=0, nsec=0)
+    life = int(topic.lifespan_s * 1e9)
     return Qos(
         history=QosHistory.KEEP_LAST,
         depth=topic.depth,
         reliability=QosReliability.RELIABLE if topic.reliable else QosReliability.BEST_EFFORT,
-        durability=QosDurability.VOLATILE,
+        durability=(
+            QosDurability.TRANSIENT_LOCAL if topic.transient_local else QosDurability.VOLATILE
+        ),
         deadline=zero,
-        lifespan=zero,
+        lifespan=QosTime(sec=life // 10**9, nsec=life % 10**9),
         liveliness=QosLiveliness.AUTOMATIC,
         liveliness_lease_duration=zero,
         avoid_ros_namespace_conventions=False,

@@ -82,6 +82,7 @@ class GeneratorService:
         self._ids = (f"{id_prefix}-{n:04d}" for n in itertools.count(1))
         self._worker: threading.Thread | None = None
         self._stop = threading.Event()
+        self._submit_lock = threading.Lock()  # full()-check + put are one step
         self.completed: list[str] = []
 
     def start(self) -> None:
@@ -90,15 +91,16 @@ class GeneratorService:
 
     def stop(self, timeout: float = 5.0) -> None:
         """Finish the sentence in progress (up to ``timeout``) and stop; queued ones are dropped."""
-        self._stop.set()
-        while True:  # make room for the sentinel
-            try:
-                req = self._queue.get_nowait()
-            except queue.Empty:
-                break
-            if req is not None:
-                self._on_event(EventState.DROPPED, req.utterance_id, req.text, "shutting down")
-        self._queue.put(None)
+        with self._submit_lock:
+            self._stop.set()
+            while True:  # make room for the sentinel
+                try:
+                    req = self._queue.get_nowait()
+                except queue.Empty:
+                    break
+                if req is not None:
+                    self._on_event(EventState.DROPPED, req.utterance_id, req.text, "shutting down")
+            self._queue.put(None)
         if self._worker is not None:
             self._worker.join(timeout)
 
@@ -117,12 +119,14 @@ class GeneratorService:
             cut = clean[: self._max_chars].rsplit(" ", 1)[0] or clean[: self._max_chars]
             note = f"truncated from {len(clean)} to {len(cut)} characters"
             clean = cut
+        with self._submit_lock:
+            return self._enqueue(uid, clean, note)
+
+    def _enqueue(self, uid: str, clean: str, note: str) -> str | None:
         if self._stop.is_set():
             self._on_event(EventState.DROPPED, uid, clean, "shutting down")
             return None
-        try:
-            self._queue.put_nowait(SentenceRequest(uid, clean, time.monotonic()))
-        except queue.Full:
+        if self._queue.full():
             self._on_event(
                 EventState.DROPPED,
                 uid,
@@ -130,7 +134,8 @@ class GeneratorService:
                 f"queue full ({self._queue.maxsize} waiting); sentence rejected",
             )
             return None
-        self._on_event(EventState.QUEUED, uid, clean, note)
+        self._on_event(EventState.QUEUED, uid, clean, note)  # before the worker can start it
+        self._queue.put_nowait(SentenceRequest(uid, clean, time.monotonic()))
         return uid
 
     def _run(self) -> None:

@@ -7,8 +7,17 @@ facts). rclpy is imported lazily: importing this module costs nothing.
 Choice of QoS, per topic:
 
 - Commands and results (text, tokens, motion clips, events, audio) are RELIABLE: losing a
-  sentence or a chunk of tokens silently is worse than a little latency. VOLATILE: a node
-  that starts late must not replay old sentences onto the robot.
+  sentence or a chunk of tokens silently is worse than a little latency.
+- The user-facing inputs /robostar/text and /robostar/motion are TRANSIENT_LOCAL with a
+  lifespan of 10 s. They are often published by a short-lived process (say.py, a script)
+  that writes one message and exits; DDS discovery is asymmetric, so the writer can list a
+  reader as matched before the reader has matched the writer, and a VOLATILE reader drops
+  what was written before. Measured here under load: the first sentence of a new say.py was
+  lost by the generator or the recorder in most runs. With TRANSIENT_LOCAL the reader gets
+  the sample when its side matches; the lifespan bounds replay, so a node restarted later
+  never performs a sentence older than 10 s.
+- Everything else is VOLATILE: streams between long-running nodes, where a late joiner must
+  not receive old data.
 - The joint reference stream is RELIABLE with a deep queue (100 = about 4 s at 24 fps), so a
   slow subscriber sees every frame of a trajectory rather than a jumpy subset.
 - /joint_states is RELIABLE, KEEP_LAST 10, like ros2_control's joint_state_broadcaster, so
@@ -28,7 +37,7 @@ __all__ = ["TOPICS", "Topic", "qos_profile"]
 
 @dataclass(frozen=True)
 class Topic:
-    """One topic of the graph: its name, message type, and QoS (reliability, depth)."""
+    """One topic of the graph: its name, message type, and QoS."""
 
     name: str
     msgtype: str  # ROS 2 type name, e.g. "std_msgs/msg/String"
@@ -36,6 +45,20 @@ class Topic:
     depth: int
     publisher: str
     description: str
+    transient_local: bool = False  # late-matching readers get the retained samples
+    lifespan_s: float = 0.0  # retained samples expire after this long [s]; 0 = never
+
+    @property
+    def qos_summary(self) -> str:
+        """e.g. 'RELIABLE, KEEP_LAST 10, TRANSIENT_LOCAL, lifespan 10 s' (the README's)."""
+        out = [
+            "RELIABLE" if self.reliable else "BEST_EFFORT",
+            f"KEEP_LAST {self.depth}",
+            "TRANSIENT_LOCAL" if self.transient_local else "VOLATILE",
+        ]
+        if self.lifespan_s:
+            out.append(f"lifespan {self.lifespan_s:g} s")
+        return ", ".join(out)
 
 
 TOPICS: dict[str, Topic] = {
@@ -56,6 +79,8 @@ TOPICS: dict[str, Topic] = {
             10,
             "robostar_asr, say.py",
             "one sentence per message",
+            transient_local=True,
+            lifespan_s=10.0,
         ),
         Topic(
             "/robostar/sign_tokens",
@@ -72,6 +97,8 @@ TOPICS: dict[str, Topic] = {
             5,
             "user / replay",
             "a 133-D motion clip to play on the robot without the generator",
+            transient_local=True,
+            lifespan_s=10.0,
         ),
         Topic(
             "/robostar/motion_decoded",
@@ -120,12 +147,19 @@ EVENTS = "/robostar/events"
 
 def qos_profile(topic: str) -> Any:
     """The rclpy QoSProfile for ``topic`` (one of :data:`TOPICS`)."""
+    from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     t = TOPICS[topic]
+    kwargs: dict[str, Any] = {}
+    if t.lifespan_s:
+        kwargs["lifespan"] = Duration(nanoseconds=int(t.lifespan_s * 1e9))
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=t.depth,
         reliability=ReliabilityPolicy.RELIABLE if t.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.VOLATILE,
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL if t.transient_local else DurabilityPolicy.VOLATILE
+        ),
+        **kwargs,
     )

@@ -122,7 +122,7 @@ def alive(pid: int) -> bool:
         return False
 
 
-def check_bag(bag: Path, ckpt: Path, sentences: list[str]) -> None:
+def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> None:
     import torch
 
     from robostar_generator.bag import read_bag
@@ -141,12 +141,13 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str]) -> None:
         "/robostar/events",
     ):
         assert by_topic.get(topic), f"{topic} missing from the bag: {sorted(by_topic)}"
-    assert [m.message.data for m in by_topic["/robostar/text"]] == sentences
+    texts = [m.message.data for m in by_topic["/robostar/text"]]
+    assert texts == sentences, ({t: len(v) for t, v in by_topic.items()}, log[-3000:])
     for ms in by_topic.values():  # receive times are monotonic
         t = [m.timestamp_ns for m in ms]
         assert t == sorted(t)
 
-    tok = MotionTokenizer.load(ckpt / "tokenizer").eval()
+    tok = MotionTokenizer.load(ckpt / "tokenizer.pt").eval()
     complete = [m.message for m in by_topic["/robostar/sign_tokens"] if m.message.complete]
     decoded = {m.message.utterance_id: m.message for m in by_topic["/robostar/motion_decoded"]}
     refs = by_topic["/robostar/joint_reference"]
@@ -196,7 +197,9 @@ def test_graph_end_to_end_with_recording_and_respawn(
     )
     sentences = ["hello my friend", "where is the library"]
     try:
-        launch.wait_for(r"\[retarget\] started", 30)
+        # the nodes load their models before they subscribe
+        launch.wait_for(r"loaded generator", 120)
+        launch.wait_for(r"token decoder from", 120)
         first = say(sentences[0], env)
         assert first.returncode == 0, first.stdout + first.stderr + launch.log
 
@@ -204,7 +207,11 @@ def test_graph_end_to_end_with_recording_and_respawn(
         [pid] = launch.pids("retarget")
         os.kill(pid, signal.SIGKILL)
         launch.wait_for(r"\[retarget\] started \(pid \d+, start #2\)", 30)
-        time.sleep(8.0)  # the respawned node loads its models before it subscribes
+        n_loaded = launch.log.count("token decoder from")
+        t_end = time.monotonic() + 120
+        while launch.log.count("token decoder from") == n_loaded:  # the respawned node loaded
+            assert time.monotonic() < t_end, launch.log
+            time.sleep(0.2)
         second = say(sentences[1], env)
         assert second.returncode == 0, second.stdout + second.stderr + launch.log
         all_pids = [p for n in ("generator", "retarget", "sim", "recorder") for p in launch.pids(n)]
@@ -213,4 +220,4 @@ def test_graph_end_to_end_with_recording_and_respawn(
     assert took < 10, f"stopping took {took:.1f} s"
     assert not [p for p in all_pids if alive(p)], "orphaned node processes"
     assert "record: wrote" in launch.log
-    check_bag(bag, ckpt, sentences)
+    check_bag(bag, ckpt, sentences, launch.log)

@@ -11,14 +11,7 @@ README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_readme_topic_table_matches_topics_module() -> None:
-    rows = re.findall(
-        r"^\| `(/[^`]+)` \| `([^`]+)` \| ([A-Z_]+), KEEP_LAST (\d+), VOLATILE \|",
-        README.read_text(),
-        flags=re.M,
-    )
-    table = {name: (msgtype, rel, int(depth)) for name, msgtype, rel, depth in rows}
-    expected = {
-        t.name: (t.msgtype, "RELIABLE" if t.reliable else "BEST_EFFORT", t.depth)
-        for t in TOPICS.values()
-    }
+    rows = re.findall(r"^\| `(/[^`]+)` \| `([^`]+)` \| ([^|]+) \|", README.read_text(), flags=re.M)
+    table = {name: (msgtype, qos) for name, msgtype, qos in rows}
+    expected = {t.name: (t.msgtype, t.qos_summary) for t in TOPICS.values()}
     assert table == expected
