@@ -6,7 +6,7 @@ the references with DTW-JPE [m] of :mod:`robostar_generator.eval` (body + mean h
 lower is better). References default to the tokenizer's reconstruction of the ground-truth
 finest tokens when raw motions are not given. The teacher-forced validation loss and the
 finest-scale greedy token accuracy at the true lengths are reported alongside (with
-``metric="loss"`` nothing is decoded and the accuracy is NaN).
+``metric="loss"`` nothing is decoded: the accuracy is NaN and left out of ``details``).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def validate(
             accs.append(float((finest[p] == batch.scales[-1][p].cpu())[valid].float().mean()))
         preds += [g.motion.data for g in generator.generate([ex.text for ex in chunk])]
     loss, acc = float(np.mean(losses)), float(np.mean(accs)) if accs else float("nan")
-    details = {"val_loss": loss, "token_accuracy": acc}
+    details = {"val_loss": loss} | ({"token_accuracy": acc} if accs else {})
     if metric == "loss":
         return ValidationResult(loss, acc, loss, "val_loss", details)
     if references is None:
