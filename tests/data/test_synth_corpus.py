@@ -130,8 +130,11 @@ def test_hands_stay_in_front_of_the_body(small_corpus):
     fk = BuiltinSkeleton().forward(data)
     kp = np.concatenate([fk.hand_keypoints("left"), fk.hand_keypoints("right")], axis=1)
     x, y, z = kp[..., 0], kp[..., 1], kp[..., 2]
-    inside_torso = (np.abs(x) < 0.15) & (y > -0.05) & (y < 0.45) & (z < 0.10)
-    assert inside_torso.mean() == 0.0
+    # torso as a box whose front is at z = 0.10 m; touching it (contact signs) is allowed,
+    # reaching 2 cm into it is not
+    in_front_layer = (np.abs(x) < 0.15) & (y > -0.05) & (y < 0.45) & (z < 0.10)
+    assert in_front_layer.mean() < 1e-3
+    assert not (in_front_layer & (z < 0.08)).any()
     # signing space: while the hand is raised, the wrist is 15-50 cm in front of the pelvis plane
     for side in ("left", "right"):
         w = fk.joint(f"{side}_wrist")
@@ -252,3 +255,10 @@ def test_soft_limit_is_identity_inside_and_bounded_outside():
     inside = np.abs(x) <= 1.2
     np.testing.assert_array_equal(y[inside], x[inside])
     assert np.abs(y).max() < 1.7 and (np.diff(y) > 0).all()
+
+
+def test_template_anchor_words_are_never_held_out(small_corpus):
+    from robostar_generator.data.synth.corpus import _TEMPLATE_WORDS
+
+    assert not set(small_corpus.oov_words) & _TEMPLATE_WORDS
+    assert {"have", "go", "like"} <= _TEMPLATE_WORDS

@@ -32,6 +32,7 @@ from robostar_generator.data.errors import (
     UnknownSplitError,
     UnknownWordError,
 )
+from robostar_generator.data.synth import grammar as grammar_module
 from robostar_generator.data.synth import lexicon as lx
 from robostar_generator.data.synth import phonology as ph
 from robostar_generator.data.synth.fingerspelling import FingerspellingAlphabet, default_alphabet
@@ -54,6 +55,12 @@ from robostar_generator.motion import Motion, layout
 SPLITS = ("train", "val", "test", "oov")
 _SPLIT_ID = {s: i for i, s in enumerate(SPLITS)}
 _CONTENT = ("person", "animal", "food", "object", "place", "verb_t", "verb_i", "adjective")
+# words some grammar templates are built on: never held out (the template would vanish)
+_TEMPLATE_WORDS = frozenset(
+    {"have", "like", "want", "need", "love", "hate", "prefer", "friend", "deaf", "hearing"}
+    | set(grammar_module._MOTION_VERBS)
+    | set(grammar_module._PLACE_VERBS)
+)
 CACHE_VERSION = 6
 """Bump when the renderer changes the motion of an unchanged corpus (invalidates npz caches)."""
 
@@ -219,7 +226,7 @@ class SynthSign:
             tuple(self.lexicon), seed=lexicon_seed, fps=self.fps
         )
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x5E17]))
-        content = [w for c in _CONTENT for w in lx.CATEGORIES[c]]
+        content = [w for c in _CONTENT for w in lx.CATEGORIES[c] if w not in _TEMPLATE_WORDS]
         n_hold = max(1, round(oov_word_fraction * len(content)))
         self.oov_words: list[str] = sorted(rng.choice(content, size=n_hold, replace=False).tolist())
         names = list(lx.NAMES)

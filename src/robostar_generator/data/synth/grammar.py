@@ -56,7 +56,8 @@ def gloss_string(gloss: list[str]) -> str:
     return " ".join(g.upper() for g in gloss)
 
 
-# word groups the templates draw from (restricted to the allowed pool)
+# word groups the templates draw from (restricted to the allowed pool); the verb groups are
+# template anchors and are never held out as out-of-vocabulary words (see corpus.py)
 _EXTRA_OBJECTS = (
     "music", "art", "weather", "news", "job", "color", "word", "moon", "sun", "star", "rain",
     "snow", "world", "life", "time", "vacation", "number", "sentence", "english",
