@@ -1,8 +1,9 @@
 """robostar_sim node: /robostar/joint_reference in, the simulated robot's /joint_states out.
 
 Thin ROS shell over :class:`robostar_sim.sim.G1Sim`: the simulator runs its 500 Hz torque-PD loop
-in real time (wall clock) in a background thread; references are followed on the ROS clock (their
-header stamps are the times the robot should be at each pose).
+in real time (wall clock) in a background thread, catching up when a tick comes late; references
+are followed on the ROS clock (their header stamps are the times the robot should be at each
+pose).
 
     .venv/bin/python -m robostar_sim.node --ros-args -p publish_rate_hz:=100.0
 
@@ -114,6 +115,7 @@ class SimNode(Node):
         )
         self.create_timer(1.0 / p["publish_rate_hz"], self._publish)
         self._stop = threading.Event()
+        self.lag_s = 0.0
         self.loop = RateLoop(self.sim.config.control_rate_hz, stop=self._stop)
         self._thread = threading.Thread(target=self._run, name="g1-sim", daemon=True)
         self._thread.start()
@@ -122,10 +124,19 @@ class SimNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _run(self) -> None:
-        for _ in self.loop:
-            now = self._now()
-            with self._lock:
-                self.sim.step(now)
+        """Keep simulation time on the wall clock: each tick runs the control periods that are
+        due (at most 10, so an overloaded machine slows the simulation instead of spiralling)."""
+        t0_wall, t0_sim = None, self.sim.time
+        for tick in self.loop:
+            if t0_wall is None:
+                t0_wall = tick
+            due = round((tick - t0_wall) / self.sim.control_period) + 1
+            done = round((self.sim.time - t0_sim) / self.sim.control_period)
+            for _ in range(max(1, min(10, due - done))):
+                now = self._now()
+                with self._lock:
+                    self.sim.step(now)
+            self.lag_s = (tick - t0_wall) - (self.sim.time - t0_sim)  # [s] behind the wall clock
 
     def _on_reference(self, msg: JointState) -> None:
         try:
@@ -154,8 +165,8 @@ class SimNode(Node):
     def destroy_node(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
-        if rclpy.ok() and self.loop.overruns:
-            self.get_logger().warn(f"simulation fell behind real time: {self.loop.overruns} ticks")
+        if rclpy.ok() and self.lag_s > 0.1:
+            self.get_logger().warn(f"simulation ended {self.lag_s:.2f} s behind the wall clock")
         super().destroy_node()
 
 
