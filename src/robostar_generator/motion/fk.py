@@ -18,8 +18,9 @@ How the built-in skeleton differs from SMPL-X:
    dims, so all-zero hand dims are a relaxed, curled hand. MANO's mean needs licensed files;
    the built-in skeleton adds :data:`hand.BUILTIN_HAND_MEAN` instead, a hand-authored
    relaxed curl (MCP 0.30-0.45, PIP 0.45-0.50, DIP 0.20-0.22 rad, thumb opposed 0.35 rad).
-   Zero hand dims therefore give a similar, not identical, hand: expect finger keypoint
-   differences of the order of 1-2 cm between the backends on the same 133-D data.
+   Zero hand dims therefore give a similar, not identical, hand; how far the two means
+   differ was not measured (it needs MANO's files). ``BuiltinSkeleton(hand_mean=False)``
+   treats the hand dims as relative to the flat hand instead.
 2. No mesh: landmarks are fixed offsets (estimates, see :data:`LANDMARKS`) on the head
    and on each distal finger joint, not skinned vertices; no pose correctives, no shape.
 3. Expression coefficients do not move any point; the jaw rotates only the jaw joint.
