@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--tokenizer", action="append", required=True, metavar="LABEL=PATH")
     p.add_argument("--source", choices=SOURCES, default="synthsign")
-    p.add_argument("--root", type=Path)
+    p.add_argument("--root", type=Path, help="How2Sign root (how2sign) or snapshot .npz (npz)")
     p.add_argument("--seed-corpus", type=int, default=0)
     p.add_argument("--n-sentences", type=int)
     p.add_argument(

@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tokenizer", type=Path, required=True, help="MotionTokenizer checkpoint")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--source", choices=SOURCES, default="synthsign")
-    p.add_argument("--root", type=Path, help="How2Sign root (source how2sign)")
+    p.add_argument("--root", type=Path, help="How2Sign root (how2sign) or snapshot .npz (npz)")
     p.add_argument("--seed-corpus", type=int, default=0)
     p.add_argument("--n-sentences", type=int)
     p.add_argument(

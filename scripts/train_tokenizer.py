@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output folder (checkpoints, history)")
     g = p.add_argument_group("data")
     g.add_argument("--source", choices=SOURCES, default="synthsign")
-    g.add_argument("--root", type=Path, help="How2Sign root (source how2sign)")
+    g.add_argument("--root", type=Path, help="How2Sign root (how2sign) or snapshot .npz (npz)")
     g.add_argument("--seed-corpus", type=int, default=0, help="SynthSign corpus seed")
     g.add_argument("--n-sentences", type=int, help="SynthSign corpus size (default: its own)")
     g.add_argument(

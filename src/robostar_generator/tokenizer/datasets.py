@@ -6,12 +6,16 @@ Sources:
   ``train``/``val``/``test``/``oov``; rendered once and cached as npz under ``cache_dir``.
 - ``how2sign``: SOKE's How2Sign SMPL-X layout at ``root`` (``robostar_generator.data.how2sign``),
   splits ``train``/``val``/``test``.
+- ``npz``: a frozen corpus snapshot at ``root``, in the format of ``SynthSign.save_cache``
+  (``config`` JSON with ``fps`` and per-split ``sentences``; ``{split}_data`` (sum T, 133) and
+  ``{split}_lengths``). Pins the data while the generator code evolves.
 
 Every motion is resampled to the requested frame rate when it differs (slerp on rotations).
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +28,7 @@ from .exceptions import TokenizerError
 
 __all__ = ["SOURCES", "DataSpec", "load_motions"]
 
-SOURCES = ("synthsign", "how2sign")
+SOURCES = ("synthsign", "how2sign", "npz")
 
 
 class UnknownSourceError(TokenizerError, ValueError):
@@ -69,9 +73,31 @@ def load_motions(
         from robostar_generator.data import how2sign
 
         motions = how2sign.load_split(spec.root, split, on_error="skip")
+    elif spec.source == "npz":
+        if spec.root is None:
+            raise UnknownSourceError("source 'npz' needs the snapshot file (--root)")
+        motions = _load_snapshot(Path(spec.root), split)
     else:
         raise UnknownSourceError(f"unknown data source {spec.source!r}; expected one of {SOURCES}")
     return [m if abs(m.fps - fps) < 1e-6 else resample(m, fps) for m in motions]
+
+
+def _load_snapshot(path: Path, split: str) -> list[Motion]:
+    try:
+        with np.load(path) as f:
+            config = json.loads(str(f["config"]))
+            texts = config["sentences"][split]
+            data, lengths = f[f"{split}_data"], f[f"{split}_lengths"]
+    except (OSError, KeyError, ValueError, EOFError) as exc:
+        raise UnknownSourceError(f"cannot read split {split!r} of snapshot {path}: {exc}") from None
+    if len(texts) != len(lengths) or int(lengths.sum()) != data.shape[0]:
+        raise UnknownSourceError(f"snapshot {path} split {split!r} is inconsistent")
+    chunks = np.split(data, np.cumsum(lengths)[:-1]) if len(lengths) else []
+    fps = float(config.get("fps", 24.0))
+    return [
+        Motion(c, fps=fps, text=t, name=f"{path.stem}_{split}_{i:05d}")
+        for i, (c, t) in enumerate(zip(chunks, texts, strict=True))
+    ]
 
 
 def arrays(motions: list[Motion]) -> list[np.ndarray]:
