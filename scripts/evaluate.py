@@ -30,6 +30,7 @@ from tqdm.auto import tqdm
 
 from robostar_generator.eval.report import COLUMNS, Column, markdown_table
 from robostar_generator.eval.suite import EvalSuite, generate_predictions, load_predictions
+from robostar_generator.motion import layout
 
 
 def _name_path(s: str) -> tuple[str, Path]:
@@ -56,6 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--embodiment", type=_name_path, action="append", default=[],
                    metavar="NAME=JSON", help="embodiment metrics of a method row")  # fmt: skip
     p.add_argument("--higher-better", nargs="*", default=[], help="embodiment keys to maximise")
+    p.add_argument(
+        "--drop-constant-dims", action="store_true",
+        help="leave zero-variance dimensions out of the dynamics (paper: off; SynthSign: on)",
+    )  # fmt: skip
     p.add_argument("--smplx-model", type=Path, help="SMPL-X model dir (default: built-in FK)")
     p.add_argument("--max-seqs", type=int, help="score only the first N sequences")
     p.add_argument("--cache-dir", type=Path, default=Path("outputs/cache/eval"))
@@ -118,7 +123,8 @@ def main(argv: list[str] | None = None) -> int:
         bt = BackTranslator.load(args.backtranslator, device=args.device)
     suite = EvalSuite(
         gt, stats_motions=stats, skeleton=skeleton, backtranslator=bt,
-        cache_dir=args.cache_dir, workers=args.workers, progress=True,
+        cache_dir=args.cache_dir, drop_constant_dims=args.drop_constant_dims,
+        workers=args.workers, progress=True,
     )  # fmt: skip
     rows: dict[str, dict[str, float]] = {}
     details: dict[str, dict] = {}
@@ -151,8 +157,12 @@ def main(argv: list[str] | None = None) -> int:
         "n_sequences": len(gt),
         "gt": gt_row,
         "methods": rows,
-        "dynamics_reference": {"tau": suite.reference.tau,
-                               "gt_mean_magnitude": suite.reference.gt_mean_magnitude},
+        "dynamics_reference": {
+            "tau": suite.reference.tau,
+            "gt_mean_magnitude": suite.reference.gt_mean_magnitude,
+            "dims_used": layout.DIM if suite.reference.dims is None
+            else int(suite.reference.dims.sum()),
+        },
         "table_markdown": table,
     }  # fmt: skip
     if args.details:

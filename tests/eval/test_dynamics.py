@@ -104,3 +104,20 @@ def test_reference_json_round_trip(ref) -> None:
     back = type(ref).from_json(ref.to_json())
     assert back.tau == ref.tau and back.gt_mean_magnitude == ref.gt_mean_magnitude
     np.testing.assert_array_equal(back.std, ref.std)
+
+
+def test_constant_dimensions_can_be_dropped(gt) -> None:
+    const = [x.copy() for x in gt]
+    for x in const:
+        x[:, 11] = 0.0  # a joint axis that never moves in the data
+    mean, std = zscore_stats(const)
+    noisy = [x.copy() for x in const]
+    for i, x in enumerate(noisy):
+        x[:, 11] = 1e-4 * np.random.default_rng(i).normal(size=len(x))
+    paper = fit_reference(const, mean=mean, std=std)
+    assert dynamics_scores(noisy, paper).magnitude_ratio > 100  # 1e-4 / 1e-8 swamps r
+    dropped = fit_reference(const, mean=mean, std=std, drop_constant=True)
+    assert dropped.dims.sum() == 132
+    assert dynamics_scores(noisy, dropped).magnitude_ratio == pytest.approx(1.0)
+    back = type(dropped).from_json(dropped.to_json())
+    np.testing.assert_array_equal(back.dims, dropped.dims)

@@ -82,13 +82,22 @@ def moving_average(x: np.ndarray, window: int = WINDOW) -> np.ndarray:
     return (csum[hi] - csum[lo]) / (hi - lo)[:, None]
 
 
-def transition_magnitudes(x: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
-    """Transition magnitudes r_t of one (T, 133) motion -> (T-1,) (dimensionless)."""
+def transition_magnitudes(
+    x: np.ndarray, mean: np.ndarray, std: np.ndarray, *, dims: np.ndarray | None = None
+) -> np.ndarray:
+    """Transition magnitudes r_t of one (T, 133) motion -> (T-1,) (dimensionless).
+
+    Args:
+        dims: optional (133,) bool mask of the dimensions used (D = their count); default all
+            133 (the paper).
+    """
     x = _check_motion(x)
     z = (x - mean) / np.maximum(std, SIGMA_FLOOR)
+    if dims is not None:
+        z = z[:, dims]
     xbar = moving_average(z)
     d = np.diff(xbar, axis=0)
-    return np.sqrt((d * d).sum(axis=1) / layout.DIM)
+    return np.sqrt((d * d).sum(axis=1) / z.shape[1])
 
 
 def tail_static_run(r: np.ndarray, tau: float) -> int:
@@ -105,17 +114,20 @@ class DynamicsReference:
         mean, std: (133,) z-normalisation statistics.
         tau: 20th percentile of the GT transition magnitudes.
         gt_mean_magnitude: (1/N) sum_i M_i over the GT sequences.
+        dims: (133,) bool mask of the dimensions in r, or ``None`` for all 133 (paper).
     """
 
     mean: np.ndarray
     std: np.ndarray
     tau: float
     gt_mean_magnitude: float
+    dims: np.ndarray | None = None
 
     def to_json(self) -> dict:
         """JSON-serialisable dict (arrays as lists)."""
         d = asdict(self)
         d["mean"], d["std"] = self.mean.tolist(), self.std.tolist()
+        d["dims"] = None if self.dims is None else self.dims.tolist()
         return d
 
     @classmethod
@@ -126,25 +138,42 @@ class DynamicsReference:
             std=np.asarray(d["std"], dtype=np.float64),
             tau=float(d["tau"]),
             gt_mean_magnitude=float(d["gt_mean_magnitude"]),
+            dims=None if d.get("dims") is None else np.asarray(d["dims"], dtype=bool),
         )
 
 
 def fit_reference(
-    gt_motions: Sequence[np.ndarray], *, mean: np.ndarray, std: np.ndarray
+    gt_motions: Sequence[np.ndarray],
+    *,
+    mean: np.ndarray,
+    std: np.ndarray,
+    drop_constant: bool = False,
 ) -> DynamicsReference:
-    """Calibrate tau and the GT magnitude on the GT sequences (T_i, 133), T_i >= 2."""
+    """Calibrate tau and the GT magnitude on the GT sequences (T_i, 133), T_i >= 2.
+
+    Args:
+        mean, std: (133,) z-normalisation statistics (of the training split).
+        drop_constant: leave out the dimensions whose ``std`` is <= the 1e-8 floor. Off by
+            default (the paper's D = 133). On a corpus with constant dimensions (SynthSign
+            never moves some joints) a prediction's tiny noise there is divided by 1e-8 and
+            swamps r; dropping them is then the meaningful choice. No effect when no
+            dimension is constant.
+    """
     if len(gt_motions) == 0:
         raise InvalidInputError("no GT motions to calibrate the dynamics on")
     mean = np.asarray(mean, dtype=np.float64)
     std = np.asarray(std, dtype=np.float64)
     if mean.shape != (layout.DIM,) or std.shape != (layout.DIM,):
         raise InvalidInputError(f"mean/std must be ({layout.DIM},), got {mean.shape}, {std.shape}")
-    rs = [transition_magnitudes(m, mean, std) for m in gt_motions]
+    dims = std > SIGMA_FLOOR if drop_constant else None
+    if dims is not None and not dims.any():
+        raise InvalidInputError("every dimension is constant: nothing left to measure")
+    rs = [transition_magnitudes(m, mean, std, dims=dims) for m in gt_motions]
     tau = float(np.quantile(np.concatenate(rs), TAU_QUANTILE))
     gt_mag = float(np.mean([r.mean() for r in rs]))
     if gt_mag <= 0.0:
         raise InvalidInputError("every GT motion is static: the Magnitude Ratio is undefined")
-    return DynamicsReference(mean=mean, std=std, tau=tau, gt_mean_magnitude=gt_mag)
+    return DynamicsReference(mean=mean, std=std, tau=tau, gt_mean_magnitude=gt_mag, dims=dims)
 
 
 @dataclass(frozen=True)
@@ -184,7 +213,7 @@ def dynamics_scores(motions: Sequence[np.ndarray], reference: DynamicsReference)
     frozen = np.empty(len(motions), dtype=bool)
     for i, m in enumerate(motions):
         try:
-            r = transition_magnitudes(m, reference.mean, reference.std)
+            r = transition_magnitudes(m, reference.mean, reference.std, dims=reference.dims)
         except InvalidInputError as err:
             raise type(err)(f"sequence {i}: {err}") from None
         degree[i] = np.mean(r > reference.tau)

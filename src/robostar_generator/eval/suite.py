@@ -115,6 +115,8 @@ class EvalSuite:
         backtranslator: a frozen :class:`~robostar_generator.eval.backtranslate.BackTranslator`
             or ``None`` (no BLEU columns).
         cache_dir: where GT joints, dynamics calibration and GT BLEU are cached.
+        drop_constant_dims: leave dimensions of zero training variance out of the dynamics
+            (see :func:`~robostar_generator.eval.dynamics.fit_reference`; paper: off).
         workers: processes for the geometric metrics.
         progress: tqdm bars.
     """
@@ -127,6 +129,7 @@ class EvalSuite:
         skeleton: Skeleton | None = None,
         backtranslator=None,
         cache_dir: str | Path | None = None,
+        drop_constant_dims: bool = False,
         workers: int = 1,
         progress: bool = False,
     ) -> None:
@@ -138,6 +141,7 @@ class EvalSuite:
         self.cache_dir = Path(cache_dir) if cache_dir else None
         self.progress = progress
         self.workers = workers
+        self.drop_constant_dims = drop_constant_dims
         self.names = [m.name or f"seq_{i:05d}" for i, m in enumerate(self.gt)]
         self.texts = [m.text for m in self.gt]
         self._key = _digest(type(self.skeleton).__name__, *[m.data for m in self.gt])
@@ -175,12 +179,17 @@ class EvalSuite:
         return joints
 
     def _cached_reference(self, stats_src: Sequence[np.ndarray]) -> DynamicsReference:
-        key = _digest(self._key, *[np.asarray(m)[::7] for m in stats_src], len(stats_src))
+        key = _digest(
+            self._key, self.drop_constant_dims, *[np.asarray(m)[::7] for m in stats_src],
+            len(stats_src),
+        )  # fmt: skip
         path = self._cache(f"dynamics_ref_{key}.json")
         if path is not None and path.is_file():
             return DynamicsReference.from_json(json.loads(path.read_text()))
         mean, std = zscore_stats(stats_src)
-        ref = fit_reference([m.data for m in self.gt], mean=mean, std=std)
+        ref = fit_reference(
+            [m.data for m in self.gt], mean=mean, std=std, drop_constant=self.drop_constant_dims
+        )
         if path is not None:
             path.write_text(json.dumps(ref.to_json()))
         return ref
