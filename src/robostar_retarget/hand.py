@@ -23,6 +23,7 @@ from typing import Final
 import mujoco
 import numpy as np
 
+from robostar_retarget import hand_kernel
 from robostar_retarget.errors import ConfigError, RobotModelError, TargetShapeError
 from robostar_retarget.robot import N_FINGER_JOINTS, N_FINGERS, RobotSpec, Side, hand_joint_names
 
@@ -52,6 +53,8 @@ class HandRetargetConfig:
             from these, and a dynamic programme picks one branch per frame.
         branch_weight: weight of the squared joint change between consecutive frames in
             that programme [1/rad^2]; higher values switch branches less often.
+        compiled: use the numba kernel (:mod:`hand_kernel`) when numba is installed (same
+            result as the numpy path, about 10x faster); False forces numpy.
     """
 
     position_weight: float = 100.0
@@ -65,6 +68,7 @@ class HandRetargetConfig:
     iterations: int = 4
     thumb_starts: tuple[tuple[float, float, float, float], ...] = ((0.8, 0.4, 0.5, 0.3),)
     branch_weight: float = 30.0
+    compiled: bool = True
 
 
 class HandModel:
@@ -344,10 +348,30 @@ class HandRetargeter:
     def _gauss_newton(self, tgt, q, prev, *, iterations: int | None = None):
         """Bounded damped Gauss-Newton from (B, 20) ``q``; returns (q, objective (B,))."""
         cfg = self.config
+        n_iter = max(1, cfg.iterations if iterations is None else iterations)
+        if cfg.compiled and hand_kernel.AVAILABLE:
+            hm = self.hand
+            w_pts = cfg.position_weight * np.array([1.0, 1.0, cfg.tip_weight])
+            w_pinch = cfg.pinch_weight + cfg.pinch_boost * np.exp(
+                -((tgt["pinch_distance"] / cfg.pinch_distance) ** 2)
+            )
+            q = np.ascontiguousarray(q, dtype=float)
+            return hand_kernel.gauss_newton(
+                np.ascontiguousarray(tgt["points"]),
+                np.ascontiguousarray(tgt["pinch"]),
+                np.ascontiguousarray(w_pinch),
+                q,
+                q if prev is None else np.ascontiguousarray(prev, dtype=float),
+                prev is not None,
+                hm._pos, hm._rot, hm._axis, hm._tip,
+                hm.lower, hm.upper, hm.neutral, w_pts,
+                float(cfg.neutral_weight), float(cfg.temporal_weight), float(cfg.damping),
+                n_iter,
+            )  # fmt: skip
         eye = np.eye(20)
         lo, hi = self.hand.lower, self.hand.upper
         reg = cfg.damping + cfg.neutral_weight + (0.0 if prev is None else cfg.temporal_weight)
-        for _ in range(max(1, cfg.iterations if iterations is None else iterations)):
+        for _ in range(n_iter):
             r, J, _ = self._residual(tgt, q, prev, jacobian=True)
             Jt = J.transpose(0, 2, 1)
             H = Jt @ J + reg * eye

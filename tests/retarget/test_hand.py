@@ -123,3 +123,26 @@ def test_sequence_solution_switches_branches_less_than_per_frame_minimum(rt):
         return int((np.abs(np.diff(q, axis=0)) > 0.5).sum())
 
     assert jumps(seq) <= jumps(greedy)
+
+
+def test_compiled_kernel_matches_the_numpy_path(rt):
+    pytest.importorskip("numba")
+    from robostar_retarget import hand_kernel
+
+    assert hand_kernel.AVAILABLE
+    hm = rt.hands["right"].hand
+    rng = np.random.default_rng(5)
+    x = (0.4 * rng.standard_normal((12, 133))).astype(np.float32)
+    kp = rt.targets(x).hand[:, 1]
+    ref = HandRetargeter(hm, HandRetargetConfig(compiled=False))
+    fast = HandRetargeter(hm, HandRetargetConfig(compiled=True))
+    prev = np.clip(ref.solve(kp)[0] + 0.1, hm.lower, hm.upper)
+    for kwargs in ({}, {"q_prev": prev}):
+        qa, ea = ref.solve(kp, **kwargs)
+        qb, eb = fast.solve(kp, **kwargs)
+        np.testing.assert_allclose(qb, qa, atol=1e-9)
+        np.testing.assert_allclose(eb, ea, atol=1e-12)
+    Qa, Ca, _ = ref.candidates(kp)
+    Qb, Cb, _ = fast.candidates(kp)
+    np.testing.assert_allclose(Qb, Qa, atol=1e-9)
+    np.testing.assert_allclose(Cb, Ca, rtol=1e-9)
