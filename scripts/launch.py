@@ -68,6 +68,10 @@ def build_specs(args: argparse.Namespace, config: dict[str, Any]) -> list[Proces
     for key in wanted:
         node_cfg = {**NODES[key], **config.get("nodes", {}).get(key, {})}
         params = {**node_cfg.get("params", {}), **overrides.get(key, {})}
+        if key == "hardware":  # the robot side of the bridge (Cyclone DDS, unitree_hg types)
+            params.setdefault("dds_domain", args.robot_domain)
+            if args.fake_robot:
+                params.setdefault("network_interface", "lo")
         argv = [py, "-m", node_cfg["module"]]
         if params:
             argv += ["--ros-args"]
@@ -75,7 +79,14 @@ def build_specs(args: argparse.Namespace, config: dict[str, Any]) -> list[Proces
                 argv += ["-p", f"{k}:={_ros_value(str(v))}"]
         specs.append(ProcessSpec(key, argv, respawn=args.respawn, max_respawns=args.max_respawns))
     if args.controller == "hardware" and args.fake_robot:
-        fake = [py, str(ROOT / "scripts" / "fake_g1.py")]
+        fake = [
+            py,
+            str(ROOT / "scripts" / "fake_g1.py"),
+            "--domain",
+            str(args.robot_domain),
+            "--interface",
+            "lo",
+        ]
         specs.insert(0, ProcessSpec("fake_g1", fake, respawn=args.respawn))
     if args.record:
         rec = [
@@ -102,6 +113,13 @@ def main(argv: list[str] | None = None) -> int:
         "--fake-robot",
         action="store_true",
         help="with --controller hardware: also start the loopback fake G1",
+    )
+    ap.add_argument(
+        "--robot-domain",
+        type=int,
+        default=None,
+        help="DDS domain of the robot's low-level topics (default: 0, the G1's; "
+        "with --fake-robot a private one next to ROS_DOMAIN_ID)",
     )
     ap.add_argument("--record", type=Path, default=None, help="record every topic to this bag")
     ap.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
@@ -147,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = args.discovery
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "src"), env.get("PYTHONPATH")]))
+    if args.robot_domain is None:
+        args.robot_domain = (domain + 1) % 233 if args.fake_robot else 0
     specs = build_specs(args, config)
     print(
         f"[launch] ROS_DOMAIN_ID={domain} discovery={args.discovery} "

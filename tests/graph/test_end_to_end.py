@@ -221,3 +221,42 @@ def test_graph_end_to_end_with_recording_and_respawn(
     assert not [p for p in all_pids if alive(p)], "orphaned node processes"
     assert "record: wrote" in launch.log
     check_bag(bag, ckpt, sentences, launch.log)
+
+
+@pytest.mark.slow
+def test_graph_end_to_end_on_the_hardware_bridge_with_the_fake_robot(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """The same sentence path, with --controller hardware against the loopback fake G1."""
+    ckpt = tiny_checkpoint(tmp_path / "gen")
+    bag = tmp_path / "bag"
+    env = dict(ros_env, PYTHONUNBUFFERED="1")
+    launch = Launch(
+        [
+            "--controller",
+            "hardware",
+            "--fake-robot",
+            "--record",
+            str(bag),
+            "--domain-id",
+            env["ROS_DOMAIN_ID"],
+            "-p",
+            f"generator.checkpoint={ckpt}",
+            "-p",
+            f"retarget.checkpoint={ckpt}",
+            "-p",
+            "hardware.armed=true",
+        ],
+        env,
+    )
+    sentences = ["thank you very much"]
+    try:
+        launch.wait_for(r"loaded generator", 120)
+        launch.wait_for(r"token decoder from", 120)
+        done = say(sentences[0], env)
+        assert done.returncode == 0, done.stdout + done.stderr + launch.log
+        assert launch.pids("fake_g1") and launch.pids("hardware")
+    finally:
+        launch.stop()
+    assert "record: wrote" in launch.log
+    check_bag(bag, ckpt, sentences, launch.log)
