@@ -177,7 +177,9 @@ class SynthSign:
         seed: corpus seed (sentences, splits, held-out words, signers).
         n_sentences: distinct in-vocabulary sentences (train + val + test).
         n_oov: sentences of the out-of-vocabulary split.
-        val_fraction, test_fraction: shares of ``n_sentences``.
+        val_fraction, test_fraction: shares of ``n_sentences`` (upper bounds: only sentences
+            whose every word stays in training can be held out, so very small corpora, below
+            a few hundred sentences, get fewer val/test sentences, possibly none).
         oov_word_fraction: share of content words held out of train/val/test.
         instances_per_word: isolated renderings per word in :meth:`dictionary`.
         fps: frame rate of the rendered motion [frames/s].
