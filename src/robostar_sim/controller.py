@@ -145,6 +145,9 @@ class JointReferenceFollower:
             raise ShapeMismatchError(f"lower limit above upper limit for joint {bad!r}")
         vmax = group_values(self.names, "max_velocity") if max_velocity is None else max_velocity
         self.max_velocity = _vector(vmax, n, "max_velocity")
+        self._neg_vmax = -self.max_velocity
+        self._step_dt = -1.0  # dt of the cached per-step position limits
+        self._step_lo = self._step_hi = self.max_velocity
         self.config = config or FollowerConfig()
         self._index = {name: i for i, name in enumerate(self.names)}
         self._buffer: deque[_Sample] = deque()
@@ -348,8 +351,11 @@ class JointReferenceFollower:
     ) -> FollowerCommand:
         assert self._q_cmd is not None
         if dt > 0:
-            step = self.max_velocity * dt
-            q_des = self._q_cmd + _clip(q_des - self._q_cmd, -step, step)
+            if dt != self._step_dt:  # the control period is nearly always the same: cache
+                self._step_dt = dt
+                self._step_hi = self.max_velocity * dt
+                self._step_lo = -self._step_hi
+            q_des = self._q_cmd + _clip(q_des - self._q_cmd, self._step_lo, self._step_hi)
         q_des = _clip(q_des, self.lower, self.upper)
         self._q_cmd = q_des
         return self._command(q_des, dq_des, kp_scale)
@@ -372,7 +378,7 @@ class JointReferenceFollower:
     def _command(self, q: np.ndarray, dq: np.ndarray, kp_scale: float) -> FollowerCommand:
         return FollowerCommand(
             q=_clip(q, self.lower, self.upper),
-            dq=_clip(dq, -self.max_velocity, self.max_velocity),
+            dq=_clip(dq, self._neg_vmax, self.max_velocity),
             kp_scale=min(1.0, max(0.0, float(kp_scale))),
             kd_scale=1.0,
             state=self._state,

@@ -134,6 +134,7 @@ class G1Sim:
         self._qadr = _as_slice(sm.qpos_adr)
         self._dadr = _as_slice(sm.dof_adr)
         self._tau = np.zeros(len(sm.names))
+        self._inv_torque_limit = 1.0 / self.pd.torque_limit
         self.max_torque_ratio = 0.0
         self.reset(initial_positions)
 
@@ -207,8 +208,9 @@ class G1Sim:
                     tau_ff=tau_ff,
                 )
                 d.ctrl[:] = self._tau
-                ratio = float(np.max(np.abs(self._tau) / self.pd.torque_limit))
-                self.max_torque_ratio = max(self.max_torque_ratio, ratio)
+                ratio = float((np.abs(self._tau) * self._inv_torque_limit).max())
+                if ratio > self.max_torque_ratio:
+                    self.max_torque_ratio = ratio
             mujoco.mj_step2(m, d)
 
     def run(self, duration: float) -> None:
