@@ -38,8 +38,27 @@ def _config(tmp_path: Path, **kw) -> TrainConfig:
     return TrainConfig(**base)
 
 
-def test_short_training_lowers_validation_loss(tmp_path, toy_data) -> None:
-    train, val = toy_data
+@pytest.fixture(scope="module")
+def synthsign_data():
+    from robostar_generator.data.synth import SynthSign
+
+    # held-out sentences must reuse training words, so a tiny corpus has no validation split
+    corpus = SynthSign(0, n_sentences=200, n_oov=2, val_fraction=0.1, test_fraction=0.02)
+    tok = tiny_sign_generator().tokenizer
+    kw = dict(max_tokens=24, progress=False)  # clips are cut to the tiny model's 24 tokens
+    train = tokenize_motions(corpus.split("train")[:30], tok, (8, 4, 2, 1), **kw)
+    val = tokenize_motions(corpus.split("val")[:6], tok, (8, 4, 2, 1), **kw)
+    return train, val
+
+
+def test_short_training_on_synthsign_lowers_validation_loss(tmp_path, synthsign_data) -> None:
+    train, val = synthsign_data
+    assert len(train) >= 24 and len(val) >= 4
+    assert max(ex.length for ex in train) == 24  # longer clips were cut to max_tokens
+    assert all(
+        [len(s["body"]) for s in ex.scales] == [-(-ex.length // d) for d in (8, 4, 2, 1)]
+        for ex in train
+    )
     gen = tiny_sign_generator()
     before = validate(gen, val, metric="loss")
     summary = Trainer(gen, train, val, _config(tmp_path)).fit()
