@@ -432,7 +432,9 @@ class TorquePD:
         tau_ff: np.ndarray | None = None,
     ) -> np.ndarray:
         """Saturated joint torques [N·m], shape (n,)."""
-        tau = kp_scale * self.kp * (q_des - q) + kd_scale * self.kd * (dq_des - dq)
+        kp = self.kp if kp_scale == 1.0 else kp_scale * self.kp  # skip no-op scalings at 500 Hz
+        kd = self.kd if kd_scale == 1.0 else kd_scale * self.kd
+        tau = kp * (q_des - q) + kd * (dq_des - dq)
         if tau_ff is not None:
             tau += tau_ff
         return _clip(tau, -self.torque_limit, self.torque_limit)
