@@ -6,7 +6,8 @@ compute does not depend on the weights) and the same architecture with divisors 
 several finest-scale lengths L_M (fixed through the user-length override):
 
 - decoder steps per sentence (sum of the scale lengths);
-- wall time per sentence [s] with the KV cache on and off;
+- wall and CPU time per sentence [s] with the KV cache on and off (CPU time, one thread,
+  is the number to compare on a shared machine; wall time includes waiting for the CPU);
 - seconds of motion generated per second of compute (4 L_M frames at the model's fps);
 - time to the first *final* streamed motion frame [s] (generate_stream + the tokenizer's
   StreamingDecoder: the conv decoder needs its lookahead of tokens before a frame is final);
@@ -76,13 +77,15 @@ def with_divisors(gen: SignGenerator, divisors) -> SignGenerator:
     return SignGenerator(net.eval(), gen.tokenizer, gen.retriever)
 
 
-def timed(fn, repeats: int) -> float:
-    times = []
+def timed(fn, repeats: int) -> tuple[float, float]:
+    """Median (wall, CPU) seconds of ``fn()``; CPU time is robust to a shared, loaded machine."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def first_frame_seconds(gen: SignGenerator, text: str, L: int) -> tuple[float, float]:
@@ -112,21 +115,26 @@ def bench(gen: SignGenerator, name: str, args) -> dict:
         L = min(L, gen.config.max_tokens)
         steps = sum(max(1, -(-L // d)) for d in gen.config.divisors)
         gen.use_cache = True
-        cached = timed(lambda L=L: gen.generate(texts, lengths=[L] * len(texts)), args.repeats)
+        wall, cpu = timed(lambda L=L: gen.generate(texts, lengths=[L] * len(texts)), args.repeats)
         row = {
             "L_M": L,
             "motion_seconds": 4 * L / fps,
             "decoder_steps": steps,
-            "seconds_per_sentence_cached": cached / len(texts),
-            "motion_seconds_per_compute_second": 4 * L / fps * len(texts) / cached,
+            "wall_s_per_sentence_cached": wall / len(texts),
+            "cpu_s_per_sentence_cached": cpu / len(texts),
+            "motion_seconds_per_cpu_second": 4 * L / fps * len(texts) / cpu,
+            "motion_seconds_per_wall_second": 4 * L / fps * len(texts) / wall,
         }
         if not args.no_uncached:
             gen.use_cache = False
-            plain = timed(lambda L=L: gen.generate(texts, lengths=[L] * len(texts)), 1)
+            pw, pc = timed(lambda L=L: gen.generate(texts, lengths=[L] * len(texts)), 1)
             gen.use_cache = True
-            row["seconds_per_sentence_uncached"] = plain / len(texts)
-            row["kv_cache_speedup"] = plain / cached
+            row["wall_s_per_sentence_uncached"] = pw / len(texts)
+            row["cpu_s_per_sentence_uncached"] = pc / len(texts)
+            row["kv_cache_speedup_cpu"] = pc / cpu
+        c0 = time.process_time()
         ff, ft = first_frame_seconds(gen, args.text, L)
+        row["cpu_s_to_first_final_frame"] = time.process_time() - c0
         row["time_to_first_final_frame_s"] = ff
         row["time_to_first_finest_token_s"] = ft
         rows.append(row)
