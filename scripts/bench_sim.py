@@ -29,6 +29,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 
@@ -106,16 +107,25 @@ def bridge_costs(sim_model, n: int = 500) -> dict[str, float]:
 
 
 def execution_rows(sim_model, retargeter, motions, label: str) -> dict:
+    from robostar_sim.joints import group_of
     from robostar_sim.metrics import aggregate, execution_metrics
     from robostar_sim.sim import G1Sim
 
     sim = G1Sim(sim_model)
     per_sequence = []
+    by_group: dict[str, list[float]] = {}
     for motion in tqdm(motions, desc=f"execute {label}", unit="seq"):
         traj = retargeter.retarget(motion)
         res = sim.track(traj.names, traj.positions, traj.fps, traj.velocities)
         per_sequence.append(execution_metrics(sim_model, traj.names, res.reference, res.executed))
-    return {"sequences": len(per_sequence), "metrics": aggregate(per_sequence)}
+        err = np.degrees(np.abs(res.executed - res.reference)).mean(axis=0)  # (n,) [deg]
+        for name, e in zip(traj.names, err, strict=True):
+            by_group.setdefault(group_of(name), []).append(float(e))
+    return {
+        "sequences": len(per_sequence),
+        "metrics": aggregate(per_sequence),
+        "joint_mae_deg_by_group": {g: float(np.mean(v)) for g, v in by_group.items()},
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
