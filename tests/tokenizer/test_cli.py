@@ -34,12 +34,12 @@ def test_train_then_tokenize_synthsign(tmp_path: Path, capsys: pytest.CaptureFix
     capsys.readouterr()
     rc = _script("tokenize_dataset").main(
         ["--tokenizer", str(out / "best.pt"), "--out", str(tmp_path / "tokens"), *corpus,
-         "--splits", "val"]
+         "--splits", "train"]
     )  # fmt: skip
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
-    tf = read_token_file(tmp_path / "tokens" / "val.npz")
-    assert len(tf) == summary["splits"]["val"]["sequences"] > 0
+    tf = read_token_file(tmp_path / "tokens" / "train.npz")
+    assert len(tf) == summary["splits"]["train"]["sequences"] > 0
     assert tf.tokenizer_sha256 == summary["sha256"]
     for seq, frames in zip(tf.scales, tf.frames, strict=True):
         assert len(seq) == 4 and len(seq[-1]["body"]) == -(-int(frames) // 4)
