@@ -89,7 +89,7 @@ class ArmIKConfig:
     temporal_cost: float = 0.005
     damping: float = 1e-3
     max_iterations: int = 3
-    tolerance: float = 0.02
+    tolerance: float = 0.05
     collision_avoidance: bool = True
     minimum_distance: float = 0.01
     detection_distance: float = 0.12
