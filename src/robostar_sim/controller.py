@@ -10,8 +10,9 @@ Two pieces, both plain numpy and both working on the robot's joint vector in a f
   damped stop).
 * :class:`TorquePD` turns desired and measured joint states into saturated joint torques [N·m].
 
-Time is any monotonic clock in seconds [s] (simulation time in the simulator, wall clock on
-hardware); reference stamps must use the same clock.
+Time is in seconds [s] on the clock of the reference stamps: simulation time for offline runs
+(`G1Sim.track`), ROS time behind the nodes (the retargeter stamps each reference with the time
+the robot should be at that pose).
 """
 
 from __future__ import annotations
