@@ -1,14 +1,15 @@
 #!/usr/bin/env python
 """Score methods on a split and print the paper's Table 1 (Markdown) + write JSON.
 
-Each ``--method NAME=PATH`` is a generator checkpoint (a file loadable with
-``SignGenerator.load``), a folder of ``<sequence name>.npz`` predictions (array ``motion``
-or ``data``, (T, 133)) or one ``.npz`` with an array per sequence name. ``--tokenizer-recon
+Each ``--method NAME=PATH`` is a generator checkpoint (a directory with ``generator.json``,
+loadable with ``SignGenerator.load``; lengths predicted), a folder of ``<sequence
+name>.npz`` predictions (array ``motion`` or ``data``, (T, 133)) or one ``.npz`` with an
+array per sequence name. ``--tokenizer-recon
 NAME=TOK.pt`` adds the tokenizer's reconstruction of the GT as a method row.
 
 Examples:
     python scripts/evaluate.py --synth --split test --backtranslator outputs/bt/best \\
-        --tokenizer-recon "FSQ recon=outputs/tok/best.pt" --method "Ours=outputs/gen/best.pt"
+        --tokenizer-recon "FSQ recon=outputs/tok/best.pt" --method "Ours=outputs/gen/best"
     python scripts/evaluate.py --how2sign /data/how2sign --split test --method PT=preds/pt/
 
 Embodiment metrics (retargeting / simulation) join the table with ``--embodiment
@@ -134,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         with torch.no_grad():
             if kind == "recon":
                 preds = _tokenizer_recon(path, gt, args.device)
-            elif path.is_file() and path.suffix != ".npz":
+            elif (path / "generator.json").is_file():  # a SignGenerator checkpoint directory
                 preds = generate_predictions(path, suite.texts, device=args.device, progress=True)
             else:
                 preds = load_predictions(path, suite.names)
