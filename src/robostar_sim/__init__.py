@@ -26,6 +26,7 @@ from robostar_sim.controller import (
 )
 from robostar_sim.exceptions import (
     BridgeError,
+    ConfigError,
     InvalidReferenceError,
     MissingTorqueLimitError,
     RobostarSimError,
@@ -45,6 +46,7 @@ from robostar_sim.sim import G1Sim, JointStateSample, SimConfig, TrackingResult
 
 __all__ = [
     "BridgeError",
+    "ConfigError",
     "ExecutionMetrics",
     "FollowerCommand",
     "FollowerConfig",

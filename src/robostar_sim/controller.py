@@ -24,7 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError, UnknownJointError
+from robostar_sim.exceptions import (
+    ConfigError,
+    InvalidReferenceError,
+    ShapeMismatchError,
+    UnknownJointError,
+)
 from robostar_sim.joints import group_values
 
 __all__ = [
@@ -70,9 +75,9 @@ class FollowerConfig:
         for field in ("reference_timeout_s", "hold_s", "stop_ramp_s"):
             value = getattr(self, field)
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"FollowerConfig.{field} must be finite and >= 0, got {value!r}")
+                raise ConfigError(f"FollowerConfig.{field} must be finite and >= 0, got {value!r}")
         if not np.isfinite(self.ramp_in_velocity) or self.ramp_in_velocity <= 0:
-            raise ValueError(
+            raise ConfigError(
                 "FollowerConfig.ramp_in_velocity must be > 0 [rad/s], "
                 f"got {self.ramp_in_velocity!r}"
             )
@@ -403,9 +408,9 @@ class TorquePD:
         self.kd = _vector(kd, n, "kd")
         self.torque_limit = _vector(torque_limit, n, "torque_limit")
         if np.any(self.kp < 0) or np.any(self.kd < 0):
-            raise ValueError("gains must be >= 0")
+            raise ConfigError(f"gains must be >= 0, got kp {self.kp.min()} / kd {self.kd.min()}")
         if np.any(self.torque_limit <= 0):
-            raise ValueError(f"torque limits must be > 0, got {self.torque_limit.tolist()}")
+            raise ConfigError(f"torque limits must be > 0, got {self.torque_limit.tolist()}")
 
     @classmethod
     def from_names(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 __all__ = [
     "BridgeError",
+    "ConfigError",
     "InvalidReferenceError",
     "MissingTorqueLimitError",
     "RobostarSimError",
@@ -43,6 +44,10 @@ class InvalidReferenceError(RobostarSimError, ValueError):
 
 class MissingTorqueLimitError(RobostarSimError, ValueError):
     """A joint has no torque limit (no actuatorfrcrange in the MJCF, no G1/Wuji default)."""
+
+
+class ConfigError(RobostarSimError, ValueError):
+    """An option is out of its valid range (the message names it and its value)."""
 
 
 class BridgeError(RobostarSimError, RuntimeError):

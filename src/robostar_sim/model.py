@@ -22,7 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from robostar_sim.exceptions import MissingTorqueLimitError, UnknownJointError
+from robostar_sim.exceptions import ConfigError, MissingTorqueLimitError, UnknownJointError
 from robostar_sim.joints import DEFAULT_GAINS, group_of
 
 __all__ = [
@@ -71,7 +71,7 @@ class SimModelConfig:
 
     def __post_init__(self) -> None:
         if not (0 < self.timestep <= 0.01):
-            raise ValueError(f"timestep must be in (0, 0.01] s, got {self.timestep!r}")
+            raise ConfigError(f"timestep must be in (0, 0.01] s, got {self.timestep!r}")
 
 
 @dataclass(frozen=True)

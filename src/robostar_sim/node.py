@@ -42,7 +42,7 @@ from robostar_generator.interfaces import (
     joint_state_msg,
 )
 from robostar_sim.controller import FollowerConfig
-from robostar_sim.exceptions import RobostarSimError
+from robostar_sim.exceptions import ConfigError, RobostarSimError
 from robostar_sim.model import default_model_path
 from robostar_sim.realtime import RateLoop
 from robostar_sim.sim import G1Sim, SimConfig
@@ -75,7 +75,7 @@ def check_positive(values: dict[str, Any], *names: str) -> None:
     """Raise ValueError naming the first parameter that is not > 0."""
     for name in names:
         if not float(values[name]) > 0:
-            raise ValueError(f"parameter {name} must be > 0, got {values[name]!r}")
+            raise ConfigError(f"parameter {name} must be > 0, got {values[name]!r}")
 
 
 class SimNode(Node):

@@ -6,6 +6,8 @@ import threading
 import time
 from collections.abc import Iterator
 
+from robostar_sim.exceptions import ConfigError
+
 __all__ = ["RateLoop"]
 
 
@@ -30,7 +32,7 @@ class RateLoop:
         stop: threading.Event | None = None,
     ) -> None:
         if not rate_hz > 0:
-            raise ValueError(f"rate_hz must be > 0, got {rate_hz!r}")
+            raise ConfigError(f"rate_hz must be > 0, got {rate_hz!r}")
         self.period = 1.0 / rate_hz
         self.duration_s = duration_s
         self.stop = stop or threading.Event()

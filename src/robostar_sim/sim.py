@@ -21,7 +21,7 @@ from robostar_sim.controller import (
     JointReferenceFollower,
     TorquePD,
 )
-from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError
+from robostar_sim.exceptions import ConfigError, InvalidReferenceError, ShapeMismatchError
 from robostar_sim.metrics import ExecutionMetrics, execution_metrics
 from robostar_sim.model import SimModel, SimModelConfig, build_sim_model
 
@@ -117,7 +117,7 @@ class G1Sim:
         period = 1.0 / self.config.control_rate_hz
         substeps = period / self.model.opt.timestep
         if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
-            raise ValueError(
+            raise ConfigError(
                 f"control period {period} s is not a multiple of the physics step "
                 f"{self.model.opt.timestep} s"
             )

@@ -215,3 +215,27 @@ def test_torque_pd_default_gains_follow_groups() -> None:
     np.testing.assert_allclose(pd.kd, [2.0, 0.02])
     with pytest.raises(UnknownJointError, match="unknown joint 'tail_joint'"):
         TorquePD.from_names(["tail_joint"], np.array([1.0]))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"reference_timeout_s": -1.0}, "reference_timeout_s"),
+        ({"hold_s": float("nan")}, "hold_s"),
+        ({"ramp_in_velocity": 0.0}, "ramp_in_velocity"),
+    ],
+)
+def test_bad_follower_config_raises_config_error(kwargs, match) -> None:
+    from robostar_sim.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        FollowerConfig(**kwargs)
+
+
+def test_bad_pd_gains_and_limits_raise_config_error() -> None:
+    from robostar_sim.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match="gains"):
+        TorquePD(np.array([-1.0]), np.array([1.0]), np.array([1.0]))
+    with pytest.raises(ConfigError, match="torque limits"):
+        TorquePD(np.array([1.0]), np.array([1.0]), np.array([0.0]))

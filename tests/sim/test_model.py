@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from robostar_sim.exceptions import MissingTorqueLimitError, UnknownJointError
+from robostar_sim.exceptions import ConfigError, MissingTorqueLimitError, UnknownJointError
 from robostar_sim.joints import DEFAULT_GAINS, group_of
 from robostar_sim.model import SimModelConfig, build_sim_model, default_model_path
 
@@ -81,7 +81,7 @@ def test_unknown_joints_can_be_left_passive() -> None:
 
 
 def test_bad_timestep_rejected() -> None:
-    with pytest.raises(ValueError, match="timestep"):
+    with pytest.raises(ConfigError, match="timestep"):
         SimModelConfig(timestep=0.0)
 
 

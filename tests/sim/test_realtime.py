@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from robostar_sim.exceptions import ConfigError
 from robostar_sim.realtime import RateLoop
 
 
@@ -41,5 +42,5 @@ def test_slow_body_counts_overruns_instead_of_bursting() -> None:
 
 
 def test_rate_must_be_positive() -> None:
-    with pytest.raises(ValueError, match="rate_hz"):
+    with pytest.raises(ConfigError, match="rate_hz"):
         RateLoop(0.0)

@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from robostar_sim.controller import FollowerConfig, FollowerState
-from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError, UnknownJointError
+from robostar_sim.exceptions import (
+    ConfigError,
+    InvalidReferenceError,
+    ShapeMismatchError,
+    UnknownJointError,
+)
 from robostar_sim.model import SimModelConfig, build_sim_model, default_model_path
 from robostar_sim.sim import G1Sim, SimConfig
 
@@ -131,7 +136,7 @@ def test_noisy_control_raises_no_mujoco_warning_project_robot() -> None:
 def test_control_period_must_be_a_multiple_of_the_timestep(test_robot_xml) -> None:
     spec = mujoco.MjSpec.from_string(test_robot_xml)
     model = build_sim_model(spec, config=SimModelConfig(timestep=0.003))
-    with pytest.raises(ValueError, match="not a multiple"):
+    with pytest.raises(ConfigError, match="not a multiple"):
         G1Sim(model)
 
 
