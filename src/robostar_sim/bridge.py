@@ -82,6 +82,9 @@ class BridgeConfig:
         hand_rate_hz: Rate of the hand commands [Hz] (the Wuji driver runs at 1 kHz; the reference
             stream is far slower).
         control_rate_hz: Step rate the caller runs :meth:`G1Bridge.step` at [Hz].
+        verify_state_crc: Drop `LowState_` samples whose CRC is wrong. The robot fills it (the
+            Unitree SDK defines the same CRC for `LowState_`); if a robot's firmware did not, the
+            bridge would wait forever with `rejected_states` climbing — then turn this off.
         follower: Reference-following options (timeouts, ramps).
     """
 
@@ -94,6 +97,7 @@ class BridgeConfig:
     estop_kd_scale: float = 1.0
     hand_rate_hz: float = 100.0
     control_rate_hz: float = 500.0
+    verify_state_crc: bool = True
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
     def __post_init__(self) -> None:
@@ -261,7 +265,7 @@ class G1Bridge:
 
     def on_lowstate(self, msg: LowState_, now: float) -> bool:
         """Take a `LowState_` received at `now` [s]; returns False (and drops it) on a bad CRC."""
-        if msg.crc != lowstate_crc(msg):
+        if self.config.verify_state_crc and msg.crc != lowstate_crc(msg):
             self.rejected_states += 1
             return False
         motors = msg.motor_state

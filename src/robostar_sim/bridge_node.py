@@ -29,7 +29,8 @@ Parameters (read at start-up):
     hands (bool, true): drive the hands too.
     left_hand_ns, right_hand_ns (str): namespaces of the two Wuji drivers.
     publish_rate_hz, control_rate_hz, kp_scale, kd_scale, reference_timeout_s, hold_s, stop_ramp_s,
-    ramp_in_velocity, state_timeout_s, ramp_in_s, gravity_compensation (default false).
+    ramp_in_velocity, state_timeout_s, ramp_in_s, gravity_compensation (default false),
+    verify_state_crc (default true).
 """
 
 from __future__ import annotations
@@ -80,6 +81,7 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "state_timeout_s": (0.1, "e-stop when rt/lowstate is silent this long [s]"),
     "ramp_in_s": (2.0, "blend-weight / gain ramp at start and on e-stop [s]"),
     "gravity_compensation": (False, "send model gravity torques as feed-forward tau"),
+    "verify_state_crc": (True, "drop rt/lowstate samples with a wrong CRC"),
 }
 
 
@@ -107,6 +109,7 @@ class BridgeNode(Node):
             state_timeout_s=p["state_timeout_s"],
             ramp_in_s=p["ramp_in_s"],
             control_rate_hz=p["control_rate_hz"],
+            verify_state_crc=bool(p["verify_state_crc"]),
             kp_scale=p["kp_scale"],
             kd_scale=p["kd_scale"],
             follower=FollowerConfig(
@@ -195,6 +198,13 @@ class BridgeNode(Node):
             log(f"bridge {state.value}{reason}")
             self._last_state = state
         if not self.bridge.has_state:  # nothing measured yet: publish nothing rather than zeros
+            rejected = self.bridge.rejected_states
+            if rejected:
+                self.get_logger().warn(
+                    f"{rejected} rt/lowstate samples dropped for a wrong CRC and none accepted "
+                    "(see the verify_state_crc parameter)",
+                    throttle_duration_sec=5.0,
+                )
             return
         names, q, dq, tau = self.bridge.joint_state()
         self._pub.publish(joint_state_msg(names, q, dq, tau, stamp=self.get_clock().now().to_msg()))

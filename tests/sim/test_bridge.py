@@ -222,6 +222,8 @@ def test_bad_state_crc_is_dropped(test_sim_model) -> None:
     state.crc ^= 1
     assert not bridge.on_lowstate(state, 0.0)
     assert bridge.rejected_states == 1 and bridge.mode_machine is None
+    lenient = make_bridge(test_sim_model, [], verify_state_crc=False)
+    assert lenient.on_lowstate(state, 0.0) and lenient.mode_machine == 5
 
 
 def test_fake_ignores_bad_crc_and_wrong_mode_machine(test_sim_model) -> None:
