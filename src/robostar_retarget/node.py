@@ -17,6 +17,9 @@ Parameters:
     lead_s (float): publish each reference this long before its stamp [s].
     gap_s (float): pause between consecutive sentences [s].
     device (str): torch device of the token decoder.
+    blend_from_measured (bool): subscribe /joint_states and start each sentence from the
+        measured pose (the retargeter blends from it), so the controller's safety ramp-in
+        has almost nothing left to do.
 
 Face channels (jaw, expression) have no counterpart on the robot and are dropped by the
 retargeter; the decoded motion on /robostar/motion_decoded keeps them.
@@ -39,6 +42,7 @@ from sensor_msgs.msg import JointState
 from robostar_generator import topics as T
 from robostar_generator.interfaces import (
     InvalidMessageError,
+    joint_sample_from_msg,
     joint_state_msg,
     motion_clip_msg,
     motion_from_clip_msg,
@@ -68,6 +72,11 @@ class RetargetNode(Node):
         self.declare_parameter("lead_s", 0.25, d(description="publish lead [s]"))
         self.declare_parameter("gap_s", 0.3, d(description="pause between sentences [s]"))
         self.declare_parameter("device", "cpu", d(description="token decoder device"))
+        self.declare_parameter(
+            "blend_from_measured",
+            True,
+            d(description="start each sentence from the measured pose on /joint_states"),
+        )
         p = {
             n: self.get_parameter(n).value
             for n in (
@@ -78,6 +87,7 @@ class RetargetNode(Node):
                 "lead_s",
                 "gap_s",
                 "device",
+                "blend_from_measured",
             )
         }
 
@@ -113,6 +123,11 @@ class RetargetNode(Node):
             SignTokens, T.SIGN_TOKENS, self._on_tokens, T.qos_profile(T.SIGN_TOKENS)
         )
         self.create_subscription(MotionClip, T.MOTION, self._on_motion, T.qos_profile(T.MOTION))
+        self._measured: np.ndarray | None = None  # (n,) latest measured pose, our joint order
+        if p["blend_from_measured"]:
+            self.create_subscription(
+                JointState, T.JOINT_STATES, self._on_joint_states, T.qos_profile(T.JOINT_STATES)
+            )
         self._clips = 0
         self.create_timer(0.5 / rate, self._tick)  # twice the reference rate
 
@@ -140,8 +155,9 @@ class RetargetNode(Node):
 
     def _retarget(self, motion, first: bool) -> np.ndarray:
         """Causal, frame-by-frame retargeting (chunks of a sentence arrive incrementally)."""
-        if first:  # a new sentence: warm start and blend from where the last one ended
-            self.retargeter.reset(blend_from=self._last_q)
+        if first:  # a new sentence: warm start and blend from where the robot is
+            start = self._measured if self._measured is not None else self._last_q
+            self.retargeter.reset(blend_from=start)
         q = np.stack(
             [self.retargeter.retarget_frame(f, fps=motion.fps).positions for f in motion.data]
         )
@@ -162,6 +178,16 @@ class RetargetNode(Node):
             self._publish_event(3, msg.utterance_id, msg.text, f"invalid tokens: {e}")
             return
         self.service.submit_tokens(pyr)
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        """Keep the measured pose (our joint order) to blend the next sentence from."""
+        try:
+            sample = joint_sample_from_msg(msg)
+        except InvalidMessageError:
+            return
+        index = {n: i for i, n in enumerate(sample.names)}
+        if all(n in index for n in self.joint_names):
+            self._measured = sample.positions[[index[n] for n in self.joint_names]]
 
     def _on_motion(self, msg: MotionClip) -> None:
         try:

@@ -1,0 +1,110 @@
+"""Pictures people look at: the token pyramid of a sentence, reference vs measured joints.
+
+matplotlib with the Agg backend (headless); each function writes one PNG and returns its
+path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from robostar_generator.interfaces import UtteranceTokens
+
+__all__ = ["plot_joint_tracking", "plot_token_pyramid"]
+
+PART_TITLES = {"body": "body (+face)", "left_hand": "left hand", "right_hand": "right hand"}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_token_pyramid(pyr: UtteranceTokens, path: str | Path) -> Path:
+    """Scales (rows, coarse at the top) x finest-scale time, one panel per part.
+
+    Each token of scale m covers d_m finest positions, so the pyramid is drawn on the
+    finest time axis: a coarse token is a wide cell. Colour = code id / vocabulary size.
+    """
+    plt = _pyplot()
+    L = pyr.finest_length
+    fig, axes = plt.subplots(3, 1, figsize=(10, 5.5), sharex=True)
+    for ax, part in zip(axes, ("body", "left_hand", "right_hand"), strict=True):
+        img = np.full((len(pyr.scale_lengths), L), np.nan)
+        for m, L_m in enumerate(pyr.scale_lengths):
+            tok = pyr.scale(m)[part]
+            for r in range(len(tok)):
+                a = (r * L) // L_m  # the finest positions this token summarises
+                b = -(-((r + 1) * L) // L_m)
+                img[m, a:b] = tok[r] / pyr.vocab_sizes[part]
+        ax.imshow(img, aspect="auto", cmap="viridis", interpolation="nearest", vmin=0, vmax=1)
+        ax.set_yticks(
+            range(len(pyr.divisors)),
+            [f"d={d} ({n})" for d, n in zip(pyr.divisors, pyr.scale_lengths, strict=True)],
+        )
+        ax.set_title(f"{PART_TITLES[part]}: {pyr.vocab_sizes[part]} codes", fontsize=9)
+    axes[-1].set_xlabel(f"finest-scale position (1 token = {pyr.frames_per_token} frames)")
+    fig.suptitle(f"token pyramid: {pyr.text[:70]!r}", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_joint_tracking(
+    names: Sequence[str],
+    t_ref: np.ndarray,
+    q_ref: np.ndarray,
+    t_meas: np.ndarray,
+    q_meas: np.ndarray,
+    path: str | Path,
+    *,
+    joints: Sequence[str] | None = None,
+) -> Path:
+    """Reference (dashed) vs measured (solid) joint angles [deg] over time [s].
+
+    Args:
+        names: column names of ``q_ref`` and ``q_meas``.
+        t_ref, q_ref: reference stamps (T_r,) [s] and positions (T_r, n) [rad].
+        t_meas, q_meas: measured stamps (T_m,) [s] and positions (T_m, n) [rad].
+        joints: which joints to draw (default: the right arm and two right-hand joints).
+    """
+    plt = _pyplot()
+    names = list(names)
+    if joints is None:
+        joints = [
+            n
+            for n in names
+            if n.startswith("right_") and ("shoulder" in n or "elbow" in n or "wrist" in n)
+        ] + [n for n in names if n in ("right_finger2_joint1", "right_finger1_joint1")]
+    joints = [j for j in joints if j in names][:9]
+    fig, axes = plt.subplots(
+        len(joints), 1, figsize=(9, 1.3 * len(joints) + 0.6), sharex=True, squeeze=False
+    )
+    t0 = min(float(t_ref[0]) if len(t_ref) else np.inf, float(t_meas[0]) if len(t_meas) else np.inf)
+    for ax, j in zip(axes[:, 0], joints, strict=True):
+        i = names.index(j)
+        ax.plot(t_meas - t0, np.degrees(q_meas[:, i]), lw=1.2, label="measured")
+        ax.plot(t_ref - t0, np.degrees(q_ref[:, i]), "--", lw=1.0, label="reference")
+        ax.set_ylabel(
+            j.replace("_joint", "").replace("right_", "R "), fontsize=7, rotation=0, ha="right"
+        )
+        ax.tick_params(labelsize=7)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle("joint references vs measured joint states [deg]", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
