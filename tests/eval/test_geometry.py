@@ -144,3 +144,13 @@ def test_parallel_workers_give_the_same_scores(pairs) -> None:
         np.testing.assert_array_equal(a[k], b[k])
     with pytest.raises(InvalidInputError, match="workers must be >= 1"):
         geometry_scores(preds, gts, workers=0)
+
+
+def test_jpe_cost_matrix_equals_a_direct_loop() -> None:
+    rng = np.random.default_rng(14)
+    p, g = rng.normal(size=(5, 21, 3)) * 0.1, rng.normal(size=(4, 21, 3)) * 0.1
+    c = jpe_cost_matrix(p, g, pred_anchor=p[:, 0], gt_anchor=g[:, 0])
+    for i in range(5):
+        for j in range(4):
+            want = np.linalg.norm((p[i] - p[i, 0]) - (g[j] - g[j, 0]), axis=1).mean()
+            assert c[i, j] == pytest.approx(want, abs=1e-9)

@@ -120,16 +120,20 @@ def jpe_cost_matrix(
         pred_anchor: (N, 3) and gt_anchor: (M, 3) the alignment points (root or wrist).
 
     Returns:
-        (N, M) cost [m].
+        (N, M) cost [m]. Squared distances are expanded as |p|^2 + |g|^2 - 2 p.g with the
+        cross term as one batched matmul (float64: ~1e-8 m error per cell).
     """
     pred = _check_points("pred", pred, None)
     gt = _check_points("gt", gt, pred.shape[1])
-    p = (pred - pred_anchor[:, None]).astype(np.float32)  # (N, K, 3)
-    g = (gt - gt_anchor[:, None]).astype(np.float32)  # (M, K, 3)
-    diff = p.transpose(0, 2, 1)[:, None] - g.transpose(0, 2, 1)[None]  # (N, M, 3, K)
-    diff *= diff
-    dist = np.sqrt(diff[:, :, 0] + diff[:, :, 1] + diff[:, :, 2])  # (N, M, K)
-    return dist.mean(axis=-1, dtype=np.float64)
+    pk = np.ascontiguousarray((pred - pred_anchor[:, None]).transpose(1, 0, 2))  # (K, N, 3)
+    gk = np.ascontiguousarray((gt - gt_anchor[:, None]).transpose(1, 2, 0))  # (K, 3, M)
+    sq = np.matmul(pk, gk)  # (K, N, M)
+    sq *= -2.0
+    sq += np.einsum("knc,knc->kn", pk, pk)[:, :, None]
+    sq += np.einsum("kcm,kcm->km", gk, gk)[:, None, :]
+    np.maximum(sq, 0.0, out=sq)
+    np.sqrt(sq, out=sq)
+    return sq.mean(axis=0)
 
 
 def pa_cost_matrix(
