@@ -18,37 +18,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.models import tiny_generator_checkpoint as tiny_checkpoint
+
 pytest.importorskip("rclpy")
 pytest.importorskip("mujoco")
 
 ROOT = Path(__file__).resolve().parents[2]
 LAUNCH = ROOT / "scripts" / "launch.py"
 SAY = ROOT / "scripts" / "say.py"
-
-
-def tiny_checkpoint(path: Path) -> Path:
-    """Save a small untrained generator (+ tokenizer) checkpoint at ``path``."""
-    import torch
-
-    from robostar_generator.model import SignGenerator
-    from robostar_generator.model.config import BackboneConfig, GeneratorConfig
-    from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
-
-    torch.manual_seed(0)
-    tok = MotionTokenizer(TokenizerConfig(width=32, latent_dim=32, depth=1))
-    cfg = GeneratorConfig(
-        d_model=64,
-        n_layers=2,
-        n_heads=2,
-        d_ff=128,
-        max_tokens=16,
-        retrieval=False,
-        backbone=BackboneConfig(
-            kind="scratch", scratch_width=64, scratch_layers=1, scratch_heads=2
-        ),
-    )
-    SignGenerator.build(cfg, tok).save(path)
-    return path
 
 
 class Launch:

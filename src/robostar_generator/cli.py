@@ -1,0 +1,227 @@
+"""The ``robostar`` command: the everyday jobs as subcommands (``robostar <job> --help``).
+
+    robostar generate "Where is the library?" --out lib.npz       # text -> 133-D motion (+tokens)
+    robostar retarget lib.npz --out lib_joints.csv                # motion -> robot joints
+    robostar simulate lib_joints.csv --render lib.mp4             # joints -> MuJoCo tracking
+    robostar export lib.npz --pose lib.pose --smplx lib_smplx.npz # motion -> other formats
+    robostar evaluate ... | record ... | replay ... | launch ... | say ... | demo ...
+    robostar train-tokenizer ... | train-generator ... | make-synthsign ...
+
+``generate``, ``retarget``, ``simulate`` and ``export`` run in this process on the
+libraries; the others run the script of the same name in ``scripts/`` with the remaining
+arguments (so ``robostar demo --help`` is the demo's own help).
+
+Motion files exchanged between the subcommands are ``.npz`` with ``data`` (T, 133) float32
+[rad], ``fps`` and ``text`` (and, from ``generate``, the token pyramid per scale and part).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import runpy
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main", "read_motion", "write_motion"]
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPTS = {
+    "evaluate": "evaluate.py",
+    "record": "record.py",
+    "replay": "replay.py",
+    "launch": "launch.py",
+    "say": "say.py",
+    "demo": "demo.py",
+    "train-tokenizer": "train_tokenizer.py",
+    "train-generator": "train_generator.py",
+    "make-synthsign": "make_synthsign.py",
+    "transcribe": "transcribe.py",
+    "ablate": "ablate.py",
+}
+
+
+def write_motion(
+    path: str | Path, data: np.ndarray, fps: float, text: str = "", **extra: np.ndarray
+) -> Path:
+    """Save a motion (T, 133) [rad] with its fps and text (+ extra arrays) as npz."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(
+        path, data=np.asarray(data, np.float32), fps=np.float32(fps), text=np.str_(text), **extra
+    )
+    return path
+
+
+def read_motion(path: str | Path):
+    """Load a motion npz written by :func:`write_motion` -> Motion."""
+    from robostar_generator.motion import Motion
+
+    z = np.load(path)
+    if "data" not in z or "fps" not in z:
+        raise SystemExit(f"robostar: {path} is not a motion file (needs 'data' and 'fps')")
+    return Motion(
+        z["data"].astype(np.float32),
+        fps=float(z["fps"]),
+        text=str(z["text"]) if "text" in z else "",
+        name=Path(path).stem,
+    )
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    from robostar_generator.model import SignGenerator
+    from robostar_generator.node import default_checkpoint
+
+    gen = SignGenerator.load(args.checkpoint or default_checkpoint(), device=args.device)
+    if args.no_retrieval:
+        gen.retriever = None
+    [g] = gen.generate([args.text], lengths=None if args.length is None else [args.length])
+    extra = {f"tokens_{m}_{p}": g.scales[m][p] for m in range(len(g.scales)) for p in g.scales[m]}
+    out = write_motion(
+        args.out, g.motion.data, g.motion.fps, g.text, divisors=np.array(g.divisors), **extra
+    )
+    print(
+        json.dumps(
+            {
+                "text": g.text,
+                "frames": len(g.motion.data),
+                "fps": g.motion.fps,
+                "scale_lengths": [len(s["body"]) for s in g.scales],
+                "retrieved": g.retrieved,
+                "out": str(out),
+            }
+        )
+    )
+    return 0
+
+
+def cmd_retarget(args: argparse.Namespace) -> int:
+    from robostar_generator.export import write_joint_csv
+    from robostar_retarget.retargeter import Retargeter
+    from robostar_retarget.robot import load_robot
+
+    model, spec = load_robot(args.robot or None)
+    traj = Retargeter(spec, model=model).retarget(read_motion(args.motion))
+    out = write_joint_csv(
+        traj.names, traj.positions, traj.fps, args.out, velocities=traj.velocities
+    )
+    print(
+        json.dumps(
+            {
+                "frames": traj.n_frames,
+                "joints": len(traj.names),
+                "out": str(out),
+                "report": traj.report.summary(),
+            },
+            default=str,
+        )
+    )
+    return 0
+
+
+def _read_joint_csv(path: str | Path) -> tuple[list[str], np.ndarray, float]:
+    import csv
+
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    if header[0] != "time_s":
+        raise SystemExit(f"robostar: {path} is not a joint CSV (first column must be time_s)")
+    names = [h for h in header[1:] if not h.endswith("_vel")]
+    table = np.array(rows[1:], dtype=np.float64)
+    fps = 1.0 / float(np.median(np.diff(table[:, 0]))) if len(table) > 1 else 24.0
+    return names, table[:, 1 : 1 + len(names)], fps
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    if args.render:
+        os.environ.setdefault("MUJOCO_GL", "osmesa")
+    from robostar_sim.model import default_model_path
+    from robostar_sim.sim import G1Sim
+
+    names, q, fps = _read_joint_csv(args.joints)
+    sim = G1Sim(args.robot or default_model_path())
+    metrics, result = sim.evaluate(names, q, fps)
+    out = {"metrics": vars(metrics), "fps": fps, "frames": len(q)}
+    if args.render:
+        from robostar_sim.render import render_trajectory
+
+        out["video"] = str(
+            render_trajectory(sim.sim_model, result.names, result.executed, fps, args.render)
+        )
+    print(json.dumps(out, default=float))
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from robostar_generator.export import write_pose, write_smplx_npz, write_smplx_pkl
+
+    motion = read_motion(args.motion)
+    written = {}
+    if args.pose:
+        written["pose"] = str(write_pose(motion, args.pose))
+    if args.smplx:
+        written["smplx"] = str(write_smplx_npz(motion, args.smplx))
+    if args.how2sign:
+        written["how2sign_csv"] = str(write_smplx_pkl(motion, args.how2sign))
+    if not written:
+        raise SystemExit("robostar export: give at least one of --pose, --smplx, --how2sign")
+    print(json.dumps(written))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="robostar",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__.split("\n\n", 1)[1],
+    )
+    sub = ap.add_subparsers(dest="job", required=True, metavar="JOB")
+    g = sub.add_parser("generate", help="text -> 133-D sign motion (+ token pyramid)")
+    g.add_argument("text")
+    g.add_argument("--out", type=Path, default=Path("motion.npz"))
+    g.add_argument("--checkpoint", default="", help="generator checkpoint (default: embedded)")
+    g.add_argument("--length", type=int, default=None, help="finest-scale length L_M [tokens]")
+    g.add_argument("--device", default="cpu")
+    g.add_argument("--no-retrieval", action="store_true")
+    g.set_defaults(fn=cmd_generate)
+    r = sub.add_parser("retarget", help="motion npz -> robot joint CSV")
+    r.add_argument("motion", type=Path)
+    r.add_argument("--out", type=Path, default=Path("joints.csv"))
+    r.add_argument("--robot", default="", help="robot MJCF (default: embedded G1 + hands)")
+    r.set_defaults(fn=cmd_retarget)
+    s = sub.add_parser("simulate", help="joint CSV -> MuJoCo torque-PD tracking (+ video)")
+    s.add_argument("joints", type=Path)
+    s.add_argument("--render", type=Path, default=None, help="write an .mp4 / .gif")
+    s.add_argument("--robot", default="", help="robot scene MJCF")
+    s.set_defaults(fn=cmd_simulate)
+    e = sub.add_parser("export", help="motion npz -> .pose / SMPL-X npz / How2Sign layout")
+    e.add_argument("motion", type=Path)
+    e.add_argument("--pose", type=Path, default=None)
+    e.add_argument("--smplx", type=Path, default=None)
+    e.add_argument("--how2sign", type=Path, default=None, help="root folder of the layout")
+    e.set_defaults(fn=cmd_export)
+    for job, script in SCRIPTS.items():
+        sub.add_parser(job, help=f"scripts/{script} (its own --help)", add_help=False)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in SCRIPTS:
+        script = ROOT / "scripts" / SCRIPTS[argv[0]]
+        if not script.is_file():
+            raise SystemExit(f"robostar: {script} not found (the scripts ship with the repo)")
+        sys.argv = [str(script), *argv[1:]]
+        runpy.run_path(str(script), run_name="__main__")
+        return 0
+    args = build_parser().parse_args(argv)
+    return int(args.fn(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
