@@ -37,8 +37,10 @@ __all__ = ["GeneratorNode", "default_checkpoint", "main", "token_stream"]
 
 
 def default_checkpoint() -> Path:
-    """The embedded default generator checkpoint shipped with the package."""
-    return Path(__file__).resolve().parent / "assets" / "default" / "generator"
+    """The embedded default generator checkpoint, verified against its manifest."""
+    from robostar_generator.assets import default_generator
+
+    return default_generator()
 
 
 def model_id(path: Path) -> str:
