@@ -56,9 +56,9 @@ __all__ = ["RetargetNode", "main"]
 
 
 def _default_generator_checkpoint() -> Path:
-    from robostar_generator.node import default_checkpoint
+    from robostar_generator.assets import default_generator
 
-    return default_checkpoint()
+    return default_generator()
 
 
 class RetargetNode(Node):
