@@ -195,10 +195,12 @@ def default_adapted_model(
     try:
         built = build_adapted_model(sentences, tmp, extra_words=extra_words, config=cfg)
         d.parent.mkdir(parents=True, exist_ok=True)
+        if d.exists() and not meta.is_file():  # left incomplete by an interrupted build
+            shutil.rmtree(d, ignore_errors=True)
         with contextlib.suppress(OSError):  # another builder won the race: use theirs
             tmp.rename(d)  # atomic
-        if not lm_path.is_file():
-            return built
+        if not (lm_path.is_file() and dict_path.is_file()):
+            raise LanguageModelError(f"could not install the adapted model into {str(d)!r}")
         return AdaptedModel(lm_path, dict_path, built.n_generated)
     finally:
         if tmp.exists():

@@ -118,6 +118,9 @@ def test_adapted_model_files_and_cache(tmp_path: Path) -> None:
     assert a.lm_path == b.lm_path and a.lm_path.is_file()
     c = default_adapted_model(sentences=[*sents, "more"], config=cfg, root=tmp_path / "cache")
     assert c.lm_path != a.lm_path
+    (a.lm_path.parent / "meta.json").unlink()  # an interrupted build: rebuilt, not trusted
+    d = default_adapted_model(sentences=sents, config=cfg, root=tmp_path / "cache")
+    assert d.lm_path == a.lm_path and d.lm_path.is_file() and d.dict_path.is_file()
 
 
 def test_lm_cli_writes_the_model(tmp_path: Path) -> None:
