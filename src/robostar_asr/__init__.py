@@ -8,6 +8,7 @@ Functional core (no ROS, no torch for the default backend):
 - ``pocketsphinx_backend``: ``PocketsphinxRecognizer`` (generic or domain-adapted LM);
 - ``granite``: ``GraniteSpeechRecognizer`` (transformers; torch imported lazily);
 - ``lm`` / ``lexicon`` / ``adapted``: the Kneser-Ney LM, pronunciations, the cached model;
+- ``fallback``: optional generic-LM fallback chosen by confidence;
 - ``stream``: endpointing + streaming recognition (the node's core); ``sources``: inputs.
 
 ``node`` is the thin rclpy shell (``python -m robostar_asr.node``).
@@ -17,6 +18,7 @@ from robostar_asr.audio import SAMPLE_RATE, as_float_mono, load_audio, resample
 from robostar_asr.backends import build_recognizer
 from robostar_asr.endpoint import Endpointer, EndpointerConfig, Utterance, segment
 from robostar_asr.exceptions import AsrError
+from robostar_asr.fallback import FallbackRecognizer
 from robostar_asr.granite import GraniteSpeechRecognizer
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.recognizer import Recognizer, StreamingRecognizer, Timing, Transcript
@@ -27,6 +29,7 @@ __all__ = [
     "AsrError",
     "Endpointer",
     "EndpointerConfig",
+    "FallbackRecognizer",
     "GraniteSpeechRecognizer",
     "PocketsphinxRecognizer",
     "Recognizer",
