@@ -81,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         }.items()
         if v is not None
     }
+    reduced = dict(over)
     over |= {
         "out_dir": args.out,
         "report_dir": args.report,
@@ -109,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     c = study.corpus
     size = config.sizes
     setup = {
-        "mode": "quick" if args.quick else "full",
+        "mode": ("quick" if args.quick else "full")
+        + (f" with overrides {reduced}" if reduced else ""),
         "data": f"{corpus_desc}: {len(c.train)} train / {len(c.test)} test clips "
         f"(<= {config.max_frames} frames), {len(c.dictionary)} dictionary words",
         "seeds": list(config.seeds),

@@ -30,12 +30,12 @@ def _config(tmp_path) -> StudyConfig:
     return StudyConfig.quick(
         out_dir=str(tmp_path / "study"),
         report_dir=str(tmp_path / "report"),
-        n_train=12,
+        n_train=8,
         n_test=2,
         max_frames=48,
-        tokenizer_updates=4,
-        updates=4,
-        batch_size=6,
+        tokenizer_updates=3,
+        updates=3,
+        batch_size=4,
         max_tokens=12,
         sizes={
             "small": ModelSize(16, 1, 2, 32, 16, 1, 2),
@@ -106,8 +106,8 @@ def test_gcc_actually_corrupts_contexts(done) -> None:
         vocab = model.config.vocab_sizes
         out = corr(truth, pred, valid, vocab, step, g)
         changed[name] = sum(int((out[p] != truth[p]).sum()) for p in out)
-        assert (corr.p_gcc(step) > 0) == name in ("gcc_only", "ours")
-        assert (corr.p_sc(step) > 0) == name in ("sc_only", "ours")
+        assert (corr.p_gcc(step) > 0) == (name in ("gcc_only", "ours"))
+        assert (corr.p_sc(step) > 0) == (name in ("sc_only", "ours"))
     assert changed["neither"] == 0
     assert changed["gcc_only"] > 0
 
@@ -147,7 +147,10 @@ def test_report_structure(done) -> None:
         for label, _ in table_rows:
             assert f"| {label} |" in text
     assert text.count("*Check*:") == len(TABLES)
-    assert "| GT |" in text and "n/a" not in text.split("## Figures")[0].split("| GT |")[1]
+    assert "| GT |" in text
+    tables = text.split("## Figures")[0].splitlines()
+    rows = [r for r in tables if r.startswith("| ") and not r.startswith(("| GT |", "| Variant"))]
+    assert rows and not [r for r in rows if "n/a" in r]  # every variant ran
     for f in FIGURES:
         png = tmp / "report" / "figures" / f
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

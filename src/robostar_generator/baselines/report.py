@@ -105,8 +105,9 @@ def claim_check(key: str, agg: Mapping[str, Any]) -> str:
             extra = (
                 f" VQ-VAE reconstructs {'better' if vq_rec else 'worse'} than FSQ (paper: better)."
             )
+        label = dict((v, lab) for lab, v in TABLES[key][1])[better]
         return (
-            f"*Check*: paper: {paper}. Here `{BY_NAME[better].label}` is lower on "
+            f"*Check*: paper: {paper}. Here *{label}* is lower on "
             f"{len(wins)}/4 ({', '.join(wins) or 'none'}): {verdict}.{extra}"
         )
     if key == "sc_gcc":
@@ -213,12 +214,14 @@ def _histograms(rows: Mapping[str, Mapping[str, Any]], path: Path) -> None:
                 d[k] += row["per_sequence"][k]
     gt_mag = float(np.mean(per["gt"]["magnitude"])) if "gt" in per else 1.0
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    top = max((max(d["magnitude"]) for d in per.values() if d["magnitude"]), default=1.0)
+    mag_bins = np.linspace(0.0, max(top / max(gt_mag, 1e-12), 1.0) * 1.05, 31)
     for var in pick:
         if var not in per:
             continue
         axes[0].hist(per[var]["dynamic_degree"], bins=np.linspace(0, 1, 21), alpha=0.5, label=var)
         mags = np.asarray(per[var]["magnitude"]) / max(gt_mag, 1e-12)
-        axes[1].hist(mags, bins=20, alpha=0.5, label=var)
+        axes[1].hist(mags, bins=mag_bins, alpha=0.5, label=var)
     axes[0].set_xlabel("per-sequence Dynamic Degree")
     axes[1].set_xlabel("per-sequence mean transition / GT mean")
     for ax in axes:
@@ -258,8 +261,9 @@ def write_report(
     lines += ["## Setup", ""] + [f"- **{k}**: {v}" for k, v in setup.items()] + [""]
     lines += [
         "Geometric errors are cumulative DTW costs [m] (not length-normalised, as in the paper); "
-        "hand = mean of both hands. Dynamics: z-statistics of the training split, tau from the "
-        "test GT. Length ratio = generated / reference frames (mean). BLEU (back-translation) "
+        "hand = mean of both hands; cumulative costs grow with the generated length. Dynamics: "
+        "z-statistics of the training split (std floored at 1e-2), tau from the test GT. "
+        "Length ratio = generated / reference frames (mean). BLEU (back-translation) "
         "is not part of this study (see Notes).",
         "",
         "## Tables",

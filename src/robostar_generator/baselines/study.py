@@ -6,8 +6,9 @@ codebook sizes, hence the same compression ratio), every requested variant
 the same batch size and learning rate, then evaluated on the test split with the evaluation
 package: DTW-PA-JPE / DTW-JPE (body, mean hand) [m, cumulative along the DTW path] and the
 motion dynamics (Dynamic Degree, Magnitude Ratio, Freeze-tail; z-statistics from the training
-split, tau from the test GT). Generation runs as at inference: predicted lengths (length head,
-EOS token or progress counter), greedy decoding, retrieval without dropout.
+split with the std floored at :data:`DYNAMICS_STD_FLOOR`, tau from the test GT). Generation runs
+as at inference: predicted lengths (length head, EOS token or progress counter), greedy
+decoding, retrieval without dropout.
 
 Budget scaling: the SC / GCC schedules (paper: warm-up 2000 / 1000 and ramp 6000 / 5000 of at
 most 100,000 updates) keep the paper's *fractions* of the budget: SC warm-up 2 %, ramp 6 %;
@@ -39,6 +40,11 @@ from robostar_generator.baselines.variants import BY_NAME, VARIANTS, Variant, ge
 from robostar_generator.motion import Motion, layout
 
 PAPER_UPDATES = 100_000
+DYNAMICS_STD_FLOOR = 1e-2
+"""Floor on the dynamics z-normalisation std [rad or unitless]. The paper's 1e-8 assumes every
+dimension moves in the data; SynthSign holds (near-)constant dimensions whose tiny generated
+deviations would otherwise dominate r_t (Magnitude Ratios in the thousands). Same floor as the
+tokenizer's normaliser."""
 BITS_PER_VALUE = 32  # float32 motion values, for the compression ratio
 
 
@@ -262,6 +268,7 @@ class Study:
             from robostar_generator.eval import fit_reference, zscore_stats
 
             mean, std = zscore_stats([m.data for m in self.corpus.train])
+            std = np.maximum(std, DYNAMICS_STD_FLOOR)
             self._dyn_ref = fit_reference([m.data for m in self.corpus.test], mean=mean, std=std)
         return self._dyn_ref
 
