@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import functools
 import json
+import os
+import zipfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -509,7 +511,13 @@ class SynthSign:
                 np.concatenate([m.data for m in ms]) if ms else np.zeros((0, 133), np.float32)
             )
             arrays[f"{s}_lengths"] = np.array([m.n_frames for m in ms], dtype=np.int64)
-        np.savez(path, **arrays)
+        # write to a private temp file, then rename: a reader never sees a half-written cache
+        tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+        try:
+            np.savez(tmp, **arrays)
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
         return path
 
     def load_cache(self, path: str | Path) -> bool:
@@ -533,7 +541,7 @@ class SynthSign:
                         Motion(c, fps=self.fps, text=x.text, name=f"synth_{s}_{i:05d}")
                         for i, (c, x) in enumerate(zip(chunks, self._sentences[s], strict=True))
                     ]
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise CorruptFileError(f"cannot read SynthSign cache {path}: {exc}") from None
         return True
 
@@ -548,6 +556,10 @@ class SynthSign:
 
         key = hashlib.sha1(cfg.encode()).hexdigest()[:12]
         path = Path(cache_dir) / f"synthsign_{seed}_{key}.npz"
-        if not corpus.load_cache(path):
+        try:
+            hit = corpus.load_cache(path)
+        except CorruptFileError:
+            hit = False  # a damaged cache is rebuilt (and replaced atomically)
+        if not hit:
             corpus.save_cache(path, progress=progress)
         return corpus
