@@ -54,6 +54,12 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--backbone", choices=("minilm", "scratch", "hf"), default="minilm")
     m.add_argument("--backbone-path", help="local checkpoint dir (hf; optional for minilm)")
     m.add_argument("--max-prompt", type=int, help="prompt limit [backbone tokens]")
+    m.add_argument(
+        "--freeze-backbone",
+        action="store_true",
+        help="keep the pretrained minilm encoder fixed (not trained, not saved: "
+        "reloaded from its wheel); the embedded default does this",
+    )
     m.add_argument("--divisors", type=int, nargs="+", default=[8, 4, 2, 1])
     m.add_argument("--d-model", type=int, default=256)
     m.add_argument("--layers", type=int, default=4)
@@ -112,7 +118,10 @@ def model_config(args: argparse.Namespace, vocab_sizes: dict[str, int], fps: flo
         gcc_ramp=round(5000 * s),
         fps=fps,
         backbone=BackboneConfig(
-            kind=args.backbone, path=args.backbone_path, max_length=args.max_prompt
+            kind=args.backbone,
+            path=args.backbone_path,
+            max_length=args.max_prompt,
+            frozen=args.freeze_backbone,
         ),
     )
 

@@ -87,11 +87,29 @@ class LanguageBackbone(nn.Module):
         )
         return enc["input_ids"].to(device), enc["attention_mask"].to(device).bool(), truncated
 
+    frozen: bool = False  # see BackboneConfig.frozen
+
     def encode(self, texts: list[str]) -> EncodedText:
         """Encode prompts -> :class:`EncodedText` with (B, S, H) states on the module's device."""
         device = next(self.parameters()).device
         ids, mask, truncated = self.tokenize(texts, device)
+        if self.frozen:
+            with torch.no_grad():
+                return EncodedText(self.run_encoder(ids, mask), mask, truncated)
         return EncodedText(self.run_encoder(ids, mask), mask, truncated)
+
+    def freeze(self) -> None:
+        """Fix the pretrained weights: no gradients, eval mode (no dropout) from now on."""
+        self.frozen = True
+        for p in self.pretrained_parameters():
+            p.requires_grad_(False)
+
+    def train(self, mode: bool = True) -> LanguageBackbone:
+        super().train(mode)
+        if self.frozen:  # a frozen encoder computes fixed features, even in training
+            for m in self.children():
+                m.eval()
+        return self
 
     def run_encoder(self, ids: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
@@ -271,7 +289,15 @@ def build_backbone(cfg: BackboneConfig, *, assets: Path | None = None) -> Langua
     else:
         model = AutoModel.from_config(AutoConfig.from_pretrained(source))
     if cfg.kind == "minilm":
-        return PretrainedEncoderBackbone(model, tokenizer, max_length=cfg.length_limit)
+        backbone = PretrainedEncoderBackbone(model, tokenizer, max_length=cfg.length_limit)
+        if cfg.frozen:
+            backbone.freeze()
+        return backbone
+    if cfg.frozen:
+        raise BackboneError(
+            "backbone.frozen is for encoder-only backbones ('minilm'): an 'hf' "
+            "backbone's decoder is part of the model being trained"
+        )
     return EncoderDecoderBackbone(model, tokenizer, max_length=cfg.length_limit)
 
 

@@ -33,6 +33,10 @@ class BackboneConfig:
         pretrained: load the checkpoint weights (``False`` builds the architecture only; a
             saved generator restores its own weights).
         scratch_width, scratch_layers, scratch_heads: the from-scratch encoder's size.
+        frozen: keep the pretrained encoder fixed (``"minilm"`` only): it is not trained,
+            runs in eval mode without gradients, is left out of saved checkpoints and is
+            reloaded from ``path`` / the wheel (whose version the checkpoint records and
+            checks). The embedded default uses this: the weights stay in their wheel.
     """
 
     kind: str = "minilm"
@@ -42,6 +46,7 @@ class BackboneConfig:
     scratch_width: int = 256
     scratch_layers: int = 4
     scratch_heads: int = 4
+    frozen: bool = False
 
     @property
     def length_limit(self) -> int:

@@ -108,8 +108,11 @@ class Trainer:
         self.train_set = list(train)
         self.val_set = list(val)[: config.val_max]
         net = generator.network
-        pre = net.backbone.pretrained_parameters()
-        groups = [{"params": net.new_parameters(), "lr": config.lr_new}]
+        # a frozen backbone's weights have requires_grad=False and stay out of the optimiser
+        pre = [p for p in net.backbone.pretrained_parameters() if p.requires_grad]
+        groups = [
+            {"params": [p for p in net.new_parameters() if p.requires_grad], "lr": config.lr_new}
+        ]
         if pre:
             groups.append({"params": pre, "lr": config.lr_backbone})
         self.optimizer = torch.optim.AdamW(
