@@ -12,11 +12,16 @@ Parameters (all declared, with descriptions):
     retrieval (bool): serialise dictionary sign cues into the prompt (paper appendix A.2).
     queue_size (int): sentences allowed to wait (see the service's queue policy).
     max_chars (int): longer sentences are truncated at a word boundary.
+    stream (bool): publish the finest scale in chunks while it is generated (every chunk
+        carries the complete coarser scales), so the robot starts before the end.
+    chunk_tokens (int): finest-scale tokens added per streamed chunk.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -54,28 +59,51 @@ def model_id(path: Path) -> str:
 
 
 def token_stream(
-    generator: Any, text: str, *, max_length: int = 0, model: str = ""
+    generator: Any,
+    text: str,
+    *,
+    max_length: int = 0,
+    chunk_tokens: int = 4,
+    stream: bool = True,
+    model: str = "",
 ) -> Iterator[UtteranceTokens]:
-    """Generate one sentence and yield it as UtteranceTokens (the last one complete).
+    """Generate one sentence as a stream of UtteranceTokens (the last one complete).
 
-    A predicted length above ``max_length`` (> 0) is capped: the sentence is generated
-    again with ``L_M = max_length``.
+    Every chunk carries the complete coarser scales and the finest-scale tokens produced so
+    far, ``chunk_tokens`` more each time (one chunk with everything if ``stream`` is False).
+    A predicted length above ``max_length`` (> 0) is capped: generation restarts with
+    ``L_M = max_length`` before any finest-scale token is published.
     """
-    [g] = generator.generate([text])
-    if 0 < max_length < g.length:
-        [g] = generator.generate([text], lengths=[max_length])
     cfg = generator.config
+    step = chunk_tokens if stream else cfg.max_tokens
+    length = None
+    while True:
+        chunks = generator.generate_stream(text, length=length, chunk_tokens=step)
+        first = next(chunks)
+        if length is None and 0 < max_length < first.length:
+            chunks.close()
+            length = max_length
+            continue
+        break
+    L = first.length
+    lens = tuple(max(1, math.ceil(L / d)) for d in cfg.divisors)
     parts = ("body", "left_hand", "right_hand")
-    tokens = {p: np.concatenate([s[p] for s in g.scales]).astype(np.int64) for p in parts}
-    yield UtteranceTokens(
-        divisors=tuple(g.divisors),
-        scale_lengths=tuple(len(s["body"]) for s in g.scales),
-        tokens=tokens,
-        vocab_sizes=dict(cfg.vocab_sizes),
-        motion_fps=float(cfg.fps),
-        frames_per_token=int(getattr(generator.tokenizer, "frames_per_token", 4)),
-        model_id=model,
-    )
+    coarse = {p: [c[p] for c in first.coarse] for p in parts}
+    finest: dict[str, list[np.ndarray]] = {p: [] for p in parts}
+    for chunk in itertools.chain([first], chunks):
+        for p in parts:
+            finest[p].append(chunk.tokens[p])
+        n = sum(len(t) for t in finest["body"])
+        yield UtteranceTokens(
+            divisors=tuple(cfg.divisors),
+            scale_lengths=lens,
+            tokens={p: np.concatenate(coarse[p] + finest[p]).astype(np.int64) for p in parts},
+            vocab_sizes=dict(cfg.vocab_sizes),
+            motion_fps=float(cfg.fps),
+            frames_per_token=int(generator.tokenizer.factor),
+            finest_available=n,
+            model_id=model,
+        )
 
 
 class GeneratorNode(Node):
@@ -90,9 +118,20 @@ class GeneratorNode(Node):
         self.declare_parameter("retrieval", True, d(description="dictionary sign cues"))
         self.declare_parameter("queue_size", 8, d(description="sentences allowed to wait"))
         self.declare_parameter("max_chars", 1000, d(description="truncate longer text"))
+        self.declare_parameter("stream", True, d(description="stream finest-scale chunks"))
+        self.declare_parameter("chunk_tokens", 4, d(description="finest tokens per chunk"))
         p = {
             n: self.get_parameter(n).value
-            for n in ("checkpoint", "device", "max_length", "retrieval", "queue_size", "max_chars")
+            for n in (
+                "checkpoint",
+                "device",
+                "max_length",
+                "retrieval",
+                "queue_size",
+                "max_chars",
+                "stream",
+                "chunk_tokens",
+            )
         }
 
         from robostar_generator.model import SignGenerator
@@ -111,7 +150,12 @@ class GeneratorNode(Node):
 
         def stream(text: str) -> Iterator[UtteranceTokens]:
             return token_stream(
-                self.generator, text, max_length=int(p["max_length"]), model=self.model_id
+                self.generator,
+                text,
+                max_length=int(p["max_length"]),
+                chunk_tokens=int(p["chunk_tokens"]),
+                stream=bool(p["stream"]),
+                model=self.model_id,
             )
 
         self.service = GeneratorService(

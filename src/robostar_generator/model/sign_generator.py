@@ -84,12 +84,15 @@ class TokenChunk:
         tokens: {part: np.ndarray (n,) int64}.
         length: the sentence's total finest-scale length L_M.
         final: True on the last chunk.
+        coarse: the completed coarser scales, coarse to fine, ``{part: (L_m,)}`` each
+            (they are all decoded before the finest scale starts).
     """
 
     start: int
     tokens: dict[str, np.ndarray]
     length: int
     final: bool
+    coarse: list[dict[str, np.ndarray]] = field(default_factory=list)
 
 
 def clean_texts(texts: Sequence[str]) -> list[str]:
@@ -240,10 +243,15 @@ class SignGenerator:
         [text] = clean_texts([text])
         enc, L, _, _ = self._encode([text], self._lengths([length], 1))
         L_M, finest = int(L[0]), self.config.num_scales - 1
+        lens = [int(n[0]) for n in scale_lengths(L.cpu(), self.config.divisors)]
+        coarse: list[dict[str, list[int]]] = [{p: [] for p in PARTS} for _ in range(finest)]
         buf: dict[str, list[int]] = {p: [] for p in PARTS}
         start = 0
         for s in self.network.iter_decode(enc, L, use_cache=self.use_cache):
             if s.scale != finest:
+                if s.position < lens[s.scale]:  # positions past L_m are batch padding
+                    for p in PARTS:
+                        coarse[s.scale][p].append(int(s.tokens[p][0]))
                 continue
             for p in PARTS:
                 buf[p].append(int(s.tokens[p][0]))
@@ -251,7 +259,11 @@ class SignGenerator:
             if len(buf["body"]) == chunk_tokens or done:
                 n = len(buf["body"])
                 yield TokenChunk(
-                    start, {p: np.array(v, dtype=np.int64) for p, v in buf.items()}, L_M, done
+                    start,
+                    {p: np.array(v, dtype=np.int64) for p, v in buf.items()},
+                    L_M,
+                    done,
+                    [{p: np.array(v, dtype=np.int64) for p, v in c.items()} for c in coarse],
                 )
                 start += n
                 buf = {p: [] for p in PARTS}

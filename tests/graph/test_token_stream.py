@@ -1,0 +1,36 @@
+"""The generator node's token stream: chunks grow, end complete, equal batch generation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from robostar_generator.model import SignGenerator
+from robostar_generator.node import token_stream
+from tests.models import tiny_generator_checkpoint
+
+TEXT = "my brother likes coffee"
+
+
+@pytest.fixture(scope="module")
+def generator(tmp_path_factory: pytest.TempPathFactory) -> SignGenerator:
+    return SignGenerator.load(tiny_generator_checkpoint(tmp_path_factory.mktemp("g") / "gen"))
+
+
+def test_stream_equals_batch_generation_and_max_length_caps(generator: SignGenerator) -> None:
+    [free] = list(token_stream(generator, TEXT, stream=False))
+    assert free.complete
+    L = free.finest_length - 1  # force the cap, so the length is known
+    assert L >= 2, "the test model predicts too short a sentence"
+    chunks = list(token_stream(generator, TEXT, max_length=L, chunk_tokens=2))
+    assert [c.finest_available for c in chunks] == [*range(2, L, 2), L]
+    assert chunks[-1].complete and not any(c.complete for c in chunks[:-1])
+    assert chunks[-1].scale_lengths == tuple(max(1, -(-L // d)) for d in (8, 4, 2, 1))
+    for c in chunks:  # the coarse scales are complete from the first chunk on
+        assert len(c.tokens["body"]) == sum(c.scale_lengths[:-1]) + c.finest_available
+    [g] = generator.generate([TEXT], lengths=[L])
+    for m, scale in enumerate(g.scales):
+        for p in scale:
+            np.testing.assert_array_equal(chunks[-1].scale(m)[p], scale[p])
