@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""Package trained checkpoints as the embedded default model (assets/default + MANIFEST).
+
+    .venv/bin/python scripts/package_default.py --generator outputs/default/generator/best \
+        --backtranslator outputs/default/backtranslator/best
+
+Copies the generator checkpoint directory (and optionally the back-translator's) into
+``src/robostar_generator/assets/default/``, stores floating-point weights in fp16 (they are
+loaded back into fp32 parameters; the tokenizer's normalisation statistics stay fp32),
+refuses a package over --max-mb, and writes MANIFEST.json (sha256 + size of every file),
+which loading verifies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import torch
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src"))
+
+from robostar_generator.assets import DEFAULT_DIR, verify, write_manifest  # noqa: E402
+
+
+def half(obj):
+    """fp32/fp64 tensors -> fp16, recursively (state dicts, payload dicts)."""
+    if torch.is_tensor(obj):
+        return obj.half() if obj.is_floating_point() else obj
+    if isinstance(obj, dict):
+        return {k: half(v) for k, v in obj.items()}
+    return obj
+
+
+def halve_file(path: Path, *, keep: tuple[str, ...] = ()) -> None:
+    """Rewrite a torch file with fp16 floats (top-level keys in ``keep`` untouched)."""
+    data = torch.load(path, map_location="cpu", weights_only=True)
+    if isinstance(data, dict):
+        data = {k: (v if k in keep else half(v)) for k, v in data.items()}
+    else:
+        data = half(data)
+    torch.save(data, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--generator", type=Path, required=True, help="SignGenerator checkpoint dir")
+    ap.add_argument("--backtranslator", type=Path, default=None, help="BackTranslator dir")
+    ap.add_argument("--out", type=Path, default=DEFAULT_DIR)
+    ap.add_argument("--max-mb", type=float, default=30.0)
+    ap.add_argument("--card", type=Path, default=None, help="extra JSON to store as card.json")
+    args = ap.parse_args(argv)
+
+    if args.out.exists():
+        shutil.rmtree(args.out)
+    gen = args.out / "generator"
+    shutil.copytree(args.generator, gen)
+    for name in ("weights.pt",):
+        halve_file(gen / name)
+    halve_file(gen / "tokenizer.pt", keep=("normalizer", "config", "format", "extra"))
+    if args.backtranslator is not None:
+        bt = args.out / "backtranslator"
+        shutil.copytree(args.backtranslator, bt)
+        for f in bt.glob("*.pt"):
+            halve_file(f)
+    if args.card is not None:
+        shutil.copy(args.card, args.out / "card.json")
+    manifest = write_manifest(args.out)
+    mb = manifest["total_bytes"] / 2**20
+    if mb > args.max_mb:
+        shutil.rmtree(args.out)
+        raise SystemExit(f"package_default: {mb:.1f} MB exceeds --max-mb {args.max_mb}")
+    verify(args.out)
+    print(
+        json.dumps(
+            {"out": str(args.out), "megabytes": round(mb, 2), "files": len(manifest["files"])}
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
