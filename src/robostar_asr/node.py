@@ -36,9 +36,7 @@ import time
 from collections.abc import Iterable
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from robostar_msgs.msg import AudioChunk, PipelineEvent
 from std_msgs.msg import String
@@ -49,6 +47,7 @@ from robostar_asr.exceptions import AsrError, BadChunkError
 from robostar_asr.sources import ChunkDecoder, FileSource, MicrophoneSource
 from robostar_asr.stream import StreamResult, StreamTranscriber
 from robostar_generator import topics as T
+from robostar_generator.rosmain import run_node
 
 __all__ = ["AsrNode", "main"]
 
@@ -221,17 +220,7 @@ class AsrNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = AsrNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(AsrNode, args)
 
 
 if __name__ == "__main__":

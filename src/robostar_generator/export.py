@@ -19,24 +19,16 @@ from pathlib import Path
 import numpy as np
 
 from robostar_generator.motion import Motion, layout
-from robostar_generator.motion.fk import BuiltinSkeleton, FKResult, hand_keypoint_names
+from robostar_generator.motion.fk import (
+    METRIC_BODY_NAMES,
+    BuiltinSkeleton,
+    FKResult,
+    hand_keypoint_names,
+)
 
 __all__ = ["pose_from_fk", "write_joint_csv", "write_pose", "write_smplx_npz", "write_smplx_pkl"]
 
-METRIC_BODY = (
-    "neck",
-    "left_shoulder",
-    "right_shoulder",
-    "left_elbow",
-    "right_elbow",
-    "left_wrist",
-    "right_wrist",
-    "left_ear",
-    "right_ear",
-    "left_eye",
-    "right_eye",
-    "nose",
-)
+METRIC_BODY = METRIC_BODY_NAMES  # the 12 metric body joints, fk's order
 BODY_LIMBS = [
     (0, 1),
     (0, 2),

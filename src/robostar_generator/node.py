@@ -27,15 +27,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from robostar_msgs.msg import PipelineEvent, SignTokens
 from std_msgs.msg import String
 
 from robostar_generator import topics as T
 from robostar_generator.interfaces import UtteranceTokens, pyramid_msg
+from robostar_generator.rosmain import run_node
 from robostar_generator.service import EventState, GeneratorService
 
 __all__ = ["GeneratorNode", "default_checkpoint", "main", "token_stream"]
@@ -192,17 +191,7 @@ class GeneratorNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = GeneratorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(GeneratorNode, args)
 
 
 if __name__ == "__main__":

@@ -31,9 +31,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.time import Time
 from robostar_msgs.msg import MotionClip, PipelineEvent, SignTokens
@@ -49,6 +47,7 @@ from robostar_generator.interfaces import (
     pyramid_from_msg,
 )
 from robostar_generator.motion import layout
+from robostar_generator.rosmain import run_node
 from robostar_retarget.schedule import ReferenceScheduler
 from robostar_retarget.service import DecodedMotion, RetargetService
 
@@ -239,17 +238,7 @@ class RetargetNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RetargetNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(RetargetNode, args)
 
 
 if __name__ == "__main__":

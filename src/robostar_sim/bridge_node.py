@@ -38,8 +38,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
@@ -50,6 +48,7 @@ from robostar_generator.interfaces import (
     joint_sample_from_msg,
     joint_state_msg,
 )
+from robostar_generator.rosmain import run_node
 from robostar_sim.bridge import MODES, BridgeConfig, BridgeState, G1Bridge
 from robostar_sim.bridge_loop import BridgeLoop
 from robostar_sim.controller import FollowerConfig
@@ -215,17 +214,7 @@ class BridgeNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = BridgeNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(BridgeNode, args)
 
 
 if __name__ == "__main__":

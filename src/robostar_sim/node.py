@@ -31,7 +31,6 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -41,6 +40,7 @@ from robostar_generator.interfaces import (
     joint_sample_from_msg,
     joint_state_msg,
 )
+from robostar_generator.rosmain import run_node
 from robostar_sim.controller import FollowerConfig
 from robostar_sim.exceptions import ConfigError, RobostarSimError
 from robostar_sim.model import default_model_path
@@ -171,17 +171,7 @@ class SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(SimNode, args)
 
 
 if __name__ == "__main__":

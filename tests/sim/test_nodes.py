@@ -110,6 +110,12 @@ def test_sim_node_tracks_references_and_drops_malformed_ones(ros_env, robot_xml)
             probe.send(["left_elbow_joint"], [0.4], stamp=now + 0.02 * k)
         n_before = len(probe.states)
         assert probe.spin(20.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.4) < 0.02)
+        # the first malformed ones may have gone out before the node's side of the discovery
+        # matched the probe (a VOLATILE reader then never sees them): send them again now
+        # that tracking shows the connection is up
+        probe.send(["nose_joint"], [0.0])
+        probe.send(["left_elbow_joint"], [float("nan")])
+        probe.send(["left_elbow_joint"], [0.1, 0.2])
         probe.spin(0.5)
         assert len(probe.states) > n_before  # still publishing
         assert node.poll() is None  # still alive
