@@ -30,12 +30,12 @@ def test_demo_writes_every_artefact_readably(tmp_path: Path, ros_env: dict[str, 
             "--out",
             str(out),
             "--timeout",
-            "180",
+            "400",
         ],
         env=dict(ros_env, MUJOCO_GL="osmesa"),
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
     )
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())

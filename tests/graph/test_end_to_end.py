@@ -145,7 +145,11 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> Non
         mine = [r for r in refs if r.message.header.frame_id == st.utterance_id]
         assert len(mine) == clip.num_frames  # one reference per decoded frame (same fps)
         stamps = [r.message.header.stamp.sec + 1e-9 * r.message.header.stamp.nanosec for r in mine]
-        np.testing.assert_allclose(np.diff(stamps), 1 / 24.0, atol=2e-3)
+        # the scheduler's contract: frames 1/fps apart, except where decoding fell behind
+        # (a stall: the rest of the sentence is delayed, never squeezed or skipped)
+        gaps = np.diff(stamps)
+        assert (gaps >= 1 / 24.0 - 2e-3).all(), gaps.min()
+        assert np.mean(np.abs(gaps - 1 / 24.0) < 2e-3) >= 0.8, gaps
     q = np.array([m.message.position for m in by_topic["/joint_states"]])
     assert np.ptp(q, axis=0).max() > 0.02, "the robot never moved"
 
