@@ -108,3 +108,59 @@ def plot_joint_tracking(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_eval_table(report: dict, path: str | Path) -> Path:
+    """The evaluation table (``scripts/evaluate.py --json``) as three bar panels.
+
+    Geometry (DTW-PA-JPE / DTW-JPE, body and hand [m], lower is better), back-translation
+    BLEU-1..4 (GT dashed), and dynamics (Dynamic Degree, Magnitude Ratio, Freeze-tail; GT's
+    reference values dashed).
+    """
+    plt = _pyplot()
+    methods = report["methods"]
+    names = list(methods)
+    panels = [
+        (
+            "geometry [m] (lower is better)",
+            ["pa_body", "pa_hand", "jpe_body", "jpe_hand"],
+            ["PA body", "PA hand", "JPE body", "JPE hand"],
+        ),
+        (
+            "back-translation BLEU",
+            ["bleu1", "bleu2", "bleu3", "bleu4"],
+            ["B-1", "B-2", "B-3", "B-4"],
+        ),
+        (
+            "dynamics",
+            ["dynamic_degree", "magnitude_ratio", "freeze_tail"],
+            ["Dynamic", "Magnitude", "Freeze-tail"],
+        ),
+    ]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    width = 0.8 / max(1, len(names))
+    for ax, (title, keys, labels) in zip(axes, panels, strict=True):
+        x = np.arange(len(keys))
+        for i, name in enumerate(names):
+            vals = [methods[name].get(k, np.nan) for k in keys]
+            ax.bar(x + i * width, vals, width, label=name)
+        gt = report.get("gt", {})
+        for j, k in enumerate(keys):
+            if k in gt:
+                ax.hlines(
+                    gt[k], j - 0.1, j + 0.1 + width * len(names), colors="k", linestyles="--", lw=1
+                )
+        ax.set_xticks(x + width * (len(names) - 1) / 2, labels, fontsize=8)
+        ax.set_title(title, fontsize=9)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(
+        f"{report.get('source', '')} {report.get('split', '')}: "
+        f"{report.get('n_sequences', '?')} sequences (GT dashed)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

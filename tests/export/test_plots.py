@@ -1,0 +1,36 @@
+"""The pictures are written as PNGs from real inputs (token pyramid, tracking, eval table)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from robostar_generator.interfaces import UtteranceTokens
+from robostar_generator.plots import plot_eval_table, plot_joint_tracking, plot_token_pyramid
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_plots_write_pngs(tmp_path: Path) -> None:
+    vocab = {"body": 96, "left_hand": 192, "right_hand": 192}
+    lens = (2, 3, 5, 10)
+    toks = {p: np.arange(sum(lens)) % k for p, k in vocab.items()}
+    pyr = UtteranceTokens((8, 4, 2, 1), lens, toks, vocab, text="hello")
+    assert plot_token_pyramid(pyr, tmp_path / "p.png").read_bytes()[:8] == PNG
+    names = ["right_elbow_joint", "right_shoulder_pitch_joint"]
+    t = np.linspace(0, 2, 48)
+    q = np.stack([np.sin(t), np.cos(t)], 1)
+    out = plot_joint_tracking(names, t, q, t + 0.02, q, tmp_path / "t.png")
+    assert out.read_bytes()[:8] == PNG
+    report = {
+        "split": "test",
+        "source": "synthsign",
+        "n_sequences": 3,
+        "gt": {"bleu1": 30.0, "dynamic_degree": 0.8, "magnitude_ratio": 1.0},
+        "methods": {
+            "a": {"pa_body": 1.0, "bleu1": 10.0, "dynamic_degree": 0.3},
+            "b": {"pa_body": 2.0, "bleu1": 12.0, "dynamic_degree": 0.5},
+        },
+    }
+    assert plot_eval_table(report, tmp_path / "e.png").read_bytes()[:8] == PNG
