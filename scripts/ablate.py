@@ -57,9 +57,29 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--batch-size", type=int, default=None, help="examples per update")
     ap.add_argument("--lr", type=float, default=None, help="learning rate (all modules)")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
+    ap.add_argument(
+        "--back-translator",
+        default="default",
+        help="frozen back-translator directory for the BLEU columns; 'default' = the embedded "
+        "one (robostar_generator/assets/default/backtranslator), 'none' = no BLEU",
+    )
     ap.add_argument("--notes", default=None, help="Markdown file appended to the report")
     ap.add_argument("--no-progress", action="store_true", help="hide progress bars")
     return ap.parse_args(argv)
+
+
+def resolve_back_translator(value: str) -> str | None:
+    """'none' -> None; 'default' -> the verified embedded back-translator; else the path."""
+    if value.lower() == "none":
+        return None
+    if value == "default":
+        from robostar_generator.assets import DEFAULT_DIR, verify
+
+        verify(DEFAULT_DIR)
+        return str(DEFAULT_DIR / "backtranslator")
+    if not Path(value).is_dir():
+        raise SystemExit(f"--back-translator {value}: no such directory")
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -82,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         if v is not None
     }
     reduced = dict(over)
+    over["back_translator"] = resolve_back_translator(args.back_translator)
     over |= {
         "out_dir": args.out,
         "report_dir": args.report,
@@ -94,7 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         corpus = load_dir_corpus(args.data)
         corpus_desc = f"How2Sign-layout directory {args.data}"
     else:
-        kw = dict(QUICK_CORPUS) if args.quick else {"n_sentences": 1500, "max_seconds": 8.0}
+        # Full mode: SynthSign's own defaults, i.e. the corpus the embedded back-translator was
+        # trained on, so its test sentences are unseen by the judge of the BLEU columns.
+        kw = dict(QUICK_CORPUS) if args.quick else {"n_sentences": 3000, "max_seconds": 11.0}
         kw.pop("n_train", None)
         kw.pop("n_test", None)
         if args.sentences is not None:
@@ -122,6 +145,11 @@ def main(argv: list[str] | None = None) -> int:
         "FSQ (4,4,6)/(4,6,8) vs EMA VQ with the same codebook sizes",
         "backbones": f"from-scratch byte-level encoder + decoder; small {vars(size['small'])}, "
         f"large {vars(size['large'])}",
+        "back-translation": (
+            f"BLEU-1/4 by the frozen back-translator {config.back_translator}"
+            if config.back_translator
+            else "not scored (--back-translator none)"
+        ),
         "results store": str(study.store.path),
     }
     notes = Path(args.notes).read_text() if args.notes else ""

@@ -7,6 +7,7 @@ import json
 import pytest
 import torch
 
+from robostar_generator.assets import DEFAULT_DIR
 from robostar_generator.baselines import (
     TABLES,
     VARIANTS,
@@ -41,6 +42,7 @@ def _config(tmp_path) -> StudyConfig:
             "small": ModelSize(16, 1, 2, 32, 16, 1, 2),
             "large": ModelSize(32, 1, 2, 64, 16, 1, 2),
         },
+        back_translator=str(DEFAULT_DIR / "backtranslator"),
         progress=False,
     )
 
@@ -68,6 +70,10 @@ def test_every_variant_and_tokenizer_has_a_row(done) -> None:
         assert len(rows[f"{v.name}/seed0"]["curve"]) >= 2
         ckpt = study.out / rows[f"{v.name}/seed0"]["checkpoint"]
         assert load_generator(ckpt).generate(["hello"])[0].motion.data.shape[1] == 133
+    for key, row in rows.items():  # the frozen judge scored every generated row and GT
+        if not key.startswith("tokenizer_"):
+            assert {"bleu1", "bleu4"} <= set(row["metrics"]), key
+            assert 0.0 <= row["metrics"]["bleu4"] <= row["metrics"]["bleu1"] <= 100.0
     gt = rows["gt/seed0"]["metrics"]
     assert 0.7 <= gt["dynamic_degree"] <= 0.9 and gt["magnitude_ratio"] == pytest.approx(1.0)
     assert rows["tokenizer_vq/seed0"]["metrics"]["compression_ratio"] == pytest.approx(
@@ -147,7 +153,7 @@ def test_report_structure(done) -> None:
         for label, _ in table_rows:
             assert f"| {label} |" in text
     assert text.count("*Check*:") == len(TABLES)
-    assert "| GT |" in text
+    assert "| GT |" in text and "BLEU-4" in text
     tables = text.split("## Figures")[0].splitlines()
     rows = [r for r in tables if r.startswith("| ") and not r.startswith(("| GT |", "| Variant"))]
     assert rows and not [r for r in rows if "n/a" in r]  # every variant ran
@@ -173,3 +179,15 @@ def test_bad_options_raise() -> None:
 def test_compression_ratio_matches_the_paper() -> None:
     ratio = compression_ratio(4, {"body": 96, "left_hand": 192, "right_hand": 192})
     assert ratio == pytest.approx(740.17, abs=0.01)
+
+
+def test_report_without_a_judge_has_no_bleu_columns(done, tmp_path) -> None:
+    _study, rows, _ = done
+    stripped = {
+        k: r | {"metrics": {m: v for m, v in r["metrics"].items() if not m.startswith("bleu")}}
+        for k, r in rows.items()
+    }
+    text = write_report(stripped, tmp_path / "r", setup={}, command="x").read_text()
+    tables = [r for r in text.split("## Figures")[0].splitlines() if r.startswith("| ")]
+    assert tables and not [r for r in tables if "BLEU" in r]
+    assert not [r for r in tables if "n/a" in r and not r.startswith("| GT |")]

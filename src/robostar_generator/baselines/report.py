@@ -17,6 +17,7 @@ from robostar_generator.baselines.variants import BY_NAME, TABLES
 
 GEOMETRY = ("pa_body", "pa_hand", "jpe_body", "jpe_hand")
 DYNAMICS = ("dynamic_degree", "magnitude_ratio", "freeze_tail")
+BLEU = ("bleu1", "bleu4")
 HEADERS = {
     "pa_body": "DTW-PA Body",
     "pa_hand": "DTW-PA Hand",
@@ -25,16 +26,18 @@ HEADERS = {
     "dynamic_degree": "Dynamic (->0.8)",
     "magnitude_ratio": "Magnitude (->1)",
     "freeze_tail": "Freeze-tail",
+    "bleu1": "BLEU-1",
+    "bleu4": "BLEU-4",
     "norm_mae": "Norm. MAE",
     "norm_rmse": "Norm. RMSE",
     "compression_ratio": "Compression",
     "length_ratio": "Length ratio",
 }
 TABLE_COLUMNS = {
-    "main": (*GEOMETRY, *DYNAMICS, "length_ratio"),
+    "main": (*GEOMETRY, *DYNAMICS, *BLEU, "length_ratio"),
     "scale": GEOMETRY,
     "quantizer": ("norm_mae", "norm_rmse", "compression_ratio", *GEOMETRY),
-    "sc_gcc": (*GEOMETRY, *DYNAMICS),
+    "sc_gcc": (*GEOMETRY, *DYNAMICS, *BLEU),
     "backbone": GEOMETRY,
     "retrieval": GEOMETRY,
 }
@@ -67,7 +70,7 @@ def _cell(agg: Mapping[str, Any], variant: str, metric: str) -> str:
     if stats is None:
         return "n/a"
     mean, std, n = stats
-    digits = 1 if metric == "compression_ratio" else 3
+    digits = 1 if metric == "compression_ratio" else 2 if metric.startswith("bleu") else 3
     return f"{mean:.{digits}f}" + (f" ± {std:.{digits}f}" if n > 1 else "")
 
 
@@ -75,6 +78,8 @@ def table_markdown(key: str, agg: Mapping[str, Any]) -> str:
     """One Markdown table of :data:`~robostar_generator.baselines.variants.TABLES`."""
     title, rows = TABLES[key]
     cols = TABLE_COLUMNS[key]
+    scored = {m for ms in agg.values() for m in ms}
+    cols = tuple(c for c in cols if c not in BLEU or c in scored)  # BLEU only with a judge
     lines = [f"### {title}", "", "| Variant | " + " | ".join(HEADERS[c] for c in cols) + " |"]
     lines.append("|---" * (len(cols) + 1) + "|")
     if key == "main" and "gt" in agg:
@@ -122,11 +127,16 @@ def claim_check(key: str, agg: Mapping[str, Any]) -> str:
         }
         best_geo = min(geo, key=geo.get)
         best_dyn = min(dyn, key=dyn.get)
+        bleu = ""
+        if all("bleu4" in agg[n] for n in have):
+            best_bleu = max(have, key=lambda n: agg[n]["bleu4"][0])
+            bleu = f" The highest BLEU-4 is `{best_bleu}`."
         return (
             "*Check*: paper: SC only has the best geometry, SC+GCC the best dynamics and BLEU, "
             f"GCC alone hurts geometry. Here the lowest summed geometric error is "
             f"`{best_geo}`, the dynamics closest to GT (|DD-0.8|+|MR-1|) is `{best_dyn}`; "
             f"GCC only vs Neither summed geometry: {geo['gcc_only']:.3f} vs {geo['neither']:.3f}."
+            + bleu
         )
     if key == "main":
         if "progressive" not in agg or "ours" not in agg:
@@ -263,8 +273,14 @@ def write_report(
         "Geometric errors are cumulative DTW costs [m] (not length-normalised, as in the paper); "
         "hand = mean of both hands; cumulative costs grow with the generated length. Dynamics: "
         "z-statistics of the training split (std floored at 1e-2), tau from the test GT. "
-        "Length ratio = generated / reference frames (mean). BLEU (back-translation) "
-        "is not part of this study (see Notes).",
+        "Length ratio = generated / reference frames (mean). "
+        + (
+            "BLEU-1/4: corpus BLEU of the frozen back-translator's output on the test motions "
+            "(generated motions linearly resampled to the reference length; GT row = the test "
+            "motions themselves)."
+            if any("bleu4" in ms for ms in agg.values())
+            else "No back-translator was given, so there are no BLEU columns."
+        ),
         "",
         "## Tables",
         "",

@@ -20,6 +20,7 @@ Everything lands in ``out_dir`` (``results.jsonl``, checkpoints, logs); finished
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Sequence
@@ -84,6 +85,9 @@ class StudyConfig:
         dropout: decoder dropout; sizes: the ``small`` / ``large`` model sizes.
         max_tokens: the generators' length limit [finest tokens] (frames: 4x).
         eval_batch: sentences per generation batch.
+        back_translator: a frozen :class:`~robostar_generator.eval.BackTranslator` directory;
+            when set, every row also gets corpus BLEU-1..4 of its back-translated test motions
+            (generated motions resampled to the reference length, paper A.5). ``None``: no BLEU.
         progress: tqdm bars.
     """
 
@@ -106,6 +110,7 @@ class StudyConfig:
     sizes: dict[str, ModelSize] = field(default_factory=_default_sizes)
     max_tokens: int = 60
     eval_batch: int = 8
+    back_translator: str | None = None
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -161,6 +166,9 @@ class StudyConfig:
         d = asdict(self)
         for k in ("out_dir", "report_dir", "seeds", "variants", "progress", "eval_batch"):
             d.pop(k)
+        if self.back_translator:  # the judge's weights, not where this checkout keeps them
+            weights = Path(self.back_translator) / "backtranslator.pt"
+            d["back_translator"] = hashlib.sha256(weights.read_bytes()).hexdigest()[:16]
         return d
 
 
@@ -260,6 +268,7 @@ class Study:
         self._retrievers: dict[tuple[str, int], Any] = {}
         self._examples: dict[tuple[str, int, tuple[int, ...]], list] = {}
         self._dyn_ref = None
+        self._bt = None
 
     # --- shared pieces -----------------------------------------------------------------
     def dynamics_reference(self):
@@ -271,6 +280,23 @@ class Study:
             std = np.maximum(std, DYNAMICS_STD_FLOOR)
             self._dyn_ref = fit_reference([m.data for m in self.corpus.test], mean=mean, std=std)
         return self._dyn_ref
+
+    def back_translator(self):
+        """The frozen judge of the BLEU columns (``None`` when the config names none)."""
+        if self._bt is None and self.config.back_translator:
+            from robostar_generator.eval.backtranslate import BackTranslator
+
+            self._bt = BackTranslator.load(self.config.back_translator)
+        return self._bt
+
+    def bleu(self, motions: Sequence[np.ndarray], *, resample: bool) -> dict[str, float]:
+        """Corpus BLEU-1..4 of back-translated test motions ({} without a back-translator)."""
+        bt = self.back_translator()
+        if bt is None:
+            return {}
+        lengths = [len(m.data) for m in self.corpus.test] if resample else None
+        scores, _ = bt.bleu(list(motions), [m.text for m in self.corpus.test], lengths=lengths)
+        return scores
 
     def tokenizer(self, kind: str, seed: int):
         """The trained ``kind`` ("fsq" / "vq") tokenizer of ``seed`` (trained on first use)."""
@@ -497,7 +523,7 @@ class Study:
             [MetricJoints.from_motion(g) for g in gts],
         ).summary()
         dyn = dynamics_scores(preds, self.dynamics_reference())
-        metrics = geo | dyn.summary()
+        metrics = geo | dyn.summary() | self.bleu(preds, resample=True)
         metrics["length_ratio"] = float(
             np.mean([len(p) / len(g) for p, g in zip(preds, gts, strict=True)])
         )
@@ -514,14 +540,16 @@ class Study:
         if row is None:
             from robostar_generator.eval import dynamics_scores
 
-            dyn = dynamics_scores([m.data for m in self.corpus.test], self.dynamics_reference())
+            gts = [m.data for m in self.corpus.test]
+            dyn = dynamics_scores(gts, self.dynamics_reference())
+            bleu = self.bleu(gts, resample=False)
             row = self.store.add(
                 key,
                 {
                     "variant": "gt",
                     "seed": 0,
                     "type": "gt",
-                    "metrics": dyn.summary() | {"length_ratio": 1.0},
+                    "metrics": dyn.summary() | bleu | {"length_ratio": 1.0},
                     "per_sequence": {
                         "dynamic_degree": dyn.per_sequence_degree.tolist(),
                         "magnitude": dyn.per_sequence_magnitude.tolist(),
