@@ -9,7 +9,8 @@ Sections (``--what``, default all):
   Target: >= 50x real time at 24 fps (1200 frames/s).
 * ``table6``: the paper's Table 6 retargeting rows on SynthSign GT motion: elbow / wrist
   position error [cm], wrist orientation geodesic error [deg] (mean +- std over
-  sequences), fraction of arm-joint entries on a bound.
+  sequences), fraction of arm-joint entries on a bound; with ``--generator CKPT`` the same
+  rows for the motion that checkpoint generates from the same sentences' text.
 * ``fingerspelling``: the 26 real ASL letters on the robot right hand, fingertip error
   after palm normalisation per letter [mm].
 
@@ -35,6 +36,9 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--threads", type=int, default=1, help="BLAS/OpenMP threads")
     p.add_argument("--robot", default=None, help="robot MJCF (default: embedded G1 + Wuji)")
     p.add_argument("--max-iterations", type=int, default=None, help="arm QP iteration cap")
+    p.add_argument("--generator", default=None,
+                   help="table6: also score motion a SignGenerator checkpoint generates from "
+                        "the same sentences ('default' = the embedded default)")  # fmt: skip
     return p.parse_args()
 
 
@@ -118,15 +122,29 @@ def main() -> int:
             "qp_solver": rt.config.arm.solver,
         }
     if args.what in ("all", "table6"):
-        trajs = [rt.retarget(m) for m in tqdm(motions, desc="table6", file=sys.stderr)]
-        out["table6_gt"] = table6_rows(trajs, spec)
-        out["table6_gt"]["unreachable_frames"] = int(
-            sum(len(t.report.unreachable_frames) for t in trajs)
-        )
-        out["table6_gt"]["qp_failures"] = int(sum(len(t.report.qp_failures) for t in trajs))
-        out["table6_gt"]["mean_qp_iterations"] = float(
-            np.mean(np.concatenate([t.report.iterations for t in trajs]))
-        )
+
+        def table6(clips, key: str) -> None:
+            rt.reset()
+            trajs = [rt.retarget(m) for m in tqdm(clips, desc=key, file=sys.stderr)]
+            out[key] = table6_rows(trajs, spec)
+            out[key]["unreachable_frames"] = int(
+                sum(len(t.report.unreachable_frames) for t in trajs)
+            )
+            out[key]["qp_failures"] = int(sum(len(t.report.qp_failures) for t in trajs))
+            out[key]["mean_qp_iterations"] = float(
+                np.mean(np.concatenate([t.report.iterations for t in trajs]))
+            )
+
+        table6(motions, "table6_gt")
+        if args.generator:
+            from robostar_generator.assets import default_generator
+            from robostar_generator.model import SignGenerator
+
+            ckpt = default_generator() if args.generator == "default" else args.generator
+            generator = SignGenerator.load(ckpt)
+            generated = [g.motion for g in generator.generate([m.text for m in motions])]
+            out["generator"] = str(ckpt)
+            table6(generated, "table6_generated")
     if args.what in ("all", "fingerspelling"):
         res = check_letters(rt, default_letter_poses())
         out["fingerspelling"] = {

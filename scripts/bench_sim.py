@@ -134,7 +134,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="SynthSign corpus seed")
     parser.add_argument("--model", default=None, help="robot MJCF (default: project robot)")
     parser.add_argument("--rtf-repeats", type=int, default=2, help="tracking runs for the RTF")
-    parser.add_argument("--generator", type=Path, default=None, help="SignGenerator checkpoint")
+    parser.add_argument(
+        "--generator", default=None, help="SignGenerator checkpoint ('default' = the embedded one)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args(argv)
 
@@ -154,9 +156,12 @@ def main(argv: list[str] | None = None) -> int:
         "execution": {"GT (SynthSign test)": execution_rows(sim_model, retargeter, motions, "GT")},
     }
     if args.generator is not None:
+        from robostar_generator.assets import default_generator
         from robostar_generator.model import SignGenerator
 
-        generator = SignGenerator.load(args.generator)
+        ckpt = default_generator() if str(args.generator) == "default" else args.generator
+        generator = SignGenerator.load(ckpt)
+        report["generator"] = str(ckpt)
         generated = [g.motion for g in generator.generate([m.text for m in motions])]
         report["execution"]["generated"] = execution_rows(sim_model, retargeter, generated, "gen")
     text = json.dumps(report, indent=2)

@@ -25,7 +25,9 @@ def test_shipped_alphabet_matches_a_fresh_fit():
     for letter in ("B", "V"):
         fit = fs.fit_hand_pose(fs.representative_frame(frames[letter]))
         assert fit.rmse_mm == pytest.approx(shipped.rmse_mm[letter], abs=0.05)
-        np.testing.assert_allclose(fit.pose, shipped.poses[letter], atol=1e-3)
+        # The fit is an iterative least-squares solve in a shallow valley: on another CPU / BLAS
+        # it stops a few mrad away (2.2e-3 rad seen) at the same error, so compare to 0.6 deg.
+        np.testing.assert_allclose(fit.pose, shipped.poses[letter], atol=1e-2)
 
 
 def test_fit_recovers_a_known_hand_under_similarity_transform():
