@@ -93,6 +93,7 @@ def drive(text: str | None, wav: Path | None, timeout: float) -> None:
     from std_msgs.msg import String
 
     from robostar_generator import topics as T
+    from robostar_generator.rosmain import wait_for_subscriber
 
     rclpy.init()
     node = Node("robostar_demo")
@@ -115,9 +116,10 @@ def drive(text: str | None, wav: Path | None, timeout: float) -> None:
             from robostar_asr.audio import float_to_int16, load_audio
 
             pub = node.create_publisher(AudioChunk, T.AUDIO, T.qos_profile(T.AUDIO))
-            while pub.get_subscription_count() == 0:
-                rclpy.spin_once(node, timeout_sec=0.1)
-            time.sleep(1.0)
+            # VOLATILE audio: chunks sent before the ASR node's subscription matched are lost
+            if not wait_for_subscriber(node, pub, T.AUDIO, node_name="robostar_asr", timeout=60):
+                raise SystemExit("demo: robostar_asr does not subscribe to /robostar/audio")
+            time.sleep(0.5)
             audio = np.concatenate([load_audio(wav), np.zeros(16000, np.float32)])  # + 1 s
             pcm = float_to_int16(audio)
             step = 1600  # 0.1 s chunks, in real time
@@ -131,8 +133,10 @@ def drive(text: str | None, wav: Path | None, timeout: float) -> None:
                 time.sleep(max(0.0, t0 + (k + step) / 16000 - time.monotonic()))
         else:
             pub = node.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
-            while pub.get_subscription_count() == 0:
-                rclpy.spin_once(node, timeout_sec=0.1)
+            if not wait_for_subscriber(
+                node, pub, T.TEXT, node_name="robostar_generator", timeout=60
+            ):
+                raise SystemExit("demo: robostar_generator does not subscribe to /robostar/text")
             pub.publish(String(data=text))
             pub.wait_for_all_acked(Duration(seconds=10))
         t_end = time.monotonic() + timeout

@@ -32,6 +32,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from robostar_generator import topics as T
+from robostar_generator.rosmain import wait_for_subscriber
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -103,21 +104,15 @@ def main(argv: list[str] | None = None) -> int:
             JointState, T.JOINT_STATES, on_joints, T.qos_profile(T.JOINT_STATES)
         )
 
-    def generator_listening() -> bool:
-        # other subscribers (a recorder) do not count: wait for the generator itself
-        return (
-            any(
-                not args.subscriber_node or s.node_name == args.subscriber_node
-                for s in node.get_subscriptions_info_by_topic(T.TEXT)
-            )
-            and pub.get_subscription_count() > 0
-        )
-
     try:
-        t_disc = time.monotonic() + args.discovery_timeout
-        while not generator_listening() and time.monotonic() < t_disc:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        if not generator_listening():
+        # other subscribers (a recorder) do not count: wait for the generator itself
+        if not wait_for_subscriber(
+            node,
+            pub,
+            T.TEXT,
+            node_name=args.subscriber_node or None,
+            timeout=args.discovery_timeout,
+        ):
             who = args.subscriber_node or "anybody"
             print(
                 f"say: {who} does not subscribe to /robostar/text (is the graph running?)",
