@@ -78,7 +78,7 @@ def evaluate(name: str, rec: PocketsphinxRecognizer, clips: list, refs: list[str
     ]}  # fmt: skip
 
 
-def node_latency(model, clips: list, *, chunk_s: float = 0.1) -> dict:
+def node_latency(model, clips: list, *, chunk_s: float = 0.1, fallback: bool = False) -> dict:
     """Stream clips (1.5 s gaps) to a real ASR node in real time; time text arrivals."""
     import os
     import random
@@ -100,7 +100,8 @@ def node_latency(model, clips: list, *, chunk_s: float = 0.1) -> dict:
     pcm = float_to_int16(np.concatenate([gap, *[np.concatenate([c, gap]) for c in clips]]))
     proc = subprocess.Popen(
         [sys.executable, "-m", "robostar_asr.node", "--ros-args", "-p", "source:=topic",
-         "-p", f"lm:={model.lm_path}", "-p", f"dict:={model.dict_path}"],
+         "-p", f"lm:={model.lm_path}", "-p", f"dict:={model.dict_path}",
+         "-p", f"fallback:={'true' if fallback else 'false'}"],
         env=dict(os.environ), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     rclpy.init()
@@ -206,6 +207,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--no-stream", action="store_true", help="skip the streamed-decoding rows")
     p.add_argument("--latency", action="store_true", help="also measure stream latency")
+    p.add_argument(
+        "--fallback",
+        action="store_true",
+        help="also the adapted + generic-fallback recogniser streamed (WER row, and latency "
+        "rows with --latency / --node-latency)",
+    )
     p.add_argument("--node-latency", action="store_true", help="latency through the ROS node")
     p.add_argument("--long-stream", action="store_true", help="hour-long endpointer memory")
     p.add_argument("--workdir", type=Path, help="keep WAVs and the LM here (default: temp)")
@@ -247,9 +254,13 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_stream:
             rows["generic_streamed"] = evaluate("generic-s", generic, clips, test, stream=True)
             rows["adapted_streamed"] = evaluate("adapted-s", adapted, clips, test, stream=True)
-        if args.open:
-            from robostar_asr.fallback import FallbackRecognizer
+        from robostar_asr.fallback import FallbackRecognizer
 
+        if args.fallback and not args.no_stream:
+            rows["fallback_streamed"] = evaluate(
+                "fallback-s", FallbackRecognizer(adapted, generic), clips, test, stream=True
+            )
+        if args.open:
             oclips = [load_audio(espeak_wav(s, work / f"open_{i:02d}.wav", voice=args.voice,
                                             words_per_minute=args.wpm))
                       for i, s in enumerate(OPEN_SENTENCES)]  # fmt: skip
@@ -280,8 +291,14 @@ def main(argv: list[str] | None = None) -> int:
             from robostar_asr.stream import measure_latency
 
             out["latency"] = measure_latency(adapted, clips[:5], work=work)
+            if args.fallback:
+                out["latency_fallback"] = measure_latency(
+                    FallbackRecognizer(adapted, generic), clips[:5], work=work
+                )
         if args.node_latency:
             out["node_latency"] = node_latency(model, clips[:5])
+            if args.fallback:
+                out["node_latency_fallback"] = node_latency(model, clips[:5], fallback=True)
         if args.long_stream:
             out["long_stream"] = long_stream_memory(1.0)
     print(json.dumps(out, indent=1))

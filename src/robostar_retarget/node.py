@@ -95,10 +95,12 @@ class RetargetNode(Node):
 
         model, spec = load_robot(p["robot_model"] or None)
         self.retargeter = Retargeter(spec, model=model)
+        warm_s = self.retargeter.warm_up()  # compile/build now, not on the first sentence
         self.joint_names = list(spec.joint_names)
         self._last_q = None  # last reference sent (n,), blended from at the next sentence
         self.get_logger().info(
-            f"robot: {len(self.joint_names)} joints; face channels are not retargeted"
+            f"robot: {len(self.joint_names)} joints; face channels are not retargeted "
+            f"(solver warm-up {warm_s:.2f} s)"
         )
 
         self._decoder_factory = self._load_decoder(p)

@@ -21,6 +21,7 @@ reported; only malformed input (wrong shape) raises :class:`TargetShapeError`.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import mujoco
@@ -392,6 +393,20 @@ class Retargeter:
         report.unreachable_frames = [int(t) for t in np.flatnonzero(worst > tol)]
 
     # ------------------------------------------------------------------ streaming
+    def warm_up(self) -> float:
+        """Solve one rest-pose frame, then :meth:`reset`; returns the time it took [s].
+
+        The first solve of a process compiles the numba hand kernel (about 8 s on this
+        project's 2-core CI machine when numba's on-disk cache is empty, i.e. on a fresh
+        checkout) and builds the QP problem. A node calls this at startup so that the first
+        sentence is not seconds late. It leaves no state behind: the next sentence starts as
+        it would on a fresh retargeter.
+        """
+        t0 = time.perf_counter()
+        self.retarget_frame(np.zeros(layout.DIM, dtype=np.float32))
+        self.reset()
+        return time.perf_counter() - t0
+
     def retarget_frame(
         self, frame: np.ndarray | HumanTargets, *, fps: float = layout.DEFAULT_FPS
     ) -> FrameResult:

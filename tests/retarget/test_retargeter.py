@@ -187,3 +187,14 @@ def test_bad_retarget_config_raises(field, value):
 
     with pytest.raises(ConfigError, match=field):
         RetargetConfig(**{field: value})
+
+
+def test_warm_up_leaves_no_state_behind() -> None:
+    """A warmed-up retargeter streams a sentence exactly like a fresh one."""
+    x = _random_motion(30, seed=7, amplitude=0.4)
+    fresh, warmed = Retargeter(), Retargeter()
+    assert warmed.warm_up() > 0.0
+    for frame in x:
+        a, b = fresh.retarget_frame(frame), warmed.retarget_frame(frame)
+        np.testing.assert_array_equal(a.positions, b.positions)
+        np.testing.assert_array_equal(a.velocities, b.velocities)
