@@ -146,7 +146,13 @@ def main(argv: list[str] | None = None) -> int:
         "backbones": f"from-scratch byte-level encoder + decoder; small {vars(size['small'])}, "
         f"large {vars(size['large'])}",
         "back-translation": (
-            f"BLEU-1/4 by the frozen back-translator {config.back_translator}"
+            "BLEU-1/4 by the frozen back-translator "
+            + (
+                "embedded in robostar_generator/assets/default/backtranslator"
+                if args.back_translator == "default"
+                else args.back_translator
+            )
+            + f" (weights sha256 {config.budget()['back_translator']}...)"
             if config.back_translator
             else "not scored (--back-translator none)"
         ),
