@@ -1,7 +1,8 @@
 """Test speech: sentences spoken by Debian's espeak-ng, converted to 16 kHz mono with sox.
 
 Used by the WER benchmark and the tests (``apt-get install espeak-ng sox``). The speech is
-synthetic: a lower bound on how hard real speakers are.
+synthetic: a lower bound on how hard real speakers are. The same text gives the same samples
+on every run (espeak-ng is deterministic; sox runs with repeatable dither).
 """
 
 from __future__ import annotations
@@ -46,8 +47,11 @@ def espeak_wav(
          "-w", str(raw), text],
         check=True, capture_output=True,
     )  # fmt: skip
+    # -R: sox dithers when it resamples to 16 bits, with a fresh random seed per call unless
+    # told to be repeatable; without it the same sentence gave different audio (and WERs
+    # 0.24-0.29 on the same 50 sentences) from run to run.
     subprocess.run(
-        ["sox", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(path)],
+        ["sox", "-R", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(path)],
         check=True, capture_output=True,
     )  # fmt: skip
     raw.unlink(missing_ok=True)

@@ -143,3 +143,14 @@ def test_buffered_stream_wraps_a_plain_recognizer(adapted, test_clips) -> None:
     for i in range(0, audio.size, 999):
         s.feed(audio[i : i + 999])
     assert s.finish().text == adapted.transcribe(audio).text
+
+
+def test_test_speech_is_the_same_on_every_run(tmp_path) -> None:
+    """espeak-ng + sox give identical samples for the same text (sox dithers repeatably)."""
+    from robostar_asr.tts import espeak_available, espeak_wav
+
+    if not espeak_available():
+        pytest.skip("espeak-ng/sox not installed")
+    a = espeak_wav("why is the father cool", tmp_path / "a.wav")
+    b = espeak_wav("why is the father cool", tmp_path / "b.wav")
+    assert a.read_bytes() == b.read_bytes()
