@@ -164,6 +164,7 @@ def test_domain_lm_decoder_options_and_override(adapted_model) -> None:
     assert tuned._decoder.config["lw"] == pytest.approx(DOMAIN_LM_OPTIONS["lw"])
     mine = PocketsphinxRecognizer.adapted(adapted_model, options={"lw": 7.0})
     assert mine._decoder.config["lw"] == pytest.approx(7.0)  # the caller's value wins
+    assert mine._decoder.config["beam"] == pytest.approx(DOMAIN_LM_OPTIONS["beam"])
     by_path = build_recognizer(
         "pocketsphinx", lm=str(adapted_model.lm_path), dict_path=str(adapted_model.dict_path)
     )
