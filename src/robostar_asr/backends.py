@@ -12,16 +12,14 @@ __all__ = ["BACKENDS", "build_recognizer"]
 
 def _pocketsphinx(*, lm: str, dict_path: str, fallback: bool, **_: Any) -> Any:
     from robostar_asr.fallback import FallbackRecognizer
-    from robostar_asr.pocketsphinx_backend import DOMAIN_LM_OPTIONS, PocketsphinxRecognizer
+    from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 
     if lm == "generic":
         return PocketsphinxRecognizer.generic()
     if lm == "adapted":
         rec = PocketsphinxRecognizer.adapted()
     else:
-        rec = PocketsphinxRecognizer(
-            lm_path=lm, dict_path=dict_path or None, options=dict(DOMAIN_LM_OPTIONS)
-        )
+        rec = PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
     return FallbackRecognizer(rec, PocketsphinxRecognizer.generic()) if fallback else rec
 
 

@@ -24,14 +24,7 @@ from robostar_asr.audio import SAMPLE_RATE, float_to_int16
 from robostar_asr.exceptions import CheckpointError, RecognizerError
 from robostar_asr.recognizer import Timing, Transcript, WordSegment, check_audio
 
-__all__ = ["DOMAIN_LM_OPTIONS", "PocketsphinxRecognizer"]
-
-DOMAIN_LM_OPTIONS: dict[str, Any] = {"lw": 4.5, "beam": 1e-60, "wbeam": 1e-40}
-"""Decoder settings for a small domain LM (the adapted one; pocketsphinx defaults: lw 6.5,
-beam 1e-48, wbeam 7e-29). Tuned on 60 held-out SynthSign VAL sentences spoken by espeak-ng,
-streamed: WER 0.319 with the defaults, 0.291 with lw 4.5, 0.298 with the wider beams, 0.275
-with both (generic LM: 0.796). The domain LM is sharp, so its scores need less weight against
-the acoustics; wider beams cut search errors. Options passed by the caller override these."""
+__all__ = ["PocketsphinxRecognizer"]
 
 _FRAME_RATE = 100.0  # pocketsphinx feature frames per second [1/s]
 _FILLERS = {"<s>", "</s>", "<sil>", "[NOISE]", "<unk>"}
@@ -82,8 +75,7 @@ class PocketsphinxRecognizer:
     def adapted(cls, model: AdaptedModel | None = None, **kwargs: Any) -> PocketsphinxRecognizer:
         """The domain-adapted LM (default: built from SynthSign TRAIN, cached)."""
         model = model or default_adapted_model()
-        options = {**DOMAIN_LM_OPTIONS, **(kwargs.pop("options", None) or {})}
-        return cls(lm_path=model.lm_path, dict_path=model.dict_path, options=options, **kwargs)
+        return cls(lm_path=model.lm_path, dict_path=model.dict_path, **kwargs)
 
     # --- streaming ----------------------------------------------------------------------
     def start(self) -> None:

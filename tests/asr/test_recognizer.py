@@ -154,19 +154,3 @@ def test_test_speech_is_the_same_on_every_run(tmp_path) -> None:
     a = espeak_wav("why is the father cool", tmp_path / "a.wav")
     b = espeak_wav("why is the father cool", tmp_path / "b.wav")
     assert a.read_bytes() == b.read_bytes()
-
-
-def test_domain_lm_decoder_options_and_override(adapted_model) -> None:
-    from robostar_asr.backends import build_recognizer
-    from robostar_asr.pocketsphinx_backend import DOMAIN_LM_OPTIONS
-
-    tuned = PocketsphinxRecognizer.adapted(adapted_model)
-    assert tuned._decoder.config["lw"] == pytest.approx(DOMAIN_LM_OPTIONS["lw"])
-    mine = PocketsphinxRecognizer.adapted(adapted_model, options={"lw": 7.0})
-    assert mine._decoder.config["lw"] == pytest.approx(7.0)  # the caller's value wins
-    assert mine._decoder.config["beam"] == pytest.approx(DOMAIN_LM_OPTIONS["beam"])
-    by_path = build_recognizer(
-        "pocketsphinx", lm=str(adapted_model.lm_path), dict_path=str(adapted_model.dict_path)
-    )
-    assert by_path._decoder.config["lw"] == pytest.approx(DOMAIN_LM_OPTIONS["lw"])
-    assert PocketsphinxRecognizer.generic()._decoder.config["lw"] == pytest.approx(6.5)
