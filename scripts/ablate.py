@@ -72,14 +72,12 @@ def resolve_back_translator(value: str) -> str | None:
     """'none' -> None; 'default' -> the verified embedded back-translator; else the path."""
     if value.lower() == "none":
         return None
-    if value == "default":
-        from robostar_generator.assets import DEFAULT_DIR, verify
+    from robostar_generator.assets import resolve
 
-        verify(DEFAULT_DIR)
-        return str(DEFAULT_DIR / "backtranslator")
-    if not Path(value).is_dir():
+    path = resolve(value, "backtranslator")
+    if not path.is_dir():
         raise SystemExit(f"--back-translator {value}: no such directory")
-    return value
+    return str(path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -129,6 +127,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         corpus_desc = f"SynthSign(seed={args.corpus_seed}, {kw})"
     study = Study(config, corpus)
+    bt_desc = "not scored (--back-translator none)"
+    if config.back_translator:
+        where = args.back_translator
+        if where == "default":
+            where = "embedded in robostar_generator/assets/default/backtranslator"
+        sha = config.budget()["back_translator"]
+        bt_desc = f"BLEU-1/4 by the frozen back-translator {where} (weights sha256 {sha}...)"
     rows = study.run()
     c = study.corpus
     size = config.sizes
@@ -145,17 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         "FSQ (4,4,6)/(4,6,8) vs EMA VQ with the same codebook sizes",
         "backbones": f"from-scratch byte-level encoder + decoder; small {vars(size['small'])}, "
         f"large {vars(size['large'])}",
-        "back-translation": (
-            "BLEU-1/4 by the frozen back-translator "
-            + (
-                "embedded in robostar_generator/assets/default/backtranslator"
-                if args.back_translator == "default"
-                else args.back_translator
-            )
-            + f" (weights sha256 {config.budget()['back_translator']}...)"
-            if config.back_translator
-            else "not scored (--back-translator none)"
-        ),
+        "back-translation": bt_desc,
         "results store": str(study.store.path),
     }
     notes = Path(args.notes).read_text() if args.notes else ""

@@ -256,15 +256,13 @@ def main(argv: list[str] | None = None) -> int:
             rows["adapted_streamed"] = evaluate("adapted-s", adapted, clips, test, stream=True)
         from robostar_asr.fallback import FallbackRecognizer
 
+        both = FallbackRecognizer(adapted, generic)
         if args.fallback and not args.no_stream:
-            rows["fallback_streamed"] = evaluate(
-                "fallback-s", FallbackRecognizer(adapted, generic), clips, test, stream=True
-            )
+            rows["fallback_streamed"] = evaluate("fallback-s", both, clips, test, stream=True)
         if args.open:
             oclips = [load_audio(espeak_wav(s, work / f"open_{i:02d}.wav", voice=args.voice,
                                             words_per_minute=args.wpm))
                       for i, s in enumerate(OPEN_SENTENCES)]  # fmt: skip
-            both = FallbackRecognizer(adapted, generic)
             rows["open_generic"] = evaluate("o-generic", generic, oclips, OPEN_SENTENCES,
                                             stream=False)  # fmt: skip
             rows["open_adapted"] = evaluate("o-adapted", adapted, oclips, OPEN_SENTENCES,
@@ -292,9 +290,7 @@ def main(argv: list[str] | None = None) -> int:
 
             out["latency"] = measure_latency(adapted, clips[:5], work=work)
             if args.fallback:
-                out["latency_fallback"] = measure_latency(
-                    FallbackRecognizer(adapted, generic), clips[:5], work=work
-                )
+                out["latency_fallback"] = measure_latency(both, clips[:5], work=work)
         if args.node_latency:
             out["node_latency"] = node_latency(model, clips[:5])
             if args.fallback:

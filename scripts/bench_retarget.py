@@ -137,10 +137,10 @@ def main() -> int:
 
         table6(motions, "table6_gt")
         if args.generator:
-            from robostar_generator.assets import default_generator
+            from robostar_generator.assets import resolve
             from robostar_generator.model import SignGenerator
 
-            ckpt = default_generator() if args.generator == "default" else args.generator
+            ckpt = resolve(args.generator, "generator")
             generator = SignGenerator.load(ckpt)
             generated = [g.motion for g in generator.generate([m.text for m in motions])]
             out["generator"] = str(ckpt)

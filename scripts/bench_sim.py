@@ -156,10 +156,10 @@ def main(argv: list[str] | None = None) -> int:
         "execution": {"GT (SynthSign test)": execution_rows(sim_model, retargeter, motions, "GT")},
     }
     if args.generator is not None:
-        from robostar_generator.assets import default_generator
+        from robostar_generator.assets import resolve
         from robostar_generator.model import SignGenerator
 
-        ckpt = default_generator() if str(args.generator) == "default" else args.generator
+        ckpt = resolve(args.generator, "generator")
         generator = SignGenerator.load(ckpt)
         report["generator"] = str(ckpt)
         generated = [g.motion for g in generator.generate([m.text for m in motions])]

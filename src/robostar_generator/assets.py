@@ -16,7 +16,14 @@ import hashlib
 import json
 from pathlib import Path
 
-__all__ = ["DEFAULT_DIR", "AssetIntegrityError", "default_generator", "verify", "write_manifest"]
+__all__ = [
+    "DEFAULT_DIR",
+    "AssetIntegrityError",
+    "default_generator",
+    "resolve",
+    "verify",
+    "write_manifest",
+]
 
 DEFAULT_DIR = Path(__file__).resolve().parent / "assets" / "default"
 MANIFEST = "MANIFEST.json"
@@ -75,5 +82,13 @@ def verify(root: str | Path) -> dict:
 
 def default_generator() -> Path:
     """The verified embedded generator checkpoint directory."""
+    return resolve("default", "generator")
+
+
+def resolve(value: str | Path, part: str) -> Path:
+    """A command-line model argument: ``"default"`` -> the verified embedded ``part``
+    (``"generator"``, ``"backtranslator"``); anything else -> that path, unchanged."""
+    if str(value) != "default":
+        return Path(value)
     verify(DEFAULT_DIR)
-    return DEFAULT_DIR / "generator"
+    return DEFAULT_DIR / part
