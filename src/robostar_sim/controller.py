@@ -166,6 +166,7 @@ class JointReferenceFollower:
         self._new_sentence = False
         self._segment_ab: tuple[_Sample, _Sample] | None = None
         self._segment: tuple[np.ndarray, ...] = ()
+        self._zero: np.ndarray | None = None  # zero coefficients of a held sample (read only)
         self.clamped_entries = 0  # reference entries clamped into the joint limits so far
 
     # ------------------------------------------------------------------ input
@@ -282,6 +283,47 @@ class JointReferenceFollower:
                 q_des, dq_des = self._interpolate(t_play)
                 return self._limited(q_des, dq_des, dt, 1.0)
         return self._stale(now)
+
+    def tracking_segment(
+        self, now: float
+    ) -> tuple[float, float, tuple[np.ndarray, ...], bool, np.ndarray, np.ndarray] | None:
+        """The inputs of the compiled tracking tick (:mod:`robostar_sim.tick`) at `now` [s].
+
+        The fast path of :meth:`update`: when the follower is plainly TRACKING (no new sentence,
+        stream not stale) it advances the clock and the reference buffer exactly as `update`
+        would and returns ``(s, h, (c0, c1, c2, c3), limit_step, step_hi, q_cmd)``: segment phase,
+        segment length [s], segment coefficients, whether the per-period velocity limit applies
+        (dt > 0), that limit [rad] and the last commanded position, which the tick overwrites
+        with the new command. Otherwise it changes nothing and returns None: call `update`.
+        """
+        if (
+            self._state is not FollowerState.TRACKING
+            or self._new_sentence
+            or self._q_cmd is None
+            or now - self._offset - self._buffer[-1].stamp > self.config.reference_timeout_s
+        ):
+            return None
+        dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
+        self._t_last = now
+        t = now - self._offset
+        buf = self._buffer
+        while len(buf) >= 2 and buf[1].stamp <= t:
+            buf.popleft()
+        a = buf[0]
+        if len(buf) == 1 or t <= a.stamp:  # hold the sample: q = a.q, dq = 0
+            zero = self._zero if self._zero is not None else np.zeros_like(a.q)
+            self._zero = zero
+            s, h, coeffs = 0.0, 1.0, (a.q, zero, zero, zero)
+        else:
+            b = buf[1]
+            h = b.stamp - a.stamp
+            s = (t - a.stamp) / h
+            coeffs = self._segment_coefficients(a, b, h)
+        if dt > 0 and dt != self._step_dt:
+            self._step_dt = dt
+            self._step_hi = self.max_velocity * dt
+            self._step_lo = -self._step_hi
+        return s, h, coeffs, dt > 0, self._step_hi, self._q_cmd
 
     # ---------------------------------------------------------------- helpers
     def _lookup(self, name: str) -> int:

@@ -15,6 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from robostar_sim import tick
 from robostar_sim.controller import (
     FollowerConfig,
     FollowerState,
@@ -41,6 +42,9 @@ class SimConfig:
             the current state by `mj_step1`) as feed-forward torque, inside the torque limits.
         model: How the MJCF is turned into the simulation model.
         follower: Reference-following options (timeouts, ramps).
+        compiled_tick: Run TRACKING periods through the compiled tick of :mod:`robostar_sim.tick`
+            (same arithmetic as the numpy follower + PD, bit-identical torques; needs numba,
+            else ignored). False: always the numpy path.
     """
 
     control_rate_hz: float = 500.0
@@ -49,6 +53,7 @@ class SimConfig:
     gravity_compensation: bool = True
     model: SimModelConfig = field(default_factory=SimModelConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
+    compiled_tick: bool = True
 
 
 @dataclass(frozen=True)
@@ -134,7 +139,11 @@ class G1Sim:
         self._qadr = _as_slice(sm.qpos_adr)
         self._dadr = _as_slice(sm.dof_adr)
         self._tau = np.zeros(len(sm.names))
+        self._zero_tau = np.zeros(len(sm.names))
         self._inv_torque_limit = 1.0 / self.pd.torque_limit
+        self._use_tick = self.config.compiled_tick and tick.AVAILABLE
+        if self._use_tick:
+            tick.warm_up(len(sm.names))  # not in the first tracking period of a real-time loop
         self.max_torque_ratio = 0.0
         self.reset(initial_positions)
 
@@ -194,24 +203,43 @@ class G1Sim:
         for k in range(self.substeps):
             mujoco.mj_step1(m, d)  # positions/velocities-dependent terms at the current state
             if k == 0:
+                t = d.time if now is None else now
                 q = d.qpos[self._qadr]
                 dq = d.qvel[self._dadr]
-                cmd = self.follower.update(d.time if now is None else now, q)
                 tau_ff = d.qfrc_bias[self._dadr] if self.config.gravity_compensation else None
-                self._tau = self.pd.compute(
-                    q,
-                    dq,
-                    cmd.q,
-                    cmd.dq,
-                    kp_scale=cmd.kp_scale,
-                    kd_scale=cmd.kd_scale,
-                    tau_ff=tau_ff,
-                )
+                ratio = self._compiled_tick(t, q, dq, tau_ff) if self._use_tick else -1.0
+                if ratio < 0:  # not plainly tracking (or no numba): the numpy path
+                    cmd = self.follower.update(t, q)
+                    self._tau = self.pd.compute(
+                        q,
+                        dq,
+                        cmd.q,
+                        cmd.dq,
+                        kp_scale=cmd.kp_scale,
+                        kd_scale=cmd.kd_scale,
+                        tau_ff=tau_ff,
+                    )
+                    ratio = float((np.abs(self._tau) * self._inv_torque_limit).max())
                 d.ctrl[:] = self._tau
-                ratio = float((np.abs(self._tau) * self._inv_torque_limit).max())
                 if ratio > self.max_torque_ratio:
                     self.max_torque_ratio = ratio
             mujoco.mj_step2(m, d)
+
+    def _compiled_tick(
+        self, now: float, q: np.ndarray, dq: np.ndarray, tau_ff: np.ndarray | None
+    ) -> float:
+        """Follower + PD of one TRACKING period in one compiled call (:mod:`robostar_sim.tick`):
+        writes `self._tau` and returns the torque ratio, or -1 when `update` must run instead."""
+        segment = self.follower.tracking_segment(now)
+        if segment is None:
+            return -1.0
+        s, h, (c0, c1, c2, c3), limit_step, step_hi, q_cmd = segment
+        f, pd = self.follower, self.pd
+        return tick.tracking_tick(
+            s, h, c0, c1, c2, c3, limit_step, step_hi, q_cmd, f.lower, f.upper, f.max_velocity,
+            q, dq, self._zero_tau if tau_ff is None else tau_ff, pd.kp, pd.kd, pd.torque_limit,
+            self._inv_torque_limit, self._tau,
+        )  # fmt: skip
 
     def run(self, duration: float) -> None:
         """Run control periods for `duration` [s] of simulation time."""
