@@ -272,7 +272,9 @@ def main(argv: list[str] | None = None) -> int:
             rows["test_fallback"] = evaluate("fallback", both, clips, test, stream=False)
         out = {
             "espeak": {"voice": args.voice, "words_per_minute": args.wpm},
-            "lm_text": "train" if args.train or args.no_augment else "train+seeds1-3",
+            "lm_text": "train"
+            if args.train or args.no_augment
+            else f"train+seeds{DEFAULT_AUGMENT_SEEDS[0]}-{DEFAULT_AUGMENT_SEEDS[-1]}",
             "n_test": len(test),
             "n_train": len(train),
             "audio_s": round(float(sum(c.size for c in clips)) / 16000, 2),
@@ -285,6 +287,10 @@ def main(argv: list[str] | None = None) -> int:
                 rows["adapted"]["wer"] / max(rows["generic"]["wer"], 1e-9), 4
             ),
         }
+        if not args.no_stream:
+            out["wer_ratio_streamed"] = round(
+                rows["adapted_streamed"]["wer"] / max(rows["generic_streamed"]["wer"], 1e-9), 4
+            )
         if args.latency:
             from robostar_asr.stream import measure_latency
 

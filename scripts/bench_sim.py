@@ -40,6 +40,8 @@ def rtf(sim_model, trajectory, repeats: int) -> dict[str, float]:
     m = sim_model.model
     d = mujoco.MjData(m)
     n = 2000
+    for _ in range(500):  # warm caches and let the uncontrolled arms settle first
+        mujoco.mj_step(m, d)
     t0 = time.perf_counter()
     for _ in range(n):
         mujoco.mj_step(m, d)
@@ -50,20 +52,23 @@ def rtf(sim_model, trajectory, repeats: int) -> dict[str, float]:
     sim.run(2.0)
     idle_wall, idle_cpu = 2.0 / (time.perf_counter() - t0), 2.0 / (time.process_time() - c0)
 
-    sim_seconds, wall, cpu = 0.0, 0.0, 0.0
+    sim_seconds, wall, cpu, per_run = 0.0, 0.0, 0.0, []
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.process_time()
         res = sim.track(trajectory.names, trajectory.positions, trajectory.fps,
                         trajectory.velocities)  # fmt: skip
+        run_cpu = time.process_time() - c0
         wall += time.perf_counter() - t0
-        cpu += time.process_time() - c0
+        cpu += run_cpu
         sim_seconds += res.reference.shape[0] / res.fps
+        per_run.append(res.reference.shape[0] / res.fps / run_cpu)
     return {
         "bare_mj_step": bare,
         "idle_control_wall": idle_wall,
         "idle_control_cpu": idle_cpu,
         "tracking_wall": sim_seconds / wall,
         "tracking_cpu": sim_seconds / cpu,
+        "tracking_cpu_per_run": per_run,
         "tracked_seconds": sim_seconds,
         "joints": len(sim_model.names),
         "timestep_s": m.opt.timestep,
@@ -133,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sequences", type=int, default=15, help="test sentences to execute")
     parser.add_argument("--seed", type=int, default=0, help="SynthSign corpus seed")
     parser.add_argument("--model", default=None, help="robot MJCF (default: project robot)")
-    parser.add_argument("--rtf-repeats", type=int, default=2, help="tracking runs for the RTF")
+    parser.add_argument("--rtf-repeats", type=int, default=5, help="tracking runs for the RTF")
     parser.add_argument(
         "--generator", default=None, help="SignGenerator checkpoint ('default' = the embedded one)"
     )

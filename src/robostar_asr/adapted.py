@@ -2,9 +2,10 @@
 
 ``build_adapted_model(sentences, out_dir)`` writes
 
-- ``adapted.arpa``: interpolated Kneser-Ney trigram of the corpus sentences whose unigram
-  level keeps ``open_weight`` of the mass for the ``open_vocab_size`` most probable words of
-  the wheel's generic en-us LM (the open-speech fallback, see ``lm``);
+- ``adapted.arpa``: interpolated Kneser-Ney trigram of the corpus sentences over the corpus
+  vocabulary (closed by default; with ``open_weight`` > 0 its unigram level keeps that share
+  of the mass for the ``open_vocab_size`` most probable words of the wheel's generic en-us
+  LM, see ``lm``);
 - ``adapted.dict``: pronunciations of every LM word (CMUdict; espeak-ng for the rest);
 - ``meta.json``: the config, corpus size and which words got espeak-ng pronunciations.
 
@@ -12,7 +13,7 @@
 same grammar's sentences of other seeds, held-out text excluded) and the corpus vocabulary
 on first use into a cache directory (``$ROBOSTAR_CACHE_DIR/asr/<hash>/``, default
 ``~/.cache/robostar``), keyed by a hash of the sentences and the config, so later calls
-only read the files (about 1 MB with the default 20k open vocabulary).
+only read the files (about 3.2 MB ARPA + 0.1 MB dictionary by default).
 """
 
 from __future__ import annotations
@@ -48,7 +49,10 @@ class AdaptedModelConfig:
     """How the adapted LM is built."""
 
     order: int = 3  # n-gram order
-    open_weight: float = 0.05  # unigram mass of the generic open vocabulary (0 = closed)
+    # unigram mass of the generic open vocabulary; 0 = closed vocabulary (the default: open
+    # speech goes to the generic LM through FallbackRecognizer; 0.05 raised the in-domain WER
+    # from 0.26 to 0.28-0.29 on SynthSign val speech)
+    open_weight: float = 0.0
     open_vocab_size: int = 20000  # most probable generic words kept for open speech
     voice: str = "en-us"  # espeak-ng voice for pronunciations of words missing in CMUdict
 
@@ -167,7 +171,24 @@ def _digest(sentences: Sequence[str], extra: Sequence[str], cfg: AdaptedModelCon
     return h.hexdigest()[:16]
 
 
-DEFAULT_AUGMENT_SEEDS = (1, 2, 3)
+# SynthSign seeds whose sentences augment the LM text (38k sentences with seed 0's train).
+# More text of the same grammar: 3 seeds -> 12 lowered the val WER 0.29 -> 0.26 (whole) and
+# 0.32 -> 0.28 (streamed); 40 seeds gave nothing more.
+DEFAULT_AUGMENT_SEEDS = tuple(range(1, 13))
+
+
+def _corpus_recipe_digest(cfg: AdaptedModelConfig) -> str:
+    """Cache key of the default model without generating its text: the config, the seeds, and
+    what determines SynthSign's sentences (its package's source files, numpy's version)."""
+    import numpy as np
+
+    from robostar_generator.data import synth
+
+    h = hashlib.sha256(json.dumps(asdict(cfg), sort_keys=True).encode())
+    h.update(json.dumps([0, list(DEFAULT_AUGMENT_SEEDS), np.__version__]).encode())
+    for path in sorted(Path(synth.__file__).parent.glob("*.py")):
+        h.update(b"\0" + path.name.encode() + b"\0" + path.read_bytes())
+    return "synthsign-" + h.hexdigest()[:16]
 
 
 def default_adapted_model(
@@ -179,18 +200,26 @@ def default_adapted_model(
 ) -> AdaptedModel:
     """The cached adapted model for ``sentences``.
 
-    Default: SynthSign(seed=0) TRAIN sentences plus the sentences of seeds 1-3 that are
+    Default: SynthSign(seed=0) TRAIN sentences plus the sentences of seeds 1-12 that are
     not held out in seed 0 (``corpus_sentences``), and the corpus vocabulary. Built on
-    first use into ``<root or cache_dir()>/asr/<hash>/`` (about 30 s); reused afterwards.
+    first use into ``<root or cache_dir()>/asr/<hash>/`` (about 8 s); reused afterwards
+    (the default's key comes from the corpus code, so a cached start generates no text).
     """
     cfg = config or AdaptedModelConfig()
     if sentences is None:
-        sentences, extra_words = corpus_sentences("train", augment_seeds=DEFAULT_AUGMENT_SEEDS)
-    d = Path(root or cache_dir()) / "asr" / _digest(sentences, extra_words, cfg)
+        try:
+            key = _corpus_recipe_digest(cfg)
+        except ImportError as exc:
+            raise CorpusUnavailableError(f"SynthSign corpus is not importable: {exc}") from None
+    else:
+        key = _digest(sentences, extra_words, cfg)
+    d = Path(root or cache_dir()) / "asr" / key
     lm_path, dict_path, meta = d / "adapted.arpa", d / "adapted.dict", d / "meta.json"
     if lm_path.is_file() and dict_path.is_file() and meta.is_file():
         n = len(json.loads(meta.read_text(encoding="utf-8")).get("espeak_words", []))
         return AdaptedModel(lm_path, dict_path, n)
+    if sentences is None:
+        sentences, extra_words = corpus_sentences("train", augment_seeds=DEFAULT_AUGMENT_SEEDS)
     tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=d.parent if d.parent.exists() else None))
     try:
         built = build_adapted_model(sentences, tmp, extra_words=extra_words, config=cfg)

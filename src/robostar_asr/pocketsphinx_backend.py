@@ -7,7 +7,7 @@ on first use). The adapted LM keeps the generic vocabulary's most probable words
 unigram level, so open speech is still transcribed (see ``lm``).
 
 The recogniser is streaming: ``start`` / ``feed`` / ``finish`` run pocketsphinx's first
-pass while audio arrives; ``finish`` runs the remaining passes (fwdflat, bestpath). It is
+pass while audio arrives; ``finish`` runs the remaining pass (bestpath). It is
 not thread-safe: one utterance at a time per instance.
 """
 
@@ -24,7 +24,19 @@ from robostar_asr.audio import SAMPLE_RATE, float_to_int16
 from robostar_asr.exceptions import CheckpointError, RecognizerError
 from robostar_asr.recognizer import Timing, Transcript, WordSegment, check_audio
 
-__all__ = ["PocketsphinxRecognizer"]
+__all__ = ["DECODER_DEFAULTS", "PocketsphinxRecognizer"]
+
+# Decoder settings for every LM (generic and adapted alike, so WER comparisons stay LM
+# comparisons). Measured on 60 SynthSign VAL sentences (espeak-ng; scripts/bench_asr.py
+# tunes nothing, the README has the table):
+# * topn 16 (wheel default 4): Gaussians scored per frame and codebook of the phonetically
+#   tied mixture model; exacter acoustic scores, adapted WER 0.37 -> 0.30 whole-utterance,
+#   at about 1.6x the first-pass CPU (RTF 0.12 -> 0.20).
+# * fwdflat off: the flat-lexicon second pass re-searches the whole utterance after it ends;
+#   it cost 0.15 s mean / 0.30 s max of end-of-speech latency with topn 16, and without it
+#   the WER is the same within noise (0.30 -> 0.29 whole, 0.28 -> 0.31 streamed with the
+#   open-vocabulary LM, 0.26 / 0.28 closed). The bestpath (lattice) pass stays.
+DECODER_DEFAULTS: dict[str, Any] = {"topn": 16, "fwdflat": False}
 
 _FRAME_RATE = 100.0  # pocketsphinx feature frames per second [1/s]
 _FILLERS = {"<s>", "</s>", "<sil>", "[NOISE]", "<unk>"}
@@ -37,7 +49,8 @@ class PocketsphinxRecognizer:
         lm_path: ARPA or binary n-gram LM; None = the wheel's generic ``en-us.lm.bin``.
         dict_path: pronunciation dictionary; None = the wheel's ``cmudict-en-us.dict``.
         hmm_path: acoustic model directory; None = the wheel's en-us model.
-        options: further pocketsphinx config values (e.g. ``{"beam": 1e-60}``).
+        options: further pocketsphinx config values (e.g. ``{"beam": 1e-60}``), applied over
+            :data:`DECODER_DEFAULTS`.
     """
 
     def __init__(
@@ -56,6 +69,7 @@ class PocketsphinxRecognizer:
                 if not Path(path).exists():
                     raise CheckpointError(f"pocketsphinx {key} file {str(path)!r} does not exist")
                 kwargs[key] = str(path)
+        kwargs.update(DECODER_DEFAULTS)
         kwargs.update(options or {})
         try:
             self._decoder = ps.Decoder(**kwargs)

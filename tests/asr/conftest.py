@@ -45,7 +45,7 @@ def corpus() -> tuple[list[str], list[str]]:
 @pytest.fixture(scope="session")
 def adapted_model(tmp_path_factory: pytest.TempPathFactory, corpus) -> AdaptedModel:
     out = tmp_path_factory.mktemp("adapted")
-    return build_adapted_model(corpus[0], out, config=AdaptedModelConfig(open_vocab_size=5000))
+    return build_adapted_model(corpus[0], out, config=AdaptedModelConfig())  # closed vocabulary
 
 
 @pytest.fixture(scope="session")

@@ -103,7 +103,7 @@ def test_generic_unigrams_are_the_wheel_lm_probabilities() -> None:
 
 def test_adapted_model_files_and_cache(tmp_path: Path) -> None:
     sents = ["please sign hello to the zorblax", "the robot signs hello"]
-    cfg = AdaptedModelConfig(open_vocab_size=100)
+    cfg = AdaptedModelConfig(open_weight=0.05, open_vocab_size=100)  # open: 100 generic words
     model = build_adapted_model(sents, tmp_path / "m", extra_words=["goodbye"], config=cfg)
     dict_words = {ln.split()[0].split("(")[0] for ln in model.dict_path.read_text().splitlines()}
     arpa = model.lm_path.read_text()
@@ -143,3 +143,33 @@ def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
     assert not missing
     lm = KneserNeyLM.fit(train, order=3, extra_words=vocab)
     assert math.isfinite(lm.perplexity(test))
+
+
+def test_default_model_cache_needs_no_corpus_text_once_built(tmp_path: Path, monkeypatch) -> None:
+    """The default model's cache key is the corpus recipe: a cached start generates no text."""
+    from robostar_asr import adapted
+
+    cfg = AdaptedModelConfig(open_weight=0.0)
+    calls = []
+
+    def small_corpus(split, *, seed=0, augment_seeds=()):
+        calls.append(tuple(augment_seeds))
+        return ["the robot signs hello", "please sign hello"], ["goodbye"]
+
+    monkeypatch.setattr(adapted, "corpus_sentences", small_corpus)
+    first = adapted.default_adapted_model(config=cfg, root=tmp_path)
+    assert calls == [adapted.DEFAULT_AUGMENT_SEEDS] and "goodbye" in first.dict_path.read_text()
+
+    def no_corpus(*args, **kwargs):
+        raise AssertionError("the cached default model generated corpus text")
+
+    monkeypatch.setattr(adapted, "corpus_sentences", no_corpus)
+    again = adapted.default_adapted_model(config=cfg, root=tmp_path)
+    assert again.lm_path == first.lm_path
+    # another recipe (seeds, config) is another model
+    monkeypatch.setattr(adapted, "corpus_sentences", small_corpus)
+    monkeypatch.setattr(adapted, "DEFAULT_AUGMENT_SEEDS", (1, 2))
+    other = adapted.default_adapted_model(config=cfg, root=tmp_path)
+    assert other.lm_path != first.lm_path and calls[-1] == (1, 2)
+    opened = adapted.default_adapted_model(config=AdaptedModelConfig(order=2), root=tmp_path)
+    assert opened.lm_path not in (first.lm_path, other.lm_path)

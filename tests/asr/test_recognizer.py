@@ -8,7 +8,7 @@ import pytest
 
 from robostar_asr.exceptions import AudioFormatError, CheckpointError, RecognizerError
 from robostar_asr.fallback import FallbackRecognizer
-from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
+from robostar_asr.pocketsphinx_backend import DECODER_DEFAULTS, PocketsphinxRecognizer
 from robostar_asr.recognizer import (
     BufferedStream,
     Recognizer,
@@ -154,3 +154,13 @@ def test_test_speech_is_the_same_on_every_run(tmp_path) -> None:
     a = espeak_wav("why is the father cool", tmp_path / "a.wav")
     b = espeak_wav("why is the father cool", tmp_path / "b.wav")
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_decoder_defaults_apply_to_every_lm_and_options_override_them(adapted_model) -> None:
+    generic = PocketsphinxRecognizer.generic()
+    domain = PocketsphinxRecognizer.adapted(adapted_model)
+    for rec in (generic, domain):
+        assert rec._decoder.config["topn"] == DECODER_DEFAULTS["topn"] == 16
+        assert rec._decoder.config["fwdflat"] is False
+    wheel = PocketsphinxRecognizer.generic(options={"topn": 4, "fwdflat": True})
+    assert wheel._decoder.config["topn"] == 4 and wheel._decoder.config["fwdflat"] is True
