@@ -55,7 +55,7 @@ class SimModelConfig:
         fixed_base: Remove free joints so the pelvis is welded to the world.
         integrator: MuJoCo integrator; implicitfast treats joint damping implicitly.
         jacobian: Constraint Jacobian layout; sparse is ~20 % faster than dense on the 57-DoF
-            robot, whose joint frictionloss adds one constraint row per joint.
+            robot, whose arm-joint frictionloss adds one constraint row per joint.
         use_default_torque_limits: Fall back to the G1/Wuji defaults when a joint has no
             actuatorfrcrange (else raise :class:`MissingTorqueLimitError`).
         passive_unknown_joints: Leave joints whose name matches no G1/Wuji group unactuated

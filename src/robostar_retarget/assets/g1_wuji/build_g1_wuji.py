@@ -471,7 +471,7 @@ def build() -> str:
       <joint damping="0.1" frictionloss="0.05"/>
       <site size="0.008" rgba="1 0 0 1" group="5"/>
       <default class="wuji_finger">
-        <joint axis="0 1 0" damping="0.005" frictionloss="0.001"/>
+        <joint axis="0 1 0" damping="0.005" frictionloss="0"/>
       </default>
       <default class="keypoint">
         <site size="0.006" rgba="0.1 0.8 0.1 1" group="5"/>
