@@ -305,25 +305,9 @@ class JointReferenceFollower:
             return None
         dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
         self._t_last = now
-        t = now - self._offset
-        buf = self._buffer
-        while len(buf) >= 2 and buf[1].stamp <= t:
-            buf.popleft()
-        a = buf[0]
-        if len(buf) == 1 or t <= a.stamp:  # hold the sample: q = a.q, dq = 0
-            zero = self._zero if self._zero is not None else np.zeros_like(a.q)
-            self._zero = zero
-            s, h, coeffs = 0.0, 1.0, (a.q, zero, zero, zero)
-        else:
-            b = buf[1]
-            h = b.stamp - a.stamp
-            s = (t - a.stamp) / h
-            coeffs = self._segment_coefficients(a, b, h)
-        if dt > 0 and dt != self._step_dt:
-            self._step_dt = dt
-            self._step_hi = self.max_velocity * dt
-            self._step_lo = -self._step_hi
-        return s, h, coeffs, dt > 0, self._step_hi, self._q_cmd
+        s, h, coeffs = self._segment_at(now - self._offset)
+        step_hi = self._step_limit(dt) if dt > 0 else self._step_hi
+        return s, h, coeffs, dt > 0, step_hi, self._q_cmd
 
     # ---------------------------------------------------------------- helpers
     def _lookup(self, name: str) -> int:
@@ -360,18 +344,35 @@ class JointReferenceFollower:
         self._q_cmd = q
         return self._command(q, dq, 1.0)
 
-    def _interpolate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Reference at playback time t: cubic Hermite if both ends have velocities, else linear."""
+    def _step_limit(self, dt: float) -> np.ndarray:
+        """Largest position change per step of dt > 0 [s]: max_velocity · dt [rad] (cached: the
+        control period is nearly always the same; `_step_lo` is its negative)."""
+        if dt != self._step_dt:
+            self._step_dt = dt
+            self._step_hi = self.max_velocity * dt
+            self._step_lo = -self._step_hi
+        return self._step_hi
+
+    def _segment_at(self, t: float) -> tuple[float, float, tuple[np.ndarray, ...]]:
+        """``(s, h, (c0, c1, c2, c3))``: phase, length [s] and coefficients of the reference
+        segment at playback time t. Before the first / after the last sample the sample is held:
+        the constant segment (s = 0, h = 1, c1 = c2 = c3 = 0)."""
         buf = self._buffer
         while len(buf) >= 2 and buf[1].stamp <= t:
             buf.popleft()  # keep the sample at or before t as the first
         a = buf[0]
-        if len(buf) == 1 or t <= a.stamp:  # before the first / after the last sample: hold it
-            return a.q.copy(), np.zeros_like(a.q)
+        if len(buf) == 1 or t <= a.stamp:
+            if self._zero is None or self._zero.shape != a.q.shape:
+                self._zero = np.zeros_like(a.q)  # shared, never written
+            return 0.0, 1.0, (a.q, self._zero, self._zero, self._zero)
         b = buf[1]
         h = b.stamp - a.stamp
-        s = (t - a.stamp) / h
-        c0, c1, c2, c3 = self._segment_coefficients(a, b, h)
+        return (t - a.stamp) / h, h, self._segment_coefficients(a, b, h)
+
+    def _interpolate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reference at playback time t: cubic Hermite if both ends have velocities, else linear
+        (the compiled tick of :mod:`robostar_sim.tick` evaluates the same two lines)."""
+        s, h, (c0, c1, c2, c3) = self._segment_at(t)
         q = c0 + s * (c1 + s * (c2 + s * c3))  # Horner
         dq = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) / h
         return q, dq
@@ -399,11 +400,8 @@ class JointReferenceFollower:
     ) -> FollowerCommand:
         assert self._q_cmd is not None
         if dt > 0:
-            if dt != self._step_dt:  # the control period is nearly always the same: cache
-                self._step_dt = dt
-                self._step_hi = self.max_velocity * dt
-                self._step_lo = -self._step_hi
-            q_des = self._q_cmd + _clip(q_des - self._q_cmd, self._step_lo, self._step_hi)
+            step_hi = self._step_limit(dt)
+            q_des = self._q_cmd + _clip(q_des - self._q_cmd, self._step_lo, step_hi)
         q_des = _clip(q_des, self.lower, self.upper)
         self._q_cmd = q_des
         return self._command(q_des, dq_des, kp_scale)
