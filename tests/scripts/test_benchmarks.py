@@ -1,0 +1,54 @@
+"""The benchmarks this project reports numbers from still run and print what they claim.
+
+Smoke runs on the smallest inputs; no speed is asserted (speed targets live in the benchmarks'
+own output, never in tests).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(script: str, *args: str, timeout: float = 300) -> dict:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / script), *args],
+        capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout)
+
+
+def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
+    report = _run("bench_sim.py", "--sequences", "1", "--rtf-repeats", "2",
+                  "--out", str(tmp_path / "sim.json"))  # fmt: skip
+    rtf = report["rtf"]
+    assert len(rtf["tracking_cpu_per_run"]) == 2 and all(r > 0 for r in rtf["tracking_cpu_per_run"])
+    assert rtf["tracked_seconds"] > 0 and rtf["joints"] == 57
+    row = report["execution"]["GT (SynthSign test)"]
+    assert row["sequences"] == 1
+    for key in ("elbow_cm", "wrist_cm", "wrist_orientation_deg", "joint_mae_deg"):
+        assert 0 <= row["metrics"][key]["mean"] < 10  # cm / deg: a tracking robot, not a crash
+    assert json.loads((tmp_path / "sim.json").read_text()) == report
+
+
+def test_bench_asr_reports_wer_for_both_lms(tmp_path: Path) -> None:
+    from robostar_asr.tts import espeak_available
+
+    if not espeak_available():
+        pytest.skip("espeak-ng and sox are not installed (the setup step installs them)")
+    report = _run("bench_asr.py", "--n", "2", "--workdir", str(tmp_path))
+    rows = report["results"]
+    assert set(rows) >= {"generic", "adapted", "generic_streamed", "adapted_streamed"}
+    for row in rows.values():
+        assert row["wer"] >= 0.0 and row["rtf"] > 0
+    assert report["n_test"] == 2 and report["lm_text"] == "train+seeds1-12"
+    assert report["wer_ratio_streamed"] == pytest.approx(
+        rows["adapted_streamed"]["wer"] / max(rows["generic_streamed"]["wer"], 1e-9), abs=1e-3
+    )
