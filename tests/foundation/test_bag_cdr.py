@@ -21,9 +21,10 @@ def assert_same_cdr(rclpy_bytes: bytes, rosbags_bytes: bytes) -> None:
     """Byte equality up to CDR alignment padding.
 
     Fast-CDR (rclpy) leaves alignment padding uninitialised, rosbags writes zeros. Every
-    differing run must therefore be zeros on the rosbags side, shorter than its alignment,
-    and end on an offset (relative to the body after the 4-byte encapsulation header)
-    aligned to the size of the primitive that follows; anything else is a real difference.
+    differing byte must therefore lie in a padding gap: a run of zeros on the rosbags side,
+    shorter than some alignment a in (2, 4, 8), that ends on an offset (relative to the body
+    after the 4-byte encapsulation header) divisible by a. The uninitialised bytes may be zero
+    by chance, so a gap can hold equal bytes too; anything else is a real difference.
     """
     assert len(rclpy_bytes) == len(rosbags_bytes)
     assert rclpy_bytes[:4] == rosbags_bytes[:4], "encapsulation header differs"
@@ -33,12 +34,17 @@ def assert_same_cdr(rclpy_bytes: bytes, rosbags_bytes: bytes) -> None:
             i += 1
             continue
         start = i
-        while i < n and rclpy_bytes[i] != rosbags_bytes[i]:
-            i += 1
-        run = rosbags_bytes[start:i]
-        assert set(run) == {0}, f"payload bytes differ at {start}..{i}"
-        aligned = any((i - 4) % a == 0 and len(run) < a for a in (2, 4, 8))
-        assert aligned, f"bytes {start}..{i} differ and are not alignment padding"
+        gap_end = None
+        for a in (2, 4, 8):
+            end = 4 + -(-(i + 1 - 4) // a) * a  # first a-aligned offset after the byte at i
+            if end - start < a and end <= n and set(rosbags_bytes[start:end]) == {0}:
+                gap_end = end
+                break
+        assert gap_end is not None, (
+            f"byte {start} differs ({rclpy_bytes[start]} vs {rosbags_bytes[start]}) "
+            "and is not alignment padding"
+        )
+        i = gap_end
 
 
 def project_typestore():
@@ -80,3 +86,18 @@ def test_rosbags_serializes_identical_cdr(name: str) -> None:
 
     # and rclpy reads rosbags' bytes back to an equal message
     assert deserialize_message(bytes(ts.serialize_cdr(built, msgtype)), type(msg)) == msg
+
+
+def test_padding_comparison_accepts_any_garbage_in_padding_and_nothing_else() -> None:
+    """The helper itself: a 9-byte string, 3 padding bytes, a uint32 (CDR body offsets)."""
+    hdr = b"\x00\x01\x00\x00"
+    string = b"\x09\x00\x00\x00robostar\x00"
+    ros = hdr + string + b"\x00\x00\x00" + b"\x07\x00\x00\x00"
+    for pad in (b"\xa2\x3c\xf7", b"\xa2\x00\xf7", b"\x00\x00\xf7", b"\xa2\x00\x00"):
+        assert_same_cdr(hdr + string + pad + b"\x07\x00\x00\x00", ros)  # partly zero by chance
+    for bad in (
+        hdr + string + b"\x00\x00\x00" + b"\x08\x00\x00\x00",  # the uint32 differs
+        hdr + string.replace(b"star", b"staR") + b"\x00\x00\x00" + b"\x07\x00\x00\x00",
+    ):
+        with pytest.raises(AssertionError):
+            assert_same_cdr(bad, ros)
