@@ -166,7 +166,7 @@ class JointReferenceFollower:
         self._new_sentence = False
         self._segment_ab: tuple[_Sample, _Sample] | None = None
         self._segment: tuple[np.ndarray, ...] = ()
-        self._zero: np.ndarray | None = None  # zero coefficients of a held sample (read only)
+        self._zero = np.zeros(n)  # zero coefficients of a held sample (shared, never written)
         self.clamped_entries = 0  # reference entries clamped into the joint limits so far
 
     # ------------------------------------------------------------------ input
@@ -265,8 +265,7 @@ class JointReferenceFollower:
             q_meas = _vector(q_measured, len(self.names), "q_measured")  # raises the named error
         if self._q_cmd is None:
             self._q_cmd = np.clip(q_meas, self.lower, self.upper)
-        dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
-        self._t_last = now
+        dt = self._advance_clock(now)
 
         if self._new_sentence:
             self._start_ramp_in(q_meas)
@@ -276,7 +275,7 @@ class JointReferenceFollower:
             return self._ramp_in(now, dt)
         if self._state is FollowerState.TRACKING:
             t_play = now - self._offset
-            if t_play - self._buffer[-1].stamp > self.config.reference_timeout_s:
+            if self._stream_stale(t_play):
                 self._state = FollowerState.HOLD
                 self._stale_since = now
             else:
@@ -300,11 +299,10 @@ class JointReferenceFollower:
             self._state is not FollowerState.TRACKING
             or self._new_sentence
             or self._q_cmd is None
-            or now - self._offset - self._buffer[-1].stamp > self.config.reference_timeout_s
+            or self._stream_stale(now - self._offset)
         ):
             return None
-        dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
-        self._t_last = now
+        dt = self._advance_clock(now)
         s, h, coeffs = self._segment_at(now - self._offset)
         step_hi = self._step_limit(dt) if dt > 0 else self._step_hi
         return s, h, coeffs, dt > 0, step_hi, self._q_cmd
@@ -344,6 +342,16 @@ class JointReferenceFollower:
         self._q_cmd = q
         return self._command(q, dq, 1.0)
 
+    def _advance_clock(self, now: float) -> float:
+        """Record an update at `now` [s]; the time since the previous one [s] (0 on the first)."""
+        dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
+        self._t_last = now
+        return dt
+
+    def _stream_stale(self, t_play: float) -> bool:
+        """Playback time `t_play` [s] has run more than the timeout past the newest reference."""
+        return t_play - self._buffer[-1].stamp > self.config.reference_timeout_s
+
     def _step_limit(self, dt: float) -> np.ndarray:
         """Largest position change per step of dt > 0 [s]: max_velocity · dt [rad] (cached: the
         control period is nearly always the same; `_step_lo` is its negative)."""
@@ -362,8 +370,6 @@ class JointReferenceFollower:
             buf.popleft()  # keep the sample at or before t as the first
         a = buf[0]
         if len(buf) == 1 or t <= a.stamp:
-            if self._zero is None or self._zero.shape != a.q.shape:
-                self._zero = np.zeros_like(a.q)  # shared, never written
             return 0.0, 1.0, (a.q, self._zero, self._zero, self._zero)
         b = buf[1]
         h = b.stamp - a.stamp
