@@ -167,3 +167,85 @@ def test_a_stale_retained_sentence_is_not_performed(
         probe.close()
         out = _stop(gen)
     assert probe.queued()["an old sentence"] == 0, out[-2000:]
+
+
+def _states(probe: EventProbe, stage: str) -> set[int]:
+    return {e.state for e in probe.events if e.stage == stage}
+
+
+def test_generator_logs_every_event_severity_in_one_live_process(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """QUEUED/STARTED/FINISHED (INFO) and FAILED (WARN), twice each, through one process.
+
+    rclpy remembers the severity of each logging call site; one site used for both once killed
+    the node on its first failure after a success.
+    """
+    from std_msgs.msg import String
+
+    from robostar_generator import topics as T
+
+    ckpt = tiny_checkpoint(tmp_path / "gen")
+    gen = _node("robostar_generator.node", ckpt, ros_env)
+    probe = EventProbe("severity_probe_gen")
+
+    def ended() -> list:
+        return [e for e in probe.events if e.stage == "generator" and e.state in (2, 3)]
+
+    try:
+        pub = probe.node.create_publisher(String, T.TEXT, 10)
+        _wait_matched(probe, pub)
+        for k, text in enumerate(["thank you", "", "my friend", "   "]):
+            pub.publish(String(data=text))
+            # each sentence ends in exactly one FINISHED or FAILED event
+            assert probe.spin(60, until=lambda n=k + 1: len(ended()) >= n), probe.events
+        probe.spin(1.0)
+        alive = gen.poll() is None
+    finally:
+        probe.close()
+        out = _stop(gen)
+    assert alive, out[-3000:]
+    assert {0, 1, 2, 3} <= _states(probe, "generator"), out[-3000:]
+    assert sum(e.state == 3 for e in probe.events if e.stage == "generator") == 2
+    assert sum(e.state == 2 for e in probe.events if e.stage == "generator") == 2
+    assert "Logger severity" not in out and "Traceback" not in out, out[-3000:]
+
+
+def test_retarget_logs_every_event_severity_in_one_live_process(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """A good clip (STARTED/FINISHED, INFO), a malformed one (FAILED, WARN), twice, one process."""
+    from robostar_msgs.msg import MotionClip
+
+    from robostar_generator import topics as T
+
+    ckpt = tiny_checkpoint(tmp_path / "gen")
+    node = _node("robostar_retarget.node", ckpt, ros_env)
+    probe = EventProbe("severity_probe_retarget")
+
+    def clip(uid: str, frames: int, values: int) -> MotionClip:
+        msg = MotionClip(utterance_id=uid, text=uid, fps=24.0, num_frames=frames, dim=133)
+        msg.data = [0.0] * values
+        return msg
+
+    def ended(uid: str) -> list:
+        return [e for e in probe.events if e.utterance_id == uid and e.state in (2, 3)]
+
+    try:
+        pub = probe.node.create_publisher(MotionClip, T.MOTION, 10)
+        _wait_matched(probe, pub)
+        for uid, frames, values in [
+            ("good-1", 12, 12 * 133),
+            ("bad-1", 12, 5),  # data shorter than num_frames x dim
+            ("good-2", 12, 12 * 133),
+            ("bad-2", 0, 0),
+        ]:
+            pub.publish(clip(uid, frames, values))
+            assert probe.spin(90, until=lambda u=uid: bool(ended(u))), (uid, probe.events)
+        alive = node.poll() is None
+    finally:
+        probe.close()
+        out = _stop(node)
+    assert alive, out[-3000:]
+    assert [ended(u)[0].state for u in ("good-1", "bad-1", "good-2", "bad-2")] == [2, 3, 2, 3]
+    assert "Logger severity" not in out and "Traceback" not in out, out[-3000:]
