@@ -15,6 +15,7 @@ import numpy as np
 from robostar_generator.interfaces import UtteranceTokens
 
 __all__ = [
+    "last_per_step",
     "plot_joint_tracking",
     "plot_side_by_side",
     "plot_token_pyramid",
@@ -173,6 +174,16 @@ def plot_eval_table(report: dict, path: str | Path) -> Path:
     return path
 
 
+def last_per_step(rows: list[dict]) -> list[dict]:
+    """Log rows in update order, one per ``step``: the last one logged.
+
+    A resumed run restarts from its last checkpoint and logs again the updates it had done after
+    it; the rerun's rows replace the first run's.
+    """
+    by_step = {r["step"]: r for r in rows}
+    return [by_step[s] for s in sorted(by_step)]
+
+
 def plot_training_curves(log_path: str | Path, path: str | Path) -> Path:
     """Loss curves and validation numbers of a generator run (its ``log.jsonl``).
 
@@ -184,8 +195,8 @@ def plot_training_curves(log_path: str | Path, path: str | Path) -> Path:
 
     plt = _pyplot()
     rows = [json.loads(line) for line in Path(log_path).read_text().splitlines() if line.strip()]
-    train = [r for r in rows if "loss" in r and "eval" not in r]
-    evals = [r for r in rows if "eval" in r]
+    train = last_per_step([r for r in rows if "loss" in r and "eval" not in r])
+    evals = last_per_step([r for r in rows if "eval" in r])
     fig, (ax_l, ax_r) = plt.subplots(1, 2, figsize=(11, 4))
     steps = [r["step"] for r in train]
     ax_l.plot(steps, [r["loss"] for r in train], label="total loss", lw=1.2)

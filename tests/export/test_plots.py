@@ -48,3 +48,13 @@ def test_training_curves_png(tmp_path: Path) -> None:
     log.write_text("\n".join(json.dumps(r) for r in rows))
     out = plot_training_curves(log, tmp_path / "curves.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+
+
+def test_a_resumed_runs_rows_replace_the_first_runs_rows() -> None:
+    from robostar_generator.plots import last_per_step
+
+    first = [{"step": s, "loss": 1.0} for s in range(10, 70, 10)]  # died after step 60
+    resumed = [{"step": s, "loss": 2.0} for s in range(50, 90, 10)]  # from the step-40 checkpoint
+    rows = last_per_step(first + resumed)
+    assert [r["step"] for r in rows] == [10, 20, 30, 40, 50, 60, 70, 80]
+    assert [r["loss"] for r in rows] == [1.0] * 4 + [2.0] * 4
