@@ -12,7 +12,8 @@ several finest-scale lengths L_M (fixed through the user-length override):
 - time to the first *final* streamed motion frame [s] (generate_stream, wavefront order by
   default, + the tokenizer's StreamingDecoder: a frame is final once the conv decoder has its
   lookahead of tokens), median of --repeats runs; with ``--baseline CKPT`` the same for another
-  checkpoint decoded in scale order (the code before wavefront decoding) and the ratio;
+  checkpoint decoded in scale order (the code before wavefront decoding) and the ratio, the
+  two timed in alternating runs (the ratio of medians and the median of per-pair ratios);
 - peak resident memory of the process [MiB] (ru_maxrss, after each configuration).
 
 Example:
@@ -142,6 +143,35 @@ def first_frame_timing(
     return float(np.median(walls)), float(np.median(tokens)), float(np.median(cpus))
 
 
+def paired_first_frame(
+    base: SignGenerator, gen: SignGenerator, text: str, L: int, order: str, repeats: int
+) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """Baseline (scale order) and model timed in alternating runs, so that a change of machine
+    load during the benchmark hits both alike.
+
+    Returns (baseline wall, baseline CPU), (model wall, model CPU) medians [s] and the median of
+    the per-pair wall ratios model / baseline.
+    """
+    runs = {"base": ([], []), "model": ([], [])}
+    plan = {"base": (base, "scale"), "model": (gen, order)}
+    for g, o in plan.values():
+        first_frame_seconds(g, text, L, o)  # warm-up
+    for k in range(max(1, repeats)):
+        for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
+            g, o = plan[name]
+            c0 = time.process_time()
+            ff, _ = first_frame_seconds(g, text, L, o)
+            runs[name][0].append(ff)
+            runs[name][1].append(time.process_time() - c0)
+    (bw, bc), (mw, mc) = runs["base"], runs["model"]
+    ratios = np.asarray(mw) / np.asarray(bw)
+    return (
+        (float(np.median(bw)), float(np.median(bc))),
+        (float(np.median(mw)), float(np.median(mc))),
+        float(np.median(ratios)),
+    )
+
+
 def bench(gen: SignGenerator, name: str, args) -> dict:
     texts = [args.text] * args.batch
     fps = gen.config.fps
@@ -214,8 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         base = SignGenerator.load(args.baseline)
         base.network.eval()
         L = 25
-        b_ff, _, b_cpu = first_frame_timing(base, args.text, L, "scale", args.repeats)
-        n_ff, _, n_cpu = first_frame_timing(gen, args.text, L, args.order, args.repeats)
+        (b_ff, b_cpu), (n_ff, n_cpu), paired = paired_first_frame(
+            base, gen, args.text, L, args.order, args.repeats
+        )
         out["first_frame_vs_baseline"] = {
             "L_M": L,
             "baseline": str(args.baseline),
@@ -229,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
             "model_cpu_s_to_first_final_frame": n_cpu,
             "ratio_wall": n_ff / b_ff,
             "ratio_cpu": n_cpu / b_cpu,
+            "ratio_wall_paired_median": paired,
         }
     out["load_average_1min_at_end"] = os.getloadavg()[0]
     print(json.dumps(out, indent=1))
