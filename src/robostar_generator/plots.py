@@ -228,7 +228,10 @@ def plot_training_curves(log_path: str | Path, path: str | Path) -> Path:
 
 def pose_file_frame(pose_path: str | Path, index: int) -> np.ndarray:
     """Frame ``index`` of a ``.pose`` file as pose-format's own ``PoseVisualizer`` draws it:
-    an RGB image (H, W, 3) uint8 on the file's canvas (what sign.mt's tools would show)."""
+    an RGB image (H, W, 3) uint8 on the file's canvas (what sign.mt's tools would show).
+
+    Components in metres (MediaPipe's ``POSE_WORLD_LANDMARKS``) are left out: drawn on the
+    pixel canvas they would all land in its top-left corner."""
     import itertools
 
     from pose_format import Pose
@@ -238,6 +241,9 @@ def pose_file_frame(pose_path: str | Path, index: int) -> np.ndarray:
     n = pose.body.data.shape[0]
     if not 0 <= index < n:
         raise IndexError(f"frame {index} outside the {n} frames of {pose_path}")
+    image_space = [c.name for c in pose.header.components if "WORLD" not in c.name]
+    if len(image_space) < len(pose.header.components):
+        pose = pose.get_components(image_space)
     frame = next(itertools.islice(PoseVisualizer(pose).draw(), index, None))
     return np.ascontiguousarray(np.asarray(frame, dtype=np.uint8)[..., ::-1])  # BGR -> RGB
 

@@ -113,6 +113,7 @@ def test_pose_file_frame_and_side_by_side_picture(tmp_path: Path) -> None:
     first, last = pose_file_frame(path, 0), pose_file_frame(path, 29)
     assert first.shape == (500, 500, 3) and first.dtype == np.uint8
     assert (first != 255).any(axis=-1).sum() > 500  # drawn, as pose-format draws it
+    assert (first[:20, :20] == 255).all()  # world landmarks (metres) are not drawn at the origin
     with pytest.raises(IndexError, match="30 frames"):
         pose_file_frame(path, 30)
     robot = np.zeros((480, 480, 3), np.uint8)
