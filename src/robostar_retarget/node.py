@@ -16,6 +16,8 @@ Parameters:
     reference_rate_hz (float): reference rate; 0 = the default motion fps (24).
     lead_s (float): publish each reference this long before its stamp [s].
     gap_s (float): pause between consecutive sentences [s].
+    max_buffer_s (float): most motion scheduled ahead [s] (all sentences together); a sentence
+        that does not fit whole is refused with a FAILED event before any of it plays.
     device (str): torch device of the token decoder.
     blend_from_measured (bool): subscribe /joint_states and start each sentence from the
         measured pose (the retargeter blends from it), so the controller's safety ramp-in
@@ -70,6 +72,9 @@ class RetargetNode(Node):
         self.declare_parameter("reference_rate_hz", 0.0, d(description="0 = motion fps"))
         self.declare_parameter("lead_s", 0.25, d(description="publish lead [s]"))
         self.declare_parameter("gap_s", 0.3, d(description="pause between sentences [s]"))
+        self.declare_parameter(
+            "max_buffer_s", 300.0, d(description="most motion scheduled ahead [s]")
+        )
         self.declare_parameter("device", "cpu", d(description="token decoder device"))
         self.declare_parameter(
             "blend_from_measured",
@@ -85,6 +90,7 @@ class RetargetNode(Node):
                 "reference_rate_hz",
                 "lead_s",
                 "gap_s",
+                "max_buffer_s",
                 "device",
                 "blend_from_measured",
             )
@@ -108,7 +114,12 @@ class RetargetNode(Node):
         self.service = RetargetService(
             retarget=self._retarget,
             decoder_factory=self._decoder_factory,
-            scheduler=ReferenceScheduler(rate, lead=float(p["lead_s"]), gap=float(p["gap_s"])),
+            scheduler=ReferenceScheduler(
+                rate,
+                lead=float(p["lead_s"]),
+                gap=float(p["gap_s"]),
+                max_frames=max(1, round(rate * float(p["max_buffer_s"]))),
+            ),
             on_event=self._publish_event,
             on_decoded=self._publish_decoded,
             clock=self._now,

@@ -49,7 +49,10 @@ class ReferenceScheduler:
         fps: reference rate [frames/s] (the motion fps).
         lead: publish each frame this long before its stamp [s].
         gap: pause between consecutive utterances [s].
-        max_frames: bound on buffered frames (all utterances together).
+        max_frames: bound on buffered frames (all utterances together). An utterance that
+            announces its length at ``begin`` reserves that many frames: it is refused whole
+            when they do not fit, and its own pushes never overflow, so the robot never
+            performs part of a sentence because the buffer filled up behind it.
     """
 
     def __init__(
@@ -66,17 +69,42 @@ class ReferenceScheduler:
         self._pending_last: dict[str, np.ndarray] = {}
         self._last_emitted: dict[str, np.ndarray] = {}  # for finite-difference velocities
         self._end_of_schedule = -np.inf  # stamp after the last scheduled frame [s]
+        self._reserved: dict[str, int] = {}  # uid -> frames announced at begin
+        self._pushed: dict[str, int] = {}  # uid -> frames pushed so far
 
     @property
     def buffered(self) -> int:
         return len(self._queue) + len(self._pending_last)
 
-    def begin(self, utterance_id: str, now: float) -> float:
-        """Open an utterance; returns its start stamp [s]."""
+    def _outstanding(self, exclude: str | None = None) -> int:
+        """Frames reserved by open utterances and not pushed yet."""
+        return sum(
+            max(0, n - self._pushed.get(uid, 0))
+            for uid, n in self._reserved.items()
+            if uid != exclude
+        )
+
+    def begin(self, utterance_id: str, now: float, *, expected_frames: int | None = None) -> float:
+        """Open an utterance; returns its start stamp [s].
+
+        ``expected_frames``: its whole length [frames at ``fps``] when known; then it is
+        admitted only if all of it fits in the buffer (else ScheduleError, nothing scheduled).
+        """
         if utterance_id in self._open:
             raise ScheduleError(f"utterance {utterance_id!r} already open")
+        if expected_frames is not None:
+            need = int(expected_frames)
+            free = self.max_frames - self.buffered - self._outstanding()
+            if need > free:
+                raise ScheduleError(
+                    f"reference buffer full ({self.max_frames} frames): {need} frames do not "
+                    f"fit in the {max(free, 0)} free; the sentence is refused before any frame "
+                    "is scheduled"
+                )
+            self._reserved[utterance_id] = need
         t_start = max(now + self.lead, self._end_of_schedule + self.gap)
         self._open[utterance_id] = (t_start, 0)
+        self._pushed[utterance_id] = 0
         self._end_of_schedule = t_start
         return t_start
 
@@ -85,10 +113,14 @@ class ReferenceScheduler:
         if utterance_id not in self._open:
             raise ScheduleError(f"utterance {utterance_id!r} is not open")
         positions = np.atleast_2d(np.asarray(positions, dtype=np.float64))
-        if self.buffered + len(positions) > self.max_frames:
+        own = max(0, self._reserved.get(utterance_id, 0) - self._pushed[utterance_id])
+        extra = max(0, len(positions) - own)  # frames beyond this utterance's reservation
+        after = self.buffered + own + extra + self._outstanding(utterance_id)
+        if extra and after > self.max_frames:
             raise ScheduleError(f"reference buffer full ({self.max_frames} frames)")
         for q in positions:
             self._append(utterance_id, q, now, last=False)
+        self._pushed[utterance_id] += len(positions)
 
     def end(self, utterance_id: str, now: float) -> None:
         """Close an utterance: its newest frame becomes the flagged last one."""
@@ -99,6 +131,8 @@ class ReferenceScheduler:
             self._emit(utterance_id, held, now, last=True)
         del self._open[utterance_id]
         self._last_emitted.pop(utterance_id, None)
+        self._reserved.pop(utterance_id, None)
+        self._pushed.pop(utterance_id, None)
 
     def due(self, now: float) -> list[ReferenceFrame]:
         """Frames whose publish time (stamp - lead) has come, in order."""
@@ -112,6 +146,8 @@ class ReferenceScheduler:
         self._open.clear()
         self._pending_last.clear()
         self._last_emitted.clear()
+        self._reserved.clear()
+        self._pushed.clear()
 
     # one frame is held back per open utterance so that `end` can flag it as the last
     def _append(self, uid: str, q: np.ndarray, now: float, *, last: bool) -> None:

@@ -69,6 +69,7 @@ class _Utterance:
     fed: int = 0  # finest-scale tokens pushed into the decoder
     frames: list[np.ndarray] = field(default_factory=list)  # decoded (k, 133) chunks
     done: bool = False
+    expected: int | None = None  # whole length [frames at fps] when known at the start
 
 
 class RetargetService:
@@ -166,11 +167,18 @@ class RetargetService:
         utt.frames.append(np.asarray(frames, np.float32))
         q = self._retarget(motion, first)
         with self._lock:
-            if first:
-                self.scheduler.begin(utt.uid, self._clock())
+            if first:  # the whole sentence must fit, or none of it is scheduled
+                self.scheduler.begin(utt.uid, self._clock(), expected_frames=self._expected(utt))
             self.scheduler.push(utt.uid, q, self._clock())
         if first:
             self._on_event(STARTED, utt.uid, utt.text, f"first {len(q)} frames scheduled")
+
+    def _expected(self, utt: _Utterance) -> int | None:
+        """The utterance's whole length in the scheduler's frames (resampling may add one)."""
+        if utt.expected is None:
+            return None
+        ratio = self.scheduler.fps / utt.fps
+        return utt.expected if abs(ratio - 1.0) < 1e-9 else int(np.ceil(utt.expected * ratio)) + 1
 
     def _tokens(self, pyr: UtteranceTokens) -> None:
         uid = pyr.utterance_id
@@ -182,6 +190,7 @@ class RetargetService:
                 if self._decoder_factory is None:
                     raise RuntimeError("no token decoder configured (tokenizer checkpoint)")
                 utt = _Utterance(uid, pyr.text, pyr.motion_fps, self._decoder_factory())
+                utt.expected = int(pyr.finest_length) * int(pyr.frames_per_token)
                 self._utts[uid] = utt
             if utt.done:
                 return
@@ -198,7 +207,7 @@ class RetargetService:
             self._fail(uid, pyr.text, e)
 
     def _motion(self, uid: str, text: str, data: np.ndarray, fps: float) -> None:
-        utt = _Utterance(uid, text, fps)
+        utt = _Utterance(uid, text, fps, expected=len(data))
         try:
             self._schedule(utt, data)
             self._close(utt, decoded=False)

@@ -142,3 +142,30 @@ def test_retarget_package_import_does_not_import_torch() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_sentence_that_would_overflow_the_buffer_is_refused_before_it_starts() -> None:
+    """Streamed tokens announce the sentence's length: it is scheduled whole or not at all."""
+    events, decoded = [], []
+    svc = RetargetService(
+        retarget=lambda motion, first: motion.data[:, :2].astype(np.float64) * 0.01,
+        decoder_factory=FakeDecoder,
+        scheduler=ReferenceScheduler(240.0, lead=60.0, gap=0.0, max_frames=40),
+        on_event=lambda *e: events.append(e),
+        on_decoded=decoded.append,
+    )
+    for c in chunks("first", [1] * 8, [2, 8]):  # 32 frames, held back by the 60 s lead
+        svc.submit_tokens(c)
+    # 16 more frames (48 > 40): its first chunks alone would fit, so without the length
+    # announced up front the robot would start the sentence and stop half-way through
+    for c in chunks("second", [2] * 4, [2, 3, 4]):
+        svc.submit_tokens(c)
+    t_end = time.monotonic() + 5.0
+    while not any(e[0] == 3 for e in events) and time.monotonic() < t_end:
+        time.sleep(0.01)
+    svc.stop()
+    states = [(e[0], e[1]) for e in events]
+    assert (3, "second") in states and (1, "second") not in states  # FAILED, never STARTED
+    assert "refused before any frame" in next(e[3] for e in events if e[1] == "second")
+    queued = {f.utterance_id for f in svc.scheduler._queue}
+    assert queued == {"first"} and svc.scheduler.buffered == 32

@@ -73,3 +73,29 @@ def test_protocol_errors() -> None:
         s.begin("x", now=0.0)
     with pytest.raises(ScheduleError, match="buffer full"):
         s.push("x", frames(6), now=0.0)
+
+
+def test_a_sentence_that_does_not_fit_is_refused_whole() -> None:
+    s = ReferenceScheduler(10.0, lead=0.0, gap=0.0, max_frames=100)
+    s.begin("a", now=0.0, expected_frames=70)
+    s.push("a", frames(30), now=0.0)  # streamed: 40 more to come, reserved
+    with pytest.raises(ScheduleError, match="refused before any frame"):
+        s.begin("b", now=0.0, expected_frames=31)  # 30 buffered + 40 reserved + 31 > 100
+    assert "b" not in {f.utterance_id for f in s._queue}
+    s.push("a", frames(40), now=0.0)  # a's own reservation always fits
+    s.end("a", now=0.0)
+    s.begin("c", now=0.0, expected_frames=30)  # 70 + 30 = 100 fits exactly
+    s.push("c", frames(30), now=0.0)
+    s.end("c", now=0.0)
+    out = drain(s, 0.0, 100.0)
+    assert [f.utterance_id for f in out] == ["a"] * 70 + ["c"] * 30
+    assert sum(f.last for f in out) == 2
+
+
+def test_unannounced_pushes_cannot_take_reserved_frames() -> None:
+    s = ReferenceScheduler(10.0, max_frames=50)
+    s.begin("a", now=0.0, expected_frames=40)
+    s.begin("clip", now=0.0)  # length unknown: checked push by push
+    with pytest.raises(ScheduleError, match="buffer full"):
+        s.push("clip", frames(11), now=0.0)  # only 10 are not reserved by "a"
+    s.push("clip", frames(10), now=0.0)
