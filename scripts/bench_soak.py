@@ -8,7 +8,8 @@ generator's queue, and follows /robostar/events and /robostar/joint_reference. P
 
 - ``published``, ``accepted`` (QUEUED), ``signed`` (retarget FINISHED), ``rejected`` with the
   reason (generator FAILED / DROPPED, by detail), ``unaccounted`` (published sentences the
-  generator gave no event at all: must be 0), ``failed_after_accept``;
+  generator gave no event at all: must be 0), ``failed_after_accept`` and, of those,
+  ``failed_after_first_reference`` (sentences cut off after the robot began them: must be 0);
 - ``crashes`` (node exits seen by the launcher) and ``respawns``: must be 0;
 - ``text_to_first_reference_s``: p50 / p95 / max over signed sentences (queue waits included),
   and ``started_to_first_reference_s`` (generation start -> first reference, without them);
@@ -117,7 +118,8 @@ class Tracker:
             elif ev.stage == "retarget" and ev.state == 2:
                 self.finished.add(ev.utterance_id)
             elif ev.state in (3, 4) and ev.utterance_id in self.queued:
-                self.failed_after[ev.utterance_id] = f"{ev.stage}: {ev.detail[:60]}"
+                reason = re.sub(r"\d+", "N", ev.detail)[:60]
+                self.failed_after[ev.utterance_id] = f"{ev.stage}: {reason}"
 
     def on_reference(self, msg) -> None:
         uid = msg.header.frame_id
@@ -236,6 +238,11 @@ def main(argv: list[str] | None = None) -> int:
                 "accepted": len(tracker.queued),
                 "signed": len(signed),
                 "failed_after_accept": dict(Counter(tracker.failed_after.values())),
+                # of those, how many the robot had started to perform (must be 0: a sentence
+                # is scheduled whole or refused before its first reference)
+                "failed_after_first_reference": sum(
+                    u in tracker.first_ref for u in tracker.failed_after
+                ),
                 "rejected": dict(rejected),
                 "unaccounted": unaccounted,
                 "text_to_first_reference_s": {

@@ -72,4 +72,5 @@ def test_bench_soak_accounts_for_every_sentence(tmp_path: Path, ros_env: dict[st
     rejected = sum(report["rejected"].values())
     assert report["accepted"] + rejected == 12
     assert report["signed"] + sum(report["failed_after_accept"].values()) == report["accepted"]
+    assert report["failed_after_first_reference"] == 0
     assert set(report["rss_mib"]) == {"generator", "retarget", "sim"}
