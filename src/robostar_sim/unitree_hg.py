@@ -36,8 +36,6 @@ __all__ = [
     "crc32_mpeg2",
     "lowcmd_crc",
     "lowstate_crc",
-    "make_lowcmd",
-    "make_lowstate",
     "pack_lowcmd",
     "pack_lowstate",
 ]
@@ -189,16 +187,6 @@ class LowState_(idl.IdlStruct, typename="unitree_hg.msg.dds_.LowState_"):  # noq
             list(v[tail + 40 : tail + 44]),
             v[tail + 44],
         )
-
-
-def make_lowcmd() -> LowCmd_:
-    """A zeroed `LowCmd_` (every motor disabled)."""
-    return LowCmd_()
-
-
-def make_lowstate() -> LowState_:
-    """A zeroed `LowState_`."""
-    return LowState_()
 
 
 # zlib's CRC-32 is the bit-reflected twin of CRC-32/MPEG-2 (same polynomial and initial value):

@@ -321,15 +321,6 @@ class MotionTokenizer(nn.Module):
             tokens[p] = torch.where(token_mask, ids, torch.zeros_like(ids))
         return tokens, L
 
-    @torch.no_grad()
-    def decode_normalized(
-        self,
-        tokens: Mapping[str, torch.Tensor | np.ndarray],
-        lengths: torch.Tensor | Sequence[int] | None = None,
-    ) -> torch.Tensor:
-        """Finest tokens ``{part: (B, L)}`` -> normalised motion (B, 4L, 133), zero past 4 L_b."""
-        return self._decode(tokens, lengths)[0]
-
     def decode(
         self,
         tokens: Mapping[str, torch.Tensor | np.ndarray],

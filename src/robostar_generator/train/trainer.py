@@ -319,10 +319,3 @@ class Trainer:
         self.bad_evals, self.history = int(state["bad_evals"]), list(state["history"])
         self.rng.setstate(state["rng"])
         self.torch_gen.set_state(state["torch_gen"])
-
-
-def seed_everything(seed: int) -> None:
-    """Seed python, numpy and torch."""
-    random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
