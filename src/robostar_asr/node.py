@@ -14,7 +14,8 @@ Run::
 
     .venv/bin/python -m robostar_asr.node --ros-args -p source:=file -p file:=speech.wav
 
-Parameters (declared with descriptions; read once at start):
+Parameters (declared with descriptions, read-only: read once at start, so `ros2 param set`
+is refused):
     source (str): "topic" (/robostar/audio), "file" or "mic".
     file (str): audio file for source=file.
     realtime (bool): pace source=file in real time (else as fast as decoding allows).
@@ -36,7 +37,7 @@ import time
 from collections.abc import Iterable
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from robostar_msgs.msg import AudioChunk, PipelineEvent
 from std_msgs.msg import String
@@ -59,7 +60,12 @@ class AsrNode(Node):
 
     def __init__(self) -> None:
         super().__init__("robostar_asr")
-        d = ParameterDescriptor
+
+        # every parameter configures the recogniser or the endpointer, built once at start:
+        # read-only, so a runtime `ros2 param set` is refused instead of silently ignored
+        def d(**kw) -> ParameterDescriptor:
+            return ParameterDescriptor(read_only=True, **kw)
+
         cfg = EndpointerConfig()
         self.declare_parameter("source", "topic", d(description="topic | file | mic"))
         self.declare_parameter("file", "", d(description="audio file for source=file"))
@@ -81,7 +87,6 @@ class AsrNode(Node):
         self.declare_parameter(
             "threshold_db", cfg.threshold_db, d(description="speech above noise floor [dB]")
         )
-        self.add_on_set_parameters_callback(self._on_set_parameters)
         names = ("source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "fallback",
                  "checkpoint", "device", "hangover_s", "min_speech_s", "max_utterance_s",
                  "threshold_db")  # fmt: skip
@@ -130,19 +135,6 @@ class AsrNode(Node):
                 chunks = MicrophoneSource(chunk_s=float(p["chunk_s"]))
             self._thread = threading.Thread(target=self._run_source, args=(chunks,), daemon=True)
             self._thread.start()
-
-    # --- parameters ---------------------------------------------------------------------
-    def _on_set_parameters(self, params: list) -> SetParametersResult:
-        for prm in params:
-            if prm.name == "source" and prm.value not in SOURCES:
-                return SetParametersResult(successful=False, reason=f"source not in {SOURCES}")
-            if prm.name == "backend" and prm.value not in BACKENDS:
-                return SetParametersResult(
-                    successful=False, reason=f"backend not in {list(BACKENDS)}"
-                )
-            if prm.name in ("chunk_s", "hangover_s", "max_utterance_s") and not prm.value > 0:
-                return SetParametersResult(successful=False, reason=f"{prm.name} must be > 0")
-        return SetParametersResult(successful=True)
 
     # --- audio in -----------------------------------------------------------------------
     def _on_chunk(self, msg: AudioChunk) -> None:

@@ -133,3 +133,30 @@ def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, 
         rclpy.try_shutdown()
         log = _stop(proc)
     assert len(got) == len(texts), f"got {got!r} for {texts!r}\n{log}"
+
+
+def test_node_refuses_runtime_parameter_changes(ros_env: dict[str, str], adapted_model) -> None:
+    """The parameters configure a recogniser built once: a change is refused, never ignored."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.node import Node
+
+    proc = _start_node(ros_env, "source:=topic", f"lm:={adapted_model.lm_path}",
+                       f"dict:={adapted_model.dict_path}")  # fmt: skip
+    rclpy.init()
+    node = Node("asr_param_probe")
+    try:
+        client = node.create_client(SetParameters, "/robostar_asr/set_parameters")
+        assert client.wait_for_service(timeout_sec=90.0), "ASR node never came up"
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.9)
+        future = client.call_async(
+            SetParameters.Request(parameters=[Parameter(name="hangover_s", value=value)])
+        )
+        rclpy.spin_until_future_complete(node, future, timeout_sec=30.0)
+        [result] = future.result().results
+        assert not result.successful and "read-only" in result.reason.lower()
+        assert proc.poll() is None
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        _stop(proc)
