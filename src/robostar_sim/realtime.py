@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 from robostar_sim.exceptions import ConfigError
 
@@ -22,6 +22,10 @@ class RateLoop:
         rate_hz: Tick rate [Hz], > 0.
         duration_s: Stop after this long [s]; None = until `stop` is set.
         stop: Event that ends the loop at the next tick.
+        clock: monotonic time source [s] (default ``time.monotonic``).
+        wait: ``wait(seconds)`` until the next deadline (default: the stop event's wait, which
+            wakes early when stopped, or ``time.sleep`` for the last 2 ms). Tests pass a
+            simulated clock and a ``wait`` that advances it.
     """
 
     def __init__(
@@ -30,6 +34,8 @@ class RateLoop:
         *,
         duration_s: float | None = None,
         stop: threading.Event | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        wait: Callable[[float], object] | None = None,
     ) -> None:
         if not rate_hz > 0:
             raise ConfigError(f"rate_hz must be > 0, got {rate_hz!r}")
@@ -37,25 +43,32 @@ class RateLoop:
         self.duration_s = duration_s
         self.stop = stop or threading.Event()
         self.overruns = 0
+        self._clock = clock
+        self._wait = wait or self._wait_wall
+
+    def _wait_wall(self, delay: float) -> None:
+        if delay > 0.002:
+            self.stop.wait(delay)  # wakes early when stopped
+        else:
+            time.sleep(delay)
 
     def __iter__(self) -> Iterator[float]:
-        t0 = time.monotonic()
+        clock = self._clock
+        t0 = clock()
         k = 0
         while not self.stop.is_set():
-            now = time.monotonic()
+            now = clock()
             if self.duration_s is not None and now - t0 >= self.duration_s:
                 return
             yield now
             k += 1
             deadline = t0 + k * self.period
-            now = time.monotonic()
+            now = clock()
             if now > deadline + self.period:  # fell behind: skip, do not burst
                 missed = int((now - deadline) / self.period)
                 self.overruns += missed
                 k += missed
                 deadline = t0 + k * self.period
-            delay = deadline - time.monotonic()
-            if delay > 0.002:
-                self.stop.wait(delay)  # wakes early when stopped
-            elif delay > 0:
-                time.sleep(delay)
+            delay = deadline - clock()
+            if delay > 0:
+                self._wait(delay)

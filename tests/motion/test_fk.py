@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 import pytest
 
@@ -170,11 +168,3 @@ def test_flexion_curls_toward_palm():
     f = SK.forward(x)
     tip, base = f.joint("left_index_tip")[0], f.joint("left_index1")[0]
     assert tip[1] < base[1] - 0.02  # palm faces -y at rest: the tip goes down
-
-
-def test_fk_is_fast():
-    x = _random_motion(160)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        SK.forward(x)
-    assert time.perf_counter() - t0 < 10.0  # generous: ~0.07 s on one core

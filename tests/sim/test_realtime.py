@@ -1,30 +1,50 @@
-"""RateLoop: paced ticks on the monotonic clock, stop event, duration."""
+"""RateLoop: paced ticks, stop event, duration, overruns (on a simulated clock: exact)."""
 
 from __future__ import annotations
 
 import itertools
 import threading
-import time
 
+import numpy as np
 import pytest
 
 from robostar_sim.exceptions import ConfigError
 from robostar_sim.realtime import RateLoop
 
 
-def test_ticks_are_paced_and_duration_ends_the_loop() -> None:
-    t0 = time.monotonic()
-    ticks = list(RateLoop(50.0, duration_s=0.3))
-    elapsed = time.monotonic() - t0
-    assert 0.28 <= elapsed < 1.5
+class SimClock:
+    """A monotonic clock that moves only when the loop waits or the body works (the rates
+    below have periods that are exact binary fractions, so tick counts are exact)."""
+
+    def __init__(self, t: float = 64.0) -> None:
+        self.t = t
+        self.waits: list[float] = []
+
+    def __call__(self) -> float:
+        return self.t
+
+    def wait(self, seconds: float) -> None:
+        self.waits.append(seconds)
+        self.t += seconds
+
+
+def test_ticks_are_paced_on_absolute_deadlines_and_duration_ends_the_loop() -> None:
+    clock = SimClock()
+    ticks = []
+    for t in RateLoop(64.0, duration_s=0.25, clock=clock, wait=clock.wait):
+        ticks.append(t)
+        clock.t += 1 / 256  # the body's work shortens the wait, it does not shift the deadlines
+    assert len(ticks) == 16
+    np.testing.assert_allclose(np.diff(ticks), 1 / 64, atol=1e-12)
+    np.testing.assert_allclose(clock.waits, 3 / 256, atol=1e-12)
     assert all(b > a for a, b in itertools.pairwise(ticks))
-    assert 3 <= len(ticks) <= 16  # 15 at 50 Hz; fewer only when the machine is overloaded
 
 
 def test_stop_event_ends_the_loop() -> None:
     stop = threading.Event()
+    clock = SimClock()
     n = 0
-    for _ in RateLoop(1000.0, stop=stop):
+    for _ in RateLoop(1000.0, stop=stop, clock=clock, wait=clock.wait):
         n += 1
         if n == 5:
             stop.set()
@@ -32,13 +52,21 @@ def test_stop_event_ends_the_loop() -> None:
 
 
 def test_slow_body_counts_overruns_instead_of_bursting() -> None:
-    loop = RateLoop(200.0, duration_s=0.2)
-    n = 0
-    for _ in loop:
-        n += 1
-        time.sleep(0.02)  # four periods per tick
-    assert loop.overruns > 0
-    assert n <= 12  # ~0.2 s / 0.02 s, no catch-up burst
+    clock = SimClock()
+    loop = RateLoop(256.0, duration_s=40 / 256, clock=clock, wait=clock.wait)
+    ticks = []
+    for t in loop:
+        ticks.append(t)
+        clock.t += 4 / 256  # four periods of work per tick
+    assert len(ticks) == 10  # one tick per four periods of work, never a catch-up burst
+    np.testing.assert_allclose(np.diff(ticks), 4 / 256, atol=1e-12)
+    assert loop.overruns == 30  # three periods skipped after each tick
+
+
+def test_wall_clock_loop_runs_and_stops() -> None:
+    """The default clock and wait (behaviour only: no timing asserted)."""
+    ticks = list(RateLoop(100.0, duration_s=0.05))
+    assert len(ticks) >= 1 and all(b > a for a, b in itertools.pairwise(ticks))
 
 
 def test_rate_must_be_positive() -> None:
