@@ -23,6 +23,22 @@ def test_paper_codebook_sizes() -> None:
     assert FSQ(BODY_LEVELS).codebook.shape == (96, 3)
 
 
+def test_one_source_for_the_codebook_sizes() -> None:
+    """The configs' defaults and a default tokenizer agree with the FSQ levels of the layout."""
+    from robostar_generator.eval.backtranslator import BackTranslatorConfig
+    from robostar_generator.model.config import GeneratorConfig
+    from robostar_generator.motion import layout
+    from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
+
+    sizes = layout.codebook_sizes()
+    assert sizes == {"body": 96, "left_hand": 192, "right_hand": 192}
+    assert MotionTokenizer(TokenizerConfig(width=8, latent_dim=8, depth=1)).vocab_sizes == sizes
+    assert GeneratorConfig().vocab_sizes == sizes == BackTranslatorConfig().vocab_sizes
+    a = GeneratorConfig()
+    a.vocab_sizes["body"] = 7  # one config's change is its own
+    assert GeneratorConfig().vocab_sizes == sizes
+
+
 @pytest.mark.parametrize("levels", [BODY_LEVELS, HAND_LEVELS, (2, 3), (7,)])
 def test_index_code_round_trip(levels: tuple[int, ...]) -> None:
     fsq = FSQ(levels)

@@ -63,7 +63,7 @@ class ProgressiveConfig:
     stop_counter: float = 0.98
     input_noise: float = 0.0
     counter_weight: float = 1.0
-    fps: float = 24.0
+    fps: float = layout.DEFAULT_FPS
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
 
     def __post_init__(self) -> None:

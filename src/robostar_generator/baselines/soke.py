@@ -42,7 +42,7 @@ from robostar_generator.model.backbone import EncodedText, LanguageBackbone, bui
 from robostar_generator.model.config import PARTS, BackboneConfig, GeneratorConfig
 from robostar_generator.model.retrieval import SignRetriever
 from robostar_generator.model.sign_generator import Generation, clean_texts
-from robostar_generator.motion import Motion
+from robostar_generator.motion import Motion, layout
 
 KIND = "soke"
 
@@ -62,9 +62,7 @@ class SOKEConfig:
         backbone: the language backbone (see :class:`BackboneConfig`).
     """
 
-    vocab_sizes: dict[str, int] = field(
-        default_factory=lambda: {"body": 96, "left_hand": 192, "right_hand": 192}
-    )
+    vocab_sizes: dict[str, int] = field(default_factory=layout.codebook_sizes)
     d_model: int = 256
     n_layers: int = 4
     n_heads: int = 4
@@ -75,7 +73,7 @@ class SOKEConfig:
     part_loss_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     retrieval: bool = True
     retrieval_dropout: float = 0.10
-    fps: float = 24.0
+    fps: float = layout.DEFAULT_FPS
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
 
     def __post_init__(self) -> None:

@@ -57,7 +57,7 @@ FRAME_KEYS = {
     "smplx_expr": 10,
 }
 CSV_COLUMNS = ("SENTENCE_NAME", "SENTENCE", "START_REALIGNED", "END_REALIGNED", "fps")
-TARGET_FPS = 24.0  # [frames/s]
+TARGET_FPS = layout.DEFAULT_FPS  # [frames/s]
 MAX_SECONDS = 30.0  # [s] sentences this long or longer are dropped
 MIN_FRAMES = 4
 _FRAME_RE = re.compile(r"^(?P<name>.+)_(?P<i>\d+)_3D\.pkl$")

@@ -38,7 +38,7 @@ class BackTranslatorConfig:
     """Architecture and loss weights. Defaults: a small T5 trainable on CPU."""
 
     vocab_sizes: dict[str, int] = field(
-        default_factory=lambda: {"body": 96, "left_hand": 192, "right_hand": 192}
+        default_factory=layout.codebook_sizes
     )  # FSQ codebook size per part (from the frozen tokenizer)
     content_vocab: list[str] = field(default_factory=list)  # CTC classes (blank is extra)
     text_tokenizer: str = "words"  # "words" | "bytes" | a local tokenizer directory

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from robostar_generator.model.exceptions import GeneratorConfigError
+from robostar_generator.motion import layout
 
 PARTS: tuple[str, ...] = ("body", "left_hand", "right_hand")
 PAPER_DIVISORS: tuple[int, ...] = (8, 4, 2, 1)
@@ -95,9 +96,7 @@ class GeneratorConfig:
     """
 
     divisors: tuple[int, ...] = PAPER_DIVISORS
-    vocab_sizes: dict[str, int] = field(
-        default_factory=lambda: {"body": 96, "left_hand": 192, "right_hand": 192}
-    )
+    vocab_sizes: dict[str, int] = field(default_factory=layout.codebook_sizes)
     d_model: int = 256
     n_layers: int = 4
     n_heads: int = 4
@@ -126,7 +125,7 @@ class GeneratorConfig:
     retrieval_memory: bool = False
     uncond_prob: float = 0.0
     relative_time: bool = False
-    fps: float = 24.0
+    fps: float = layout.DEFAULT_FPS
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
 
     def __post_init__(self) -> None:

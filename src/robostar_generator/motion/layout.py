@@ -75,6 +75,21 @@ PART_INDICES: Final[dict[str, np.ndarray]] = {
 }
 PART_DIMS: Final = {p: len(ix) for p, ix in PART_INDICES.items()}  # 43, 45, 45
 
+# --- the token format (paper appendix A.3): FSQ levels per part and the codebook sizes ------
+BODY_FSQ_LEVELS: Final = (4, 4, 6)  # K = 96
+HAND_FSQ_LEVELS: Final = (4, 6, 8)  # K = 192
+FSQ_LEVELS: Final = {
+    "body": BODY_FSQ_LEVELS,
+    "left_hand": HAND_FSQ_LEVELS,
+    "right_hand": HAND_FSQ_LEVELS,
+}
+
+
+def codebook_sizes() -> dict[str, int]:
+    """Codes per part of the paper's FSQ levels, ``{"body": 96, "left_hand": 192, ...}``
+    (a new dict each call: the configs that default to it may change theirs)."""
+    return {p: int(np.prod(levels)) for p, levels in FSQ_LEVELS.items()}
+
 
 def split_parts(x: np.ndarray) -> dict[str, np.ndarray]:
     """Split (..., 133) motion into the three part streams {part: (..., d_p)}."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Literal
 
+from robostar_generator.motion import layout
+
 from .exceptions import CheckpointError, ShapeError
 from .fsq import BODY_LEVELS, HAND_LEVELS
 
@@ -32,7 +34,7 @@ class TokenizerConfig:
     vq_restart_dead: bool = True  # re-seed VQ codes that fall out of use
     commitment_weight: float = 0.02  # weight of the commitment loss (paper 0.02)
     velocity_weight: float = 0.0  # weight of a Smooth-L1 loss on frame differences (paper: none)
-    fps: float = 24.0  # frame rate the tokenizer was trained at [frames/s]
+    fps: float = layout.DEFAULT_FPS  # frame rate the tokenizer was trained at [frames/s]
     extra: dict[str, Any] = field(default_factory=dict)  # free-form provenance (data, seed)
 
     def __post_init__(self) -> None:

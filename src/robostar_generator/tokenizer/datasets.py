@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robostar_generator.motion import layout
 from robostar_generator.motion.motion import Motion
 from robostar_generator.motion.resample import resample
 
@@ -55,7 +56,7 @@ class DataSpec:
 
 
 def load_motions(
-    spec: DataSpec, split: str, *, fps: float = 24.0, progress: bool = False
+    spec: DataSpec, split: str, *, fps: float = layout.DEFAULT_FPS, progress: bool = False
 ) -> list[Motion]:
     """Motions of one split at ``fps`` [frames/s]."""
     if spec.source == "synthsign":
@@ -113,7 +114,7 @@ def _load_snapshot(path: Path, split: str) -> list[Motion]:
     if len(texts) != len(lengths) or int(lengths.sum()) != data.shape[0]:
         raise UnknownSourceError(f"snapshot {path} split {split!r} is inconsistent")
     chunks = np.split(data, np.cumsum(lengths)[:-1]) if len(lengths) else []
-    fps = float(config.get("fps", 24.0))
+    fps = float(config.get("fps", layout.DEFAULT_FPS))
     return [
         Motion(c, fps=fps, text=t, name=f"{path.stem}_{split}_{i:05d}")
         for i, (c, t) in enumerate(zip(chunks, texts, strict=True))

@@ -26,6 +26,8 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from robostar_generator.motion import layout
+
 from .exceptions import (
     LevelsError,
     NonFiniteInputError,
@@ -36,8 +38,8 @@ from .exceptions import (
 
 __all__ = ["BODY_LEVELS", "FSQ", "HAND_LEVELS"]
 
-BODY_LEVELS: tuple[int, ...] = (4, 4, 6)  # K = 96
-HAND_LEVELS: tuple[int, ...] = (4, 6, 8)  # K = 192
+BODY_LEVELS: tuple[int, ...] = layout.BODY_FSQ_LEVELS  # K = 96
+HAND_LEVELS: tuple[int, ...] = layout.HAND_FSQ_LEVELS  # K = 192
 
 _GRID_TOL = 1e-4  # max |code - grid value| accepted by codes_to_indices, code units
 
