@@ -35,6 +35,16 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path: str | Path) -> Path:
+    """Lay out, write (creating the folder) and close a figure; returns the path."""
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_token_pyramid(pyr: UtteranceTokens, path: str | Path) -> Path:
     """Scales (rows, coarse at the top) x finest-scale time, one panel per part.
 
@@ -60,12 +70,7 @@ def plot_token_pyramid(pyr: UtteranceTokens, path: str | Path) -> Path:
         ax.set_title(f"{PART_TITLES[part]}: {pyr.vocab_sizes[part]} codes", fontsize=9)
     axes[-1].set_xlabel(f"finest-scale position (1 token = {pyr.frames_per_token} frames)")
     fig.suptitle(f"token pyramid: {pyr.text[:70]!r}", fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def plot_joint_tracking(
@@ -110,12 +115,7 @@ def plot_joint_tracking(
     axes[0, 0].legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle("joint references vs measured joint states [deg]", fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def plot_eval_table(report: dict, path: str | Path) -> Path:
@@ -166,12 +166,7 @@ def plot_eval_table(report: dict, path: str | Path) -> Path:
         f"{report.get('n_sequences', '?')} sequences (GT dashed)",
         fontsize=10,
     )
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def last_per_step(rows: list[dict]) -> list[dict]:
@@ -220,10 +215,7 @@ def plot_training_curves(log_path: str | Path, path: str | Path) -> Path:
         ax_r.legend(loc="upper left", fontsize=7)
         twin.legend(loc="upper right", fontsize=7)
     ax_r.set_title("validation (generation)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(plt, fig, path)
 
 
 def pose_file_frame(pose_path: str | Path, index: int) -> np.ndarray:
@@ -263,9 +255,4 @@ def plot_side_by_side(
         ax.axis("off")
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
