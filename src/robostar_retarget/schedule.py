@@ -70,19 +70,22 @@ class ReferenceScheduler:
         self._last_emitted: dict[str, np.ndarray] = {}  # for finite-difference velocities
         self._end_of_schedule = -np.inf  # stamp after the last scheduled frame [s]
         self._reserved: dict[str, int] = {}  # uid -> frames announced at begin
-        self._pushed: dict[str, int] = {}  # uid -> frames pushed so far
 
     @property
     def buffered(self) -> int:
         return len(self._queue) + len(self._pending_last)
 
-    def _outstanding(self, exclude: str | None = None) -> int:
+    def _pushed(self, uid: str) -> int:
+        """Frames of an open utterance pushed so far (emitted + the one held back)."""
+        return self._open[uid][1] + (uid in self._pending_last)
+
+    def _unpushed(self, uid: str) -> int:
+        """Frames an open utterance reserved and has not pushed yet."""
+        return max(0, self._reserved.get(uid, 0) - self._pushed(uid))
+
+    def _outstanding(self) -> int:
         """Frames reserved by open utterances and not pushed yet."""
-        return sum(
-            max(0, n - self._pushed.get(uid, 0))
-            for uid, n in self._reserved.items()
-            if uid != exclude
-        )
+        return sum(self._unpushed(uid) for uid in self._reserved)
 
     def begin(self, utterance_id: str, now: float, *, expected_frames: int | None = None) -> float:
         """Open an utterance; returns its start stamp [s].
@@ -104,7 +107,6 @@ class ReferenceScheduler:
             self._reserved[utterance_id] = need
         t_start = max(now + self.lead, self._end_of_schedule + self.gap)
         self._open[utterance_id] = (t_start, 0)
-        self._pushed[utterance_id] = 0
         self._end_of_schedule = t_start
         return t_start
 
@@ -113,14 +115,11 @@ class ReferenceScheduler:
         if utterance_id not in self._open:
             raise ScheduleError(f"utterance {utterance_id!r} is not open")
         positions = np.atleast_2d(np.asarray(positions, dtype=np.float64))
-        own = max(0, self._reserved.get(utterance_id, 0) - self._pushed[utterance_id])
-        extra = max(0, len(positions) - own)  # frames beyond this utterance's reservation
-        after = self.buffered + own + extra + self._outstanding(utterance_id)
-        if extra and after > self.max_frames:
+        extra = len(positions) - self._unpushed(utterance_id)  # beyond its reservation
+        if extra > 0 and self.buffered + self._outstanding() + extra > self.max_frames:
             raise ScheduleError(f"reference buffer full ({self.max_frames} frames)")
         for q in positions:
             self._append(utterance_id, q, now, last=False)
-        self._pushed[utterance_id] += len(positions)
 
     def end(self, utterance_id: str, now: float) -> None:
         """Close an utterance: its newest frame becomes the flagged last one."""
@@ -132,7 +131,6 @@ class ReferenceScheduler:
         del self._open[utterance_id]
         self._last_emitted.pop(utterance_id, None)
         self._reserved.pop(utterance_id, None)
-        self._pushed.pop(utterance_id, None)
 
     def due(self, now: float) -> list[ReferenceFrame]:
         """Frames whose publish time (stamp - lead) has come, in order."""
@@ -147,7 +145,6 @@ class ReferenceScheduler:
         self._pending_last.clear()
         self._last_emitted.clear()
         self._reserved.clear()
-        self._pushed.clear()
 
     # one frame is held back per open utterance so that `end` can flag it as the last
     def _append(self, uid: str, q: np.ndarray, now: float, *, last: bool) -> None:
