@@ -21,11 +21,12 @@ import time
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from robostar_generator import topics as T
 from robostar_generator.bag import BagError, BagRecorder
+from robostar_generator.rosmain import stop_on_signals
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -60,7 +61,11 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or Path("outputs/bags") / time.strftime("robostar-%Y%m%d-%H%M%S")
     out.parent.mkdir(parents=True, exist_ok=True)
 
-    rclpy.init()
+    # Ctrl-C / SIGTERM only set a flag. rclpy's default handler raises KeyboardInterrupt
+    # wherever the main thread is, which can be inside a write or a file rotation of the
+    # recorder, leaving a half-closed file that the final close then trips over.
+    stop = stop_on_signals()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("robostar_recorder")
     try:
         recorder = BagRecorder(
@@ -74,10 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     node.get_logger().info(f"recording {len(args.topics)} topics to {out} ({args.storage})")
     t_end = None if args.duration is None else time.monotonic() + args.duration
     try:
-        while rclpy.ok() and (t_end is None or time.monotonic() < t_end):
+        while not stop.is_set() and rclpy.ok() and (t_end is None or time.monotonic() < t_end):
             rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         stats = recorder.close()
         print(f"record: wrote {stats.total} messages to {out}: {stats.counts}", flush=True)

@@ -1,8 +1,11 @@
 """The node entry-point idiom of ROS 2 Jazzy, written once for every RoBoSTAR node.
 
-``rclpy.init``; build the node; spin until Ctrl-C or an external shutdown (the launcher's
-SIGINT/SIGTERM); always destroy the node (its ``destroy_node`` stops worker threads) and
-``rclpy.try_shutdown``. (``with rclpy.init():`` exists only from Rolling on.)
+``rclpy.init``; build the node; spin until Ctrl-C, SIGTERM (the launcher sends SIGINT, then
+SIGTERM) or an external shutdown; always destroy the node (its ``destroy_node`` stops worker
+threads) and ``rclpy.try_shutdown``. (``with rclpy.init():`` exists only from Rolling on.)
+SIGINT and SIGTERM only set a flag (:func:`stop_on_signals`) that the spin loop checks between
+callbacks: rclpy's own handler raises ``KeyboardInterrupt`` wherever the main thread happens to
+be, which may be half-way through a callback (a bag file being rotated, a command being built).
 
 ``log_event`` logs a pipeline event at the severity its state calls for (one call site per
 severity, as rclpy requires). ``subscribe_any_publisher`` makes a user-facing input hear every
@@ -14,6 +17,7 @@ subscriber is simply lost, and a matched count > 0 may only mean that a recorder
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
@@ -22,6 +26,7 @@ __all__ = [
     "DedupedInput",
     "log_event",
     "run_node",
+    "stop_on_signals",
     "subscribe_any_publisher",
     "wait_for_subscriber",
 ]
@@ -45,19 +50,41 @@ def log_event(logger: Any, message: str, *, problem: bool) -> None:
         logger.info(message)
 
 
-def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> None:
-    """Run ``make_node()`` until shutdown; see the module docstring."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
+def stop_on_signals(signals: tuple[int, ...] | None = None) -> threading.Event:
+    """Make ``signals`` (default SIGINT and SIGTERM) set the returned event, nothing else.
 
-    rclpy.init(args=args)
-    node = None
+    For a process that ran ``rclpy.init(signal_handler_options=SignalHandlerOptions.NO)``
+    and spins while the event is clear. Call from the main thread (Python runs signal handlers
+    there, between two bytecodes of whatever it is doing: here that only sets the flag).
+    """
+    import signal
+
+    stop = threading.Event()
+    for sig in signals or (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    return stop
+
+
+def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> None:
+    """Run ``make_node()`` until a signal or shutdown; see the module docstring."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
     try:
-        node = make_node()
-        rclpy.spin(node)
+        node = make_node()  # Ctrl-C while loading still interrupts (KeyboardInterrupt)
+        stop = stop_on_signals()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

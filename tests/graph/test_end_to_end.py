@@ -200,7 +200,7 @@ def test_graph_end_to_end_with_recording_and_respawn(
         took = launch.stop()
     assert took < 10, f"stopping took {took:.1f} s"
     assert not [p for p in all_pids if alive(p)], "orphaned node processes"
-    assert "record: wrote" in launch.log
+    assert "record: wrote" in launch.log, launch.log
     check_bag(bag, ckpt, sentences, launch.log)
 
 
@@ -239,5 +239,5 @@ def test_graph_end_to_end_on_the_hardware_bridge_with_the_fake_robot(
         assert launch.pids("fake_g1") and launch.pids("hardware")
     finally:
         launch.stop()
-    assert "record: wrote" in launch.log
+    assert "record: wrote" in launch.log, launch.log
     check_bag(bag, ckpt, sentences, launch.log)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -122,3 +123,56 @@ def test_recorder_splits_and_closes_in_process(tmp_path: Path, ros_env: dict[str
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
+
+
+@pytest.mark.slow
+def test_sigint_mid_write_or_mid_split_still_finishes_the_bag(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """Ctrl-C lands wherever the recorder is (a write, a file rotation): the bag still closes.
+
+    The recorder rotates files every 5 ms here, so most signals arrive inside a callback;
+    each run must exit 0, print its count, and leave a bag holding exactly that many
+    messages, in order, with no hidden part folder left behind. (Gaps are allowed here:
+    /joint_states is BEST_EFFORT, and a recorder rotating files every 5 ms drops samples.)
+    On the recorder that let rclpy raise KeyboardInterrupt inside its callbacks, the final
+    close tripped over a file half-closed by the interrupted rotation (exit 1, no bag).
+    """
+    from robostar_generator.bag import read_bag
+
+    for run in range(4):
+        bag = tmp_path / f"bag{run}"
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                str(RECORD),
+                "--out",
+                str(bag),
+                "--topics",
+                "/joint_states",
+                "--split-seconds",
+                "0.005",
+            ],
+            env=ros_env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+
+        def interrupt_after(i: int, proc: subprocess.Popen = proc, run: int = run) -> None:
+            if i == 150 + 37 * run:  # somewhere in the stream, a different place each run
+                os.kill(proc.pid, signal.SIGINT)
+
+        try:
+            _publish_joint_states(300, 500.0, interrupt_after)
+            out, _ = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 0, out
+        wrote = re.search(r"record: wrote (\d+) messages", out)
+        assert wrote, out
+        got = [int(m.message.position[0]) for m in read_bag(bag)]
+        assert len(got) == int(wrote.group(1)) >= 50, (got, out)
+        assert got == sorted(set(got)), got
+        assert not list(bag.glob(".part-*")), out
