@@ -28,16 +28,12 @@ import jiwer
 import numpy as np
 from tqdm import tqdm
 
-from robostar_asr.adapted import (
-    DEFAULT_AUGMENT_SEEDS,
-    AdaptedModelConfig,
-    build_adapted_model,
-    corpus_sentences,
-)
+from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model
 from robostar_asr.audio import load_audio
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
+from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
 # Everyday sentences outside the SynthSign grammar, for the open-speech fallback rows.
 OPEN_SENTENCES = [
@@ -91,7 +87,7 @@ def node_latency(model, clips: list, *, chunk_s: float = 0.1, fallback: bool = F
     from std_msgs.msg import String
 
     from robostar_asr.audio import float_to_int16
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     os.environ["ROS_DOMAIN_ID"] = str(random.Random().randint(100, 199))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -223,8 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         train = _read_lines(args.train)
     else:
         seeds = () if args.no_augment else DEFAULT_AUGMENT_SEEDS
-        train, extra = corpus_sentences("train", seed=args.seed, augment_seeds=seeds)
-    test = _read_lines(args.test) if args.test else corpus_sentences("test", seed=args.seed)[0]
+        train, extra = lm_sentences("train", seed=args.seed, augment_seeds=seeds)
+    test = _read_lines(args.test) if args.test else lm_sentences("test", seed=args.seed)[0]
     train_set = {normalize(s) for s in train}
     held_out = [s for s in dict.fromkeys(test) if normalize(s) not in train_set]
     test = held_out[: args.n]

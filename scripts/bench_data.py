@@ -26,10 +26,10 @@ import time
 
 import numpy as np
 
+from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_generator.data.how2sign import load_split, write_split
 from robostar_generator.data.synth import SPLITS, SynthSign
 from robostar_generator.data.synth.fingerspelling import default_alphabet
-from robostar_generator.motion.fk import BuiltinSkeleton
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,10 +20,10 @@ import time
 import numpy as np
 from tqdm.auto import tqdm
 
+from robostar_core.motion import layout
+from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_generator.eval.dynamics import dynamics_scores, fit_reference, zscore_stats
 from robostar_generator.eval.geometry import MetricJoints, geometry_scores
-from robostar_generator.motion import layout
-from robostar_generator.motion.fk import BuiltinSkeleton
 
 
 def _motion(rng: np.random.Generator, T: int) -> np.ndarray:

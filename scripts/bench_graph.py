@@ -37,7 +37,7 @@ from std_msgs.msg import String
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from robostar_generator import topics as T  # noqa: E402
+from robostar_core import topics as T  # noqa: E402
 
 SENTENCES = [
     "Where is the library?",

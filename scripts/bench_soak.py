@@ -44,7 +44,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from robostar_generator import topics as T  # noqa: E402
+from robostar_core import topics as T  # noqa: E402
 
 NODES = ("generator", "retarget", "sim")
 VALID = [

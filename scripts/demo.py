@@ -92,8 +92,8 @@ def drive(text: str | None, wav: Path | None, timeout: float) -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
-    from robostar_generator.rosmain import wait_for_subscriber
+    from robostar_core import topics as T
+    from robostar_core.rosmain import wait_for_subscriber
 
     rclpy.init()
     node = Node("robostar_demo")
@@ -156,16 +156,16 @@ def stamp(s) -> float:
 
 def analyse(bag: Path, out: Path, *, gt=None, render: bool = True) -> dict:
     """Read the bag; write plots, video and exports; return the summary."""
-    from robostar_generator.bag import read_bag
-    from robostar_generator.export import (
+    from robostar.export import (
         write_joint_csv,
         write_pose,
         write_smplx_npz,
         write_smplx_pkl,
     )
-    from robostar_generator.interfaces import pyramid_from_msg
-    from robostar_generator.motion import Motion
-    from robostar_generator.plots import plot_joint_tracking, plot_token_pyramid
+    from robostar.plots import plot_joint_tracking, plot_token_pyramid
+    from robostar_core.bag import read_bag
+    from robostar_core.interfaces import pyramid_from_msg
+    from robostar_core.motion import Motion
     from robostar_sim.metrics import execution_metrics
     from robostar_sim.model import build_sim_model, default_model_path
 
@@ -288,7 +288,7 @@ def align_execution(
 def pose_and_robot(pose: Path, sim_model, names, q, path: Path, *, text: str = "") -> Path:
     """The exported .pose file drawn by pose-format's own visualizer beside the simulated robot,
     at the frame where the robot moves fastest (both are one frame per motion frame)."""
-    from robostar_generator.plots import plot_side_by_side, pose_file_frame
+    from robostar.plots import plot_side_by_side, pose_file_frame
     from robostar_sim.render import robot_frames
 
     n = len(q)
@@ -306,8 +306,8 @@ def pose_and_robot(pose: Path, sim_model, names, q, path: Path, *, text: str = "
 
 def render_video(sim_model, names, q, motion, gt, path: Path) -> Path:
     """The executed robot motion beside the generated (and ground-truth) human skeleton."""
-    from robostar_generator.motion.fk import BuiltinSkeleton
-    from robostar_generator.motion.skeleton_rest import SMPLX_PARENTS
+    from robostar_core.motion.fk import BuiltinSkeleton
+    from robostar_core.motion.skeleton_rest import SMPLX_PARENTS
     from robostar_sim.render import render_trajectory, skeleton_panel
 
     sk = BuiltinSkeleton()

@@ -32,9 +32,9 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from robostar_core.motion import layout
 from robostar_generator.eval.report import COLUMNS, Column, markdown_table
 from robostar_generator.eval.suite import EvalSuite, generate_predictions, load_predictions
-from robostar_generator.motion import layout
 
 
 def _name_path(s: str) -> tuple[str, Path]:
@@ -165,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     stats = [m.data for m in _load_split(args, args.stats_split)]
     skeleton = None
     if args.smplx_model:
-        from robostar_generator.motion.fk import SmplxSkeleton
+        from robostar.smplx_skeleton import SmplxSkeleton
 
         skeleton = SmplxSkeleton(args.smplx_model)
     bt = None

@@ -33,7 +33,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from robostar_generator.supervisor import ProcessSpec, Supervisor  # noqa: E402
+from robostar.supervisor import ProcessSpec, Supervisor  # noqa: E402
 
 # node key -> python module (run with `python -m`) and default parameters
 NODES: dict[str, dict[str, Any]] = {
@@ -68,6 +68,11 @@ def build_specs(args: argparse.Namespace, config: dict[str, Any]) -> list[Proces
     for key in wanted:
         node_cfg = {**NODES[key], **config.get("nodes", {}).get(key, {})}
         params = {**node_cfg.get("params", {}), **overrides.get(key, {})}
+        if key == "asr" and params.get("lm", "adapted") == "adapted":
+            # the speech stage knows no corpus: hand it SynthSign's domain text (cached file)
+            from robostar.domain import synthsign_domain_file
+
+            params.setdefault("domain", str(synthsign_domain_file()))
         if key == "hardware":  # the robot side of the bridge (Cyclone DDS, unitree_hg types)
             params.setdefault("dds_domain", args.robot_domain)
             if args.fake_robot:

@@ -24,9 +24,9 @@ import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from robostar_generator import topics as T
-from robostar_generator.bag import BagError, BagRecorder
-from robostar_generator.rosmain import stop_on_signals
+from robostar_core import topics as T
+from robostar_core.bag import BagError, BagRecorder
+from robostar_core.rosmain import stop_on_signals
 
 
 def main(argv: list[str] | None = None) -> int:

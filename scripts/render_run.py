@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     from tqdm import tqdm
 
-    from robostar_generator.motion.fk import BuiltinSkeleton
+    from robostar_core.motion.fk import BuiltinSkeleton
     from robostar_retarget.retargeter import Retargeter
     from robostar_sim.model import build_sim_model, default_model_path
     from robostar_sim.render import render_trajectory, skeleton_panel

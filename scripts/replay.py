@@ -19,7 +19,7 @@ from pathlib import Path
 import rclpy
 from rclpy.node import Node
 
-from robostar_generator.bag import BagError, BagPlayer
+from robostar_core.bag import BagError, BagPlayer
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -31,8 +31,8 @@ from robostar_msgs.msg import PipelineEvent
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from robostar_generator import topics as T
-from robostar_generator.rosmain import wait_for_subscriber
+from robostar_core import topics as T
+from robostar_core.rosmain import wait_for_subscriber
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

@@ -259,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
             summary["test"] = validate(best, test[:n], references=refs).details
         (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
         if (args.out / "log.jsonl").is_file():
-            from robostar_generator.plots import plot_training_curves
+            from robostar.plots import plot_training_curves
 
             plot_training_curves(args.out / "log.jsonl", args.out / "curves.png")
         print(json.dumps(summary, indent=1))

@@ -31,6 +31,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lm", default="adapted", help="adapted | generic | ARPA path")
     p.add_argument("--dict", default="", help="pronunciation dictionary for an ARPA --lm")
     p.add_argument(
+        "--domain",
+        default="",
+        help="domain text for --lm adapted (default: SynthSign's, see robostar.domain)",
+    )
+    p.add_argument(
         "--fallback",
         action="store_true",
         help="also decode with the generic LM when unsure; keep the more confident transcript",
@@ -45,7 +50,12 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         audio = load_audio(args.file)
-        rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict,
+        domain = args.domain
+        if args.lm == "adapted" and not domain:
+            from robostar.domain import synthsign_domain_file
+
+            domain = str(synthsign_domain_file())
+        rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict, domain=domain,
                                checkpoint=args.checkpoint, device=args.device,
                                fallback=args.fallback)  # fmt: skip
         if args.whole:

@@ -9,11 +9,11 @@
 - ``adapted.dict``: pronunciations of every LM word (CMUdict; espeak-ng for the rest);
 - ``meta.json``: the config, corpus size and which words got espeak-ng pronunciations.
 
-``default_adapted_model()`` builds it from SynthSign TRAIN sentences (augmented with the
-same grammar's sentences of other seeds, held-out text excluded) and the corpus vocabulary
-on first use into a cache directory (``$ROBOSTAR_CACHE_DIR/asr/<hash>/``, default
-``~/.cache/robostar``), keyed by a hash of the sentences and the config, so later calls
-only read the files (about 3.2 MB ARPA + 0.1 MB dictionary by default).
+``default_adapted_model(domain)`` builds it from a :class:`~robostar_asr.domain.DomainText`
+(sentences and words; the speech stage knows no corpus: the app writes SynthSign's, see
+``robostar.domain``) on first use into a cache directory (``$ROBOSTAR_CACHE_DIR/asr/<hash>/``,
+default ``~/.cache/robostar``), keyed by a hash of the text and the config, so later calls only
+read the files (about 3.2 MB ARPA + 0.1 MB dictionary for SynthSign).
 """
 
 from __future__ import annotations
@@ -28,18 +28,17 @@ from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from robostar_asr.exceptions import CorpusUnavailableError, LanguageModelError
+from robostar_asr.domain import DomainText
+from robostar_asr.exceptions import LanguageModelError
 from robostar_asr.lexicon import build_dictionary, load_dictionary, write_dictionary
 from robostar_asr.lm import EOS, KneserNeyLM, generic_unigrams
 from robostar_asr.text import words as normalized_words
 
 __all__ = [
-    "DEFAULT_AUGMENT_SEEDS",
     "AdaptedModel",
     "AdaptedModelConfig",
     "build_adapted_model",
     "cache_dir",
-    "corpus_sentences",
     "default_adapted_model",
 ]
 
@@ -69,57 +68,6 @@ class AdaptedModel:
 def cache_dir() -> Path:
     """``$ROBOSTAR_CACHE_DIR`` or ``~/.cache/robostar``."""
     return Path(os.environ.get("ROBOSTAR_CACHE_DIR", Path.home() / ".cache" / "robostar"))
-
-
-def _synthsign_vocabulary(corpus) -> list[str]:
-    """Written forms of every lexicon entry, their inflections (3rd person, plural), names."""
-    from robostar_generator.data.synth import lexicon as lx
-
-    words = {lx.surface(w) for w in corpus.lexicon} | set(getattr(lx, "NAMES", ()))
-    cats = getattr(lx, "CATEGORIES", {})
-    for cat in ("verb_t", "verb_i"):
-        words |= {lx.third_person(lx.surface(v)) for v in cats.get(cat, ())}
-    for cat in ("person", "animal", "food", "object", "place"):
-        words |= {lx.plural(lx.surface(n)) for n in cats.get(cat, ())}
-    return sorted(words)
-
-
-def corpus_sentences(
-    split: str = "train", *, seed: int = 0, augment_seeds: Sequence[int] = ()
-) -> tuple[list[str], list[str]]:
-    """SynthSign sentences of ``split`` and the corpus vocabulary: ``(sentences, words)``.
-
-    ``words`` are the lexicon's written forms plus the inflections the grammar produces
-    (3rd person singular, plurals) and the fingerspelled names, so that held-out sentences
-    have no out-of-vocabulary word. ``augment_seeds``: for ``split="train"``, also the
-    sentences of SynthSign corpora with these seeds (same grammar and lexicon), minus every
-    sentence of this corpus' val, test and oov splits (held-out text never enters the LM).
-
-    Raises ``CorpusUnavailableError`` if ``robostar_generator.data.synth`` is not present.
-    """
-    try:
-        from robostar_generator.data.synth import SynthSign
-    except ImportError as exc:
-        raise CorpusUnavailableError(
-            f"SynthSign corpus (robostar_generator.data.synth) is not importable: {exc}"
-        ) from None
-    corpus = SynthSign(seed=seed)
-    sentences = [str(s) for s in corpus.sentences(split)]
-    if split == "train" and augment_seeds:
-        held = {
-            " ".join(normalized_words(s))
-            for name in ("val", "test", "oov")
-            for s in corpus.sentences(name)
-        }
-        for other in augment_seeds:
-            if int(other) == seed:
-                continue
-            extra = SynthSign(seed=int(other))
-            for name in ("train", "val", "test"):
-                sentences += [
-                    s for s in extra.sentences(name) if " ".join(normalized_words(s)) not in held
-                ]
-    return sentences, _synthsign_vocabulary(corpus)
 
 
 def build_adapted_model(
@@ -175,68 +123,28 @@ def _digest(sentences: Sequence[str], extra: Sequence[str], cfg: AdaptedModelCon
     return h.hexdigest()[:16]
 
 
-# SynthSign seeds whose sentences augment the LM text (38k sentences with seed 0's train).
-# More text of the same grammar: 3 seeds -> 12 lowered the val WER 0.29 -> 0.26 (whole) and
-# 0.32 -> 0.28 (streamed); 40 seeds gave nothing more.
-DEFAULT_AUGMENT_SEEDS = tuple(range(1, 13))
-
-
-def _corpus_recipe_digest(cfg: AdaptedModelConfig) -> str:
-    """Cache key of the default model without generating its text: the config, the seeds, and
-    what determines SynthSign's sentences (its package's source files, numpy's version)."""
-    import numpy as np
-
-    from robostar_generator.data import synth
-
-    h = hashlib.sha256(json.dumps(asdict(cfg), sort_keys=True).encode())
-    h.update(json.dumps([0, list(DEFAULT_AUGMENT_SEEDS), np.__version__]).encode())
-    for path in sorted(Path(synth.__file__).parent.glob("*.py")):
-        h.update(b"\0" + path.name.encode() + b"\0" + path.read_bytes())
-    return "synthsign-" + h.hexdigest()[:16]
-
-
 def default_adapted_model(
+    domain: DomainText,
     *,
-    sentences: Sequence[str] | None = None,
-    extra_words: Sequence[str] = (),
     config: AdaptedModelConfig | None = None,
     root: str | Path | None = None,
 ) -> AdaptedModel:
-    """The cached adapted model for ``sentences``.
-
-    Default: SynthSign(seed=0) TRAIN sentences plus the sentences of seeds 1-12 that are
-    not held out in seed 0 (``corpus_sentences``), and the corpus vocabulary. Built on
-    first use into ``<root or cache_dir()>/asr/<hash>/`` (about 8 s); reused afterwards
-    (the default's key comes from the corpus code, so a cached start generates no text).
-    """
+    """The cached adapted model of ``domain``: built on first use into
+    ``<root or cache_dir()>/asr/<hash of the text and config>/`` (about 8 s for SynthSign's
+    38k sentences), read afterwards. Concurrent builders are safe (atomic rename)."""
     cfg = config or AdaptedModelConfig()
-    if sentences is None:
-        try:
-            key = _corpus_recipe_digest(cfg)
-        except ImportError as exc:
-            raise CorpusUnavailableError(f"SynthSign corpus is not importable: {exc}") from None
-    else:
-        key = _digest(sentences, extra_words, cfg)
-    d = Path(root or cache_dir()) / "asr" / key
+    sentences, extra_words = list(domain.sentences), list(domain.words)
+    d = Path(root or cache_dir()) / "asr" / _digest(sentences, extra_words, cfg)
     lm_path, dict_path, meta = d / "adapted.arpa", d / "adapted.dict", d / "meta.json"
     if lm_path.is_file() and dict_path.is_file() and meta.is_file():
         n = len(json.loads(meta.read_text(encoding="utf-8")).get("espeak_words", []))
         return AdaptedModel(lm_path, dict_path, n)
-    provenance = None
-    if sentences is None:
-        sentences, extra_words = corpus_sentences("train", augment_seeds=DEFAULT_AUGMENT_SEEDS)
-        from robostar_generator.data.synth import SynthSign
-
-        provenance = {
-            "data_fingerprint": SynthSign(seed=0).fingerprint(),
-            "augment_seeds": list(DEFAULT_AUGMENT_SEEDS),
-        }
-    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=d.parent if d.parent.exists() else None))
+    d.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=d.parent))
     try:
         built = build_adapted_model(
-            sentences, tmp, extra_words=extra_words, config=cfg, provenance=provenance
+            sentences, tmp, extra_words=extra_words, config=cfg, provenance=domain.provenance
         )
-        d.parent.mkdir(parents=True, exist_ok=True)
         if d.exists() and not meta.is_file():  # left incomplete by an interrupted build
             shutil.rmtree(d, ignore_errors=True)
         with contextlib.suppress(OSError):  # another builder won the race: use theirs

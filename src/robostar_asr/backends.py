@@ -10,14 +10,22 @@ from robostar_asr.exceptions import RecognizerError
 __all__ = ["BACKENDS", "build_recognizer"]
 
 
-def _pocketsphinx(*, lm: str, dict_path: str, fallback: bool, **_: Any) -> Any:
+def _pocketsphinx(*, lm: str, dict_path: str, domain: str, fallback: bool, **_: Any) -> Any:
+    from robostar_asr.adapted import default_adapted_model
+    from robostar_asr.domain import DomainText
     from robostar_asr.fallback import FallbackRecognizer
     from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 
     if lm == "generic":
         return PocketsphinxRecognizer.generic()
     if lm == "adapted":
-        rec = PocketsphinxRecognizer.adapted()
+        if not domain:
+            raise RecognizerError(
+                "lm 'adapted' needs a domain text file (parameter 'domain'; scripts/launch.py "
+                "writes SynthSign's, `python -m robostar.domain` prints its path), or use "
+                "lm 'generic' or an ARPA path"
+            )
+        rec = PocketsphinxRecognizer.adapted(default_adapted_model(DomainText.load(domain)))
     else:
         rec = PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
     return FallbackRecognizer(rec, PocketsphinxRecognizer.generic()) if fallback else rec
@@ -37,6 +45,7 @@ def build_recognizer(
     *,
     lm: str = "adapted",
     dict_path: str = "",
+    domain: str = "",
     checkpoint: str = "",
     device: str = "cpu",
     fallback: bool = False,
@@ -44,8 +53,10 @@ def build_recognizer(
     """A recogniser for ``backend`` ("pocketsphinx" or "granite").
 
     Args:
-        lm: pocketsphinx LM: "adapted" (SynthSign, cached), "generic", or an ARPA/bin path.
+        lm: pocketsphinx LM: "adapted" (built from ``domain``, cached), "generic", or an
+            ARPA/bin path.
         dict_path: pronunciation dictionary to go with an LM path ("" = CMUdict).
+        domain: domain text file (:class:`~robostar_asr.domain.DomainText`) for "adapted".
         checkpoint: Granite Speech checkpoint directory.
         device: torch device for Granite.
         fallback: pocketsphinx with a domain LM also decodes with the generic LM when
@@ -57,4 +68,11 @@ def build_recognizer(
         raise RecognizerError(
             f"unknown ASR backend {backend!r}; valid: {', '.join(BACKENDS)}"
         ) from None
-    return make(lm=lm, dict_path=dict_path, checkpoint=checkpoint, device=device, fallback=fallback)
+    return make(
+        lm=lm,
+        dict_path=dict_path,
+        domain=domain,
+        checkpoint=checkpoint,
+        device=device,
+        fallback=fallback,
+    )

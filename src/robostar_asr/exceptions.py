@@ -9,7 +9,7 @@ __all__ = [
     "BackendUnavailableError",
     "BadChunkError",
     "CheckpointError",
-    "CorpusUnavailableError",
+    "DomainTextError",
     "EndpointerConfigError",
     "LanguageModelError",
     "PronunciationError",
@@ -46,8 +46,8 @@ class PronunciationError(AsrError):
     """A word for which no pronunciation could be found or generated."""
 
 
-class CorpusUnavailableError(AsrError):
-    """The project corpus (SynthSign) needed for the adapted language model is missing."""
+class DomainTextError(AsrError, ValueError):
+    """A domain text (sentences + words for the adapted LM) that is missing or malformed."""
 
 
 class RecognizerError(AsrError):

@@ -268,7 +268,8 @@ def generic_unigrams(
 
 def main(argv: list[str] | None = None) -> int:
     """CLI: build the adapted ARPA LM + pronunciation dictionary from a sentence file."""
-    from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model, corpus_sentences
+    from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model
+    from robostar_asr.domain import DomainText
 
     p = argparse.ArgumentParser(
         prog="python -m robostar_asr.lm",
@@ -276,8 +277,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--sentences", type=Path, help="text file, one sentence per line")
-    src.add_argument("--synthsign-split", help="use SynthSign(seed).sentences(SPLIT) (e.g. train)")
-    p.add_argument("--seed", type=int, default=0, help="SynthSign seed (default 0)")
+    src.add_argument(
+        "--domain",
+        type=Path,
+        help="domain text JSON (sentences + words; `python -m robostar.domain` writes SynthSign's)",
+    )
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--order", type=int, default=3, help="n-gram order (default 3)")
     p.add_argument(
@@ -297,7 +301,8 @@ def main(argv: list[str] | None = None) -> int:
         sentences = [ln for ln in args.sentences.read_text(encoding="utf-8").splitlines()]
         extra: list[str] = []
     else:
-        sentences, extra = corpus_sentences(args.synthsign_split, seed=args.seed)
+        domain = DomainText.load(args.domain)
+        sentences, extra = list(domain.sentences), list(domain.words)
     cfg = AdaptedModelConfig(
         order=args.order, open_weight=args.open_weight, open_vocab_size=args.open_vocab
     )

@@ -7,7 +7,7 @@ on /robostar/events: STARTED at speech onset, FINISHED with the text, DROPPED fo
 utterances too short or without words, FAILED on recogniser errors. Bad audio chunks
 (rate 0, channels 0, a sample count not a multiple of channels...) are logged and dropped.
 
-QoS (``robostar_generator.topics``): /robostar/audio RELIABLE KEEP_LAST 50, /robostar/text
+QoS (``robostar_core.topics``): /robostar/audio RELIABLE KEEP_LAST 50, /robostar/text
 RELIABLE KEEP_LAST 10, /robostar/events RELIABLE KEEP_LAST 50; all VOLATILE.
 
 Run::
@@ -21,8 +21,11 @@ is refused):
     realtime (bool): pace source=file in real time (else as fast as decoding allows).
     chunk_s (float): chunk length read from a file or microphone [s].
     backend (str): "pocketsphinx" or "granite".
-    lm (str): pocketsphinx LM: "adapted" (SynthSign, cached), "generic", or an ARPA path.
+    lm (str): pocketsphinx LM: "adapted" (built from ``domain``, cached), "generic", or an
+        ARPA path.
     dict (str): pronunciation dictionary for an ARPA path given in ``lm``.
+    domain (str): domain text file for lm=adapted (``robostar_asr.domain``; the launcher
+        passes SynthSign's, written by ``robostar.domain``).
     fallback (bool): with a domain LM, also decode with the generic LM when unsure and keep
         the more confident transcript (open speech; about twice the CPU).
     checkpoint (str): Granite Speech checkpoint directory (backend=granite).
@@ -47,8 +50,8 @@ from robostar_asr.endpoint import Endpointer, EndpointerConfig
 from robostar_asr.exceptions import AsrError, BadChunkError
 from robostar_asr.sources import ChunkDecoder, FileSource, MicrophoneSource
 from robostar_asr.stream import StreamResult, StreamTranscriber
-from robostar_generator import topics as T
-from robostar_generator.rosmain import run_node
+from robostar_core import topics as T
+from robostar_core.rosmain import run_node
 
 __all__ = ["AsrNode", "main"]
 
@@ -74,6 +77,7 @@ class AsrNode(Node):
         self.declare_parameter("backend", "pocketsphinx", d(description="pocketsphinx | granite"))
         self.declare_parameter("lm", "adapted", d(description="adapted | generic | ARPA path"))
         self.declare_parameter("dict", "", d(description="dictionary for an ARPA lm path"))
+        self.declare_parameter("domain", "", d(description="domain text file for lm=adapted"))
         self.declare_parameter(
             "fallback", False, d(description="also try the generic LM when unsure (open speech)")
         )
@@ -87,7 +91,8 @@ class AsrNode(Node):
         self.declare_parameter(
             "threshold_db", cfg.threshold_db, d(description="speech above noise floor [dB]")
         )
-        names = ("source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "fallback",
+        names = ("source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "domain",
+                 "fallback",
                  "checkpoint", "device", "hangover_s", "min_speech_s", "max_utterance_s",
                  "threshold_db")  # fmt: skip
         p = {name: self.get_parameter(name).value for name in names}
@@ -98,9 +103,15 @@ class AsrNode(Node):
         self.source = p["source"]
 
         t0 = time.perf_counter()
-        recognizer = build_recognizer(p["backend"], lm=p["lm"], dict_path=p["dict"],
-                                      checkpoint=p["checkpoint"], device=p["device"],
-                                      fallback=bool(p["fallback"]))  # fmt: skip
+        recognizer = build_recognizer(
+            p["backend"],
+            lm=p["lm"],
+            dict_path=p["dict"],
+            domain=p["domain"],
+            checkpoint=p["checkpoint"],
+            device=p["device"],
+            fallback=bool(p["fallback"]),
+        )
         self.get_logger().info(
             f"{p['backend']} recogniser ready in {time.perf_counter() - t0:.2f} s "
             f"(lm={p['lm']}, source={self.source})"

@@ -2,9 +2,9 @@
 
 ``PocketsphinxRecognizer.generic()`` decodes with the wheel's generic en-us trigram LM;
 ``PocketsphinxRecognizer.adapted(model)`` with the project's domain-adapted LM and
-dictionary (``adapted.AdaptedModel``; the default is built from SynthSign TRAIN sentences
-on first use). The adapted LM keeps the generic vocabulary's most probable words at
-unigram level, so open speech is still transcribed (see ``lm``).
+dictionary (``adapted.AdaptedModel``, built from a domain text on first use and cached). The
+adapted LM keeps the generic vocabulary's most probable words at unigram level, so open speech
+is still transcribed (see ``lm``).
 
 The recogniser is streaming: ``start`` / ``feed`` / ``finish`` run pocketsphinx's first
 pass while audio arrives; ``finish`` runs the remaining pass (bestpath). It is
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from robostar_asr.adapted import AdaptedModel, default_adapted_model
+from robostar_asr.adapted import AdaptedModel
 from robostar_asr.audio import SAMPLE_RATE, float_to_int16
 from robostar_asr.exceptions import CheckpointError, RecognizerError
 from robostar_asr.recognizer import Timing, Transcript, WordSegment, check_audio
@@ -86,9 +86,9 @@ class PocketsphinxRecognizer:
         return cls(**kwargs)
 
     @classmethod
-    def adapted(cls, model: AdaptedModel | None = None, **kwargs: Any) -> PocketsphinxRecognizer:
-        """The domain-adapted LM (default: built from SynthSign TRAIN, cached)."""
-        model = model or default_adapted_model()
+    def adapted(cls, model: AdaptedModel, **kwargs: Any) -> PocketsphinxRecognizer:
+        """A domain-adapted LM (``adapted.default_adapted_model(domain)`` builds and caches
+        one from a domain text)."""
         return cls(lm_path=model.lm_path, dict_path=model.dict_path, **kwargs)
 
     # --- streaming ----------------------------------------------------------------------

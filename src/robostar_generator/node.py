@@ -37,9 +37,9 @@ from rclpy.node import Node
 from robostar_msgs.msg import PipelineEvent, SignTokens
 from std_msgs.msg import String
 
-from robostar_generator import topics as T
-from robostar_generator.interfaces import UtteranceTokens, pyramid_msg
-from robostar_generator.rosmain import log_event, run_node, subscribe_any_publisher
+from robostar_core import topics as T
+from robostar_core.interfaces import UtteranceTokens, pyramid_msg
+from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
 from robostar_generator.service import EventState, GeneratorService
 
 __all__ = ["GeneratorNode", "default_checkpoint", "main", "override_sampling", "token_stream"]

@@ -25,7 +25,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from enum import IntEnum
 
-from robostar_generator.interfaces import UtteranceTokens
+from robostar_core.interfaces import UtteranceTokens
 
 __all__ = ["EventState", "GeneratorService", "SentenceRequest"]
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 from robostar_retarget.errors import RobotModelError
 from robostar_retarget.retargeter import Retargeter
 

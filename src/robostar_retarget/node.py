@@ -39,8 +39,8 @@ from rclpy.time import Time
 from robostar_msgs.msg import MotionClip, PipelineEvent, SignTokens
 from sensor_msgs.msg import JointState
 
-from robostar_generator import topics as T
-from robostar_generator.interfaces import (
+from robostar_core import topics as T
+from robostar_core.interfaces import (
     InvalidMessageError,
     joint_sample_from_msg,
     joint_state_msg,
@@ -48,8 +48,8 @@ from robostar_generator.interfaces import (
     motion_from_clip_msg,
     pyramid_from_msg,
 )
-from robostar_generator.motion import layout
-from robostar_generator.rosmain import log_event, run_node, subscribe_any_publisher
+from robostar_core.motion import layout
+from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
 from robostar_retarget.schedule import ReferenceScheduler
 from robostar_retarget.service import DecodedMotion, RetargetService
 

@@ -28,9 +28,9 @@ import mujoco
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.fk import BuiltinSkeleton
-from robostar_generator.motion.motion import Motion, check_fps
+from robostar_core.motion import layout
+from robostar_core.motion.fk import BuiltinSkeleton
+from robostar_core.motion.motion import Motion, check_fps
 from robostar_retarget.arm import ArmIK, ArmIKConfig
 from robostar_retarget.errors import ConfigError, TargetShapeError
 from robostar_retarget.hand import (
@@ -119,7 +119,8 @@ class Retargeter:
         model: the full robot model matching ``spec`` (default: loaded from ``spec.source``).
         config: options.
         skeleton: FK backend with ``forward((T, 133)) -> FKResult`` (default:
-            ``BuiltinSkeleton()``; pass ``fk.SmplxSkeleton(...)`` with real SMPL-X files).
+            ``BuiltinSkeleton()``; pass ``robostar.smplx_skeleton.SmplxSkeleton(...)`` with
+            real SMPL-X files).
     """
 
     def __init__(

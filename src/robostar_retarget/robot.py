@@ -1,7 +1,7 @@
 """The robot model and its spec: joint groups, limits, human correspondences, segment lengths.
 
 ``load_robot()`` returns the embedded G1 (rev 1.0 upper body on a stand) with two
-Wuji-style 20-DoF hands (``assets/g1_wuji/g1_wuji.xml``), or a user's MJCF (e.g. a local
+Wuji-style 20-DoF hands (``robostar_core.robot.EMBEDDED_MJCF``), or a user's MJCF (e.g. a local
 MuJoCo Menagerie ``unitree_g1`` with the vendor hands attached) given by path, relative paths
 being looked up under ``$MENAGERIE_ROOT`` too. Joints are always mapped **by name**; the
 spec stores each joint's qpos/dof address in the loaded model, so code never relies on the
@@ -21,6 +21,7 @@ from typing import Final, Literal
 import mujoco
 import numpy as np
 
+from robostar_core.robot import EMBEDDED_MJCF, joint_limit
 from robostar_retarget.errors import RobotModelError
 
 Side = Literal["left", "right"]
@@ -38,27 +39,6 @@ ARM_JOINT_KEYS: Final = (
 )
 N_FINGERS: Final = 5  # finger1 = thumb, 2 index, 3 middle, 4 ring, 5 pinky
 N_FINGER_JOINTS: Final = 4
-
-EMBEDDED_MJCF: Final = Path(__file__).resolve().parent / "assets" / "g1_wuji" / "g1_wuji.xml"
-
-# Velocity limits [rad/s]: Unitree g1_29dof URDF <limit velocity> (G1) and the Wuji URDF
-# (thumb joint1-4: 8.587, 11.1, 12.863, 13.578; fingers 2-5: 8.203, 8.115, 12.863, 13.578).
-G1_VELOCITY_LIMITS: Final = {
-    "waist_yaw": 32.0, "waist_roll": 37.0, "waist_pitch": 37.0,
-    "shoulder_pitch": 37.0, "shoulder_roll": 37.0, "shoulder_yaw": 37.0, "elbow": 37.0,
-    "wrist_roll": 37.0, "wrist_pitch": 22.0, "wrist_yaw": 22.0,
-}  # fmt: skip
-WUJI_VELOCITY_LIMITS: Final = {
-    1: (8.587, 11.1, 12.863, 13.578),
-    **{f: (8.203, 8.115, 12.863, 13.578) for f in range(2, 6)},
-}
-# Torque limits [N m] used when the MJCF has no actuatorfrcrange (MuJoCo Menagerie unitree_g1).
-G1_TORQUE_LIMITS: Final = {
-    "waist_yaw": 88.0, "waist_roll": 50.0, "waist_pitch": 50.0,
-    "shoulder_pitch": 25.0, "shoulder_roll": 25.0, "shoulder_yaw": 25.0, "elbow": 25.0,
-    "wrist_roll": 25.0, "wrist_pitch": 5.0, "wrist_yaw": 5.0,
-}  # fmt: skip
-WUJI_TORQUE_LIMIT_FALLBACK: Final = 0.2  # [N m], the smallest vendor force range order
 
 # Hand mount (third-party estimate; Wuji ships no mount transform): palm origin and orientation
 # in the ``*_wrist_yaw_link`` frame; also the orientation of the ``*_wrist`` site.
@@ -311,21 +291,13 @@ def build_spec(model: mujoco.MjModel) -> RobotSpec:
     unlimited = ~model.jnt_limited[ids].astype(bool)
     lower[unlimited], upper[unlimited] = -np.pi, np.pi
 
-    vel, tau = [], []
-    for n, i in zip(joint_names, ids, strict=True):
-        side_free = n.split("_", 1)[1] if n.startswith(SIDES) else n
-        if "_finger" in n:
-            f, k = int(n.split("finger")[1][0]), int(n[-1])
-            vel.append(WUJI_VELOCITY_LIMITS[f][k - 1])
-            fallback = WUJI_TORQUE_LIMIT_FALLBACK
-        else:
-            key = side_free.removesuffix("_joint")
-            vel.append(G1_VELOCITY_LIMITS[key])
-            fallback = G1_TORQUE_LIMITS[key]
-        if model.jnt_actfrclimited[i]:
-            tau.append(float(model.jnt_actfrcrange[i, 1]))
-        else:
-            tau.append(fallback)
+    # velocity: the vendor maximum (the QP's limit); torque: the model's own range, else the
+    # shared table's fallback (robostar_core.robot)
+    vel = [joint_limit(n).velocity for n in joint_names]
+    tau = [
+        float(model.jnt_actfrcrange[i, 1]) if model.jnt_actfrclimited[i] else joint_limit(n).torque
+        for n, i in zip(joint_names, ids, strict=True)
+    ]
 
     sites = {}
     for key in ("torso", "head"):

@@ -28,9 +28,9 @@ from typing import Protocol
 
 import numpy as np
 
-from robostar_generator.interfaces import UtteranceTokens
-from robostar_generator.motion import Motion
-from robostar_generator.motion.resample import resample
+from robostar_core.interfaces import UtteranceTokens
+from robostar_core.motion import Motion
+from robostar_core.motion.resample import resample
 from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, ScheduleError
 
 __all__ = ["DecodedMotion", "RetargetService", "StreamDecoder"]

@@ -1,6 +1,6 @@
 """Human task-space targets for the robot: torso-centred frame, axis change, morphology scaling.
 
-From the SMPL-X FK (``robostar_generator.motion.fk``; SMPL-X body frame +y up, +x body-left,
+From the SMPL-X FK (``robostar_core.motion.fk``; SMPL-X body frame +y up, +x body-left,
 +z forward) this module builds, per frame and side, in the **robot task space** (MuJoCo world
 of the robot with the waist at zero: +x forward, +y left, +z up [m]):
 
@@ -150,7 +150,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def targets_from_fk(fk: object, anchors: ArmAnchors, *, hands: bool = True) -> HumanTargets:
-    """Build :class:`HumanTargets` from an FK result (``robostar_generator.motion.fk``).
+    """Build :class:`HumanTargets` from an FK result (``robostar_core.motion.fk``).
 
     Args:
         fk: an ``FKResult`` (``joint(name)``, ``wrist_rotation(side)``, ``torso_frame()``,

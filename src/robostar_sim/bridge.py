@@ -150,7 +150,8 @@ class G1Bridge:
         torque_limit: Torque limits [N·m], shape (n,) (hand entries unused: the hand driver
             limits its own torque).
         config: Mode, arming, timeouts, gains.
-        max_velocity: Velocity limits [rad/s], shape (n,); default: per-group defaults.
+        max_velocity: Velocity limits [rad/s], shape (n,); default: the ``command_velocity``
+            column of the joint-limit table (:mod:`robostar_core.robot`).
         write_lowcmd: Called with every command when armed (e.g. a DDS writer's `write`).
         hand_sink: Called with (side, names, positions) for hand commands when armed.
         gravity: Optional feed-forward: measured body-joint positions (in `body_names` order)

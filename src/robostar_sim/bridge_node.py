@@ -51,13 +51,13 @@ from rclpy.qos import qos_profile_sensor_data
 from robostar_msgs.msg import PipelineEvent
 from sensor_msgs.msg import JointState
 
-from robostar_generator import topics as T
-from robostar_generator.interfaces import (
+from robostar_core import topics as T
+from robostar_core.interfaces import (
     InvalidMessageError,
     joint_sample_from_msg,
     joint_state_msg,
 )
-from robostar_generator.rosmain import run_node
+from robostar_core.rosmain import run_node
 from robostar_sim.bridge import MODES, BridgeConfig, BridgeState, G1Bridge
 from robostar_sim.bridge_loop import BridgeLoop
 from robostar_sim.controller import FollowerConfig

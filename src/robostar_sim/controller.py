@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robostar_core.robot import limit_vector
 from robostar_sim.exceptions import (
     ConfigError,
     InvalidReferenceError,
@@ -116,8 +117,8 @@ class JointReferenceFollower:
         names: Robot joint names, in the order of every vector this class takes and returns.
         lower: Lower position limits [rad], shape (n,).
         upper: Upper position limits [rad], shape (n,).
-        max_velocity: Velocity limits [rad/s], shape (n,); default: the per-group values of
-            :mod:`robostar_sim.joints`.
+        max_velocity: Velocity limits [rad/s], shape (n,); default: the ``command_velocity``
+            column of the joint-limit table (:mod:`robostar_core.robot`).
         config: Timing and ramp options.
 
     Stamps are absolute: a reference's pose is commanded at its stamp (the retargeter publishes
@@ -149,7 +150,9 @@ class JointReferenceFollower:
         if np.any(self.lower > self.upper):
             bad = self.names[int(np.argmax(self.lower > self.upper))]
             raise ShapeMismatchError(f"lower limit above upper limit for joint {bad!r}")
-        vmax = group_values(self.names, "max_velocity") if max_velocity is None else max_velocity
+        vmax = (
+            limit_vector(self.names, "command_velocity") if max_velocity is None else max_velocity
+        )
         self.max_velocity = _vector(vmax, n, "max_velocity")
         self._neg_vmax = -self.max_velocity
         self._step_dt = -1.0  # dt of the cached per-step position limits

@@ -4,18 +4,10 @@ Every joint is handled BY NAME: the group of a joint is read from its name (Unit
 Menagerie G1 naming `left_shoulder_pitch_joint`, ...; Wuji naming
 `{side}_finger{1..5}_joint{1..4}`).
 
-Sources of the numbers:
-
-* Torque limits [N·m]: G1 rev 1.0 motor limits as in MuJoCo Menagerie `unitree_g1` (hip 88,
-  knee 139, ankle 50, waist yaw 88, waist roll/pitch 50, shoulder/elbow/wrist roll 25, wrist
-  pitch/yaw 5); Wuji hand: the smallest `actuatorfrcrange` over the five fingers for each joint
-  index in the vendor MJCF (so a default never exceeds any finger's real limit). These are only
-  fallbacks: a model's own `actuatorfrcrange` always wins.
-* Gains: see :data:`DEFAULT_GAINS`.
-* Velocity limits [rad/s]: Wuji hand from the vendor URDF (joint1 8.2, joint2 8.1, joint3 12.86,
-  joint4 13.58, the smaller of thumb / finger values). G1: Unitree publishes no per-joint velocity
-  limit in the MJCF; the values below are a conservative project choice (well under the motors'
-  no-load speed), not a vendor number.
+Gains and armatures are the controller's (sources at :data:`DEFAULT_GAINS`). Joint limits are
+not here: velocity and torque limits come from the one table in :mod:`robostar_core.robot`
+(the simulator and the bridge clamp a reference's speed to its ``command_velocity`` column),
+position limits from the loaded MJCF.
 """
 
 from __future__ import annotations
@@ -31,7 +23,6 @@ __all__ = [
     "DEFAULT_GAINS",
     "GROUPS",
     "GroupDefaults",
-    "default_torque_limit",
     "group_of",
     "group_values",
 ]
@@ -44,8 +35,6 @@ class GroupDefaults:
     Attributes:
         kp: Proportional gain [N·m/rad].
         kd: Derivative gain [N·m·s/rad].
-        torque_limit: Fallback torque limit [N·m] when the model has no actuatorfrcrange.
-        max_velocity: Command velocity limit [rad/s].
         min_armature: Smallest armature [kg·m²] the simulator allows (reflected rotor inertia; keeps
             the explicit 500 Hz PD loop stable on light links). G1: the rotor inertias used by
             public G1 models (5020 motor 0.0036, 4010 motor 0.00425, 7520 motor 0.0102); Wuji:
@@ -54,8 +43,6 @@ class GroupDefaults:
 
     kp: float
     kd: float
-    torque_limit: float
-    max_velocity: float
     min_armature: float
 
 
@@ -78,21 +65,21 @@ class GroupDefaults:
 #   proximal joints (they carry the finger) and the middle for the distal ones.
 # The Unitree arm_sdk example uses kp 60 / kd 1.5 on every arm joint; `kp_scale` / `kd_scale` of
 # the simulator and the bridge scale all of these at once.
-_G = GroupDefaults  # columns: kp, kd, torque_limit, max_velocity, min_armature
+_G = GroupDefaults  # columns: kp, kd, min_armature
 DEFAULT_GAINS: dict[str, GroupDefaults] = {
-    "hip": _G(100.0, 2.0, 88.0, 5.0, 0.0102),
-    "knee": _G(100.0, 2.0, 139.0, 5.0, 0.0251),
-    "ankle": _G(40.0, 1.0, 50.0, 5.0, 0.0072),
-    "waist_yaw": _G(300.0, 10.0, 88.0, 3.0, 0.0102),
-    "waist_roll_pitch": _G(300.0, 10.0, 50.0, 3.0, 0.0072),
-    "shoulder": _G(100.0, 3.0, 25.0, 10.0, 0.0036),
-    "elbow": _G(50.0, 2.0, 25.0, 10.0, 0.0036),
-    "wrist_roll": _G(40.0, 1.0, 25.0, 12.0, 0.0036),
-    "wrist_pitch_yaw": _G(20.0, 0.5, 5.0, 12.0, 0.00425),
-    "finger_joint1": _G(0.6, 0.02, 0.4452, 8.2, 0.0005),
-    "finger_joint2": _G(0.6, 0.02, 0.1798, 8.1, 0.0002),
-    "finger_joint3": _G(0.3, 0.01, 0.1888, 12.86, 0.0002),
-    "finger_joint4": _G(0.3, 0.01, 0.1468, 13.58, 0.0002),
+    "hip": _G(100.0, 2.0, 0.0102),
+    "knee": _G(100.0, 2.0, 0.0251),
+    "ankle": _G(40.0, 1.0, 0.0072),
+    "waist_yaw": _G(300.0, 10.0, 0.0102),
+    "waist_roll_pitch": _G(300.0, 10.0, 0.0072),
+    "shoulder": _G(100.0, 3.0, 0.0036),
+    "elbow": _G(50.0, 2.0, 0.0036),
+    "wrist_roll": _G(40.0, 1.0, 0.0036),
+    "wrist_pitch_yaw": _G(20.0, 0.5, 0.00425),
+    "finger_joint1": _G(0.6, 0.02, 0.0005),
+    "finger_joint2": _G(0.6, 0.02, 0.0002),
+    "finger_joint3": _G(0.3, 0.01, 0.0002),
+    "finger_joint4": _G(0.3, 0.01, 0.0002),
 }
 
 # (pattern, group) checked in order; the first match wins.
@@ -130,8 +117,3 @@ def group_of(name: str) -> str:
 def group_values(names: list[str] | tuple[str, ...], field: str) -> np.ndarray:
     """One :class:`GroupDefaults` field for each joint name, shape (n,)."""
     return np.array([getattr(DEFAULT_GAINS[group_of(n)], field) for n in names], dtype=np.float64)
-
-
-def default_torque_limit(name: str) -> float:
-    """Fallback torque limit [N·m] of a joint, by name."""
-    return DEFAULT_GAINS[group_of(name)].torque_limit

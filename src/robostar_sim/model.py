@@ -1,6 +1,6 @@
 """Turn a kinematic robot MJCF into the torque-controlled simulation model.
 
-The project's robot (engineer B's `robostar_retarget` G1 + Wuji hands MJCF) is kinematic: joints,
+The project's robot (the G1 + Wuji hands MJCF of :mod:`robostar_core.robot`) is kinematic: joints,
 limits, masses, and torque limits as joint `actuatorfrcrange`. :func:`build_sim_model` edits it with
 `mujoco.MjSpec`:
 
@@ -22,6 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from robostar_core.robot import EMBEDDED_SCENE, joint_limit
 from robostar_sim.exceptions import ConfigError, MissingTorqueLimitError, UnknownJointError
 from robostar_sim.joints import DEFAULT_GAINS, group_of
 
@@ -35,11 +36,9 @@ __all__ = [
 
 
 def default_model_path() -> Path:
-    """The project's robot scene: engineer B's embedded G1 + Wuji hands (`scene.xml`: the robot
-    on its stand, floor, light and the `front` camera)."""
-    from robostar_retarget.robot import EMBEDDED_MJCF  # no torch; only the asset path is used
-
-    return Path(EMBEDDED_MJCF).with_name("scene.xml")
+    """The project's robot scene: the embedded G1 + Wuji hands of :mod:`robostar_core.robot`
+    (`scene.xml`: the robot on its stand, floor, light and the `front` camera)."""
+    return Path(EMBEDDED_SCENE)
 
 
 @dataclass(frozen=True)
@@ -145,7 +144,7 @@ def build_sim_model(
             continue
         name = mujoco.mj_id2name(probe, mujoco.mjtObj.mjOBJ_JOINT, j)
         try:
-            group = group_of(name)
+            group_of(name)  # raises UnknownJointError for a joint without gains
         except UnknownJointError:
             if config.passive_unknown_joints:
                 continue
@@ -154,7 +153,7 @@ def build_sim_model(
             lo, hi = probe.jnt_actfrcrange[j]
             limit = float(min(-lo, hi))
         elif config.use_default_torque_limits:
-            limit = DEFAULT_GAINS[group].torque_limit
+            limit = joint_limit(name).torque
         else:
             raise MissingTorqueLimitError(f"joint {name!r} has no actuatorfrcrange")
         if limit <= 0:

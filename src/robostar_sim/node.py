@@ -7,7 +7,7 @@ pose).
 
     .venv/bin/python -m robostar_sim.node --ros-args -p publish_rate_hz:=100.0
 
-Topics (QoS from :mod:`robostar_generator.topics`):
+Topics (QoS from :mod:`robostar_core.topics`):
     subscribes /robostar/joint_reference (sensor_msgs/JointState; RELIABLE, KEEP_LAST 100,
         VOLATILE): names + positions [rad] (+ velocities [rad/s]); malformed messages (unknown
         names, NaN, length mismatch, stamps going backwards) are logged and dropped.
@@ -34,13 +34,13 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from robostar_generator import topics as T
-from robostar_generator.interfaces import (
+from robostar_core import topics as T
+from robostar_core.interfaces import (
     InvalidMessageError,
     joint_sample_from_msg,
     joint_state_msg,
 )
-from robostar_generator.rosmain import run_node
+from robostar_core.rosmain import run_node
 from robostar_sim.controller import FollowerConfig
 from robostar_sim.exceptions import ConfigError, RobostarSimError
 from robostar_sim.model import default_model_path

@@ -3,7 +3,7 @@
 MuJoCo renders from a fixed camera of the scene (the project scene has `front`); on a headless
 machine set `MUJOCO_GL=osmesa` (or `egl`) BEFORE `mujoco` is first imported — the CLI
 `scripts/render_run.py` does. The optional human panel draws the SMPL-X skeleton (positions from
-:mod:`robostar_generator.motion.fk`) with matplotlib, seen from the front (body +x to the right,
+:mod:`robostar_core.motion.fk`) with matplotlib, seen from the front (body +x to the right,
 +y up).
 """
 

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
 import pytest
 
 from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model, default_adapted_model
-from robostar_asr.exceptions import LanguageModelError
+from robostar_asr.domain import DomainText
+from robostar_asr.exceptions import DomainTextError, LanguageModelError
 from robostar_asr.lexicon import load_dictionary
 from robostar_asr.lm import EOS, KneserNeyLM, generic_unigrams, main
 
@@ -113,14 +115,34 @@ def test_adapted_model_files_and_cache(tmp_path: Path) -> None:
     assert {"zorblax", "goodbye", "the"} <= lm_words
     assert len(lm_words) >= 100
     assert model.n_generated == 1  # zorblax via espeak-ng
-    a = default_adapted_model(sentences=sents, config=cfg, root=tmp_path / "cache")
-    b = default_adapted_model(sentences=sents, config=cfg, root=tmp_path / "cache")
+    dom = DomainText(tuple(sents), ("goodbye",), {"corpus": "test"})
+    a = default_adapted_model(dom, config=cfg, root=tmp_path / "cache")
+    b = default_adapted_model(dom, config=cfg, root=tmp_path / "cache")
     assert a.lm_path == b.lm_path and a.lm_path.is_file()
-    c = default_adapted_model(sentences=[*sents, "more"], config=cfg, root=tmp_path / "cache")
-    assert c.lm_path != a.lm_path
+    assert json.loads((a.lm_path.parent / "meta.json").read_text())["corpus"] == "test"
+    more = DomainText((*sents, "more"), ("goodbye",))
+    assert default_adapted_model(more, config=cfg, root=tmp_path / "cache").lm_path != a.lm_path
+    fewer_words = DomainText(tuple(sents))
+    c = default_adapted_model(fewer_words, config=cfg, root=tmp_path / "cache")
+    assert c.lm_path != a.lm_path  # the key is the whole text: sentences and words
     (a.lm_path.parent / "meta.json").unlink()  # an interrupted build: rebuilt, not trusted
-    d = default_adapted_model(sentences=sents, config=cfg, root=tmp_path / "cache")
+    d = default_adapted_model(dom, config=cfg, root=tmp_path / "cache")
     assert d.lm_path == a.lm_path and d.lm_path.is_file() and d.dict_path.is_file()
+
+
+def test_domain_text_round_trip_and_bad_files(tmp_path: Path) -> None:
+    dom = DomainText(("i want water", "we need bread"), ("apple",), {"corpus": "x"})
+    assert DomainText.load(dom.save(tmp_path / "d.json")) == dom
+    with pytest.raises(DomainTextError, match="does not exist"):
+        DomainText.load(tmp_path / "missing.json")
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(DomainTextError, match="cannot read"):
+        DomainText.load(tmp_path / "bad.json")
+    (tmp_path / "shape.json").write_text(json.dumps({"sentences": "one string"}))
+    with pytest.raises(DomainTextError, match="not a domain text"):
+        DomainText.load(tmp_path / "shape.json")
+    with pytest.raises(DomainTextError, match="at least one"):
+        DomainText(("", "  "))
 
 
 def test_lm_cli_writes_the_model(tmp_path: Path) -> None:
@@ -132,12 +154,11 @@ def test_lm_cli_writes_the_model(tmp_path: Path) -> None:
 
 
 def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
-    pytest.importorskip("robostar_generator.data.synth")
-    from robostar_asr.adapted import corpus_sentences
     from robostar_asr.text import words
+    from robostar_generator.data.synth.lm_text import lm_sentences
 
-    train, vocab = corpus_sentences("train")
-    test, _ = corpus_sentences("test")
+    train, vocab = lm_sentences("train")
+    test, _ = lm_sentences("test")
     known = set(vocab) | {w for s in train for w in words(s)}
     missing = {w for s in test for w in words(s)} - known
     assert not missing
@@ -145,31 +166,37 @@ def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
     assert math.isfinite(lm.perplexity(test))
 
 
-def test_default_model_cache_needs_no_corpus_text_once_built(tmp_path: Path, monkeypatch) -> None:
-    """The default model's cache key is the corpus recipe: a cached start generates no text."""
-    from robostar_asr import adapted
+def test_synthsign_domain_file_is_cached_by_its_recipe(tmp_path: Path, monkeypatch) -> None:
+    """The app's SynthSign domain file is written once; a cached start generates no text."""
+    from robostar import domain
+    from robostar_generator.data.synth import lm_text
 
-    cfg = AdaptedModelConfig(open_weight=0.0)
     calls = []
 
-    def small_corpus(split, *, seed=0, augment_seeds=()):
-        calls.append(tuple(augment_seeds))
-        return ["the robot signs hello", "please sign hello"], ["goodbye"]
+    def small(**kwargs):
+        calls.append(tuple(kwargs["augment_seeds"]))
+        return DomainText(("the robot signs hello", "please sign hello"), ("goodbye",))
 
-    monkeypatch.setattr(adapted, "corpus_sentences", small_corpus)
-    first = adapted.default_adapted_model(config=cfg, root=tmp_path)
-    assert calls == [adapted.DEFAULT_AUGMENT_SEEDS] and "goodbye" in first.dict_path.read_text()
+    monkeypatch.setattr(domain, "synthsign_domain", small)
+    first = domain.synthsign_domain_file(tmp_path)
+    assert calls == [lm_text.DEFAULT_AUGMENT_SEEDS]
+    assert DomainText.load(first).words == ("goodbye",)
 
-    def no_corpus(*args, **kwargs):
-        raise AssertionError("the cached default model generated corpus text")
+    def no_text(**kwargs):
+        raise AssertionError("the cached domain file generated corpus text")
 
-    monkeypatch.setattr(adapted, "corpus_sentences", no_corpus)
-    again = adapted.default_adapted_model(config=cfg, root=tmp_path)
-    assert again.lm_path == first.lm_path
-    # another recipe (seeds, config) is another model
-    monkeypatch.setattr(adapted, "corpus_sentences", small_corpus)
-    monkeypatch.setattr(adapted, "DEFAULT_AUGMENT_SEEDS", (1, 2))
-    other = adapted.default_adapted_model(config=cfg, root=tmp_path)
-    assert other.lm_path != first.lm_path and calls[-1] == (1, 2)
-    opened = adapted.default_adapted_model(config=AdaptedModelConfig(order=2), root=tmp_path)
-    assert opened.lm_path not in (first.lm_path, other.lm_path)
+    monkeypatch.setattr(domain, "synthsign_domain", no_text)
+    assert domain.synthsign_domain_file(tmp_path) == first
+    monkeypatch.setattr(domain, "synthsign_domain", small)
+    other = domain.synthsign_domain_file(tmp_path, augment_seeds=(1, 2))
+    assert other != first and calls[-1] == (1, 2)
+    model = domain.synthsign_adapted_model(AdaptedModelConfig(open_weight=0.0), root=tmp_path)
+    assert "goodbye" in model.dict_path.read_text()
+
+
+def test_the_adapted_lm_without_a_domain_is_a_clear_error() -> None:
+    from robostar_asr.backends import build_recognizer
+    from robostar_asr.exceptions import RecognizerError
+
+    with pytest.raises(RecognizerError, match="domain text"):
+        build_recognizer("pocketsphinx", lm="adapted", domain="")

@@ -51,7 +51,7 @@ def test_node_publishes_one_message_per_utterance_and_drops_bad_chunks(
     from robostar_msgs.msg import AudioChunk, PipelineEvent
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     stream, texts = _stream(test_clips, 2)
     pcm = float_to_int16(stream)
@@ -104,7 +104,7 @@ def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, 
     from rclpy.node import Node
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     stream, texts = _stream(test_clips, 2)
     wav = tmp_path / "two.wav"

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from robostar_core.motion import Motion
 from robostar_generator.baselines import Corpus
 from robostar_generator.model import BackboneConfig
-from robostar_generator.motion import Motion
 
 WORDS = ("hello", "thank", "you", "good", "morning", "friend")
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robostar_core.motion import Motion
 from robostar_generator.baselines.errors import BaselineInputError
 from robostar_generator.baselines.lexicon import LexiconConcatenation, medoid, min_jerk
 from robostar_generator.data.dictionary import trim_rest
-from robostar_generator.motion import Motion
 
 
 def _clip(level: float, *, rest: int = 5, ramp: int = 4, hold: int = 6) -> np.ndarray:

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
+from robostar_core.motion import Motion
 from robostar_generator.data import CorruptFileError, MissingFileError
 from robostar_generator.data.cache import load_motions, save_motions
 from robostar_generator.data.dictionary import load_dictionary, normalize_word, write_dictionary
-from robostar_generator.motion import Motion
 
 
 def _m(n, seed, **kw):

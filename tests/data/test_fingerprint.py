@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robostar_core.motion import Motion
 from robostar_generator.data.fingerprint import how2sign_fingerprint, motions_fingerprint
 from robostar_generator.data.synth import SynthSign
 from robostar_generator.data.synth import render as render_module
-from robostar_generator.motion import Motion
 
 
 @pytest.fixture(scope="module")

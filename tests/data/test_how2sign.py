@@ -4,6 +4,7 @@ import pickle
 import numpy as np
 import pytest
 
+from robostar_core.motion import Motion
 from robostar_generator.data import (
     CorruptFileError,
     MissingAnnotationError,
@@ -18,7 +19,6 @@ from robostar_generator.data.how2sign import (
     subsample_indices,
     write_split,
 )
-from robostar_generator.motion import Motion
 
 RNG = np.random.default_rng(0)
 

@@ -1,13 +1,13 @@
 import numpy as np
 import pytest
 
+from robostar_core.motion import layout
+from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_generator.data import CorpusConfigError, UnknownSplitError, UnknownWordError
 from robostar_generator.data.synth import HANDSHAPES, SPLITS, Signer, SynthSign
 from robostar_generator.data.synth import lexicon as lx
 from robostar_generator.data.synth.corpus import MIN_SIGN_DISTANCE
 from robostar_generator.data.synth.grammar import Grammar, gloss_string
-from robostar_generator.motion import layout
-from robostar_generator.motion.fk import BuiltinSkeleton
 
 FUNCTION_WORDS = {
     "the",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 
 def smooth_motion(rng: np.random.Generator, T: int, *, amplitude: float = 0.3) -> np.ndarray:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from robostar_generator.motion.motion import Motion
+from robostar_core.motion.motion import Motion
 from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
 from tests.eval._motions import motion_set
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_generator.eval.exceptions import InvalidInputError, MismatchError
 from robostar_generator.eval.geometry import (
     MetricJoints,
@@ -12,7 +13,6 @@ from robostar_generator.eval.geometry import (
     jpe_cost_matrix,
     sequence_costs,
 )
-from robostar_generator.motion.fk import BuiltinSkeleton
 from tests.eval._motions import motion_set
 
 

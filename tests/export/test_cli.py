@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robostar_generator.cli import main, read_motion
+from robostar.cli import main, read_motion
 from tests.models import tiny_generator_checkpoint
 
 

@@ -8,16 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robostar_generator.data.how2sign import load_split
-from robostar_generator.export import (
+from robostar.export import (
     read_smplx_npz,
     write_joint_csv,
     write_pose,
     write_smplx_npz,
     write_smplx_pkl,
 )
-from robostar_generator.motion import Motion
-from robostar_generator.motion.fk import BuiltinSkeleton
+from robostar_core.motion import Motion
+from robostar_core.motion.fk import BuiltinSkeleton
+from robostar_generator.data.how2sign import load_split
 
 
 def motion() -> Motion:
@@ -107,7 +107,7 @@ def test_pose_formats_visualizer_renders_a_frame(tmp_path: Path) -> None:
 
 
 def test_pose_file_frame_and_side_by_side_picture(tmp_path: Path) -> None:
-    from robostar_generator.plots import plot_side_by_side, pose_file_frame
+    from robostar.plots import plot_side_by_side, pose_file_frame
 
     path = write_pose(motion(), tmp_path / "m.pose")
     first, last = pose_file_frame(path, 0), pose_file_frame(path, 29)

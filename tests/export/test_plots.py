@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.interfaces import UtteranceTokens
-from robostar_generator.plots import plot_eval_table, plot_joint_tracking, plot_token_pyramid
+from robostar.plots import plot_eval_table, plot_joint_tracking, plot_token_pyramid
+from robostar_core.interfaces import UtteranceTokens
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -39,7 +39,7 @@ def test_plots_write_pngs(tmp_path: Path) -> None:
 def test_training_curves_png(tmp_path: Path) -> None:
     import json
 
-    from robostar_generator.plots import plot_training_curves
+    from robostar.plots import plot_training_curves
 
     log = tmp_path / "log.jsonl"
     rows = [{"step": s, "loss": 10 - s / 100, "ce_finest_body": 4.0} for s in range(1, 300, 10)]
@@ -51,7 +51,7 @@ def test_training_curves_png(tmp_path: Path) -> None:
 
 
 def test_a_resumed_runs_rows_replace_the_first_runs_rows() -> None:
-    from robostar_generator.plots import last_per_step
+    from robostar.plots import last_per_step
 
     first = [{"step": s, "loss": 1.0} for s in range(10, 70, 10)]  # died after step 60
     resumed = [{"step": s, "loss": 2.0} for s in range(50, 90, 10)]  # from the step-40 checkpoint

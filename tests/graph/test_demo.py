@@ -44,7 +44,7 @@ def test_demo_writes_every_artefact_readably(tmp_path: Path, ros_env: dict[str, 
     assert summary["latency"]["text_to_first_motion_s"] is not None
     files = {k: Path(v) for k, v in summary["files"].items()}
 
-    from robostar_generator.bag import read_bag
+    from robostar_core.bag import read_bag
 
     topics = {m.topic for m in read_bag(files["bag"])}
     assert {

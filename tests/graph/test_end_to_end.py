@@ -102,7 +102,7 @@ def alive(pid: int) -> bool:
 def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> None:
     import torch
 
-    from robostar_generator.bag import read_bag
+    from robostar_core.bag import read_bag
     from robostar_generator.tokenizer import MotionTokenizer, StreamingDecoder
 
     msgs = list(read_bag(bag))

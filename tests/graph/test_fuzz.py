@@ -102,7 +102,7 @@ def _publish_hostile(topics: list[str], *, qos: dict[str, object]) -> int:
 def _qos(topics: list[str]) -> dict[str, object]:
     from rclpy.qos import qos_profile_sensor_data
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     return {t: T.qos_profile(t) if t in T.TOPICS else qos_profile_sensor_data for t in topics}
 

@@ -31,7 +31,7 @@ class EventProbe:
         from rclpy.node import Node
         from robostar_msgs.msg import PipelineEvent
 
-        from robostar_generator import topics as T
+        from robostar_core import topics as T
 
         rclpy.init()
         self.node = Node(name)
@@ -83,7 +83,7 @@ def test_generator_hears_every_publisher_kind_exactly_once(
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     ckpt = tiny_checkpoint(tmp_path / "gen")
     gen = _node("robostar_generator.node", ckpt, ros_env)
@@ -125,7 +125,7 @@ def test_generator_hears_every_publisher_kind_exactly_once(
 def test_retarget_hears_a_default_qos_motion_clip(tmp_path: Path, ros_env: dict[str, str]) -> None:
     from robostar_msgs.msg import MotionClip
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     ckpt = tiny_checkpoint(tmp_path / "gen")
     node = _node("robostar_retarget.node", ckpt, ros_env)
@@ -151,7 +151,7 @@ def test_a_stale_retained_sentence_is_not_performed(
     """TRANSIENT_LOCAL replays to late joiners only within the 10 s lifespan."""
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     ckpt = tiny_checkpoint(tmp_path / "gen")
     probe = EventProbe("qos_probe_stale")
@@ -183,7 +183,7 @@ def test_generator_logs_every_event_severity_in_one_live_process(
     """
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     ckpt = tiny_checkpoint(tmp_path / "gen")
     gen = _node("robostar_generator.node", ckpt, ros_env)
@@ -217,7 +217,7 @@ def test_retarget_logs_every_event_severity_in_one_live_process(
     """A good clip (STARTED/FINISHED, INFO), a malformed one (FAILED, WARN), twice, one process."""
     from robostar_msgs.msg import MotionClip
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     ckpt = tiny_checkpoint(tmp_path / "gen")
     node = _node("robostar_retarget.node", ckpt, ros_env)

@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("robostar_msgs")
 
-from robostar_generator import interfaces as I
+from robostar_core import interfaces as I
 
 VOCAB = {"body": 96, "left_hand": 192, "right_hand": 192}
 

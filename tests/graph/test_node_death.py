@@ -31,7 +31,7 @@ class JointStateWatch:
         from rclpy.node import Node
         from sensor_msgs.msg import JointState
 
-        from robostar_generator import topics as T
+        from robostar_core import topics as T
 
         rclpy.init()
         self.node = Node("death_watch")

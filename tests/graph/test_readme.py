@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from robostar_generator.topics import TOPICS
+from robostar_core.topics import TOPICS
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 

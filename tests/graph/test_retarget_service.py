@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from robostar_generator.interfaces import UtteranceTokens
+from robostar_core.interfaces import UtteranceTokens
 from robostar_retarget.schedule import ReferenceScheduler
 from robostar_retarget.service import RetargetService
 

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from robostar_generator.interfaces import UtteranceTokens
+from robostar_core.interfaces import UtteranceTokens
 from robostar_generator.service import EventState, GeneratorService
 
 VOCAB = {"body": 96, "left_hand": 192, "right_hand": 192}

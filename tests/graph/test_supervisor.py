@@ -7,7 +7,7 @@ import os
 import sys
 import time
 
-from robostar_generator.supervisor import ProcessSpec, Supervisor
+from robostar.supervisor import ProcessSpec, Supervisor
 
 
 def alive(pid: int) -> bool:

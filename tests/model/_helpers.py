@@ -73,7 +73,7 @@ def toy_motions(n: int, seed: int = 0):
     """Sentences of 1-3 words; each word contributes 12 frames of its own sinusoid pattern."""
     import numpy as np
 
-    from robostar_generator.motion import Motion
+    from robostar_core.motion import Motion
 
     rng = np.random.default_rng(seed)
     dims = np.arange(133)

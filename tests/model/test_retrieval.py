@@ -90,8 +90,8 @@ def test_bad_prototype_raises() -> None:
 
 
 def test_build_from_motions_uses_the_tokenizer() -> None:
+    from robostar_core.motion import Motion
     from robostar_generator.model.retrieval import build_from_motions
-    from robostar_generator.motion import Motion
 
     from ._helpers import tiny_tokenizer
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robostar_core.motion import Motion
 from robostar_generator.data.dictionary import write_dictionary
-from robostar_generator.motion import Motion
 
 from ._helpers import tiny_sign_generator
 

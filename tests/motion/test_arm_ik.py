@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.arm_ik import solve_arm
-from robostar_generator.motion.errors import MotionShapeError
-from robostar_generator.motion.fk import BuiltinSkeleton
+from robostar_core.motion import layout
+from robostar_core.motion.arm_ik import solve_arm
+from robostar_core.motion.errors import MotionShapeError
+from robostar_core.motion.fk import BuiltinSkeleton
 
 SK = BuiltinSkeleton()
 

@@ -1,17 +1,17 @@
 import numpy as np
 import pytest
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.errors import MotionShapeError, UnknownJointError
-from robostar_generator.motion.fk import (
+from robostar_core.motion import layout
+from robostar_core.motion.errors import MotionShapeError, UnknownJointError
+from robostar_core.motion.fk import (
     LANDMARKS,
     METRIC_BODY_NAMES,
     SKELETON_JOINT_NAMES,
     BuiltinSkeleton,
     hand_keypoint_names,
 )
-from robostar_generator.motion.hand import BUILTIN_HAND_MEAN, hand_pose, mirror_hand
-from robostar_generator.motion.skeleton_rest import (
+from robostar_core.motion.hand import BUILTIN_HAND_MEAN, hand_pose, mirror_hand
+from robostar_core.motion.skeleton_rest import (
     SMPLX_JOINT_NAMES,
     SMPLX_PARENTS,
     SMPLX_REST_JOINTS,

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 
 def test_part_slices_cover_every_dim_once():

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from robostar_generator.motion import (
+from robostar_core.motion import (
     EmptyMotionError,
     InvalidFpsError,
     Motion,

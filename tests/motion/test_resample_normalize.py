@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from robostar_generator.motion import (
+from robostar_core.motion import (
     EmptyMotionError,
     InvalidFpsError,
     Motion,
@@ -10,7 +10,7 @@ from robostar_generator.motion import (
     NormalizerError,
     resample,
 )
-from robostar_generator.motion.rotation import axis_angle_to_matrix
+from robostar_core.motion.rotation import axis_angle_to_matrix
 
 
 def test_resample_keeps_duration_and_metadata():

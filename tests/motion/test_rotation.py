@@ -1,6 +1,6 @@
 import numpy as np
 
-from robostar_generator.motion.rotation import (
+from robostar_core.motion.rotation import (
     axis_angle_to_matrix,
     axis_angle_to_quat,
     matrix_to_axis_angle,

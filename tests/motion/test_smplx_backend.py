@@ -11,11 +11,12 @@ import pytest
 pytest.importorskip("torch")
 smplx = pytest.importorskip("smplx")
 
-from robostar_generator.motion import layout  # noqa: E402
-from robostar_generator.motion.errors import SkeletonModelError  # noqa: E402
-from robostar_generator.motion.fk import LANDMARKS, BuiltinSkeleton, SmplxSkeleton  # noqa: E402
-from robostar_generator.motion.hand import BUILTIN_HAND_MEAN  # noqa: E402
-from robostar_generator.motion.skeleton_rest import (  # noqa: E402
+from robostar.smplx_skeleton import SmplxSkeleton  # noqa: E402
+from robostar_core.motion import layout  # noqa: E402
+from robostar_core.motion.errors import SkeletonModelError  # noqa: E402
+from robostar_core.motion.fk import LANDMARKS, BuiltinSkeleton  # noqa: E402
+from robostar_core.motion.hand import BUILTIN_HAND_MEAN  # noqa: E402
+from robostar_core.motion.skeleton_rest import (  # noqa: E402
     SMPLX_JOINT_NAMES,
     SMPLX_PARENTS,
     SMPLX_REST_JOINTS,

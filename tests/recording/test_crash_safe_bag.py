@@ -24,7 +24,7 @@ def _publish_joint_states(n: int, rate_hz: float, env_ready: callable) -> list[f
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     rclpy.init()
     node = Node("bag_test_publisher")
@@ -51,7 +51,7 @@ def _publish_joint_states(n: int, rate_hz: float, env_ready: callable) -> list[f
 def test_sigkill_of_the_recorder_loses_at_most_a_second(
     tmp_path: Path, ros_env: dict[str, str]
 ) -> None:
-    from robostar_generator.bag import read_bag, reindex
+    from robostar_core.bag import read_bag, reindex
 
     bag = tmp_path / "bag"
     proc = subprocess.Popen(
@@ -97,8 +97,8 @@ def test_recorder_splits_and_closes_in_process(tmp_path: Path, ros_env: dict[str
     from rclpy.node import Node
     from std_msgs.msg import String
 
-    from robostar_generator import topics as T
-    from robostar_generator.bag import BagRecorder, read_bag
+    from robostar_core import topics as T
+    from robostar_core.bag import BagRecorder, read_bag
 
     rclpy.init()
     try:
@@ -138,7 +138,7 @@ def test_sigint_mid_write_or_mid_split_still_finishes_the_bag(
     On the recorder that let rclpy raise KeyboardInterrupt inside its callbacks, the final
     close tripped over a file half-closed by the interrupted rotation (exit 1, no bag).
     """
-    from robostar_generator.bag import read_bag
+    from robostar_core.bag import read_bag
 
     for run in range(4):
         bag = tmp_path / f"bag{run}"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.hand import hand_pose, to_mean_relative
+from robostar_core.motion import layout
+from robostar_core.motion.hand import hand_pose, to_mean_relative
 from robostar_retarget import Retargeter, TargetShapeError
 from robostar_retarget.hand import HandModel, HandRetargetConfig, HandRetargeter
 

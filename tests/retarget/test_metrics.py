@@ -50,7 +50,7 @@ def test_table6_rows_mean_and_std_over_sequences(spec):
 
 
 def test_fingerspelling_check_reproduces_open_and_closed_letters():
-    from robostar_generator.motion.hand import hand_pose, to_mean_relative
+    from robostar_core.motion.hand import hand_pose, to_mean_relative
 
     poses = {
         "B": to_mean_relative(hand_pose(np.r_[np.zeros(12), 0.6, 0.8, 0.4], side="right",

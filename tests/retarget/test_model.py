@@ -9,8 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from robostar_core.robot import EMBEDDED_MJCF
 from robostar_retarget.hand import HandModel
-from robostar_retarget.robot import EMBEDDED_MJCF, arm_joint_names, hand_joint_names, load_robot
+from robostar_retarget.robot import arm_joint_names, hand_joint_names, load_robot
 
 SCENE = EMBEDDED_MJCF.parent / "scene.xml"
 

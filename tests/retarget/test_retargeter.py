@@ -9,7 +9,7 @@ import mink
 import numpy as np
 import pytest
 
-from robostar_generator.motion import Motion, layout
+from robostar_core.motion import Motion, layout
 from robostar_retarget import HumanTargets, RetargetConfig, Retargeter, TargetShapeError
 
 

@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from robostar_core.robot import EMBEDDED_MJCF
 from robostar_retarget import RetargetConfig, Retargeter, RobotModelError, load_robot
 from robostar_retarget.arm import ArmIKConfig
-from robostar_retarget.robot import EMBEDDED_MJCF
 
 
 def _user_mjcf(tmp_path, *, drop_joint: str | None = None) -> str:

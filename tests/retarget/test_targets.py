@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.fk import BuiltinSkeleton, FKResult
-from robostar_generator.motion.hand import BUILTIN_HAND_MEAN
+from robostar_core.motion import layout
+from robostar_core.motion.fk import BuiltinSkeleton, FKResult
+from robostar_core.motion.hand import BUILTIN_HAND_MEAN
 from robostar_retarget import (
     ArmAnchors,
     HumanTargets,

@@ -17,7 +17,7 @@ from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from rclpy.time import Time  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from robostar_generator import topics as T  # noqa: E402
+from robostar_core import topics as T  # noqa: E402
 from tests.sim.robot_mjcf import robot_mjcf  # noqa: E402
 
 FAKE = Path(__file__).resolve().parents[2] / "scripts" / "fake_g1.py"

@@ -28,11 +28,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robostar_core.motion import Motion, layout
+from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_generator.baselines.errors import BaselineInputError
 from robostar_generator.data.dictionary import MANUAL, trim_rest
 from robostar_generator.model.retrieval import lemma_candidates, normalise_word
-from robostar_generator.motion import Motion, layout
-from robostar_generator.motion.fk import BuiltinSkeleton
 
 __all__ = [
     "FUNCTION_WORDS",

@@ -28,13 +28,13 @@ import numpy as np
 import torch
 from torch import nn
 
+from robostar_core.motion import Motion, layout
+from robostar_core.motion.normalize import Normalizer
 from robostar_generator.baselines import checkpoint as ckpt
 from robostar_generator.baselines.errors import BaselineConfigError, BaselineInputError
 from robostar_generator.model.backbone import EncodedText, LanguageBackbone, build_backbone
 from robostar_generator.model.config import BackboneConfig, GeneratorConfig
 from robostar_generator.model.sign_generator import Generation, clean_texts
-from robostar_generator.motion import Motion, layout
-from robostar_generator.motion.normalize import Normalizer
 
 KIND = "progressive"
 STD_FLOOR = 1e-2

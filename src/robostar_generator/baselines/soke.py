@@ -36,13 +36,13 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from robostar_core.motion import Motion, layout
 from robostar_generator.baselines import checkpoint as ckpt
 from robostar_generator.baselines.errors import BaselineConfigError, BaselineInputError
 from robostar_generator.model.backbone import EncodedText, LanguageBackbone, build_backbone
 from robostar_generator.model.config import PARTS, BackboneConfig, GeneratorConfig
 from robostar_generator.model.retrieval import SignRetriever
 from robostar_generator.model.sign_generator import Generation, clean_texts
-from robostar_generator.motion import Motion, layout
 
 KIND = "soke"
 

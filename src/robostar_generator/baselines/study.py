@@ -32,13 +32,13 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from robostar_core.motion import Motion, layout
 from robostar_generator.baselines.errors import BaselineConfigError, BaselineInputError
 from robostar_generator.baselines.progressive import ProgressiveConfig, ProgressiveTransformer
 from robostar_generator.baselines.soke import SOKEConfig, SOKEGenerator
 from robostar_generator.baselines.store import ResultsStore, fingerprint, result_key
 from robostar_generator.baselines.training import BaselineTrainConfig, train_baseline
 from robostar_generator.baselines.variants import BY_NAME, VARIANTS, Variant, get_variant
-from robostar_generator.motion import Motion, layout
 
 PAPER_UPDATES = 100_000
 DYNAMICS_STD_FLOOR = 1e-2

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robostar_core.motion import Motion, MotionError
 from robostar_generator.data.errors import CorruptFileError, MissingFileError
-from robostar_generator.motion import Motion, MotionError
 
 
 def save_motions(path: str | Path, motions: Sequence[Motion]) -> Path:

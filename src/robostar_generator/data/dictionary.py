@@ -18,8 +18,8 @@ from typing import Literal
 
 import numpy as np
 
+from robostar_core.motion import Motion, MotionError
 from robostar_generator.data.errors import CorruptFileError, DataError, MissingFileError
-from robostar_generator.motion import Motion, MotionError
 
 MANUAL = slice(0, 120)
 """The manual dimensions of the 133-D layout: body joints and both hands (no jaw, no face)."""

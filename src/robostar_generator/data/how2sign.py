@@ -36,6 +36,7 @@ from typing import Literal
 
 import numpy as np
 
+from robostar_core.motion import Motion, layout
 from robostar_generator.data.errors import (
     CorruptFileError,
     DataError,
@@ -43,7 +44,6 @@ from robostar_generator.data.errors import (
     MissingFileError,
     UnknownSplitError,
 )
-from robostar_generator.motion import Motion, layout
 
 SPLITS = ("train", "val", "test", "oov")
 """Official How2Sign splits, plus SynthSign's out-of-vocabulary split written in the same layout."""

@@ -26,9 +26,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from robostar_core.motion import layout
 from robostar_generator.eval.bt_features import STATS_DIM
 from robostar_generator.eval.exceptions import CheckpointError
-from robostar_generator.motion import layout
 
 __all__ = ["BackTranslatorConfig", "HybridFSQT5"]
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from robostar_core.motion import layout
 from robostar_generator.eval.exceptions import InvalidInputError
-from robostar_generator.motion import layout
 from robostar_generator.tokenizer.model import MotionTokenizer
 
 __all__ = ["STATS_DIM", "MotionFeatures", "chunk_statistics", "extract_features"]

@@ -24,8 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from robostar_core.motion import layout
 from robostar_generator.eval.exceptions import InvalidInputError, SequenceTooShortError
-from robostar_generator.motion import layout
 
 __all__ = [
     "DynamicsReference",

@@ -25,10 +25,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm.auto import tqdm
 
+from robostar_core.motion.fk import BuiltinSkeleton, FKResult, Skeleton
 from robostar_generator.eval.dtw import dtw_costs
 from robostar_generator.eval.exceptions import InvalidInputError, MismatchError
 from robostar_generator.eval.procrustes import pairwise_pa_errors
-from robostar_generator.motion.fk import BuiltinSkeleton, FKResult, Skeleton
 
 __all__ = [
     "GeometryScores",

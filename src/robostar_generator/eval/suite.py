@@ -18,6 +18,9 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from robostar_core.motion import layout
+from robostar_core.motion.fk import BuiltinSkeleton, Skeleton
+from robostar_core.motion.motion import Motion
 from robostar_generator.eval.dynamics import (
     DynamicsReference,
     dynamics_scores,
@@ -27,9 +30,6 @@ from robostar_generator.eval.dynamics import (
 from robostar_generator.eval.exceptions import CheckpointError, InvalidInputError, MismatchError
 from robostar_generator.eval.geometry import MetricJoints, geometry_scores
 from robostar_generator.eval.text_dependence import text_dependence
-from robostar_generator.motion import layout
-from robostar_generator.motion.fk import BuiltinSkeleton, Skeleton
-from robostar_generator.motion.motion import Motion
 
 __all__ = ["EvalSuite", "generate_predictions", "load_predictions"]
 

@@ -10,8 +10,8 @@ import itertools
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from robostar_core.motion import layout
 from robostar_generator.model.exceptions import GeneratorConfigError
-from robostar_generator.motion import layout
 
 PARTS: tuple[str, ...] = ("body", "left_hand", "right_hand")
 PAPER_DIVISORS: tuple[int, ...] = (8, 4, 2, 1)

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from robostar_core.motion import Motion
 from robostar_generator.model.backbone import build_backbone, write_backbone_manifest
 from robostar_generator.model.config import PARTS, GeneratorConfig
 from robostar_generator.model.cue_memory import Cues, make_cues
@@ -37,7 +38,6 @@ from robostar_generator.model.exceptions import (
 from robostar_generator.model.generator import NextScaleGenerator, scale_lengths
 from robostar_generator.model.retrieval import SignRetriever
 from robostar_generator.model.sampling import Sampling
-from robostar_generator.motion import Motion
 
 FORMAT_VERSION = 1
 FROZEN_PREFIX = "backbone.encoder."  # state-dict keys of a frozen pretrained encoder

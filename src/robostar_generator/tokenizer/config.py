@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Literal
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 from .exceptions import CheckpointError, ShapeError
 from .fsq import BODY_LEVELS, HAND_LEVELS

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.motion import Motion
-from robostar_generator.motion.resample import resample
+from robostar_core.motion import layout
+from robostar_core.motion.motion import Motion
+from robostar_core.motion.resample import resample
 
 from .exceptions import TokenizerError
 

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 from .exceptions import (
     LevelsError,

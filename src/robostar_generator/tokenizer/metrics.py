@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 from .model import MotionTokenizer
 

@@ -24,8 +24,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.normalize import Normalizer
+from robostar_core.motion import layout
+from robostar_core.motion.normalize import Normalizer
 
 from .config import TokenizerConfig
 from .conv import Decoder, Encoder

@@ -24,7 +24,7 @@ from collections.abc import Mapping
 import numpy as np
 import torch
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 from .exceptions import ShapeError, TokenIndexError
 from .model import MotionTokenizer

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 from .exceptions import CheckpointError, ShapeError
 from .model import MotionTokenizer

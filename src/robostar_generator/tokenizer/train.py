@@ -23,9 +23,9 @@ import numpy as np
 import torch
 from torch.nn.parallel import DistributedDataParallel
 
+from robostar_core.motion import layout
+from robostar_core.motion.normalize import Normalizer
 from robostar_generator import distributed as dist_utils
-from robostar_generator.motion import layout
-from robostar_generator.motion.normalize import Normalizer
 from robostar_generator.train.schedule import apply_lr, lr_factor
 
 from .config import TokenizerConfig

@@ -14,9 +14,9 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from robostar_core.motion import Motion
 from robostar_generator.data.synth.corpus import SPLITS, SynthSign
 from robostar_generator.data.synth.grammar import gloss_string
-from robostar_generator.motion import Motion
 
 __all__ = ["augmentation_motions", "held_out_keys"]
 

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robostar_core.motion import Motion, layout
 from robostar_generator.data.errors import (
     CorpusConfigError,
     CorruptFileError,
@@ -52,7 +53,6 @@ from robostar_generator.data.synth.render import (
     transition,
     with_signer,
 )
-from robostar_generator.motion import Motion, layout
 
 SPLITS = ("train", "val", "test", "oov")
 _SPLIT_ID = {s: i for i, s in enumerate(SPLITS)}
@@ -73,7 +73,7 @@ def sign_features(signs: list[ph.Sign], *, fps: float, n_frames: int = 16) -> np
     The sign segment alone (no rest, no transitions) is rendered with
     :meth:`Signer.canonical` and linearly resampled to ``n_frames`` frames.
     """
-    from robostar_generator.motion.fk import BuiltinSkeleton
+    from robostar_core.motion.fk import BuiltinSkeleton
 
     sk = BuiltinSkeleton()
     signer = Signer.canonical()

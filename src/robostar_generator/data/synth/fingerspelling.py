@@ -31,10 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
+from robostar_core.motion import layout
+from robostar_core.motion.fk import BuiltinSkeleton
+from robostar_core.motion.hand import FINGER_JOINTS, hand_pose, to_mean_relative
 from robostar_generator.data.errors import FingerspellingError
-from robostar_generator.motion import layout
-from robostar_generator.motion.fk import BuiltinSkeleton
-from robostar_generator.motion.hand import FINGER_JOINTS, hand_pose, to_mean_relative
 
 LETTERS = tuple(string.ascii_uppercase)
 DEPTH_SCALE = "width"  # multiply (z - z_wrist) by the image width; see the module docstring

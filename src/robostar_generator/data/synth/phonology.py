@@ -28,7 +28,7 @@ from typing import Final
 
 import numpy as np
 
-from robostar_generator.motion.hand import FINGER_JOINTS, FINGERS, hand_pose
+from robostar_core.motion.hand import FINGER_JOINTS, FINGERS, hand_pose
 
 
 @dataclass(frozen=True)

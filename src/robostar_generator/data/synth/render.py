@@ -22,16 +22,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robostar_generator.data.synth import phonology as ph
-from robostar_generator.motion import layout
-from robostar_generator.motion.arm_ik import DEFAULT_ELBOW_HINT, solve_arm
-from robostar_generator.motion.hand import (
+from robostar_core.motion import layout
+from robostar_core.motion.arm_ik import DEFAULT_ELBOW_HINT, solve_arm
+from robostar_core.motion.hand import (
     BUILTIN_HAND_MEAN,
     FINGER_JOINTS,
     MIRROR,
     hand_pose,
     mirror_hand,
 )
+from robostar_generator.data.synth import phonology as ph
 
 _XM = np.array([-1.0, 1.0, 1.0])  # mirror a position across the midline
 MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face height

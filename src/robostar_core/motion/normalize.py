@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.motion.errors import EmptyMotionError, NonFiniteMotionError, NormalizerError
+from robostar_core.motion.errors import EmptyMotionError, NonFiniteMotionError, NormalizerError
 
 DEFAULT_EPS = 1e-6
 """Added to the std before dividing. Dimensions that never vary in the fitting data (std 0,

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from robostar_generator import topics as T
+from robostar_core import topics as T
 
 __all__ = [
     "BagError",
@@ -176,7 +176,7 @@ class BagRecorder:
     Args:
         node: an rclpy Node that the caller spins.
         path: bag directory to create (must not exist).
-        topics: topic names from :data:`robostar_generator.topics.TOPICS`.
+        topics: topic names from :data:`robostar_core.topics.TOPICS`.
         storage: "mcap" (default, as Jazzy) or "sqlite3".
         split_seconds: close the current file and start the next one after this long [s]
             (as ``ros2 bag record --max-bag-duration``); ``None`` writes one file.

@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.motion import Motion, layout
-from robostar_generator.motion.fk import (
+from robostar_core.motion import Motion, layout
+from robostar_core.motion.fk import (
     METRIC_BODY_NAMES,
     BuiltinSkeleton,
     FKResult,

@@ -1,10 +1,10 @@
 """The one motion format: 133-D SMPL-X layout, ``Motion``, resampling, normalisation, FK.
 
-numpy only; the optional ``fk.SmplxSkeleton`` backend imports torch and smplx lazily.
+numpy only; the SMPL-X-files backend (torch) is ``robostar.smplx_skeleton.SmplxSkeleton``.
 """
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.errors import (
+from robostar_core.motion import layout
+from robostar_core.motion.errors import (
     EmptyMotionError,
     InvalidFpsError,
     MotionError,
@@ -14,16 +14,15 @@ from robostar_generator.motion.errors import (
     SkeletonModelError,
     UnknownJointError,
 )
-from robostar_generator.motion.fk import (
+from robostar_core.motion.fk import (
     METRIC_BODY_NAMES,
     SKELETON_JOINT_NAMES,
     BuiltinSkeleton,
     FKResult,
-    SmplxSkeleton,
 )
-from robostar_generator.motion.motion import Motion
-from robostar_generator.motion.normalize import Normalizer
-from robostar_generator.motion.resample import resample, resample_array
+from robostar_core.motion.motion import Motion
+from robostar_core.motion.normalize import Normalizer
+from robostar_core.motion.resample import resample, resample_array
 
 __all__ = [
     "METRIC_BODY_NAMES",
@@ -39,7 +38,6 @@ __all__ = [
     "Normalizer",
     "NormalizerError",
     "SkeletonModelError",
-    "SmplxSkeleton",
     "UnknownJointError",
     "layout",
     "resample",

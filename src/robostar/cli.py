@@ -58,7 +58,7 @@ def write_motion(
 
 def read_motion(path: str | Path):
     """Load a motion npz written by :func:`write_motion` -> Motion."""
-    from robostar_generator.motion import Motion
+    from robostar_core.motion import Motion
 
     z = np.load(path)
     if "data" not in z or "fps" not in z:
@@ -106,7 +106,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def cmd_retarget(args: argparse.Namespace) -> int:
-    from robostar_generator.export import write_joint_csv
+    from robostar.export import write_joint_csv
     from robostar_retarget.retargeter import Retargeter
     from robostar_retarget.robot import load_robot
 
@@ -164,7 +164,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from robostar_generator.export import write_pose, write_smplx_npz, write_smplx_pkl
+    from robostar.export import write_pose, write_smplx_npz, write_smplx_pkl
 
     motion = read_motion(args.motion)
     written = {}

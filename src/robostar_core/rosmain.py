@@ -162,7 +162,7 @@ def subscribe_any_publisher(
     """
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-    from robostar_generator import topics as T
+    from robostar_core import topics as T
 
     own = T.qos_profile(topic)
     depth = T.TOPICS[topic].depth

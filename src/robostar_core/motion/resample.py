@@ -17,9 +17,9 @@ from typing import Literal
 
 import numpy as np
 
-from robostar_generator.motion.errors import MotionError
-from robostar_generator.motion.motion import Motion, check_fps
-from robostar_generator.motion.rotation import axis_angle_to_quat, quat_slerp, quat_to_axis_angle
+from robostar_core.motion.errors import MotionError
+from robostar_core.motion.motion import Motion, check_fps
+from robostar_core.motion.rotation import axis_angle_to_quat, quat_slerp, quat_to_axis_angle
 
 _ROT_DIMS = slice(0, 123)  # body 10 + hands 30 + jaw 1 = 41 axis-angle triplets
 

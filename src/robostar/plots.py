@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robostar_generator.interfaces import UtteranceTokens
+from robostar_core.interfaces import UtteranceTokens
 
 __all__ = [
     "last_per_step",

@@ -24,9 +24,9 @@ from typing import Final, Literal
 
 import numpy as np
 
-from robostar_generator.motion.errors import MotionShapeError
-from robostar_generator.motion.layout import HAND_JOINT_NAMES
-from robostar_generator.motion.skeleton_rest import (
+from robostar_core.motion.errors import MotionShapeError
+from robostar_core.motion.layout import HAND_JOINT_NAMES
+from robostar_core.motion.skeleton_rest import (
     SMPLX_JOINT_NAMES,
     SMPLX_PARENTS,
     SMPLX_REST_JOINTS,

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from robostar_generator.motion import layout
+from robostar_core.motion import layout
 
 __all__ = [
     "InvalidMessageError",

@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robostar_generator.motion import layout
-from robostar_generator.motion.errors import (
+from robostar_core.motion import layout
+from robostar_core.motion.errors import (
     EmptyMotionError,
     InvalidFpsError,
     MotionShapeError,

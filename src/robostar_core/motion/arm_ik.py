@@ -26,10 +26,10 @@ from typing import Literal
 
 import numpy as np
 
-from robostar_generator.motion.errors import MotionShapeError
-from robostar_generator.motion.hand import MIRROR
-from robostar_generator.motion.rotation import axis_angle_to_matrix, matrix_to_axis_angle
-from robostar_generator.motion.skeleton_rest import SMPLX_JOINT_NAMES, SMPLX_REST_JOINTS
+from robostar_core.motion.errors import MotionShapeError
+from robostar_core.motion.hand import MIRROR
+from robostar_core.motion.rotation import axis_angle_to_matrix, matrix_to_axis_angle
+from robostar_core.motion.skeleton_rest import SMPLX_JOINT_NAMES, SMPLX_REST_JOINTS
 
 Side = Literal["left", "right"]
 _X_MIRROR = np.array([-1.0, 1.0, 1.0])

@@ -1,4 +1,4 @@
-"""Errors raised by :mod:`robostar_generator.motion` (one base class, named subclasses)."""
+"""Errors raised by :mod:`robostar_core.motion` (one base class, named subclasses)."""
 
 from __future__ import annotations
 

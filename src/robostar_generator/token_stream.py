@@ -1,0 +1,102 @@
+"""A sentence as a stream of token pyramids: what the generator node publishes, without ROS.
+
+:func:`token_stream` turns :meth:`SignGenerator.generate_stream` into
+:class:`~robostar_core.interfaces.UtteranceTokens` chunks (the finest scale growing, the
+coarser scales as far as wavefront decoding has got, the last chunk complete);
+:func:`override_sampling` applies the node's sampling parameters over the checkpoint's tuned
+values; :func:`model_id` names a checkpoint by content.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robostar_core.interfaces import UtteranceTokens
+
+__all__ = ["model_id", "override_sampling", "token_stream"]
+
+
+def model_id(path: Path) -> str:
+    """'<dir name>@<sha256 of generator.json + weights.pt, 12 hex>'."""
+    h = hashlib.sha256()
+    for f in ("generator.json", "weights.pt"):
+        p = path / f
+        if p.is_file():
+            h.update(p.read_bytes())
+    return f"{path.name}@{h.hexdigest()[:12]}"
+
+
+def override_sampling(
+    base: Any, *, guidance: float, temperature: float, top_k: int, seed: int
+) -> Any:
+    """``base`` (a :class:`~robostar_generator.model.Sampling`) with every non-negative
+    node parameter replacing its field (negative = keep the checkpoint's value)."""
+    import dataclasses
+
+    changes: dict[str, Any] = {}
+    if guidance >= 0:
+        changes["guidance"] = guidance
+    if temperature >= 0:
+        changes["temperature"] = temperature
+    if top_k >= 0:
+        changes["top_k"] = top_k
+    if seed >= 0:
+        changes["seed"] = seed
+    return dataclasses.replace(base, **changes)
+
+
+def token_stream(
+    generator: Any,
+    text: str,
+    *,
+    max_length: int = 0,
+    chunk_tokens: int = 4,
+    stream: bool = True,
+    model: str = "",
+) -> Iterator[UtteranceTokens]:
+    """Generate one sentence as a stream of UtteranceTokens (the last one complete).
+
+    Every chunk carries the tokens produced so far: the finest scale ``chunk_tokens`` more each
+    time, the coarser scales as far as wavefront decoding has got (complete in the last chunk;
+    one chunk with everything if ``stream`` is False).
+    A predicted length above ``max_length`` (> 0) is capped: generation restarts with
+    ``L_M = max_length`` before any finest-scale token is published.
+    """
+    cfg = generator.config
+    step = chunk_tokens if stream else cfg.max_tokens
+    length = None
+    while True:
+        chunks = generator.generate_stream(text, length=length, chunk_tokens=step)
+        first = next(chunks)
+        if length is None and 0 < max_length < first.length:
+            chunks.close()
+            length = max_length
+            continue
+        break
+    L = first.length
+    lens = tuple(max(1, math.ceil(L / d)) for d in cfg.divisors)
+    parts = ("body", "left_hand", "right_hand")
+    finest: dict[str, list[np.ndarray]] = {p: [] for p in parts}
+    for chunk in itertools.chain([first], chunks):
+        for p in parts:
+            finest[p].append(chunk.tokens[p])
+        n = sum(len(t) for t in finest["body"])
+        coarse = {p: [c[p] for c in chunk.coarse] for p in parts}  # prefixes while streaming
+        yield UtteranceTokens(
+            divisors=tuple(cfg.divisors),
+            scale_lengths=lens,
+            tokens={p: np.concatenate(coarse[p] + finest[p]).astype(np.int64) for p in parts},
+            vocab_sizes=dict(cfg.vocab_sizes),
+            motion_fps=float(cfg.fps),
+            frames_per_token=int(generator.tokenizer.factor),
+            finest_available=n,
+            model_id=model,
+            scale_available=(*(len(c) for c in coarse["body"]), n),
+        )
