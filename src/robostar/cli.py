@@ -74,8 +74,8 @@ def read_motion(path: str | Path):
 def cmd_generate(args: argparse.Namespace) -> int:
     import dataclasses
 
+    from robostar_generator.assets import default_generator as default_checkpoint
     from robostar_generator.model import Sampling, SignGenerator
-    from robostar_generator.node import default_checkpoint
 
     gen = SignGenerator.load(args.checkpoint or default_checkpoint(), device=args.device)
     if args.no_retrieval:

@@ -40,7 +40,6 @@ import time
 from collections.abc import Iterable
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from robostar_msgs.msg import AudioChunk, PipelineEvent
 from std_msgs.msg import String
@@ -51,6 +50,7 @@ from robostar_asr.exceptions import AsrError, BadChunkError
 from robostar_asr.sources import ChunkDecoder, FileSource, MicrophoneSource
 from robostar_asr.stream import StreamResult, StreamTranscriber
 from robostar_core import topics as T
+from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import run_node
 
 __all__ = ["AsrNode", "main"]
@@ -66,40 +66,27 @@ class AsrNode(Node):
 
         # every parameter configures the recogniser or the endpointer, built once at start:
         # read-only, so a runtime `ros2 param set` is refused instead of silently ignored
-        def d(**kw) -> ParameterDescriptor:
-            return ParameterDescriptor(read_only=True, **kw)
-
         cfg = EndpointerConfig()
-        self.declare_parameter("source", "topic", d(description="topic | file | mic"))
-        self.declare_parameter("file", "", d(description="audio file for source=file"))
-        self.declare_parameter("realtime", True, d(description="pace a file in real time"))
-        self.declare_parameter("chunk_s", 0.1, d(description="file/mic chunk length [s]"))
-        self.declare_parameter("backend", "pocketsphinx", d(description="pocketsphinx | granite"))
-        self.declare_parameter("lm", "adapted", d(description="adapted | generic | ARPA path"))
-        self.declare_parameter("dict", "", d(description="dictionary for an ARPA lm path"))
-        self.declare_parameter("domain", "", d(description="domain text file for lm=adapted"))
-        self.declare_parameter(
-            "fallback", False, d(description="also try the generic LM when unsure (open speech)")
-        )
-        self.declare_parameter("checkpoint", "", d(description="Granite Speech checkpoint dir"))
-        self.declare_parameter("device", "cpu", d(description="torch device for Granite"))
-        self.declare_parameter("hangover_s", cfg.hangover_s, d(description="end silence [s]"))
-        self.declare_parameter("min_speech_s", cfg.min_speech_s, d(description="min voiced [s]"))
-        self.declare_parameter(
-            "max_utterance_s", cfg.max_utterance_s, d(description="cut longer utterances [s]")
-        )
-        self.declare_parameter(
-            "threshold_db", cfg.threshold_db, d(description="speech above noise floor [dB]")
-        )
-        names = ("source", "file", "realtime", "chunk_s", "backend", "lm", "dict", "domain",
-                 "fallback",
-                 "checkpoint", "device", "hangover_s", "min_speech_s", "max_utterance_s",
-                 "threshold_db")  # fmt: skip
-        p = {name: self.get_parameter(name).value for name in names}
-        if p["source"] not in SOURCES:
-            raise ValueError(f"parameter source={p['source']!r} is not one of {SOURCES}")
-        if p["backend"] not in BACKENDS:
-            raise ValueError(f"parameter backend={p['backend']!r} is not one of {tuple(BACKENDS)}")
+        params = {
+            "source": Param("topic", "topic | file | mic", choices=tuple(SOURCES)),
+            "file": Param("", "audio file for source=file"),
+            "realtime": Param(True, "pace a file in real time"),
+            "chunk_s": Param(0.1, "file/mic chunk length [s]", positive=True),
+            "backend": Param("pocketsphinx", "pocketsphinx | granite", choices=tuple(BACKENDS)),
+            "lm": Param("adapted", "adapted | generic | ARPA path"),
+            "dict": Param("", "dictionary for an ARPA lm path"),
+            "domain": Param("", "domain text file for lm=adapted"),
+            "fallback": Param(False, "also try the generic LM when unsure (open speech)"),
+            "checkpoint": Param("", "Granite Speech checkpoint dir"),
+            "device": Param("cpu", "torch device for Granite"),
+            "hangover_s": Param(cfg.hangover_s, "end silence [s]", positive=True),
+            "min_speech_s": Param(cfg.min_speech_s, "min voiced [s]", min=0.0),
+            "max_utterance_s": Param(
+                cfg.max_utterance_s, "cut longer utterances [s]", positive=True
+            ),
+            "threshold_db": Param(cfg.threshold_db, "speech above noise floor [dB]"),
+        }
+        p = declare_parameters(self, params)
         self.source = p["source"]
 
         t0 = time.perf_counter()

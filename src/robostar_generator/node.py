@@ -5,7 +5,7 @@ Thin ROS shell over :class:`robostar_generator.service.GeneratorService` (queue 
 
     .venv/bin/python -m robostar_generator.node --ros-args -p checkpoint:=/path/to/gen
 
-Parameters (all declared, with descriptions):
+Parameters (declared read-only with descriptions and constraints, see ``PARAMETERS``):
     checkpoint (str): generator checkpoint directory; "" = the embedded default model.
     device (str): torch device, "cpu" or "cuda[:n]".
     max_length (int): cap on the finest-scale length L_M [tokens]; 0 = the model's maximum.
@@ -24,25 +24,22 @@ Parameters (all declared, with descriptions):
 
 from __future__ import annotations
 
-import hashlib
-import itertools
-import math
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from robostar_msgs.msg import PipelineEvent, SignTokens
 from std_msgs.msg import String
 
 from robostar_core import topics as T
+from robostar_core.events import EventState
 from robostar_core.interfaces import UtteranceTokens, pyramid_msg
+from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
-from robostar_generator.service import EventState, GeneratorService
+from robostar_generator.service import GeneratorService
+from robostar_generator.token_stream import model_id, override_sampling, token_stream
 
-__all__ = ["GeneratorNode", "default_checkpoint", "main", "override_sampling", "token_stream"]
+__all__ = ["PARAMETERS", "GeneratorNode", "default_checkpoint", "main"]
 
 
 def default_checkpoint() -> Path:
@@ -52,83 +49,20 @@ def default_checkpoint() -> Path:
     return default_generator()
 
 
-def model_id(path: Path) -> str:
-    """'<dir name>@<sha256 of generator.json + weights.pt, 12 hex>'."""
-    h = hashlib.sha256()
-    for f in ("generator.json", "weights.pt"):
-        p = path / f
-        if p.is_file():
-            h.update(p.read_bytes())
-    return f"{path.name}@{h.hexdigest()[:12]}"
-
-
-def override_sampling(
-    base: Any, *, guidance: float, temperature: float, top_k: int, seed: int
-) -> Any:
-    """``base`` (a :class:`~robostar_generator.model.Sampling`) with every non-negative
-    node parameter replacing its field (negative = keep the checkpoint's value)."""
-    import dataclasses
-
-    changes: dict[str, Any] = {}
-    if guidance >= 0:
-        changes["guidance"] = guidance
-    if temperature >= 0:
-        changes["temperature"] = temperature
-    if top_k >= 0:
-        changes["top_k"] = top_k
-    if seed >= 0:
-        changes["seed"] = seed
-    return dataclasses.replace(base, **changes)
-
-
-def token_stream(
-    generator: Any,
-    text: str,
-    *,
-    max_length: int = 0,
-    chunk_tokens: int = 4,
-    stream: bool = True,
-    model: str = "",
-) -> Iterator[UtteranceTokens]:
-    """Generate one sentence as a stream of UtteranceTokens (the last one complete).
-
-    Every chunk carries the tokens produced so far: the finest scale ``chunk_tokens`` more each
-    time, the coarser scales as far as wavefront decoding has got (complete in the last chunk;
-    one chunk with everything if ``stream`` is False).
-    A predicted length above ``max_length`` (> 0) is capped: generation restarts with
-    ``L_M = max_length`` before any finest-scale token is published.
-    """
-    cfg = generator.config
-    step = chunk_tokens if stream else cfg.max_tokens
-    length = None
-    while True:
-        chunks = generator.generate_stream(text, length=length, chunk_tokens=step)
-        first = next(chunks)
-        if length is None and 0 < max_length < first.length:
-            chunks.close()
-            length = max_length
-            continue
-        break
-    L = first.length
-    lens = tuple(max(1, math.ceil(L / d)) for d in cfg.divisors)
-    parts = ("body", "left_hand", "right_hand")
-    finest: dict[str, list[np.ndarray]] = {p: [] for p in parts}
-    for chunk in itertools.chain([first], chunks):
-        for p in parts:
-            finest[p].append(chunk.tokens[p])
-        n = sum(len(t) for t in finest["body"])
-        coarse = {p: [c[p] for c in chunk.coarse] for p in parts}  # prefixes while streaming
-        yield UtteranceTokens(
-            divisors=tuple(cfg.divisors),
-            scale_lengths=lens,
-            tokens={p: np.concatenate(coarse[p] + finest[p]).astype(np.int64) for p in parts},
-            vocab_sizes=dict(cfg.vocab_sizes),
-            motion_fps=float(cfg.fps),
-            frames_per_token=int(generator.tokenizer.factor),
-            finest_available=n,
-            model_id=model,
-            scale_available=(*(len(c) for c in coarse["body"]), n),
-        )
+PARAMETERS: dict[str, Param] = {
+    "checkpoint": Param("", "generator checkpoint dir; empty = the embedded default"),
+    "device": Param("cpu", "torch device"),
+    "max_length": Param(0, "cap on L_M [tokens], 0 = none", min=0),
+    "retrieval": Param(True, "dictionary sign cues"),
+    "queue_size": Param(8, "sentences allowed to wait", min=1),
+    "max_chars": Param(1000, "truncate longer text [characters]", min=1),
+    "stream": Param(True, "stream finest-scale chunks"),
+    "chunk_tokens": Param(4, "finest tokens per chunk", min=1),
+    "guidance": Param(-1.0, "CFG scale, < 0 = checkpoint's"),
+    "temperature": Param(-1.0, "< 0 = checkpoint's"),
+    "top_k": Param(-1, "< 0 = checkpoint's"),
+    "sampling_seed": Param(-1, "< 0 = unseeded"),
+}
 
 
 class GeneratorNode(Node):
@@ -136,36 +70,7 @@ class GeneratorNode(Node):
 
     def __init__(self) -> None:
         super().__init__("robostar_generator")
-        d = ParameterDescriptor
-        self.declare_parameter("checkpoint", "", d(description="generator checkpoint dir"))
-        self.declare_parameter("device", "cpu", d(description="torch device"))
-        self.declare_parameter("max_length", 0, d(description="cap on L_M [tokens], 0 = none"))
-        self.declare_parameter("retrieval", True, d(description="dictionary sign cues"))
-        self.declare_parameter("queue_size", 8, d(description="sentences allowed to wait"))
-        self.declare_parameter("max_chars", 1000, d(description="truncate longer text"))
-        self.declare_parameter("stream", True, d(description="stream finest-scale chunks"))
-        self.declare_parameter("chunk_tokens", 4, d(description="finest tokens per chunk"))
-        self.declare_parameter("guidance", -1.0, d(description="CFG scale, < 0 = checkpoint's"))
-        self.declare_parameter("temperature", -1.0, d(description="< 0 = checkpoint's"))
-        self.declare_parameter("top_k", -1, d(description="< 0 = checkpoint's"))
-        self.declare_parameter("sampling_seed", -1, d(description="< 0 = unseeded"))
-        p = {
-            n: self.get_parameter(n).value
-            for n in (
-                "checkpoint",
-                "device",
-                "max_length",
-                "retrieval",
-                "queue_size",
-                "max_chars",
-                "stream",
-                "chunk_tokens",
-                "guidance",
-                "temperature",
-                "top_k",
-                "sampling_seed",
-            )
-        }
+        p = declare_parameters(self, PARAMETERS)
 
         from robostar_generator.model import SignGenerator
 
@@ -226,9 +131,7 @@ class GeneratorNode(Node):
         )
         ev.header.stamp = self.get_clock().now().to_msg()
         self._pub_events.publish(ev)
-        log_event(
-            self.get_logger(), f"{uid}: {state.name} {detail}", problem=state >= EventState.FAILED
-        )
+        log_event(self.get_logger(), f"{uid}: {state.name} {detail}", problem=state.problem)
 
     def destroy_node(self) -> None:
         self.service.stop()

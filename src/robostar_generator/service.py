@@ -23,21 +23,11 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from enum import IntEnum
 
+from robostar_core.events import EventState
 from robostar_core.interfaces import UtteranceTokens
 
-__all__ = ["EventState", "GeneratorService", "SentenceRequest"]
-
-
-class EventState(IntEnum):
-    """Mirrors robostar_msgs/PipelineEvent's constants."""
-
-    QUEUED = 0
-    STARTED = 1
-    FINISHED = 2
-    FAILED = 3
-    DROPPED = 4
+__all__ = ["GeneratorService", "SentenceRequest"]
 
 
 @dataclass(frozen=True)

@@ -32,14 +32,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.time import Time
 from robostar_msgs.msg import MotionClip, PipelineEvent, SignTokens
 from sensor_msgs.msg import JointState
 
 from robostar_core import topics as T
+from robostar_core.events import EventState
 from robostar_core.interfaces import (
     InvalidMessageError,
     joint_sample_from_msg,
@@ -49,11 +48,13 @@ from robostar_core.interfaces import (
     pyramid_from_msg,
 )
 from robostar_core.motion import layout
+from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
 from robostar_retarget.schedule import ReferenceScheduler
 from robostar_retarget.service import DecodedMotion, RetargetService
+from robostar_retarget.stream import SentenceRetargeter, load_stream_decoder
 
-__all__ = ["RetargetNode", "main"]
+__all__ = ["PARAMETERS", "RetargetNode", "main"]
 
 
 def _default_generator_checkpoint() -> Path:
@@ -62,39 +63,25 @@ def _default_generator_checkpoint() -> Path:
     return default_generator()
 
 
+PARAMETERS: dict[str, Param] = {
+    "checkpoint": Param("", "generator checkpoint dir (its tokenizer); empty = the default"),
+    "tokenizer": Param("", "tokenizer checkpoint (overrides checkpoint)"),
+    "robot_model": Param("", "robot MJCF path; empty = the embedded G1 + Wuji hands"),
+    "reference_rate_hz": Param(0.0, "0 = motion fps [Hz]", min=0.0),
+    "lead_s": Param(0.25, "publish lead [s]", min=0.0),
+    "gap_s": Param(0.3, "pause between sentences [s]", min=0.0),
+    "max_buffer_s": Param(300.0, "most motion scheduled ahead [s]", positive=True),
+    "device": Param("cpu", "token decoder device"),
+    "blend_from_measured": Param(
+        True, "start each sentence from the measured pose on /joint_states"
+    ),
+}
+
+
 class RetargetNode(Node):
     def __init__(self) -> None:
         super().__init__("robostar_retarget")
-        d = ParameterDescriptor
-        self.declare_parameter("checkpoint", "", d(description="generator checkpoint dir"))
-        self.declare_parameter("tokenizer", "", d(description="tokenizer checkpoint"))
-        self.declare_parameter("robot_model", "", d(description="robot MJCF path"))
-        self.declare_parameter("reference_rate_hz", 0.0, d(description="0 = motion fps"))
-        self.declare_parameter("lead_s", 0.25, d(description="publish lead [s]"))
-        self.declare_parameter("gap_s", 0.3, d(description="pause between sentences [s]"))
-        self.declare_parameter(
-            "max_buffer_s", 300.0, d(description="most motion scheduled ahead [s]")
-        )
-        self.declare_parameter("device", "cpu", d(description="token decoder device"))
-        self.declare_parameter(
-            "blend_from_measured",
-            True,
-            d(description="start each sentence from the measured pose on /joint_states"),
-        )
-        p = {
-            n: self.get_parameter(n).value
-            for n in (
-                "checkpoint",
-                "tokenizer",
-                "robot_model",
-                "reference_rate_hz",
-                "lead_s",
-                "gap_s",
-                "max_buffer_s",
-                "device",
-                "blend_from_measured",
-            )
-        }
+        p = declare_parameters(self, PARAMETERS)
 
         from robostar_retarget.retargeter import Retargeter
         from robostar_retarget.robot import load_robot
@@ -103,7 +90,7 @@ class RetargetNode(Node):
         self.retargeter = Retargeter(spec, model=model)
         warm_s = self.retargeter.warm_up()  # compile/build now, not on the first sentence
         self.joint_names = list(spec.joint_names)
-        self._last_q = None  # last reference sent (n,), blended from at the next sentence
+        self.sentences = SentenceRetargeter(self.retargeter, self.joint_names)
         self.get_logger().info(
             f"robot: {len(self.joint_names)} joints; face channels are not retargeted "
             f"(solver warm-up {warm_s:.2f} s)"
@@ -112,7 +99,7 @@ class RetargetNode(Node):
         self._decoder_factory = self._load_decoder(p)
         rate = float(p["reference_rate_hz"]) or layout.DEFAULT_FPS
         self.service = RetargetService(
-            retarget=self._retarget,
+            retarget=self.sentences,
             decoder_factory=self._decoder_factory,
             scheduler=ReferenceScheduler(
                 rate,
@@ -135,7 +122,6 @@ class RetargetNode(Node):
             SignTokens, T.SIGN_TOKENS, self._on_tokens, T.qos_profile(T.SIGN_TOKENS)
         )
         subscribe_any_publisher(self, MotionClip, T.MOTION, self._on_motion)  # any publisher QoS
-        self._measured: np.ndarray | None = None  # (n,) latest measured pose, our joint order
         if p["blend_from_measured"]:
             self.create_subscription(
                 JointState, T.JOINT_STATES, self._on_joint_states, T.qos_profile(T.JOINT_STATES)
@@ -155,26 +141,12 @@ class RetargetNode(Node):
                 "(motion clips on /robostar/motion still play)"
             )
             return None
-        from robostar_generator.tokenizer import MotionTokenizer, StreamingDecoder
-
-        tokenizer = MotionTokenizer.load(path, device=p["device"]).eval()
-        self.tokenizer_vocab = dict(tokenizer.vocab_sizes)
+        factory, self.tokenizer_vocab = load_stream_decoder(path, device=p["device"])
         self.get_logger().info(f"token decoder from {path}")
-        return lambda: StreamingDecoder(tokenizer)
+        return factory
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
-
-    def _retarget(self, motion, first: bool) -> np.ndarray:
-        """Causal, frame-by-frame retargeting (chunks of a sentence arrive incrementally)."""
-        if first:  # a new sentence: warm start and blend from where the robot is
-            start = self._measured if self._measured is not None else self._last_q
-            self.retargeter.reset(blend_from=start)
-        q = np.stack(
-            [self.retargeter.retarget_frame(f, fps=motion.fps).positions for f in motion.data]
-        )
-        self._last_q = q[-1].copy()
-        return q
 
     # -- callbacks -------------------------------------------------------------------------------
     def _on_tokens(self, msg: SignTokens) -> None:
@@ -187,7 +159,9 @@ class RetargetNode(Node):
                 )
         except InvalidMessageError as e:
             self.get_logger().warn(f"dropped SignTokens {msg.utterance_id[:60]!r}: {e}")
-            self._publish_event(3, msg.utterance_id[:60], msg.text[:200], f"invalid tokens: {e}")
+            self._publish_event(
+                EventState.FAILED, msg.utterance_id[:60], msg.text[:200], f"invalid tokens: {e}"
+            )
             return
         self.service.submit_tokens(pyr)
 
@@ -197,16 +171,16 @@ class RetargetNode(Node):
             sample = joint_sample_from_msg(msg)
         except InvalidMessageError:
             return
-        index = {n: i for i, n in enumerate(sample.names)}
-        if all(n in index for n in self.joint_names):
-            self._measured = sample.positions[[index[n] for n in self.joint_names]]
+        self.sentences.measure(sample.names, sample.positions)
 
     def _on_motion(self, msg: MotionClip) -> None:
         try:
             data, fps = motion_from_clip_msg(msg)
         except InvalidMessageError as e:
             self.get_logger().warn(f"dropped MotionClip {msg.utterance_id[:60]!r}: {e}")
-            self._publish_event(3, msg.utterance_id[:60], msg.text[:200], f"invalid clip: {e}")
+            self._publish_event(
+                EventState.FAILED, msg.utterance_id[:60], msg.text[:200], f"invalid clip: {e}"
+            )
             return
         self._clips += 1
         uid = msg.utterance_id or f"clip-{self._clips:04d}"
@@ -242,8 +216,8 @@ class RetargetNode(Node):
         )
         ev.header.stamp = self.get_clock().now().to_msg()
         self._pub_events.publish(ev)
-        name = ["QUEUED", "STARTED", "FINISHED", "FAILED", "DROPPED"][state]
-        log_event(self.get_logger(), f"{uid}: {name} {detail}", problem=state >= 3)
+        state = EventState(state)
+        log_event(self.get_logger(), f"{uid}: {state.name} {detail}", problem=state.problem)
 
     def destroy_node(self) -> None:
         self.service.stop()

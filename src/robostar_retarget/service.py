@@ -28,6 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
+from robostar_core.events import EventState
 from robostar_core.interfaces import UtteranceTokens
 from robostar_core.motion import Motion
 from robostar_core.motion.resample import resample
@@ -35,7 +36,7 @@ from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, Sched
 
 __all__ = ["DecodedMotion", "RetargetService", "StreamDecoder"]
 
-STARTED, FINISHED, FAILED = 1, 2, 3  # robostar_msgs/PipelineEvent constants
+STARTED, FINISHED, FAILED = EventState.STARTED, EventState.FINISHED, EventState.FAILED
 
 
 class StreamDecoder(Protocol):

@@ -43,8 +43,6 @@ Parameters (read at start-up):
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -57,6 +55,7 @@ from robostar_core.interfaces import (
     joint_sample_from_msg,
     joint_state_msg,
 )
+from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import run_node
 from robostar_sim.bridge import MODES, BridgeConfig, BridgeState, G1Bridge
 from robostar_sim.bridge_loop import BridgeLoop
@@ -66,43 +65,49 @@ from robostar_sim.exceptions import BridgeError, RobostarSimError
 from robostar_sim.g1_motors import ARM_SDK_JOINTS, G1_MOTOR_NAMES
 from robostar_sim.model import GravityModel, build_sim_model, default_model_path
 from robostar_sim.motion_switcher import MotionSwitcherClient, release_motion_control
-from robostar_sim.node import check_positive, declare
 from robostar_sim.vendor import WAIST_LOCKED_INVALID, WUJI_HAND_NAMESPACES
 
 __all__ = ["BridgeNode", "main"]
 
-PARAMETERS: dict[str, tuple[Any, str]] = {
-    "armed": (False, "write commands to the robot and hands (false = dry run)"),
-    "mode": ("arm_sdk", "arm_sdk (upper-body overlay) or lowcmd (all motors, gantry)"),
-    "network_interface": ("", "robot network interface, e.g. eth0 (empty = any)"),
-    "dds_domain": (0, "DDS domain of the robot's low-level topics"),
-    "model_path": ("", "robot MJCF for limits and gravity; empty = the project robot"),
-    "hands": (True, "drive the Wuji hands through their driver topics"),
+PARAMETERS: dict[str, Param] = {
     # the Wuji driver's dual-hand launch names its topics by handedness (robostar_sim.vendor)
-    "left_hand_ns": (WUJI_HAND_NAMESPACES["left"], "namespace of the left Wuji driver"),
-    "right_hand_ns": (WUJI_HAND_NAMESPACES["right"], "namespace of the right Wuji driver"),
-    "waist_locked": (False, "a G1 with locked waist roll/pitch: leave them out of every command"),
-    "motor_temperature_limit_c": (80.0, "e-stop when a commanded motor is this hot [degC]"),
-    "release_motion_control": (
+    "armed": Param(False, "write commands to the robot and hands (false = dry run)"),
+    "mode": Param(
+        "arm_sdk", "arm_sdk (upper-body overlay) or lowcmd (all motors, gantry)", choices=MODES
+    ),
+    "network_interface": Param("", "robot network interface, e.g. eth0 (empty = any)"),
+    "dds_domain": Param(0, "DDS domain of the robot's low-level topics"),
+    "model_path": Param("", "robot MJCF for limits and gravity; empty = the project robot"),
+    "hands": Param(True, "drive the Wuji hands through their driver topics"),
+    "left_hand_ns": Param(WUJI_HAND_NAMESPACES["left"], "namespace of the left Wuji driver"),
+    "right_hand_ns": Param(WUJI_HAND_NAMESPACES["right"], "namespace of the right Wuji driver"),
+    "waist_locked": Param(
+        False, "a G1 with locked waist roll/pitch: leave them out of every command"
+    ),
+    "motor_temperature_limit_c": Param(80.0, "e-stop when a commanded motor is this hot [degC]"),
+    "release_motion_control": Param(
         True,
         "lowcmd: release Unitree's motion control (motion switcher) before arming; "
         "refuse to arm while a mode stays active",
     ),
-    "publish_rate_hz": (100.0, "/joint_states publish rate [Hz]"),
-    "control_rate_hz": (500.0, "command rate to the robot [Hz] (Unitree examples: 500)"),
-    "kp_scale": (1.0, "multiplier on the per-group stiffness gains"),
-    "kd_scale": (1.0, "multiplier on the per-group damping gains"),
-    "reference_timeout_s": (0.25, "reference stream stale after this long [s]"),
-    "hold_s": (0.5, "hold the last pose this long when references are stale [s]"),
-    "stop_ramp_s": (1.0, "then ramp the stiffness to zero over this long [s]"),
-    "ramp_in_velocity": (0.5, "joint speed of the ramp to a sentence's first frame [rad/s]"),
-    "state_timeout_s": (0.1, "e-stop when rt/lowstate is silent this long [s]"),
-    "ramp_in_s": (2.0, "blend-weight / gain ramp at start and on e-stop [s]"),
-    "gravity_compensation": (
-        True,
-        "send model gravity torques as feed-forward tau (the vendor's gains sag without it)",
+    "publish_rate_hz": Param(100.0, "/joint_states publish rate [Hz]", positive=True),
+    "control_rate_hz": Param(
+        500.0, "command rate to the robot [Hz] (Unitree examples: 500)", positive=True
     ),
-    "verify_state_crc": (True, "drop rt/lowstate samples with a wrong CRC"),
+    "kp_scale": Param(1.0, "multiplier on the per-group stiffness gains", positive=True),
+    "kd_scale": Param(1.0, "multiplier on the per-group damping gains", positive=True),
+    "reference_timeout_s": Param(0.25, "reference stream stale after this long [s]", positive=True),
+    "hold_s": Param(0.5, "hold the last pose this long when references are stale [s]", min=0.0),
+    "stop_ramp_s": Param(1.0, "then ramp the stiffness to zero over this long [s]", min=0.0),
+    "ramp_in_velocity": Param(
+        0.5, "joint speed of the ramp to a sentence's first frame [rad/s]", positive=True
+    ),
+    "state_timeout_s": Param(0.1, "e-stop when rt/lowstate is silent this long [s]", positive=True),
+    "ramp_in_s": Param(2.0, "blend-weight / gain ramp at start and on e-stop [s]", positive=True),
+    "gravity_compensation": Param(
+        True, "send model gravity torques as feed-forward tau (the vendor's gains sag without it)"
+    ),
+    "verify_state_crc": Param(True, "drop rt/lowstate samples with a wrong CRC"),
 }
 
 
@@ -111,12 +116,7 @@ class BridgeNode(Node):
 
     def __init__(self) -> None:
         super().__init__("robostar_bridge")
-        p = declare(self, PARAMETERS)
-        check_positive(p, "publish_rate_hz", "ramp_in_velocity", "kp_scale", "kd_scale")
-        check_positive(p, "control_rate_hz")
-        check_positive(p, "reference_timeout_s", "state_timeout_s", "ramp_in_s")
-        if p["mode"] not in MODES:
-            raise BridgeError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
+        p = declare_parameters(self, PARAMETERS)
         sm = build_sim_model(p["model_path"] or default_model_path())
         allowed = set(ARM_SDK_JOINTS if p["mode"] == "arm_sdk" else G1_MOTOR_NAMES)
         if p["waist_locked"]:

@@ -27,10 +27,8 @@ Parameters (read at start-up):
 from __future__ import annotations
 
 import threading
-from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -40,42 +38,29 @@ from robostar_core.interfaces import (
     joint_sample_from_msg,
     joint_state_msg,
 )
+from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import run_node
 from robostar_sim.controller import FollowerConfig
-from robostar_sim.exceptions import ConfigError, RobostarSimError
+from robostar_sim.exceptions import RobostarSimError
 from robostar_sim.model import default_model_path
-from robostar_sim.realtime import RateLoop
+from robostar_sim.realtime import RateLoop, SimLoop
 from robostar_sim.sim import G1Sim, SimConfig
 
 __all__ = ["SimNode", "main"]
 
-PARAMETERS: dict[str, tuple[Any, str]] = {
-    "model_path": ("", "robot MJCF; empty = the project robot scene"),
-    "publish_rate_hz": (100.0, "/joint_states publish rate [Hz]"),
-    "kp_scale": (1.0, "multiplier on the per-group stiffness gains"),
-    "kd_scale": (1.0, "multiplier on the per-group damping gains"),
-    "reference_timeout_s": (0.25, "reference stream stale after this long [s]"),
-    "hold_s": (0.5, "hold the last pose this long when stale [s]"),
-    "stop_ramp_s": (1.0, "then ramp the stiffness to zero over this long [s]"),
-    "ramp_in_velocity": (0.5, "joint speed of the ramp to a sentence's first frame [rad/s]"),
-    "gravity_compensation": (True, "add gravity/Coriolis bias torques as feed-forward"),
+PARAMETERS: dict[str, Param] = {
+    "model_path": Param("", "robot MJCF; empty = the project robot scene"),
+    "publish_rate_hz": Param(100.0, "/joint_states publish rate [Hz]", positive=True),
+    "kp_scale": Param(1.0, "multiplier on the per-group stiffness gains", positive=True),
+    "kd_scale": Param(1.0, "multiplier on the per-group damping gains", positive=True),
+    "reference_timeout_s": Param(0.25, "reference stream stale after this long [s]", positive=True),
+    "hold_s": Param(0.5, "hold the last pose this long when stale [s]", min=0.0),
+    "stop_ramp_s": Param(1.0, "then ramp the stiffness to zero over this long [s]", min=0.0),
+    "ramp_in_velocity": Param(
+        0.5, "joint speed of the ramp to a sentence's first frame [rad/s]", positive=True
+    ),
+    "gravity_compensation": Param(True, "add gravity/Coriolis bias torques as feed-forward"),
 }
-
-
-def declare(node: Node, parameters: dict[str, tuple[Any, str]]) -> dict[str, Any]:
-    """Declare read-only parameters with descriptions; return their values."""
-    values = {}
-    for name, (default, description) in parameters.items():
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        values[name] = node.declare_parameter(name, default, descriptor).value
-    return values
-
-
-def check_positive(values: dict[str, Any], *names: str) -> None:
-    """Raise ValueError naming the first parameter that is not > 0."""
-    for name in names:
-        if not float(values[name]) > 0:
-            raise ConfigError(f"parameter {name} must be > 0, got {values[name]!r}")
 
 
 class SimNode(Node):
@@ -83,9 +68,7 @@ class SimNode(Node):
 
     def __init__(self) -> None:
         super().__init__("robostar_sim")
-        p = declare(self, PARAMETERS)
-        check_positive(p, "publish_rate_hz", "ramp_in_velocity")
-        check_positive(p, "kp_scale", "kd_scale", "reference_timeout_s")
+        p = declare_parameters(self, PARAMETERS)
         follower = FollowerConfig(
             reference_timeout_s=p["reference_timeout_s"],
             hold_s=p["hold_s"],
@@ -115,28 +98,17 @@ class SimNode(Node):
         )
         self.create_timer(1.0 / p["publish_rate_hz"], self._publish)
         self._stop = threading.Event()
-        self.lag_s = 0.0
-        self.loop = RateLoop(self.sim.config.control_rate_hz, stop=self._stop)
-        self._thread = threading.Thread(target=self._run, name="g1-sim", daemon=True)
+        self.loop = SimLoop(
+            self.sim,
+            RateLoop(self.sim.config.control_rate_hz, stop=self._stop),
+            now=self._now,
+            lock=self._lock,
+        )
+        self._thread = threading.Thread(target=self.loop.run, name="g1-sim", daemon=True)
         self._thread.start()
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
-
-    def _run(self) -> None:
-        """Keep simulation time on the wall clock: each tick runs the control periods that are
-        due (at most 10, so an overloaded machine slows the simulation instead of spiralling)."""
-        t0_wall, t0_sim = None, self.sim.time
-        for tick in self.loop:
-            if t0_wall is None:
-                t0_wall = tick
-            due = round((tick - t0_wall) / self.sim.control_period) + 1
-            done = round((self.sim.time - t0_sim) / self.sim.control_period)
-            for _ in range(max(1, min(10, due - done))):
-                now = self._now()
-                with self._lock:
-                    self.sim.step(now)
-            self.lag_s = (tick - t0_wall) - (self.sim.time - t0_sim)  # [s] behind the wall clock
 
     def _on_reference(self, msg: JointState) -> None:
         try:
@@ -165,8 +137,10 @@ class SimNode(Node):
     def destroy_node(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
-        if rclpy.ok() and self.lag_s > 0.1:
-            self.get_logger().warn(f"simulation ended {self.lag_s:.2f} s behind the wall clock")
+        if rclpy.ok() and self.loop.lag_s > 0.1:
+            self.get_logger().warn(
+                f"simulation ended {self.loop.lag_s:.2f} s behind the wall clock"
+            )
         super().destroy_node()
 
 

@@ -1,14 +1,16 @@
-"""`RateLoop`: a fixed-rate loop on the monotonic wall clock (absolute deadlines, no drift)."""
+"""`RateLoop`: a fixed-rate loop on the monotonic wall clock (absolute deadlines, no drift);
+`SimLoop`: a simulation kept on the wall clock by such a loop."""
 
 from __future__ import annotations
 
 import threading
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 
 from robostar_sim.exceptions import ConfigError
 
-__all__ = ["RateLoop"]
+__all__ = ["RateLoop", "SimLoop"]
 
 
 class RateLoop:
@@ -72,3 +74,55 @@ class RateLoop:
             delay = deadline - clock()
             if delay > 0:
                 self._wait(delay)
+
+
+class SimLoop:
+    """Keeps a simulation on the wall clock: each tick of a :class:`RateLoop` at the control
+    rate runs the control periods that are due, at most ``max_catch_up`` of them, so an
+    overloaded machine slows the simulation down instead of spiralling.
+
+    Args:
+        sim: anything with ``time`` [s], ``control_period`` [s] and ``step(now)`` (a
+            :class:`~robostar_sim.sim.G1Sim`).
+        loop: the rate loop (its ticks are wall-clock times [s]).
+        now: the reference clock passed to ``sim.step`` (the node passes ROS time) [s].
+        lock: held around each step (the node's callbacks touch the simulation too).
+        max_catch_up: most periods run in one tick.
+
+    Attributes:
+        lag_s: how far the simulation is behind the wall clock after the latest tick [s]
+            (-1 period when keeping up: a tick simulates the period that starts with it).
+    """
+
+    def __init__(
+        self,
+        sim: Any,
+        loop: RateLoop,
+        *,
+        now: Callable[[], float] = time.monotonic,
+        lock: threading.Lock | None = None,
+        max_catch_up: int = 10,
+    ) -> None:
+        if max_catch_up < 1:
+            raise ConfigError(f"max_catch_up must be >= 1, got {max_catch_up}")
+        self.sim = sim
+        self.loop = loop
+        self.now = now
+        self.lock = lock or threading.Lock()
+        self.max_catch_up = max_catch_up
+        self.lag_s = 0.0
+
+    def run(self) -> None:
+        """Step until the loop ends (its ``stop`` event or ``duration_s``)."""
+        period = self.sim.control_period
+        t0_wall, t0_sim = None, self.sim.time
+        for tick in self.loop:
+            if t0_wall is None:
+                t0_wall = tick
+            due = round((tick - t0_wall) / period) + 1
+            done = round((self.sim.time - t0_sim) / period)
+            for _ in range(max(1, min(self.max_catch_up, due - done))):
+                now = self.now()
+                with self.lock:
+                    self.sim.step(now)
+            self.lag_s = (tick - t0_wall) - (self.sim.time - t0_sim)

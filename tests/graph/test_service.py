@@ -7,8 +7,9 @@ import time
 
 import numpy as np
 
+from robostar_core.events import EventState
 from robostar_core.interfaces import UtteranceTokens
-from robostar_generator.service import EventState, GeneratorService
+from robostar_generator.service import GeneratorService
 
 VOCAB = {"body": 96, "left_hand": 192, "right_hand": 192}
 

@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("rclpy")
 
 from robostar_generator.model import SignGenerator
-from robostar_generator.node import token_stream
+from robostar_generator.token_stream import token_stream
 from tests.models import tiny_generator_checkpoint
 
 TEXT = "my brother likes coffee"
@@ -46,7 +46,7 @@ def test_stream_equals_batch_generation_and_max_length_caps(generator: SignGener
 
 def test_node_sampling_parameters_override_only_what_is_set() -> None:
     from robostar_generator.model import Sampling
-    from robostar_generator.node import override_sampling
+    from robostar_generator.token_stream import override_sampling
 
     tuned = Sampling(guidance=2.0)
     kept = override_sampling(tuned, guidance=-1.0, temperature=-1.0, top_k=-1, seed=-1)

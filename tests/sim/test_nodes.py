@@ -190,7 +190,7 @@ def test_bridge_node_rejects_a_bad_mode(ros_env) -> None:
         env=ros_env, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert out.returncode != 0
-    assert "mode must be one of" in out.stdout + out.stderr
+    assert "mode='walk' must be one of" in out.stdout + out.stderr
 
 
 def test_bridge_node_survives_its_own_emergency_stop(ros_env, robot_xml) -> None:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from robostar_sim.exceptions import ConfigError
-from robostar_sim.realtime import RateLoop
+from robostar_sim.realtime import RateLoop, SimLoop
 
 
 class SimClock:
@@ -72,3 +72,58 @@ def test_wall_clock_loop_runs_and_stops() -> None:
 def test_rate_must_be_positive() -> None:
     with pytest.raises(ConfigError, match="rate_hz"):
         RateLoop(0.0)
+
+
+class CostlySim:
+    """A simulation whose every step costs ``cost`` seconds of the simulated wall clock."""
+
+    def __init__(self, clock: SimClock, period: float, cost: float) -> None:
+        self.clock, self.control_period, self.cost = clock, period, cost
+        self.time = 0.0
+
+    def step(self, now: float) -> None:
+        self.time += self.control_period
+        self.clock.t += self.cost
+
+
+def _run(cost: float, *, seconds: float = 0.5) -> tuple[CostlySim, SimLoop]:
+    clock = SimClock()
+    sim = CostlySim(clock, 1 / 256, cost)
+    loop = RateLoop(256.0, duration_s=seconds, clock=clock, wait=clock.wait)
+    runner = SimLoop(sim, loop, now=clock)
+    runner.run()
+    return sim, runner
+
+
+def test_sim_loop_keeps_simulation_time_on_the_wall_clock() -> None:
+    sim, runner = _run(cost=1 / 1024)  # a step takes a quarter period: one step per tick
+    assert sim.time == pytest.approx(0.5, abs=1 / 256)
+    assert runner.lag_s == pytest.approx(-1 / 256)  # each tick simulates the period ahead
+
+
+def test_sim_loop_catches_up_missed_ticks_but_at_most_ten_periods_per_tick() -> None:
+    # a step costs 1.5 periods: the loop skips ticks and catches up with several steps each
+    sim, runner = _run(cost=1.5 / 256)
+    assert runner.lag_s > 0.1  # overloaded: the simulation falls behind ...
+    assert sim.time > 0.25  # ... but keeps moving
+    # with a cost of 20 periods per step every tick runs the cap of 10 steps at most
+    clock = SimClock()
+    heavy = CostlySim(clock, 1 / 256, 20 / 256)
+    counts: list[int] = []
+    before = {"t": heavy.time}
+
+    class Counting(RateLoop):
+        def __iter__(self):
+            for tick in super().__iter__():
+                before["t"] = heavy.time
+                yield tick
+                counts.append(round((heavy.time - before["t"]) * 256))
+
+    SimLoop(heavy, Counting(256.0, duration_s=2.0, clock=clock, wait=clock.wait), now=clock).run()
+    assert max(counts) == 10 and min(counts) >= 1
+
+
+def test_sim_loop_rejects_a_zero_catch_up() -> None:
+    clock = SimClock()
+    with pytest.raises(ConfigError):
+        SimLoop(CostlySim(clock, 0.01, 0.0), RateLoop(100.0, clock=clock), max_catch_up=0)
