@@ -29,7 +29,7 @@ from robostar_generator import distributed as dist_utils
 from robostar_generator.model import BackboneConfig, GeneratorConfig, SignGenerator
 from robostar_generator.model.retrieval import build_from_motions
 from robostar_generator.train import (
-    TrainConfig,
+    GeneratorTrainConfig,
     Trainer,
     load_examples,
     save_examples,
@@ -286,7 +286,7 @@ def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
         generator.provenance["augment_fingerprints"] = {
             f"synthsign{k}": SynthSign(k).fingerprint() for k in args.augment_seeds
         }
-    tc = TrainConfig(
+    tc = GeneratorTrainConfig(
         out_dir=str(args.out),
         max_updates=args.max_updates,
         batch_size=args.batch_size,

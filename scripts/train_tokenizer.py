@@ -29,7 +29,7 @@ from robostar_generator.tokenizer.datasets import (
     data_fingerprint,
     load_motions,
 )
-from robostar_generator.tokenizer.train import TrainConfig, train_tokenizer
+from robostar_generator.tokenizer.train import TokenizerTrainConfig, train_tokenizer
 
 
 def _optional_path(value: str) -> Path | None:
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         | run_record(),
         **overrides,
     )
-    train_config = TrainConfig(
+    train_config = TokenizerTrainConfig(
         epochs=args.epochs,
         max_steps=args.max_steps,
         batch_size=args.batch_size,

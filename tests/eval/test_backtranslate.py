@@ -116,6 +116,15 @@ def test_text_side() -> None:
     assert tok.decode(ids, skip_special_tokens=True) == "The cat sat ."
 
 
+def test_the_curve_has_one_row_per_epoch(trained) -> None:
+    from robostar_generator.train.log import CurveLog
+
+    res, out = trained
+    rows = CurveLog.read(out / "log.jsonl")
+    assert [r["epoch"] for r in rows] == [h["epoch"] for h in res.history]
+    assert all("bleu4" in r and "loss" in r for r in rows)
+
+
 def test_training_losses_are_all_active(trained) -> None:
     res, _ = trained
     first = res.history[0]

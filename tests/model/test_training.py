@@ -9,7 +9,13 @@ import pytest
 import torch
 
 from robostar_generator.model import SignGenerator
-from robostar_generator.train import TrainConfig, Trainer, TrainError, tokenize_motions, validate
+from robostar_generator.train import (
+    GeneratorTrainConfig,
+    Trainer,
+    TrainError,
+    tokenize_motions,
+    validate,
+)
 
 from ._helpers import tiny_sign_generator, toy_motions
 
@@ -22,7 +28,7 @@ def toy_data():
     return train, val
 
 
-def _config(tmp_path: Path, **kw) -> TrainConfig:
+def _config(tmp_path: Path, **kw) -> GeneratorTrainConfig:
     base = dict(
         out_dir=str(tmp_path / "run"),
         max_updates=10,
@@ -35,7 +41,7 @@ def _config(tmp_path: Path, **kw) -> TrainConfig:
         log_every=5,
     )
     base.update(kw)
-    return TrainConfig(**base)
+    return GeneratorTrainConfig(**base)
 
 
 @pytest.fixture(scope="module")
@@ -108,15 +114,15 @@ def test_early_stopping_after_patience(tmp_path, toy_data) -> None:
 def test_bad_options_raise(toy_data) -> None:
     train, val = toy_data
     with pytest.raises(TrainError, match="empty"):
-        Trainer(tiny_sign_generator(), [], val, TrainConfig())
+        Trainer(tiny_sign_generator(), [], val, GeneratorTrainConfig())
     with pytest.raises(TrainError, match="val_metric"):
-        Trainer(tiny_sign_generator(), train, val, TrainConfig(val_metric="bleu"))
+        Trainer(tiny_sign_generator(), train, val, GeneratorTrainConfig(val_metric="bleu"))
 
 
 def _ddp_worker(rank: int, out_dir: str) -> None:
     gen = tiny_sign_generator()
     train = tokenize_motions(toy_motions(8, 0), gen.tokenizer, (8, 4, 2, 1), progress=False)
-    cfg = TrainConfig(
+    cfg = GeneratorTrainConfig(
         out_dir=out_dir, max_updates=2, batch_size=2, eval_every=100, progress=False, lr_new=1e-2
     )
     Trainer(gen, train, [], cfg).fit()

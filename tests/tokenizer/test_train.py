@@ -15,19 +15,20 @@ from robostar_generator.tokenizer import (
 from robostar_generator.tokenizer.config import TokenizerConfig
 from robostar_generator.tokenizer.metrics import codebook_stats, evaluate_reconstruction
 from robostar_generator.tokenizer.train import (
-    TrainConfig,
+    TokenizerTrainConfig,
     batches_for_epoch,
     collate,
     train_tokenizer,
 )
+from robostar_generator.train.log import CurveLog
 
 from ._ddp_utils import run_processes
 from .conftest import TINY, procedural_motions
 
 
-def _train_cfg(**kw: object) -> TrainConfig:
+def _train_cfg(**kw: object) -> TokenizerTrainConfig:
     base = {"epochs": 4, "batch_size": 8, "lr": 3e-3, "crop_frames": 32, "progress": False}
-    return TrainConfig(**{**base, **kw})
+    return TokenizerTrainConfig(**{**base, **kw})
 
 
 @pytest.mark.parametrize("quantizer", ["fsq", "vq"])
@@ -64,6 +65,8 @@ def test_resume_continues_from_last_checkpoint(tmp_path: Path) -> None:
     )
     assert len(again.history) == 3
     assert again.history[-1]["step"] == 3  # 8 clips / batch 8 = 1 step per epoch
+    # the curve (log.jsonl) continues across the resume: one row per epoch, in order
+    assert [r["epoch"] for r in CurveLog.read(tmp_path / "log.jsonl")] == [0.0, 1.0, 2.0]
     # the continued run equals one uninterrupted 3-epoch run
     straight = train_tokenizer(
         train,

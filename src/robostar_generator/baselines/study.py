@@ -302,7 +302,7 @@ class Study:
         """The trained ``kind`` ("fsq" / "vq") tokenizer of ``seed`` (trained on first use)."""
         from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
         from robostar_generator.tokenizer.metrics import evaluate_reconstruction
-        from robostar_generator.tokenizer.train import TrainConfig, train_tokenizer
+        from robostar_generator.tokenizer.train import TokenizerTrainConfig, train_tokenizer
 
         if (kind, seed) in self._tokenizers:
             return self._tokenizers[(kind, seed)]
@@ -324,7 +324,7 @@ class Study:
                     depth=cfg.tokenizer_depth,
                     quantizer=kind,
                 ),
-                train_config=TrainConfig(
+                train_config=TokenizerTrainConfig(
                     epochs=10**6,
                     max_steps=cfg.tokenizer_updates,
                     batch_size=cfg.tokenizer_batch,
@@ -467,9 +467,9 @@ class Study:
         """Train ``model`` under the shared budget; returns the loss curve rows."""
         cfg = self.config
         if variant.kind == "next_scale":
-            from robostar_generator.train import TrainConfig, Trainer
+            from robostar_generator.train import GeneratorTrainConfig, Trainer
 
-            tc = TrainConfig(
+            tc = GeneratorTrainConfig(
                 out_dir=str(run),
                 max_updates=cfg.updates,
                 batch_size=cfg.batch_size,

@@ -9,7 +9,6 @@ optional wall-time budget. A model provides ``network``, ``loss(batch, rng) -> (
 
 from __future__ import annotations
 
-import json
 import random
 import time
 from collections.abc import Sequence
@@ -18,9 +17,10 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from tqdm import tqdm
 
 from robostar_generator.baselines.errors import BaselineConfigError, BaselineInputError
+from robostar_generator.train.log import CurveLog, progress
+from robostar_generator.train.schedule import apply_lr, lr_factor
 
 
 @dataclass
@@ -31,7 +31,9 @@ class BaselineTrainConfig:
         max_updates: optimizer updates; max_seconds: optional wall-time cap [s].
         batch_size: examples per update.
         lr_new, lr_backbone: AdamW learning rates (paper values 1e-4 / 2e-5).
-        weight_decay, grad_clip: AdamW decay and max gradient norm.
+        weight_decay, grad_clip: AdamW decay and max gradient norm (0 = no clipping).
+        lr_schedule, warmup_steps, min_lr_ratio: the shared schedule
+            (:func:`robostar_generator.train.schedule.lr_factor`; default constant).
         log_every: updates between log rows (the first update is always logged).
         seed: data order and torch seed.
         progress: tqdm bar.
@@ -44,6 +46,9 @@ class BaselineTrainConfig:
     lr_backbone: float = 2e-5
     weight_decay: float = 0.01
     grad_clip: float = 1.0
+    lr_schedule: str = "constant"
+    warmup_steps: int = 0
+    min_lr_ratio: float = 0.1
     log_every: int = 10
     seed: int = 0
     progress: bool = True
@@ -79,12 +84,9 @@ def train_baseline(
     opt = torch.optim.AdamW(groups, weight_decay=config.weight_decay)
     order = list(range(len(examples)))
     bs = min(config.batch_size, len(order))
-    rows: list[dict[str, float]] = []
-    log_file = Path(log_path) if log_path is not None else None
-    if log_file is not None:
-        log_file.parent.mkdir(parents=True, exist_ok=True)
+    curves = CurveLog(log_path, resume=True)
     t0 = time.perf_counter()
-    bar = tqdm(total=config.max_updates, desc=f"train {model.kind}", disable=not config.progress)
+    bar = progress(config.max_updates, f"train {model.kind}", enabled=config.progress)
     pos = len(order)
     for step in range(1, config.max_updates + 1):
         if pos + bs > len(order):
@@ -97,20 +99,27 @@ def train_baseline(
         opt.zero_grad(set_to_none=True)
         loss.backward()
         if config.grad_clip > 0:
-            logs["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0))
+            norm = torch.nn.utils.clip_grad_norm_(net.parameters(), config.grad_clip)
+            logs["grad_norm"] = float(norm)
+        apply_lr(
+            opt,
+            lr_factor(
+                step - 1,
+                total=config.max_updates,
+                warmup=config.warmup_steps,
+                kind=config.lr_schedule,
+                min_ratio=config.min_lr_ratio,
+            ),
+        )
         opt.step()
         bar.update(1)
         elapsed = time.perf_counter() - t0
         out_of_time = config.max_seconds is not None and elapsed >= config.max_seconds
         if step == 1 or step % config.log_every == 0 or step == config.max_updates or out_of_time:
-            row = {"step": step, "sec": round(elapsed, 3), **logs}
-            rows.append(row)
+            curves.write({"step": step, "sec": round(elapsed, 3), **logs})
             bar.set_postfix(loss=f"{logs['loss']:.3f}")
-            if log_file is not None:
-                with open(log_file, "a") as f:
-                    f.write(json.dumps(row) + "\n")
         if out_of_time:
             break
     bar.close()
     net.eval()
-    return rows
+    return curves.rows

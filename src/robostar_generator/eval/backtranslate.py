@@ -42,6 +42,8 @@ from robostar_generator.eval.text import (
     load_text_tokenizer,
 )
 from robostar_generator.tokenizer.model import MotionTokenizer
+from robostar_generator.train.log import CurveLog, progress
+from robostar_generator.train.schedule import apply_lr, lr_factor
 
 __all__ = ["BTTrainConfig", "BTTrainResult", "BackTranslator", "train_backtranslator"]
 
@@ -275,13 +277,8 @@ def train_backtranslator(
     opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
     steps_per_epoch = math.ceil(len(train) / tc.batch_size)
     total = steps_per_epoch * tc.epochs
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt,
-        lambda s: (
-            min(1.0, (s + 1) / max(1, tc.warmup_steps))
-            * max(0.0, 0.5 * (1 + math.cos(math.pi * min(s, total) / max(1, total))))
-        ),
-    )
+    curves = CurveLog(None if out_dir is None else Path(out_dir) / "log.jsonl")
+    update = 0
     gen = torch.Generator(device=device).manual_seed(tc.seed)
     history: list[dict] = []
     best, best_epoch, stale = -1.0, -1, 0
@@ -290,8 +287,8 @@ def train_backtranslator(
         model.train()
         rng.shuffle(order)
         sums: dict[str, float] = {}
-        bar = tqdm(range(steps_per_epoch), desc=f"bt epoch {epoch}", disable=not tc.progress)
-        for s in bar:
+        bar = progress(steps_per_epoch, f"bt epoch {epoch}", enabled=tc.progress)
+        for s in range(steps_per_epoch):
             idx = order[s * tc.batch_size : (s + 1) * tc.batch_size]
             codes, stats, mask = collate_features([train_feats[i] for i in idx], device)
             labels = _encode_texts(text_tok, [train_texts[i] for i in idx]).to(device)
@@ -308,15 +305,20 @@ def train_backtranslator(
             opt.zero_grad(set_to_none=True)
             losses["loss"].backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
+            # the shared schedule: linear warm-up, then cosine decay to 0 at the last update
+            apply_lr(opt, lr_factor(update, total=total, warmup=tc.warmup_steps, min_ratio=0.0))
             opt.step()
-            sched.step()
+            update += 1
+            bar.update(1)
             for k, v in losses.items():
                 sums[k] = sums.get(k, 0.0) + float(v.detach())
             bar.set_postfix(loss=f"{float(losses['loss'].detach()):.3f}")
         hyps = bt.translate_features(val_feats)
         bleu = corpus_bleu(hyps, val_refs)
         row = {"epoch": epoch, **{k: v / steps_per_epoch for k, v in sums.items()}, **bleu}
+        bar.close()
         history.append(row)
+        curves.write(row)
         if tc.progress:
             tqdm.write(
                 json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()})

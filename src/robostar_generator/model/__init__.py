@@ -30,7 +30,7 @@ from robostar_generator.model.exceptions import (
     LengthRangeError,
     TokenRangeError,
 )
-from robostar_generator.model.generator import LossOutput, NextScaleGenerator, scale_lengths
+from robostar_generator.model.next_scale import LossOutput, NextScaleGenerator, scale_lengths
 from robostar_generator.model.retrieval import RetrievedSign, SignRetriever, build_from_motions
 from robostar_generator.model.sampling import Sampling
 from robostar_generator.model.sign_generator import Generation, SignGenerator, TokenChunk

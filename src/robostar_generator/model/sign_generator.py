@@ -35,7 +35,7 @@ from robostar_generator.model.exceptions import (
     GeneratorConfigError,
     LengthRangeError,
 )
-from robostar_generator.model.generator import NextScaleGenerator, scale_lengths
+from robostar_generator.model.next_scale import NextScaleGenerator, scale_lengths
 from robostar_generator.model.retrieval import SignRetriever
 from robostar_generator.model.sampling import Sampling
 

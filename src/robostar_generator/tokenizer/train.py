@@ -26,6 +26,7 @@ from torch.nn.parallel import DistributedDataParallel
 from robostar_core.motion import layout
 from robostar_core.motion.normalize import Normalizer
 from robostar_generator import distributed as dist_utils
+from robostar_generator.train.log import CurveLog, progress
 from robostar_generator.train.schedule import apply_lr, lr_factor
 
 from .config import TokenizerConfig
@@ -33,11 +34,11 @@ from .exceptions import EmptyBatchError, ShapeError
 from .metrics import evaluate_reconstruction
 from .model import MotionTokenizer, fit_normalizer, read_checkpoint, sha256_file
 
-__all__ = ["TrainConfig", "TrainResult", "batches_for_epoch", "collate", "train_tokenizer"]
+__all__ = ["TokenizerTrainConfig", "TrainResult", "batches_for_epoch", "collate", "train_tokenizer"]
 
 
 @dataclass
-class TrainConfig:
+class TokenizerTrainConfig:
     """Optimisation settings (paper: AdamW 2e-4, clip 1.0, bf16, up to 500 epochs)."""
 
     epochs: int = 20
@@ -123,7 +124,7 @@ def train_tokenizer(
     val: Sequence[np.ndarray] | None,
     *,
     model_config: TokenizerConfig,
-    train_config: TrainConfig,
+    train_config: TokenizerTrainConfig,
     out_dir: str | Path,
     resume: bool = True,
     device: str | torch.device | None = None,
@@ -145,8 +146,6 @@ def train_tokenizer(
     Returns:
         A :class:`TrainResult`; ``tokenizer`` is the final (unwrapped) model.
     """
-    from tqdm.auto import tqdm
-
     tc = train_config
     info = dist_utils.setup_distributed(device=None if device is None else str(device))
     dev = info.device
@@ -201,9 +200,8 @@ def train_tokenizer(
 
     sha = None
     total = tc.max_steps if tc.max_steps is not None else None
-    bar = tqdm(
-        total=total, initial=step, disable=not (tc.progress and info.is_main), desc="tokenizer"
-    )
+    bar = progress(total, "tokenizer", enabled=tc.progress and info.is_main, initial=step)
+    curves = CurveLog(out_dir / "log.jsonl" if info.is_main else None, resume=state is not None)
     rng = np.random.default_rng([tc.seed, info.rank, step])
     t0 = time.time()
     while epoch < tc.epochs and not done():
@@ -261,6 +259,7 @@ def train_tokenizer(
                 if info.is_main:
                     sha = save(best_path)
         history.append(entry)
+        curves.write(entry)
         if info.is_main and on_log is not None:
             on_log(entry)
         save(last_path)

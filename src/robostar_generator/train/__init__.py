@@ -14,7 +14,7 @@ from robostar_generator.train.dataset import (
     save_examples,
     tokenize_motions,
 )
-from robostar_generator.train.trainer import TrainConfig, Trainer, TrainError
+from robostar_generator.train.trainer import GeneratorTrainConfig, Trainer, TrainError
 from robostar_generator.train.validation import (
     SamplingSearch,
     ValidationResult,
@@ -25,9 +25,9 @@ from robostar_generator.train.validation import (
 
 __all__ = [
     "GeneratorBatch",
+    "GeneratorTrainConfig",
     "SamplingSearch",
     "TokenizedExample",
-    "TrainConfig",
     "TrainError",
     "Trainer",
     "ValidationResult",

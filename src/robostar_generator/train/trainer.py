@@ -12,7 +12,6 @@ evaluations without improvement, the best checkpoint kept (``best/``, a loadable
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import random
 import time
@@ -22,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from robostar_generator import distributed as dist_utils
 from robostar_generator.model.config import PARTS
 from robostar_generator.model.exceptions import GeneratorError
 from robostar_generator.train.dataset import TokenizedExample, collate
+from robostar_generator.train.log import CurveLog, progress
 from robostar_generator.train.schedule import apply_lr, lr_factor
 from robostar_generator.train.validation import validate
 
@@ -37,7 +36,7 @@ class TrainError(GeneratorError, RuntimeError):
 
 
 @dataclass
-class TrainConfig:
+class GeneratorTrainConfig:
     """Optimisation options.
 
     Attributes:
@@ -89,7 +88,7 @@ class Trainer:
     Args:
         generator: the model (its ``network`` is trained, its tokenizer stays frozen).
         train, val: tokenised examples (``val`` may be empty: no validation, no early stop).
-        config: :class:`TrainConfig`.
+        config: :class:`GeneratorTrainConfig`.
         val_references: the raw validation motions to score generations against (default: the
             tokenizer's reconstruction of the validation tokens).
     """
@@ -99,7 +98,7 @@ class Trainer:
         generator,
         train: Sequence[TokenizedExample],
         val: Sequence[TokenizedExample],
-        config: TrainConfig,
+        config: GeneratorTrainConfig,
         *,
         val_references: Sequence[np.ndarray] | None = None,
     ) -> None:
@@ -142,6 +141,7 @@ class Trainer:
         self.best = math.inf
         self.bad_evals = 0
         self.history: list[dict] = []
+        self._curves: CurveLog | None = None
         rank = self.info.rank
         self.rng = random.Random(config.seed + rank)
         self.torch_gen = torch.Generator().manual_seed(config.seed + rank)
@@ -179,12 +179,7 @@ class Trainer:
             self.out.mkdir(parents=True, exist_ok=True)
         batches = self._batches()
         net = self.generator.network
-        bar = tqdm(
-            total=cfg.max_updates,
-            initial=self.step,
-            desc="train",
-            disable=not (main and cfg.progress),
-        )
+        bar = progress(cfg.max_updates, "train", enabled=main and cfg.progress, initial=self.step)
         t0 = time.perf_counter()
         stopped = False
         while self.step < cfg.max_updates and not stopped:
@@ -289,8 +284,9 @@ class Trainer:
 
     # --- persistence ---------------------------------------------------------------------
     def _log(self, row: dict) -> None:
-        with open(self.out / "log.jsonl", "a") as f:
-            f.write(json.dumps(row) + "\n")
+        if self._curves is None:  # appends: a resumed run continues its curve
+            self._curves = CurveLog(self.out / "log.jsonl", resume=True)
+        self._curves.write(row)
 
     def _save_state(self) -> None:
         state = {
