@@ -21,6 +21,8 @@ from robostar_generator.data.synth import lm_text
 
 __all__ = ["synthsign_adapted_model", "synthsign_domain", "synthsign_domain_file"]
 
+_FORMAT = 2  # of the cached file: 2 added the names
+
 
 def synthsign_domain(
     *, seed: int = 0, augment_seeds: Sequence[int] = lm_text.DEFAULT_AUGMENT_SEEDS
@@ -34,7 +36,9 @@ def synthsign_domain(
         "data_fingerprint": SynthSign(seed=seed).fingerprint(),
         "augment_seeds": list(augment_seeds),
     }
-    return DomainText(tuple(sentences), tuple(words), provenance)
+    from robostar_generator.data.synth import lexicon
+
+    return DomainText(tuple(sentences), tuple(words), provenance, tuple(lexicon.NAMES))
 
 
 def synthsign_domain_file(
@@ -45,7 +49,7 @@ def synthsign_domain_file(
 ) -> Path:
     """Path of SynthSign's domain text file, written first if it is not cached yet."""
     key = lm_text.recipe_digest(seed=seed, augment_seeds=augment_seeds)
-    path = Path(root or cache_dir()) / "asr" / f"domain-{key}.json"
+    path = Path(root or cache_dir()) / "asr" / f"domain-v{_FORMAT}-{key}.json"
     if not path.is_file():
         synthsign_domain(seed=seed, augment_seeds=augment_seeds).save(path)
     return path

@@ -9,6 +9,7 @@ File format (UTF-8 JSON)::
 
     {"sentences": ["i want water", ...],   # LM training text, one sentence per entry
      "words": ["apple", ...],              # vocabulary beyond the sentences' (may be empty)
+     "names": ["zoe", ...],                # proper names: capitalised in the published text
      "provenance": {...}}                  # free-form, recorded in the model's meta.json
 """
 
@@ -32,6 +33,7 @@ class DomainText:
     sentences: tuple[str, ...]
     words: tuple[str, ...] = ()
     provenance: dict[str, Any] = field(default_factory=dict)
+    names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not any(s.strip() for s in self.sentences):
@@ -45,6 +47,7 @@ class DomainText:
         payload = {
             "sentences": list(self.sentences),
             "words": list(self.words),
+            "names": list(self.names),
             "provenance": self.provenance,
         }
         tmp.write_text(json.dumps(payload, ensure_ascii=False) + "\n", encoding="utf-8")
@@ -70,13 +73,17 @@ class DomainText:
             and isinstance(data.get("sentences"), list)
             and all(isinstance(s, str) for s in data["sentences"])
             and all(isinstance(w, str) for w in data.get("words", []))
+            and all(isinstance(n, str) for n in data.get("names", []))
             and isinstance(data.get("provenance", {}), dict)
         )
         if not ok:
             raise DomainTextError(
                 f"{str(path)!r} is not a domain text file: expected JSON with a list of strings "
-                "'sentences', optional 'words' and 'provenance'"
+                "'sentences', optional 'words', 'names' and 'provenance'"
             )
         return cls(
-            tuple(data["sentences"]), tuple(data.get("words", ())), data.get("provenance", {})
+            tuple(data["sentences"]),
+            tuple(data.get("words", ())),
+            data.get("provenance", {}),
+            tuple(data.get("names", ())),
         )

@@ -28,6 +28,9 @@ is refused):
         passes SynthSign's, written by ``robostar.domain``).
     fallback (bool): with a domain LM, also decode with the generic LM when unsure and keep
         the more confident transcript (open speech; about twice the CPU).
+    restore_punctuation (bool): publish "Where is the library?" rather than the recogniser's
+        "where is the library" (casing, *I*, the domain's names, final punctuation;
+        ``robostar_asr.punctuate``); the words are never changed.
     checkpoint (str): Granite Speech checkpoint directory (backend=granite).
     device (str): torch device for Granite ("cpu", "cuda").
     hangover_s, min_speech_s, max_utterance_s, threshold_db (float): endpointer settings.
@@ -45,8 +48,10 @@ from robostar_msgs.msg import AudioChunk, PipelineEvent
 from std_msgs.msg import String
 
 from robostar_asr.backends import BACKENDS, build_recognizer
+from robostar_asr.domain import DomainText
 from robostar_asr.endpoint import Endpointer, EndpointerConfig
 from robostar_asr.exceptions import AsrError, BadChunkError
+from robostar_asr.punctuate import restore
 from robostar_asr.sources import ChunkDecoder, FileSource, MicrophoneSource
 from robostar_asr.stream import StreamResult, StreamTranscriber
 from robostar_core import topics as T
@@ -77,6 +82,9 @@ class AsrNode(Node):
             "dict": Param("", "dictionary for an ARPA lm path"),
             "domain": Param("", "domain text file for lm=adapted"),
             "fallback": Param(False, "also try the generic LM when unsure (open speech)"),
+            "restore_punctuation": Param(
+                True, "publish the transcript with casing and final punctuation restored"
+            ),
             "checkpoint": Param("", "Granite Speech checkpoint dir"),
             "device": Param("cpu", "torch device for Granite"),
             "hangover_s": Param(cfg.hangover_s, "end silence [s]", positive=True),
@@ -88,6 +96,8 @@ class AsrNode(Node):
         }
         p = declare_parameters(self, params)
         self.source = p["source"]
+        self._restore = bool(p["restore_punctuation"])
+        self._names = DomainText.load(p["domain"]).names if p["domain"] else ()
 
         t0 = time.perf_counter()
         recognizer = build_recognizer(
@@ -178,7 +188,8 @@ class AsrNode(Node):
     # --- out ----------------------------------------------------------------------------
     def _publish_all(self, results: list[StreamResult]) -> None:
         for r in results:
-            self._pub_text.publish(String(data=r.text))
+            text = restore(r.text, names=self._names) if self._restore else r.text
+            self._pub_text.publish(String(data=text))
             self.n_published += 1
             t, u = r.transcript.timing, r.utterance
             conf = "n/a" if r.transcript.confidence is None else f"{r.transcript.confidence:.2f}"
@@ -189,8 +200,8 @@ class AsrNode(Node):
             )
             if r.transcript.source:
                 detail += f" model={r.transcript.source}"
-            self.get_logger().info(f"text {r.text!r} ({detail})")
-            self._event(PipelineEvent.FINISHED, r.text, detail)
+            self.get_logger().info(f"text {text!r} ({detail})")
+            self._event(PipelineEvent.FINISHED, text, detail)
 
     def _on_start(self, start_s: float) -> None:
         self._event(PipelineEvent.STARTED, "", f"speech onset at {start_s:.3f} s")

@@ -131,7 +131,7 @@ def test_adapted_model_files_and_cache(tmp_path: Path) -> None:
 
 
 def test_domain_text_round_trip_and_bad_files(tmp_path: Path) -> None:
-    dom = DomainText(("i want water", "we need bread"), ("apple",), {"corpus": "x"})
+    dom = DomainText(("i want water", "we need bread"), ("apple",), {"corpus": "x"}, ("zoe",))
     assert DomainText.load(dom.save(tmp_path / "d.json")) == dom
     with pytest.raises(DomainTextError, match="does not exist"):
         DomainText.load(tmp_path / "missing.json")

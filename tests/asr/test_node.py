@@ -91,6 +91,8 @@ def test_node_publishes_one_message_per_utterance_and_drops_bad_chunks(
         rclpy.try_shutdown()
         log = _stop(proc)
     assert len(got) == len(texts), f"got {got!r} for {texts!r}\n{log}"
+    # published as sentences: capital first letter, final punctuation (restore_punctuation)
+    assert all(t[:1].isupper() and t[-1] in ".?" for t in got), got
     assert all(g for g in got)
     assert log.count("dropped bad audio chunk") == 2, log
     finished = [e for e in events if e.stage == "asr" and e.state == PipelineEvent.FINISHED]
