@@ -4,8 +4,9 @@ Numbers: the G1 rev 1.0 upper-body chain of MuJoCo Menagerie `unitree_g1/g1.xml`
 right hand (`hand/body/mjcf/right.xml`, release 2026.8.19; the left hand mirrored through the
 body's xz-plane), mounted with the third-party estimate (palm at x = 0.0911 m on
 `*_wrist_yaw_link`, palm +z along the wrist +x).
-Geometry is coarse capsules carrying the links' masses. It is a fixture, not the project's robot
-model (that is engineer B's `robostar_retarget` MJCF); the simulator handles both by joint name.
+Geometry is coarse capsules carrying the links' masses. It is a fixture, not the project's
+robot model (that is the embedded MJCF of `robostar_core.robot`); the simulator handles both
+by joint name.
 """
 
 from __future__ import annotations
