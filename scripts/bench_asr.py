@@ -50,6 +50,23 @@ OPEN_SENTENCES = [
 ]
 
 
+OPEN_DOMAIN_SET = (
+    Path(__file__).resolve().parents[1] / "src" / "robostar_asr" / "eval_sets" / "open_domain.txt"
+)
+
+
+def open_domain_halves(path: Path = OPEN_DOMAIN_SET) -> dict[str, list[str]]:
+    """The project's own open-domain set: {"val": first half (tuning), "test": held out}."""
+    halves: dict[str, list[str]] = {"val": [], "test": []}
+    part = "val"
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("# --- held out"):
+            part = "test"
+        elif line.strip() and not line.startswith("#"):
+            halves[part].append(line.strip())
+    return halves
+
+
 def _read_lines(path: Path) -> list[str]:
     return [ln.strip() for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip()]
 
@@ -201,6 +218,19 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also rows on everyday open-domain sentences (generic/adapted/fallback)",
     )
+    p.add_argument(
+        "--open-domain",
+        action="store_true",
+        help="also rows on the project's 52-sentence open-domain set (src/robostar_asr/"
+        "eval_sets/open_domain.txt), validation and held-out halves",
+    )
+    p.add_argument(
+        "--generic-lm",
+        type=Path,
+        default=None,
+        help="a generic ARPA LM: adds the 'mixed' recogniser (domain LM interpolated with it)",
+    )
+    p.add_argument("--lm-weight", type=float, default=0.5, help="domain weight of 'mixed'")
     p.add_argument("--no-stream", action="store_true", help="skip the streamed-decoding rows")
     p.add_argument("--latency", action="store_true", help="also measure stream latency")
     p.add_argument(
@@ -266,6 +296,29 @@ def main(argv: list[str] | None = None) -> int:
             rows["open_fallback"] = evaluate("o-fallback", both, oclips, OPEN_SENTENCES,
                                              stream=False)  # fmt: skip
             rows["test_fallback"] = evaluate("fallback", both, clips, test, stream=False)
+        mixed = None
+        if args.generic_lm is not None:
+            from robostar_asr.adapted import mixed_adapted_model
+            from robostar_asr.domain import DomainText
+
+            mixed_model = mixed_adapted_model(
+                DomainText(tuple(train), tuple(extra)), args.generic_lm, weight=args.lm_weight,
+                config=cfg, root=work / "cache",
+            )  # fmt: skip
+            mixed = PocketsphinxRecognizer.adapted(mixed_model)
+            rows["mixed"] = evaluate("mixed", mixed, clips, test, stream=False)
+        if args.open_domain:
+            for half, sents in open_domain_halves().items():
+                oclips = [load_audio(espeak_wav(s, work / f"od_{half}_{i:02d}.wav",
+                                                voice=args.voice, words_per_minute=args.wpm))
+                          for i, s in enumerate(sents)]  # fmt: skip
+                recs = {"generic": generic, "adapted": adapted, "fallback": both}
+                if mixed is not None:
+                    recs["mixed"] = mixed
+                for name, rec in recs.items():
+                    rows[f"open_domain_{half}_{name}"] = evaluate(
+                        f"od-{half}-{name}", rec, oclips, sents, stream=False
+                    )
         out = {
             "espeak": {"voice": args.voice, "words_per_minute": args.wpm},
             "lm_text": "train"

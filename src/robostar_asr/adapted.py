@@ -40,6 +40,7 @@ __all__ = [
     "build_adapted_model",
     "cache_dir",
     "default_adapted_model",
+    "mixed_adapted_model",
 ]
 
 
@@ -152,6 +153,63 @@ def default_adapted_model(
         if not (lm_path.is_file() and dict_path.is_file()):
             raise LanguageModelError(f"could not install the adapted model into {str(d)!r}")
         return AdaptedModel(lm_path, dict_path, built.n_generated)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def mixed_adapted_model(
+    domain: DomainText,
+    generic_lm: str | Path,
+    *,
+    weight: float = 0.5,
+    config: AdaptedModelConfig | None = None,
+    root: str | Path | None = None,
+) -> AdaptedModel:
+    """The domain LM linearly interpolated with a generic ARPA LM (``robostar_asr.mix``):
+    open vocabulary (every generic word plus every domain word), ``weight`` on the domain.
+
+    Built on first use next to the domain model (``mixed-<hash>/``: ``mixed.arpa`` and a
+    dictionary of the domain's pronunciations plus CMUdict), keyed by the domain model, the
+    generic file (path, size, modification time) and the weight.
+
+    Raises:
+        LanguageModelError: a missing or malformed ARPA file, a weight outside (0, 1).
+    """
+    from robostar_asr.mix import mix, read_arpa
+
+    generic = Path(generic_lm)
+    if not generic.is_file():
+        raise LanguageModelError(f"generic ARPA LM {str(generic)!r} does not exist")
+    base = default_adapted_model(domain, config=config, root=root)
+    st = generic.stat()
+    h = hashlib.sha256(
+        json.dumps(
+            [
+                base.lm_path.parent.name,
+                str(generic.resolve()),
+                st.st_size,
+                st.st_mtime_ns,
+                round(float(weight), 6),
+            ]
+        ).encode()
+    )
+    d = base.lm_path.parent.parent / f"mixed-{h.hexdigest()[:16]}"
+    lm_path, dict_path = d / "mixed.arpa", d / "mixed.dict"
+    if lm_path.is_file() and dict_path.is_file():
+        return AdaptedModel(lm_path, dict_path, base.n_generated)
+    model = mix(read_arpa(base.lm_path), read_arpa(generic), weight)
+    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=d.parent))
+    try:
+        model.write(tmp / "mixed.arpa")
+        entries = dict(load_dictionary())
+        entries.update(load_dictionary(base.dict_path))  # the domain's pronunciations win
+        write_dictionary(tmp / "mixed.dict", entries)
+        with contextlib.suppress(OSError):  # another builder won the race: use theirs
+            tmp.rename(d)
+        if not (lm_path.is_file() and dict_path.is_file()):
+            raise LanguageModelError(f"could not install the mixed model into {str(d)!r}")
+        return AdaptedModel(lm_path, dict_path, base.n_generated)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)

@@ -10,22 +10,38 @@ from robostar_asr.exceptions import RecognizerError
 __all__ = ["BACKENDS", "build_recognizer"]
 
 
-def _pocketsphinx(*, lm: str, dict_path: str, domain: str, fallback: bool, **_: Any) -> Any:
-    from robostar_asr.adapted import default_adapted_model
+def _pocketsphinx(
+    *,
+    lm: str,
+    dict_path: str,
+    domain: str,
+    fallback: bool,
+    generic_lm: str = "",
+    lm_weight: float = 0.5,
+    **_: Any,
+) -> Any:
+    from robostar_asr.adapted import default_adapted_model, mixed_adapted_model
     from robostar_asr.domain import DomainText
     from robostar_asr.fallback import FallbackRecognizer
     from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 
     if lm == "generic":
         return PocketsphinxRecognizer.generic()
-    if lm == "adapted":
+    if lm in ("adapted", "mixed"):
         if not domain:
             raise RecognizerError(
-                "lm 'adapted' needs a domain text file (parameter 'domain'; scripts/launch.py "
+                f"lm {lm!r} needs a domain text file (parameter 'domain'; scripts/launch.py "
                 "writes SynthSign's, `python -m robostar.domain` prints its path), or use "
                 "lm 'generic' or an ARPA path"
             )
-        rec = PocketsphinxRecognizer.adapted(default_adapted_model(DomainText.load(domain)))
+        text = DomainText.load(domain)
+        if lm == "mixed":
+            if not generic_lm:
+                raise RecognizerError("lm 'mixed' needs a generic ARPA LM (parameter 'generic_lm')")
+            model = mixed_adapted_model(text, generic_lm, weight=lm_weight)
+        else:
+            model = default_adapted_model(text)
+        rec = PocketsphinxRecognizer.adapted(model)
     else:
         rec = PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
     return FallbackRecognizer(rec, PocketsphinxRecognizer.generic()) if fallback else rec
@@ -46,6 +62,8 @@ def build_recognizer(
     lm: str = "adapted",
     dict_path: str = "",
     domain: str = "",
+    generic_lm: str = "",
+    lm_weight: float = 0.5,
     checkpoint: str = "",
     device: str = "cpu",
     fallback: bool = False,
@@ -53,10 +71,13 @@ def build_recognizer(
     """A recogniser for ``backend`` ("pocketsphinx" or "granite").
 
     Args:
-        lm: pocketsphinx LM: "adapted" (built from ``domain``, cached), "generic", or an
-            ARPA/bin path.
+        lm: pocketsphinx LM: "adapted" (built from ``domain``, cached; closed vocabulary),
+            "mixed" (the same interpolated with ``generic_lm``), "generic", or an ARPA/bin path.
         dict_path: pronunciation dictionary to go with an LM path ("" = CMUdict).
-        domain: domain text file (:class:`~robostar_asr.domain.DomainText`) for "adapted".
+        domain: domain text file (:class:`~robostar_asr.domain.DomainText`) for "adapted"
+            and "mixed".
+        generic_lm: for "mixed": a generic ARPA LM, interpolated with the domain's
+            (``adapted.mixed_adapted_model``; ``lm_weight`` on the domain, in (0, 1)).
         checkpoint: Granite Speech checkpoint directory.
         device: torch device for Granite.
         fallback: pocketsphinx with a domain LM also decodes with the generic LM when
@@ -72,6 +93,8 @@ def build_recognizer(
         lm=lm,
         dict_path=dict_path,
         domain=domain,
+        generic_lm=generic_lm,
+        lm_weight=lm_weight,
         checkpoint=checkpoint,
         device=device,
         fallback=fallback,

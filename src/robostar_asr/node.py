@@ -24,8 +24,10 @@ is refused):
     lm (str): pocketsphinx LM: "adapted" (built from ``domain``, cached), "generic", or an
         ARPA path.
     dict (str): pronunciation dictionary for an ARPA path given in ``lm``.
-    domain (str): domain text file for lm=adapted (``robostar_asr.domain``; the launcher
-        passes SynthSign's, written by ``robostar.domain``).
+    domain (str): domain text file for lm=adapted / mixed (``robostar_asr.domain``; the
+        launcher passes SynthSign's, written by ``robostar.domain``).
+    generic_lm (str), lm_weight (float): lm=mixed interpolates the domain LM (weight
+        ``lm_weight``) with this generic ARPA LM (``robostar_asr.mix``), open vocabulary.
     fallback (bool): with a domain LM, also decode with the generic LM when unsure and keep
         the more confident transcript (open speech; about twice the CPU).
     restore_punctuation (bool): publish "Where is the library?" rather than the recogniser's
@@ -78,9 +80,11 @@ class AsrNode(Node):
             "realtime": Param(True, "pace a file in real time"),
             "chunk_s": Param(0.1, "file/mic chunk length [s]", positive=True),
             "backend": Param("pocketsphinx", "pocketsphinx | granite", choices=tuple(BACKENDS)),
-            "lm": Param("adapted", "adapted | generic | ARPA path"),
+            "lm": Param("adapted", "adapted | mixed | generic | ARPA path"),
             "dict": Param("", "dictionary for an ARPA lm path"),
-            "domain": Param("", "domain text file for lm=adapted"),
+            "domain": Param("", "domain text file for lm=adapted / mixed"),
+            "generic_lm": Param("", "generic ARPA LM interpolated in for lm=mixed"),
+            "lm_weight": Param(0.5, "weight of the domain LM for lm=mixed", min=0.01, max=0.99),
             "fallback": Param(False, "also try the generic LM when unsure (open speech)"),
             "restore_punctuation": Param(
                 True, "publish the transcript with casing and final punctuation restored"
@@ -105,6 +109,8 @@ class AsrNode(Node):
             lm=p["lm"],
             dict_path=p["dict"],
             domain=p["domain"],
+            generic_lm=p["generic_lm"],
+            lm_weight=float(p["lm_weight"]),
             checkpoint=p["checkpoint"],
             device=p["device"],
             fallback=bool(p["fallback"]),
