@@ -132,3 +132,26 @@ def test_bad_input_raises(tmp_path, data) -> None:
         SOKEGenerator.build(_config(vocab_sizes={"body": 8, "left_hand": 8, "right_hand": 8}), tok)
     with pytest.raises(BaselineCheckpointError, match="not a baseline checkpoint"):
         load_generator(tmp_path)
+
+
+def test_an_interrupted_run_resumes_to_the_same_model(data, tmp_path) -> None:
+    tok, examples, retriever = data
+
+    def run(max_updates: int, gen=None, resume=None):
+        if gen is None:
+            torch.manual_seed(0)
+            gen = SOKEGenerator.build(_config(), tok, retriever)
+        cfg = BaselineTrainConfig(max_updates=max_updates, batch_size=4, lr_new=3e-3,
+                                  progress=False, log_every=1)  # fmt: skip
+        return gen, train_baseline(gen, examples, cfg, resume_path=resume, ckpt_every=3)
+
+    straight, rows = run(9)
+    run(5, resume=tmp_path / "resume.pt")  # stopped after 5 updates
+    torch.manual_seed(123)  # a fresh process: nothing carried over but the state file
+    again = SOKEGenerator.build(_config(), tok, retriever)
+    again, resumed_rows = run(9, gen=again, resume=tmp_path / "resume.pt")
+    assert [r["loss"] for r in resumed_rows] == [r["loss"] for r in rows]
+    for (name, a), (_, b) in zip(
+        straight.network.state_dict().items(), again.network.state_dict().items(), strict=True
+    ):
+        assert torch.equal(a, b), name

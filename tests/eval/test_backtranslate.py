@@ -191,3 +191,44 @@ def test_pretrained_backbone_from_a_local_directory(tmp_path, tokenizer) -> None
     losses = model(codes, stats, mask, labels)
     assert torch.isfinite(losses["loss"]) and losses["ctc"] == 0  # no CTC targets given
     assert model.generate(codes, stats, mask).shape[0] == 2
+
+
+def test_a_killed_run_resumes_to_the_same_history(tokenizer, tmp_path, monkeypatch) -> None:
+    from robostar_generator.eval import backtranslate as bt_mod
+
+    cfg = BackTranslatorConfig(
+        d_model=32, d_ff=64, d_kv=8, num_heads=4, num_layers=1, code_dim=8, max_new_tokens=8
+    )
+    tc = BTTrainConfig(epochs=4, batch_size=16, lr=3e-3, warmup_steps=5, progress=False)
+    pairs = (_toy_pairs(32, 0), _toy_pairs(8, 1))
+
+    def train(out):
+        torch.manual_seed(0)
+        return train_backtranslator(
+            *pairs, tokenizer=tokenizer, config=cfg, train_config=tc, out_dir=out
+        )
+
+    straight = train(tmp_path / "straight")
+    real_save, saves = bt_mod.save_state, []
+
+    def killed_after_two_epochs(path, state):
+        real_save(path, state)
+        saves.append(state["epoch"])
+        if len(saves) == 2:
+            raise KeyboardInterrupt  # the process dies right after epoch 1 was saved
+
+    monkeypatch.setattr(bt_mod, "save_state", killed_after_two_epochs)
+    with pytest.raises(KeyboardInterrupt):
+        train(tmp_path / "killed")
+    trained_now: list[int] = []
+
+    def counting(path, state):
+        real_save(path, state)
+        trained_now.append(state["epoch"])
+
+    monkeypatch.setattr(bt_mod, "save_state", counting)
+    resumed = train(tmp_path / "killed")
+    assert trained_now == [2, 3]  # only the epochs the killed run had not finished
+    assert [h["epoch"] for h in resumed.history] == [0, 1, 2, 3]
+    assert [h["loss"] for h in resumed.history] == [h["loss"] for h in straight.history]
+    assert [h["bleu4"] for h in resumed.history] == [h["bleu4"] for h in straight.history]

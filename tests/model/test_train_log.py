@@ -38,3 +38,18 @@ def test_schedule_warms_up_then_decays_to_the_floor() -> None:
     assert lr_factor(5, total=100, kind="constant") == 1.0
     with pytest.raises(ValueError, match="unknown lr schedule"):
         lr_factor(0, total=10, kind="step")
+
+
+def test_resume_state_is_atomic_and_a_bad_file_is_a_named_error(tmp_path: Path) -> None:
+    from robostar_generator.train.checkpoint import ResumeError, load_state, save_state
+
+    path = tmp_path / "r" / "resume.pt"
+    assert load_state(path) is None  # nothing to resume
+    save_state(path, {"step": 3, "rows": [{"loss": 1.0}]})
+    assert load_state(path, required=("step",)) == {"step": 3, "rows": [{"loss": 1.0}]}
+    assert not path.with_name("resume.pt.tmp").exists()
+    with pytest.raises(ResumeError, match="missing \\['optimizer'\\]"):
+        load_state(path, required=("step", "optimizer"))
+    path.write_bytes(b"not a torch file")
+    with pytest.raises(ResumeError, match="cannot resume from"):
+        load_state(path)

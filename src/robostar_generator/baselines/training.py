@@ -19,6 +19,7 @@ from typing import Any
 import torch
 
 from robostar_generator.baselines.errors import BaselineConfigError, BaselineInputError
+from robostar_generator.train.checkpoint import load_state, save_state
 from robostar_generator.train.log import CurveLog, progress
 from robostar_generator.train.schedule import apply_lr, lr_factor
 
@@ -67,10 +68,15 @@ def train_baseline(
     config: BaselineTrainConfig,
     *,
     log_path: str | Path | None = None,
+    resume_path: str | Path | None = None,
+    ckpt_every: int = 100,
 ) -> list[dict[str, float]]:
     """Train ``model`` in place; returns the log rows (``step``, ``sec``, ``loss``, ...).
 
     ``log_path`` (optional) receives the rows as JSON lines, like the generator's log.
+    ``resume_path`` (optional): the resumable state (network, optimizer, data order, RNGs) is
+    saved there every ``ckpt_every`` updates and at the end, and a run that finds it
+    continues from it; the result equals an uninterrupted run.
     """
     if not examples:
         raise BaselineInputError("the training split is empty")
@@ -87,8 +93,27 @@ def train_baseline(
     curves = CurveLog(log_path, resume=True)
     t0 = time.perf_counter()
     bar = progress(config.max_updates, f"train {model.kind}", enabled=config.progress)
-    pos = len(order)
-    for step in range(1, config.max_updates + 1):
+    pos, first = len(order), 1
+    state = load_state(resume_path) if resume_path is not None else None
+    if state is not None:
+        net.load_state_dict(state["network"])
+        opt.load_state_dict(state["optimizer"])
+        order, pos, first = list(state["order"]), int(state["pos"]), int(state["step"]) + 1
+        rng.setstate(state["rng"])
+        torch.set_rng_state(state["torch_rng"])
+        curves.rows = list(state["rows"])
+        bar.update(first - 1)
+
+    def save(step: int) -> None:
+        if resume_path is not None:
+            save_state(resume_path, {
+                "network": net.state_dict(), "optimizer": opt.state_dict(), "order": order,
+                "pos": pos, "step": step, "rng": rng.getstate(),
+                "torch_rng": torch.get_rng_state(), "rows": curves.rows,
+            })  # fmt: skip
+
+    step = first - 1
+    for step in range(first, config.max_updates + 1):
         if pos + bs > len(order):
             rng.shuffle(order)
             pos = 0
@@ -118,8 +143,11 @@ def train_baseline(
         if step == 1 or step % config.log_every == 0 or step == config.max_updates or out_of_time:
             curves.write({"step": step, "sec": round(elapsed, 3), **logs})
             bar.set_postfix(loss=f"{logs['loss']:.3f}")
+        if step % ckpt_every == 0:
+            save(step)
         if out_of_time:
             break
+    save(step)
     bar.close()
     net.eval()
     return curves.rows

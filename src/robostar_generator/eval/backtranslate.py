@@ -42,6 +42,7 @@ from robostar_generator.eval.text import (
     load_text_tokenizer,
 )
 from robostar_generator.tokenizer.model import MotionTokenizer
+from robostar_generator.train.checkpoint import load_state, save_state
 from robostar_generator.train.log import CurveLog, progress
 from robostar_generator.train.schedule import apply_lr, lr_factor
 
@@ -205,6 +206,7 @@ class BTTrainConfig:
     max_val: int | None = 500  # validation sentences decoded per epoch (None = all)
     seed: int = 0
     progress: bool = True
+    resume: bool = True  # continue from ``out_dir/resume.pt`` (written after every epoch)
 
 
 @dataclass
@@ -283,7 +285,27 @@ def train_backtranslator(
     history: list[dict] = []
     best, best_epoch, stale = -1.0, -1, 0
     order = list(range(len(train)))
-    for epoch in range(tc.epochs):
+    resume_path = None if out_dir is None else Path(out_dir) / "resume.pt"
+    state = load_state(resume_path) if resume_path is not None and tc.resume else None
+    start = 0
+    if state is not None:  # an interrupted run: continue after its last finished epoch
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        start, update, order = int(state["epoch"]) + 1, int(state["update"]), list(state["order"])
+        history, best_state = list(state["history"]), state["best_state"]
+        best, best_epoch, stale = (
+            float(state["best"]),
+            int(state["best_epoch"]),
+            int(state["stale"]),
+        )
+        rng.setstate(state["rng"])
+        gen.set_state(state["gen"])
+        torch.set_rng_state(state["torch_rng"])
+        for row in history:  # the curve as of the saved epoch (a torn tail is dropped)
+            curves.write(row)
+        if stale >= tc.patience:
+            start = tc.epochs  # it had already stopped early
+    for epoch in range(start, tc.epochs):
         model.train()
         rng.shuffle(order)
         sums: dict[str, float] = {}
@@ -335,6 +357,12 @@ def train_backtranslator(
             bt.save(Path(out_dir) / "last", extra=extra)
             if improved:
                 bt.save(Path(out_dir) / "best", extra=extra)
+            save_state(resume_path, {
+                "model": model.state_dict(), "optimizer": opt.state_dict(), "epoch": epoch,
+                "update": update, "order": order, "history": history, "best_state": best_state,
+                "best": best, "best_epoch": best_epoch, "stale": stale, "rng": rng.getstate(),
+                "gen": gen.get_state(), "torch_rng": torch.get_rng_state(),
+            })  # fmt: skip
         if stale >= tc.patience:
             break
     model.load_state_dict(best_state)

@@ -25,6 +25,7 @@ import torch
 from robostar_generator import distributed as dist_utils
 from robostar_generator.model.config import PARTS
 from robostar_generator.model.exceptions import GeneratorError
+from robostar_generator.train.checkpoint import ResumeError, load_state, save_state
 from robostar_generator.train.dataset import TokenizedExample, collate
 from robostar_generator.train.log import CurveLog, progress
 from robostar_generator.train.schedule import apply_lr, lr_factor
@@ -300,16 +301,16 @@ class Trainer:
             "torch_gen": self.torch_gen.get_state(),
             "config": asdict(self.config),
         }
-        tmp = self.out / "last.pt.tmp"
-        torch.save(state, tmp)
-        tmp.replace(self.out / "last.pt")
+        save_state(self.out / "last.pt", state)
 
     def _load_state(self) -> None:
         try:
-            state = torch.load(self.out / "last.pt", map_location="cpu", weights_only=False)
+            state = load_state(self.out / "last.pt", required=("network", "optimizer", "step"))
+            if state is None:
+                raise OSError("the file disappeared")
             self.generator.network.load_state_dict(state["network"])
             self.optimizer.load_state_dict(state["optimizer"])
-        except (KeyError, RuntimeError, OSError) as exc:
+        except (ResumeError, KeyError, RuntimeError, OSError) as exc:
             raise TrainError(f"cannot resume from {self.out / 'last.pt'}: {exc}") from None
         self.step, self.best = int(state["step"]), float(state["best"])
         self.bad_evals, self.history = int(state["bad_evals"]), list(state["history"])
