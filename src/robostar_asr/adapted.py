@@ -148,14 +148,19 @@ def default_adapted_model(
         )
         if d.exists() and not meta.is_file():  # left incomplete by an interrupted build
             shutil.rmtree(d, ignore_errors=True)
-        with contextlib.suppress(OSError):  # another builder won the race: use theirs
-            tmp.rename(d)  # atomic
-        if not (lm_path.is_file() and dict_path.is_file()):
-            raise LanguageModelError(f"could not install the adapted model into {str(d)!r}")
+        _install(tmp, d, (lm_path, dict_path))
         return AdaptedModel(lm_path, dict_path, built.n_generated)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _install(tmp: Path, d: Path, files: tuple[Path, ...]) -> None:
+    """Move a built model folder into place atomically (a concurrent builder may win)."""
+    with contextlib.suppress(OSError):  # another builder won the race: use theirs
+        tmp.rename(d)
+    if not all(f.is_file() for f in files):
+        raise LanguageModelError(f"could not install the language model into {str(d)!r}")
 
 
 def mixed_adapted_model(
@@ -205,10 +210,7 @@ def mixed_adapted_model(
         entries = dict(load_dictionary())
         entries.update(load_dictionary(base.dict_path))  # the domain's pronunciations win
         write_dictionary(tmp / "mixed.dict", entries)
-        with contextlib.suppress(OSError):  # another builder won the race: use theirs
-            tmp.rename(d)
-        if not (lm_path.is_file() and dict_path.is_file()):
-            raise LanguageModelError(f"could not install the mixed model into {str(d)!r}")
+        _install(tmp, d, (lm_path, dict_path))
         return AdaptedModel(lm_path, dict_path, base.n_generated)
     finally:
         if tmp.exists():

@@ -59,7 +59,7 @@ from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import run_node
 from robostar_sim.bridge import MODES, BridgeConfig, BridgeState, G1Bridge
 from robostar_sim.bridge_loop import BridgeLoop
-from robostar_sim.controller import FollowerConfig
+from robostar_sim.controller import TRACKING_PARAMETERS, follower_config
 from robostar_sim.dds import DdsParticipant
 from robostar_sim.exceptions import BridgeError, RobostarSimError
 from robostar_sim.g1_motors import ARM_SDK_JOINTS, G1_MOTOR_NAMES
@@ -94,20 +94,13 @@ PARAMETERS: dict[str, Param] = {
     "control_rate_hz": Param(
         500.0, "command rate to the robot [Hz] (Unitree examples: 500)", positive=True
     ),
-    "kp_scale": Param(1.0, "multiplier on the per-group stiffness gains", positive=True),
-    "kd_scale": Param(1.0, "multiplier on the per-group damping gains", positive=True),
-    "reference_timeout_s": Param(0.25, "reference stream stale after this long [s]", positive=True),
-    "hold_s": Param(0.5, "hold the last pose this long when references are stale [s]", min=0.0),
-    "stop_ramp_s": Param(1.0, "then ramp the stiffness to zero over this long [s]", min=0.0),
-    "ramp_in_velocity": Param(
-        0.5, "joint speed of the ramp to a sentence's first frame [rad/s]", positive=True
-    ),
     "state_timeout_s": Param(0.1, "e-stop when rt/lowstate is silent this long [s]", positive=True),
     "ramp_in_s": Param(2.0, "blend-weight / gain ramp at start and on e-stop [s]", positive=True),
     "gravity_compensation": Param(
         True, "send model gravity torques as feed-forward tau (the vendor's gains sag without it)"
     ),
     "verify_state_crc": Param(True, "drop rt/lowstate samples with a wrong CRC"),
+    **TRACKING_PARAMETERS,
 }
 
 
@@ -147,12 +140,7 @@ class BridgeNode(Node):
             verify_state_crc=bool(p["verify_state_crc"]),
             kp_scale=p["kp_scale"],
             kd_scale=p["kd_scale"],
-            follower=FollowerConfig(
-                reference_timeout_s=p["reference_timeout_s"],
-                hold_s=p["hold_s"],
-                stop_ramp_s=p["stop_ramp_s"],
-                ramp_in_velocity=p["ramp_in_velocity"],
-            ),
+            follower=follower_config(p),
         )
         gravity = GravityModel(sm, body).torque if p["gravity_compensation"] else None
         self.bridge = G1Bridge(

@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import enum
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from robostar_core.params import Param
 from robostar_core.robot import limit_vector
 from robostar_sim.exceptions import (
     ConfigError,
@@ -82,6 +84,30 @@ class FollowerConfig:
                 "FollowerConfig.ramp_in_velocity must be > 0 [rad/s], "
                 f"got {self.ramp_in_velocity!r}"
             )
+
+
+# The node parameters of the reference follower and the PD gains, shared by the simulator
+# node and the hardware bridge node (one description, one set of constraints).
+TRACKING_PARAMETERS: dict[str, Param] = {
+    "kp_scale": Param(1.0, "multiplier on the per-group stiffness gains", positive=True),
+    "kd_scale": Param(1.0, "multiplier on the per-group damping gains", positive=True),
+    "reference_timeout_s": Param(0.25, "reference stream stale after this long [s]", positive=True),
+    "hold_s": Param(0.5, "hold the last pose this long when references are stale [s]", min=0.0),
+    "stop_ramp_s": Param(1.0, "then ramp the stiffness to zero over this long [s]", min=0.0),
+    "ramp_in_velocity": Param(
+        0.5, "joint speed of the ramp to a sentence's first frame [rad/s]", positive=True
+    ),
+}
+
+
+def follower_config(params: Mapping[str, Any]) -> FollowerConfig:
+    """The :class:`FollowerConfig` of a node's :data:`TRACKING_PARAMETERS` values."""
+    return FollowerConfig(
+        reference_timeout_s=float(params["reference_timeout_s"]),
+        hold_s=float(params["hold_s"]),
+        stop_ramp_s=float(params["stop_ramp_s"]),
+        ramp_in_velocity=float(params["ramp_in_velocity"]),
+    )
 
 
 @dataclass(frozen=True, slots=True)

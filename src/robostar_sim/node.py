@@ -40,7 +40,7 @@ from robostar_core.interfaces import (
 )
 from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import run_node
-from robostar_sim.controller import FollowerConfig
+from robostar_sim.controller import TRACKING_PARAMETERS, follower_config
 from robostar_sim.exceptions import RobostarSimError
 from robostar_sim.model import default_model_path
 from robostar_sim.realtime import RateLoop, SimLoop
@@ -51,15 +51,8 @@ __all__ = ["SimNode", "main"]
 PARAMETERS: dict[str, Param] = {
     "model_path": Param("", "robot MJCF; empty = the project robot scene"),
     "publish_rate_hz": Param(100.0, "/joint_states publish rate [Hz]", positive=True),
-    "kp_scale": Param(1.0, "multiplier on the per-group stiffness gains", positive=True),
-    "kd_scale": Param(1.0, "multiplier on the per-group damping gains", positive=True),
-    "reference_timeout_s": Param(0.25, "reference stream stale after this long [s]", positive=True),
-    "hold_s": Param(0.5, "hold the last pose this long when stale [s]", min=0.0),
-    "stop_ramp_s": Param(1.0, "then ramp the stiffness to zero over this long [s]", min=0.0),
-    "ramp_in_velocity": Param(
-        0.5, "joint speed of the ramp to a sentence's first frame [rad/s]", positive=True
-    ),
     "gravity_compensation": Param(True, "add gravity/Coriolis bias torques as feed-forward"),
+    **TRACKING_PARAMETERS,
 }
 
 
@@ -69,12 +62,7 @@ class SimNode(Node):
     def __init__(self) -> None:
         super().__init__("robostar_sim")
         p = declare_parameters(self, PARAMETERS)
-        follower = FollowerConfig(
-            reference_timeout_s=p["reference_timeout_s"],
-            hold_s=p["hold_s"],
-            stop_ramp_s=p["stop_ramp_s"],
-            ramp_in_velocity=p["ramp_in_velocity"],
-        )
+        follower = follower_config(p)
         config = SimConfig(
             kp_scale=p["kp_scale"],
             kd_scale=p["kd_scale"],
