@@ -312,9 +312,17 @@ def main(argv: list[str] | None = None) -> int:
                 oclips = [load_audio(espeak_wav(s, work / f"od_{half}_{i:02d}.wav",
                                                 voice=args.voice, words_per_minute=args.wpm))
                           for i, s in enumerate(sents)]  # fmt: skip
-                recs = {"generic": generic, "adapted": adapted, "fallback": both}
+                # fresh decoders for every set: pocketsphinx's running cepstral mean carries
+                # over between utterances, so what was decoded before would change the result
+                fresh_adapted = PocketsphinxRecognizer.adapted(model)
+                fresh_generic = PocketsphinxRecognizer.generic()
+                recs = {
+                    "generic": PocketsphinxRecognizer.generic(),
+                    "adapted": PocketsphinxRecognizer.adapted(model),
+                    "fallback": FallbackRecognizer(fresh_adapted, fresh_generic),
+                }
                 if mixed is not None:
-                    recs["mixed"] = mixed
+                    recs["mixed"] = PocketsphinxRecognizer.adapted(mixed_model)
                 for name, rec in recs.items():
                     rows[f"open_domain_{half}_{name}"] = evaluate(
                         f"od-{half}-{name}", rec, oclips, sents, stream=False

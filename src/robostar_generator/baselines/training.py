@@ -101,7 +101,9 @@ def train_baseline(
         order, pos, first = list(state["order"]), int(state["pos"]), int(state["step"]) + 1
         rng.setstate(state["rng"])
         torch.set_rng_state(state["torch_rng"])
-        curves.rows = list(state["rows"])
+        curves = CurveLog(log_path)  # the curve as of the saved step (later rows were lost)
+        for row in state["rows"]:
+            curves.write(row)
         bar.update(first - 1)
 
     def save(step: int) -> None:
