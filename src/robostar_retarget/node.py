@@ -128,6 +128,9 @@ class RetargetNode(Node):
             )
         self._clips = 0
         self.create_timer(0.5 / rate, self._tick)  # twice the reference rate
+        # subscribed from here on; a publisher still needs DDS discovery to match the new
+        # subscription (a respawned node misses what was sent before that)
+        self.get_logger().info(f"ready: subscribed to {T.SIGN_TOKENS} and {T.MOTION}")
 
     # -- setup ---------------------------------------------------------------------------------
     def _load_decoder(self, p: dict[str, Any]):

@@ -71,6 +71,17 @@ class Launch:
         return time.monotonic() - t0
 
 
+def wait_until_retarget_ready(launch: Launch, n: int, timeout: float = 120) -> None:
+    """Wait for the retarget node's n-th "ready" (its subscriptions exist), then 1 s more for
+    DDS discovery to match them: tokens published before that are not received."""
+    t_end = time.monotonic() + timeout
+    while len(re.findall(r"\[retarget\] .*ready: subscribed", launch.log)) < n:
+        assert time.monotonic() < t_end, f"retarget not ready #{n}:\n{launch.log[-4000:]}"
+        assert launch.proc.poll() is None, f"launcher exited:\n{launch.log}"
+        time.sleep(0.1)
+    time.sleep(1.0)
+
+
 def say(text: str, env: dict[str, str], timeout: float = 120) -> subprocess.CompletedProcess:
     return subprocess.run(
         [
@@ -188,11 +199,7 @@ def test_graph_end_to_end_with_recording_and_respawn(
         [pid] = launch.pids("retarget")
         os.kill(pid, signal.SIGKILL)
         launch.wait_for(r"\[retarget\] started \(pid \d+, start #2\)", 30)
-        n_loaded = launch.log.count("token decoder from")
-        t_end = time.monotonic() + 120
-        while launch.log.count("token decoder from") == n_loaded:  # the respawned node loaded
-            assert time.monotonic() < t_end, launch.log
-            time.sleep(0.2)
+        wait_until_retarget_ready(launch, 2)  # the respawned node
         second = say(sentences[1], env)
         assert second.returncode == 0, second.stdout + second.stderr + launch.log
         all_pids = [p for n in ("generator", "retarget", "sim", "recorder") for p in launch.pids(n)]

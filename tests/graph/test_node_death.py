@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.graph.test_end_to_end import Launch, say
+from tests.graph.test_end_to_end import Launch, say, wait_until_retarget_ready
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
 
 pytest.importorskip("rclpy")
@@ -121,11 +121,8 @@ def test_retarget_killed_mid_sentence_stops_safely_and_recovers(
         assert np.abs(np.diff(q_all, axis=0)).max() < 0.1, "a joint jumped after the kill"
         arm = [i for i, n in enumerate(names) if "shoulder" in n or "elbow" in n]
         assert np.abs(dq_end[:, arm]).max() < 0.3, f"the arms still move {settle} s after the kill"
-        # the respawned node loads its decoder, then the next sentence is signed
-        t_end = time.monotonic() + 120
-        while launch.log.count("token decoder from") < 2:
-            assert time.monotonic() < t_end, launch.log[-4000:]
-            time.sleep(0.2)
+        # the respawned node subscribes (and is matched), then the next sentence is signed
+        wait_until_retarget_ready(launch, 2)
         done = say("thank you", env)
         assert done.returncode == 0, done.stdout + done.stderr + launch.log[-4000:]
     finally:
