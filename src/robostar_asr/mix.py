@@ -17,8 +17,9 @@ with ``h'`` the context without its first word. For listed n-grams the file is e
 unlisted word after ``h`` gets ``bow(h) * P(w | h')``, the backoff approximation of the
 mixture.
 
-The generic model is read from ARPA; :func:`generic_arpa` writes the wheel's binary
-``en-us.lm.bin`` as ARPA once (pocketsphinx's own converter).
+Both models are read from ARPA files. (The generic model the pocketsphinx wheel ships,
+``en-us.lm.bin``, is binary, and pocketsphinx 5.1.1's ARPA writer crashes on it while writing
+its trigrams, so a generic ARPA model has to come from elsewhere.)
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from pathlib import Path
 
 from robostar_asr.exceptions import LanguageModelError
 
-__all__ = ["ArpaModel", "generic_arpa", "mix", "read_arpa"]
+__all__ = ["ArpaModel", "mix", "read_arpa"]
 
 _FLOOR = -99.0  # log10 of "never" in ARPA files
 _LN10 = math.log(10.0)
@@ -166,31 +167,3 @@ def mix(domain: ArpaModel, generic: ArpaModel, weight: float) -> ArpaModel:
             num, den = max(1.0 - high, 1e-12), max(1.0 - low, 1e-12)
             parents[ctx] = (parents[ctx][0], math.log10(num / den))
     return model
-
-
-def generic_arpa(out: str | Path, lm_path: str | Path | None = None) -> Path:
-    """Write the generic LM (default: the pocketsphinx wheel's ``en-us.lm.bin``) as ARPA."""
-    import pocketsphinx as ps
-
-    src = Path(lm_path) if lm_path else Path(ps.get_model_path()) / "en-us" / "en-us.lm.bin"
-    if not src.is_file():
-        raise LanguageModelError(f"generic LM {str(src)!r} does not exist")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    _convert(src, out, "arpa")
-    return out
-
-
-def _convert(src: Path, out: Path, kind: str) -> None:
-    """pocketsphinx's LM converter (``kind`` "arpa" or "bin")."""
-    import pocketsphinx as ps
-
-    # the config and the log table must outlive the model (pocketsphinx keeps pointers to them;
-    # writing with the config already freed segfaults)
-    config, logmath = ps.Config(loglevel="FATAL"), ps.LogMath()
-    lm = ps.NGramModel(config, logmath, str(src))
-    try:
-        lm.write(str(out), ps.NGramModel.str_to_type(kind))
-    finally:
-        del lm
-    del config, logmath
