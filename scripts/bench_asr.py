@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model
 from robostar_asr.audio import load_audio
+from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
@@ -48,23 +49,6 @@ OPEN_SENTENCES = [
     "can you tell me where the hospital is",
     "i forgot my umbrella at the office",
 ]
-
-
-OPEN_DOMAIN_SET = (
-    Path(__file__).resolve().parents[1] / "src" / "robostar_asr" / "eval_sets" / "open_domain.txt"
-)
-
-
-def open_domain_halves(path: Path = OPEN_DOMAIN_SET) -> dict[str, list[str]]:
-    """The project's own open-domain set: {"val": first half (tuning), "test": held out}."""
-    halves: dict[str, list[str]] = {"val": [], "test": []}
-    part = "val"
-    for line in path.read_text(encoding="utf-8").splitlines():
-        if line.startswith("# --- held out"):
-            part = "test"
-        elif line.strip() and not line.startswith("#"):
-            halves[part].append(line.strip())
-    return halves
 
 
 def _read_lines(path: Path) -> list[str]:
@@ -308,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
             mixed = PocketsphinxRecognizer.adapted(mixed_model)
             rows["mixed"] = evaluate("mixed", mixed, clips, test, stream=False)
         if args.open_domain:
-            for half, sents in open_domain_halves().items():
+            for half, sents in open_domain_set().items():
                 oclips = [load_audio(espeak_wav(s, work / f"od_{half}_{i:02d}.wav",
                                                 voice=args.voice, words_per_minute=args.wpm))
                           for i, s in enumerate(sents)]  # fmt: skip

@@ -3,23 +3,14 @@ SynthSign, each half with words the domain LM does not know."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
+from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.text import normalize
-
-SET = Path(__file__).resolve().parents[2] / "src" / "robostar_asr" / "eval_sets" / "open_domain.txt"
 
 
 def test_halves_are_disjoint_and_outside_the_corpus() -> None:
     from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
-    halves: dict[str, list[str]] = {"val": [], "test": []}
-    part = "val"
-    for line in SET.read_text(encoding="utf-8").splitlines():
-        if line.startswith("# --- held out"):
-            part = "test"
-        elif line.strip() and not line.startswith("#"):
-            halves[part].append(normalize(line))
+    halves = {k: [normalize(s) for s in v] for k, v in open_domain_set().items()}
     assert len(halves["val"]) == len(halves["test"]) == 26
     assert not set(halves["val"]) & set(halves["test"])
     train, vocab = lm_sentences("train", augment_seeds=DEFAULT_AUGMENT_SEEDS)
