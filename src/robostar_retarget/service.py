@@ -36,8 +36,6 @@ from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, Sched
 
 __all__ = ["DecodedMotion", "RetargetService", "StreamDecoder"]
 
-STARTED, FINISHED, FAILED = EventState.STARTED, EventState.FINISHED, EventState.FAILED
-
 
 class StreamDecoder(Protocol):
     """What the service needs from a streaming token decoder (one per utterance)."""
@@ -134,7 +132,9 @@ class RetargetService:
             frames = self.scheduler.due(self._clock())
         for f in frames:
             if f.last and f.utterance_id not in self._failed:
-                self._on_event(FINISHED, f.utterance_id, "", f"{f.index + 1} frames streamed")
+                self._on_event(
+                    EventState.FINISHED, f.utterance_id, "", f"{f.index + 1} frames streamed"
+                )
         return frames
 
     # -- worker ------------------------------------------------------------------------------
@@ -156,7 +156,7 @@ class RetargetService:
         self._utts.pop(uid, None)
         with self._lock, contextlib.suppress(ScheduleError):  # scheduled frames still play
             self.scheduler.end(uid, self._clock())
-        self._on_event(FAILED, uid, text, f"{type(err).__name__}: {err}")
+        self._on_event(EventState.FAILED, uid, text, f"{type(err).__name__}: {err}")
 
     def _schedule(self, utt: _Utterance, frames: np.ndarray) -> None:
         if len(frames) == 0:
@@ -172,7 +172,9 @@ class RetargetService:
                 self.scheduler.begin(utt.uid, self._clock(), expected_frames=self._expected(utt))
             self.scheduler.push(utt.uid, q, self._clock())
         if first:
-            self._on_event(STARTED, utt.uid, utt.text, f"first {len(q)} frames scheduled")
+            self._on_event(
+                EventState.STARTED, utt.uid, utt.text, f"first {len(q)} frames scheduled"
+            )
 
     def _expected(self, utt: _Utterance) -> int | None:
         """The utterance's whole length in the scheduler's frames (resampling may add one)."""
