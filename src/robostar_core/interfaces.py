@@ -37,6 +37,7 @@ MSG_PART_FIELDS = {
     "right_hand": "right_hand_tokens",
 }
 MAX_FRAMES = 24 * 600  # 10 minutes at 24 fps: anything longer is a malformed clip
+MAX_SPELLED_CHARS = 64  # a longer "word" to fingerspell is a malformed message
 
 
 class InvalidMessageError(ValueError):
@@ -66,12 +67,16 @@ class UtteranceTokens:
     model_id: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
     scale_available: tuple[int, ...] | None = None  # tokens present per scale; None = coarse full
+    # words to fingerspell into the decoded motion: (word, frame of the decoded motion at
+    # motion_fps before which it goes; the decoder may move it to a quiet frame nearby)
+    spelled: tuple[tuple[str, int], ...] = ()
 
     def __post_init__(self) -> None:
         if self.finest_available is None:
             self.finest_available = self.scale_lengths[-1]
         if self.scale_available is not None:
             self.scale_available = tuple(int(n) for n in self.scale_available)
+        self.spelled = tuple((str(w), int(f)) for w, f in self.spelled)
         self.validate()
 
     @property
@@ -148,6 +153,18 @@ class UtteranceTokens:
                     f"{MSG_PART_FIELDS[p]} has {t.shape[0] if t.ndim == 1 else t.shape} tokens, "
                     f"expected {expected} (present per scale: {list(self.present)})"
                 )
+        n_frames = L * self.frames_per_token
+        for word, frame in self.spelled:
+            if not any(c.isascii() and c.isalnum() for c in word) or len(word) > MAX_SPELLED_CHARS:
+                raise InvalidMessageError(
+                    f"spelled word {word!r} must hold a letter or digit and at most "
+                    f"{MAX_SPELLED_CHARS} characters"
+                )
+            if not 0 <= frame <= n_frames:
+                raise InvalidMessageError(
+                    f"spelled_at_frames {frame} for {word!r} not in [0, {n_frames}] (the "
+                    f"decoded motion's frames)"
+                )
             K = self.vocab_sizes[p]
             if t.size and (t.min() < 0 or t.max() >= K):
                 raise InvalidMessageError(
@@ -178,7 +195,18 @@ def pyramid_msg(pyr: UtteranceTokens, *, stamp: Any = None) -> Any:
     msg.scale_available = [] if pyr.scale_available is None else list(pyr.scale_available)
     for p, f in MSG_PART_FIELDS.items():
         setattr(msg, f, pyr.tokens[p].astype(np.uint16).tolist())
+    msg.spelled_words = [w for w, _ in pyr.spelled]
+    msg.spelled_at_frames = [int(f) for _, f in pyr.spelled]
     return msg
+
+
+def _spelled_from_msg(msg: Any) -> tuple[tuple[str, int], ...]:
+    words, frames = list(msg.spelled_words), list(msg.spelled_at_frames)
+    if len(words) != len(frames):
+        raise InvalidMessageError(
+            f"spelled_words has {len(words)} entries but spelled_at_frames {len(frames)}"
+        )
+    return tuple(zip(words, (int(f) for f in frames), strict=True))
 
 
 def pyramid_from_msg(msg: Any) -> UtteranceTokens:
@@ -209,6 +237,7 @@ def pyramid_from_msg(msg: Any) -> UtteranceTokens:
         utterance_id=msg.utterance_id,
         text=msg.text,
         model_id=msg.model_id,
+        spelled=_spelled_from_msg(msg),
     )
     if bool(msg.complete) != pyr.complete:
         raise InvalidMessageError(

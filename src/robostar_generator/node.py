@@ -10,6 +10,10 @@ Parameters (declared read-only with descriptions and constraints, see ``PARAMETE
     device (str): torch device, "cpu" or "cuda[:n]".
     max_length (int): cap on the finest-scale length L_M [tokens]; 0 = the model's maximum.
     retrieval (bool): serialise dictionary sign cues into the prompt (paper appendix A.2).
+    fingerspell (bool): words the sign dictionary lacks (names, numbers) are fingerspelled:
+        left out of the model's text and sent with their predicted frames in SignTokens'
+        ``spelled_words`` / ``spelled_at_frames`` (``robostar_generator.spelling``); needs a
+        checkpoint with a sign dictionary (``retrieval.json``).
     queue_size (int): sentences allowed to wait (see the service's queue policy).
     max_chars (int): longer sentences are truncated at a word boundary.
     stream (bool): publish the finest scale in chunks while it is generated (every chunk
@@ -37,7 +41,12 @@ from robostar_core.interfaces import UtteranceTokens, pyramid_msg
 from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
 from robostar_generator.service import GeneratorService
-from robostar_generator.token_stream import model_id, override_sampling, token_stream
+from robostar_generator.token_stream import (
+    known_word_test,
+    model_id,
+    override_sampling,
+    token_stream,
+)
 
 __all__ = ["PARAMETERS", "GeneratorNode", "default_checkpoint", "main"]
 
@@ -54,6 +63,7 @@ PARAMETERS: dict[str, Param] = {
     "device": Param("cpu", "torch device"),
     "max_length": Param(0, "cap on L_M [tokens], 0 = none", min=0),
     "retrieval": Param(True, "dictionary sign cues"),
+    "fingerspell": Param(True, "fingerspell words the dictionary lacks"),
     "queue_size": Param(8, "sentences allowed to wait", min=1),
     "max_chars": Param(1000, "truncate longer text [characters]", min=1),
     "stream": Param(True, "stream finest-scale chunks"),
@@ -76,6 +86,9 @@ class GeneratorNode(Node):
 
         ckpt = Path(p["checkpoint"]) if p["checkpoint"] else default_checkpoint()
         self.generator = SignGenerator.load(ckpt, device=p["device"])
+        self.known = known_word_test(self.generator) if p["fingerspell"] else None
+        if p["fingerspell"] and self.known is None:
+            self.get_logger().warning(f"{ckpt} has no sign dictionary: fingerspelling is off")
         if not p["retrieval"]:
             self.generator.retriever = None  # prompts carry no dictionary cues
         self.generator.sampling = override_sampling(
@@ -103,6 +116,7 @@ class GeneratorNode(Node):
                 chunk_tokens=int(p["chunk_tokens"]),
                 stream=bool(p["stream"]),
                 model=self.model_id,
+                known=self.known,
             )
 
         self.service = GeneratorService(

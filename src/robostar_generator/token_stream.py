@@ -12,15 +12,16 @@ from __future__ import annotations
 import hashlib
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from robostar_core.interfaces import UtteranceTokens
+from robostar_generator.spelling import plan_spelling, spell_frames
 
-__all__ = ["model_id", "override_sampling", "token_stream"]
+__all__ = ["known_word_test", "model_id", "override_sampling", "token_stream"]
 
 
 def model_id(path: Path) -> str:
@@ -31,6 +32,15 @@ def model_id(path: Path) -> str:
         if p.is_file():
             h.update(p.read_bytes())
     return f"{path.name}@{h.hexdigest()[:12]}"
+
+
+def known_word_test(generator: Any) -> Callable[[str], bool] | None:
+    """``word -> True if the generator's sign dictionary has it`` (its retriever's lookup, with
+    the lemma fallback); ``None`` for a checkpoint without a dictionary."""
+    retriever = getattr(generator, "retriever", None)
+    if retriever is None:
+        return None
+    return lambda word: retriever.lookup(word) is not None
 
 
 def override_sampling(
@@ -60,6 +70,7 @@ def token_stream(
     chunk_tokens: int = 4,
     stream: bool = True,
     model: str = "",
+    known: Callable[[str], bool] | None = None,
 ) -> Iterator[UtteranceTokens]:
     """Generate one sentence as a stream of UtteranceTokens (the last one complete).
 
@@ -68,8 +79,15 @@ def token_stream(
     one chunk with everything if ``stream`` is False).
     A predicted length above ``max_length`` (> 0) is capped: generation restarts with
     ``L_M = max_length`` before any finest-scale token is published.
+
+    ``known`` (a word -> "the sign dictionary has it" test) turns fingerspelling on: the words
+    it rejects are left out of the model's text and every chunk carries them with their
+    predicted frames (:mod:`robostar_generator.spelling`); the retarget stage splices them in.
     """
     cfg = generator.config
+    plan = plan_spelling(text, known) if known is not None else None
+    if plan is not None and plan.words:
+        text = plan.text or text  # a sentence of spelled words alone still gets its rest motion
     step = chunk_tokens if stream else cfg.max_tokens
     length = None
     while True:
@@ -81,6 +99,8 @@ def token_stream(
             continue
         break
     L = first.length
+    fpt = int(generator.tokenizer.factor)
+    spelled = spell_frames(plan, L * fpt, fps=float(cfg.fps)) if plan is not None else ()
     lens = tuple(max(1, math.ceil(L / d)) for d in cfg.divisors)
     parts = ("body", "left_hand", "right_hand")
     finest: dict[str, list[np.ndarray]] = {p: [] for p in parts}
@@ -95,8 +115,9 @@ def token_stream(
             tokens={p: np.concatenate(coarse[p] + finest[p]).astype(np.int64) for p in parts},
             vocab_sizes=dict(cfg.vocab_sizes),
             motion_fps=float(cfg.fps),
-            frames_per_token=int(generator.tokenizer.factor),
+            frames_per_token=fpt,
             finest_available=n,
             model_id=model,
             scale_available=(*(len(c) for c in coarse["body"]), n),
+            spelled=spelled,
         )

@@ -1,6 +1,6 @@
 """Fingerspelling check: the 26 real ASL letters reproduced on the robot's right hand.
 
-The letters come from the data stage (``robostar_generator.data.synth.fingerspelling``:
+The letters come from the motion format's alphabet (``robostar_core.motion.fingerspelling``:
 right-hand 45-D poses fitted to real MediaPipe landmarks of the ``spoken-to-signed``
 lexicon). Each letter is posed on the built-in SMPL-X skeleton, its 21 hand keypoints are
 palm-normalised and retargeted to the robot hand (:mod:`hand`), and the report gives, per
@@ -78,7 +78,7 @@ def check_letters(retargeter: Retargeter, poses: dict[str, np.ndarray]) -> dict[
 
 
 def default_letter_poses() -> dict[str, np.ndarray]:
-    """A-Z right-hand poses fitted from the installed ASL lexicon (data stage, cached)."""
-    from robostar_generator.data.synth.fingerspelling import default_alphabet
+    """A-Z right-hand poses of the shipped ASL alphabet."""
+    from robostar_core.motion.fingerspelling import default_alphabet
 
     return dict(default_alphabet().poses)

@@ -6,6 +6,9 @@ The logic of the retarget node without ROS (the node converts messages and runs 
   token prefix goes through a streaming decoder, and only frames that are *final* (outside
   the decoder's receptive-field lookahead) are retargeted and scheduled, so the robot can
   start before the sentence has been generated completely;
+- words the generator marked for fingerspelling (``UtteranceTokens.spelled``) are spliced
+  into the decoded motion as it streams (:class:`~robostar_core.motion.fingerspelling.
+  StreamSplicer`: ASL letter handshapes, transitions in and out at a quiet frame);
 - a 133-D motion clip (e.g. a dataset clip) is retargeted and scheduled whole;
 - frames at another fps are resampled to the reference rate first;
 - all work runs on one worker thread; :meth:`tick` (the node's timer) returns the frames due.
@@ -31,10 +34,24 @@ import numpy as np
 from robostar_core.events import EventState
 from robostar_core.interfaces import UtteranceTokens
 from robostar_core.motion import Motion
+from robostar_core.motion.fingerspelling import Fingerspeller, StreamSplicer
 from robostar_core.motion.resample import resample
 from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, ScheduleError
 
 __all__ = ["DecodedMotion", "RetargetService", "StreamDecoder"]
+
+
+class _SplicingDecoder:
+    """A token decoder whose frames pass through a fingerspelling splicer."""
+
+    def __init__(self, inner: StreamDecoder, splicer: StreamSplicer) -> None:
+        self.inner, self.splicer = inner, splicer
+
+    def push(self, tokens: dict[str, np.ndarray]) -> np.ndarray:
+        return self.splicer.push(self.inner.push(tokens))
+
+    def finish(self) -> np.ndarray:
+        return np.concatenate([self.splicer.push(self.inner.finish()), self.splicer.finish()])
 
 
 class StreamDecoder(Protocol):
@@ -83,6 +100,8 @@ class RetargetService:
         on_event: ``on_event(state, utterance_id, text, detail)``.
         on_decoded: called with the complete decoded motion of each token utterance.
         clock: time source [s] shared with :meth:`tick`.
+        speller: fingerspells the words an utterance marks (default: the shipped ASL
+            alphabet at 4 letters/s).
     """
 
     def __init__(
@@ -94,8 +113,10 @@ class RetargetService:
         on_event: Callable[[int, str, str, str], None],
         on_decoded: Callable[[DecodedMotion], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        speller: Fingerspeller | None = None,
     ) -> None:
         self._retarget = retarget
+        self.speller = speller if speller is not None else Fingerspeller()
         self._decoder_factory = decoder_factory
         self.scheduler = scheduler
         self._on_event = on_event
@@ -192,8 +213,14 @@ class RetargetService:
             if utt is None:
                 if self._decoder_factory is None:
                     raise RuntimeError("no token decoder configured (tokenizer checkpoint)")
-                utt = _Utterance(uid, pyr.text, pyr.motion_fps, self._decoder_factory())
+                decoder = self._decoder_factory()
+                utt = _Utterance(uid, pyr.text, pyr.motion_fps, decoder)
                 utt.expected = int(pyr.finest_length) * int(pyr.frames_per_token)
+                if pyr.spelled:
+                    fps = float(pyr.motion_fps)
+                    splicer = StreamSplicer(pyr.spelled, fps=fps, speller=self.speller)
+                    utt.decoder = _SplicingDecoder(decoder, splicer)
+                    utt.expected += sum(self.speller.max_frames(w, fps=fps) for w, _ in pyr.spelled)
                 self._utts[uid] = utt
             if utt.done:
                 return

@@ -5,8 +5,7 @@ Allowed arrows (docs/architecture.md draws them):
 - ``robostar_core`` imports no stage and never torch;
 - ``robostar_asr``, ``robostar_generator`` and ``robostar_sim`` import only the core;
 - ``robostar_retarget`` imports the core and, from the generator, only what decoding tokens
-  needs (the tokenizer and the embedded-asset lookup) and the ASL letter data its
-  fingerspelling check compares against;
+  needs (the tokenizer and the embedded-asset lookup);
 - the app ``robostar`` may import everything;
 - ``robostar_msgs`` (the ROS interface package) may be imported by anyone.
 
@@ -33,7 +32,6 @@ ALLOWED: dict[str, tuple[str, ...]] = {
         CORE,
         "robostar_generator.tokenizer",
         "robostar_generator.assets",
-        "robostar_generator.data.synth.fingerspelling",
     ),
     APP: (CORE, *STAGES),
 }

@@ -57,7 +57,28 @@ def test_plan_signs_spells_and_drops_in_sentence_order() -> None:
         ("Zoe!", "spell"),
     ]
     assert plan.signed == ["HELLO", "FRIEND", "FALL"]
-    assert LexiconConcatenation(_dictionary()).plan("Zoe").items == [("Zoe", "drop")]
+    assert LexiconConcatenation(_dictionary()).plan("Zoe 42").items == [
+        ("Zoe", "spell"),
+        ("42", "spell"),
+    ]
+    off = LexiconConcatenation(_dictionary(), spell=lambda w: _clip(0.1), fingerspell=False)
+    assert off.plan("Zoe hello").items == [("Zoe", "drop"), ("hello", "sign:HELLO")]
+
+
+def test_unknown_words_are_fingerspelled_in_place_with_asl_letters() -> None:
+    from robostar_core.motion.fingerspelling import read_letters
+
+    lex = LexiconConcatenation(_dictionary(), rest_frames=4)
+    m = lex.generate("hello Zoe friend")
+    # the right hand reads Z O E, between the two signs (their blocks come before and after)
+    spelled = np.flatnonzero(np.abs(m.data[:, 75:120]).sum(1) > 1e-3)
+    assert read_letters(m.data[spelled[0] : spelled[-1] + 1]) == ["Z", "O", "E"]
+    start = {k: next(i for i in range(len(m.data)) if np.allclose(m.data[i], lex.signs[k][0]))
+             for k in ("HELLO", "FRIEND")}  # fmt: skip
+    assert start["HELLO"] < spelled[0] and spelled[-1] < start["FRIEND"]
+    assert lex.generate("hello Zoe friend").n_frames == m.n_frames  # deterministic
+    off = LexiconConcatenation(_dictionary(), rest_frames=4, fingerspell=False)
+    assert off.generate("hello Zoe friend").n_frames < m.n_frames
 
 
 def test_generate_concatenates_the_trimmed_signs_from_rest_to_rest() -> None:

@@ -32,3 +32,9 @@ uint16[] left_hand_tokens     # left-hand code ids in [0, hand_vocab_size), same
 uint16[] right_hand_tokens    # right-hand code ids in [0, hand_vocab_size), same layout
 uint32[] scale_available      # tokens present per scale, coarse -> fine (see above); empty = every
                               # coarser scale complete and the finest holds finest_available
+
+# Fingerspelling (words the sign dictionary lacks, names included): after decoding, each word is
+# fingerspelled letter by letter into the motion before decoded frame spelled_at_frames[i]
+# (at motion_fps; the decoder may move it by up to 0.25 s to a quiet frame). Same length.
+string[] spelled_words        # words to fingerspell, as written (letters and digits are spelled)
+uint32[] spelled_at_frames    # decoded-motion frame before which each word goes, <= finest_length * frames_per_token

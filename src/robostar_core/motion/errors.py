@@ -36,3 +36,7 @@ class NormalizerError(MotionError, ValueError):
 
 class SkeletonModelError(MotionError, RuntimeError):
     """A body model backend cannot be built (missing package or model files)."""
+
+
+class FingerspellingError(MotionError, ValueError):
+    """A word cannot be fingerspelled (no letter or digit) or the alphabet file is unusable."""

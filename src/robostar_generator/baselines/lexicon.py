@@ -8,9 +8,12 @@ What sign.mt's spoken-to-signed pipeline does, on the 133-D motion format:
 2. a matched word contributes its dictionary sign's *best instance* (the medoid of its
    instances: the one with the lowest mean distance to the others after resampling to a
    common length), with the rest pose trimmed (below);
-3. a word the dictionary lacks is fingerspelled (``spell``), unless it is an English function
-   word (:data:`FUNCTION_WORDS`: articles, copulas, auxiliaries, common prepositions), which
-   has no sign of its own;
+3. a word the dictionary lacks (names included, whatever their case, and numbers) is
+   fingerspelled letter by letter (``spell``; by default the ASL fingerspeller of
+   :mod:`robostar_core.motion.fingerspelling`: real letter handshapes, 4 letters/s, J and Z
+   with their movement), unless it is an English function word (:data:`FUNCTION_WORDS`:
+   articles, copulas, auxiliaries, common prepositions), which has no sign of its own;
+   ``fingerspell=False`` drops unknown words instead;
 4. the signs are concatenated in sentence order with minimum-jerk transitions whose length
    grows with the distance the wrists travel, starting and ending at the rest pose.
 
@@ -18,7 +21,9 @@ It uses the dictionary (and an alphabet for fingerspelling), never a corpus gram
 gloss: English word order, no non-manual markers, one signer's instance per word.
 
 Rest trimming (:func:`robostar_generator.data.dictionary.trim_rest`): a dictionary clip starts
-and ends at rest, and only its active part is concatenated.
+and ends at rest, and only its active part is concatenated. A fingerspelled clip is trimmed at
+:data:`SPELLED_ACTIVE_FRACTION`: its letters all sit at the fingerspelling place, far from rest,
+while a sign's threshold (0.95) would cut the letters less far from rest than the farthest.
 """
 
 from __future__ import annotations
@@ -29,7 +34,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robostar_core.motion import Motion, layout
+from robostar_core.motion.errors import FingerspellingError
+from robostar_core.motion.fingerspelling import (
+    DIGIT_HANDSHAPES,
+    Fingerspeller,
+    spellable,
+    spelling,
+)
 from robostar_core.motion.fk import BuiltinSkeleton
+from robostar_core.motion.transition import min_jerk, transition
 from robostar_generator.baselines.errors import BaselineInputError
 from robostar_generator.data.dictionary import MANUAL, trim_rest
 from robostar_generator.model.retrieval import lemma_candidates, normalise_word
@@ -53,10 +66,8 @@ FUNCTION_WORDS = frozenset(
 """Upper-case English function words that are dropped when the dictionary has no sign."""
 
 
-def min_jerk(u: np.ndarray) -> np.ndarray:
-    """Minimum-jerk easing ``10u^3 - 15u^4 + 6u^5`` on [0, 1]."""
-    u = np.clip(u, 0.0, 1.0)
-    return u**3 * (10 - 15 * u + 6 * u * u)
+SPELLED_ACTIVE_FRACTION = 0.5
+"""Rest-trimming threshold of fingerspelled clips (keeps every letter, cuts the rest)."""
 
 
 def _resample_linear(x: np.ndarray, n: int) -> np.ndarray:
@@ -101,7 +112,9 @@ class LexiconConcatenation:
             matched by their upper-case alphanumeric form (``Motion.text`` when given, so a
             SynthSign entry ``fall_season`` with text ``fall`` is found as ``FALL``).
         spell: word -> (T, 133) fingerspelled clip (starting and ending at rest, like a
-            dictionary clip); ``None`` drops unknown words instead.
+            dictionary clip); ``None``: the ASL :class:`~robostar_core.motion.fingerspelling.
+            Fingerspeller` from the rest pose.
+        fingerspell: ``False`` drops unknown words instead of spelling them.
         fps: frame rate of the clips and the output [frames/s].
         active_fraction: rest-trimming threshold (:func:`trim_rest`); 0.95 was the best of
             0.1-0.95 on SynthSign's validation split (DTW-JPE body 6.13 -> 4.79, hand 6.51 ->
@@ -115,6 +128,7 @@ class LexiconConcatenation:
         dictionary: Mapping[str, Sequence[Motion | np.ndarray]],
         *,
         spell: Callable[[str], np.ndarray] | None = None,
+        fingerspell: bool = True,
         fps: float = layout.DEFAULT_FPS,
         active_fraction: float = 0.95,
         rest_frames: int = 7,
@@ -123,7 +137,9 @@ class LexiconConcatenation:
         if not dictionary:
             raise BaselineInputError("the lexicon baseline needs a non-empty dictionary")
         self.fps = float(fps)
-        self.spell = spell
+        self.fingerspell = bool(fingerspell)
+        self._speller: Fingerspeller | None = None
+        self.spell = (spell or self._asl_spell) if self.fingerspell else None
         self.active_fraction = float(active_fraction)
         self.rest_frames = int(rest_frames)
         self.function_words = function_words
@@ -142,6 +158,13 @@ class LexiconConcatenation:
             self.signs[key] = trim_rest(best, active_fraction=self.active_fraction)
             rest.append(best[0])
         self.rest = np.mean(rest, axis=0).astype(np.float32)  # (133,) mean rest pose
+
+    def _asl_spell(self, word: str) -> np.ndarray:
+        """The word fingerspelled from the rest pose and back (the default ``spell``)."""
+        if self._speller is None:
+            self._speller = Fingerspeller()
+        data = self._speller.spell(word, fps=self.fps, base_from=self.rest).data
+        return np.concatenate([self.rest[None], data, self.rest[None]])
 
     # --- planning ---------------------------------------------------------------------------
     def lookup(self, word: str) -> str | None:
@@ -163,27 +186,17 @@ class LexiconConcatenation:
             key = self.lookup(word)
             if key is not None:
                 items.append((word, f"sign:{key}"))
-            elif w in self.function_words or self.spell is None or not w.isalpha():
+            elif w in self.function_words or self.spell is None or not spellable(w):
                 items.append((word, "drop"))
             else:
                 items.append((word, "spell"))
         return LexiconPlan(items)
 
     # --- rendering --------------------------------------------------------------------------
-    def _wrists(self, frames: np.ndarray) -> np.ndarray:
-        fk = self._skeleton.forward(frames)
-        return np.stack([fk.joint("left_wrist"), fk.joint("right_wrist")], axis=1)  # (n, 2, 3)
-
     def transition(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Minimum-jerk in-between frames from pose ``a`` to pose ``b`` (133,), exclusive.
-
-        ``n = clip(round(fps * (0.1 + 0.6 d)), 3, 12)`` frames, d the larger wrist travel [m].
-        """
-        w = self._wrists(np.stack([a, b]))
-        dist = float(np.linalg.norm(w[1] - w[0], axis=-1).max())
-        n = int(np.clip(round(self.fps * (0.1 + 0.6 * dist)), 3, 12))
-        u = min_jerk(np.arange(1, n + 1) / (n + 1))[:, None]
-        return ((1 - u) * a + u * b).astype(np.float32)
+        """Minimum-jerk in-between frames from pose ``a`` to pose ``b`` (133,), exclusive
+        (:func:`robostar_core.motion.transition.transition`)."""
+        return transition(a, b, fps=self.fps, skeleton=self._skeleton)
 
     def clips(self, text: str) -> list[np.ndarray]:
         """The trimmed clip of every signed or spelled word, in order."""
@@ -193,7 +206,7 @@ class LexiconConcatenation:
                 out.append(self.signs[action[5:]])
             elif action == "spell" and self.spell is not None:
                 spelled = np.asarray(self.spell(normalise_word(word)), dtype=np.float32)
-                out.append(trim_rest(spelled, active_fraction=self.active_fraction))
+                out.append(trim_rest(spelled, active_fraction=SPELLED_ACTIVE_FRACTION))
         return out
 
     def generate(self, text: str) -> Motion:
@@ -215,7 +228,10 @@ class LexiconConcatenation:
         (canonical signer) for words it lacks."""
 
         def spell(word: str) -> np.ndarray:
-            letters = "".join(c for c in word.lower() if c.isalpha())
+            try:  # digits as their letter handshape or spelled name, as the fingerspeller does
+                letters = "".join(DIGIT_HANDSHAPES.get(c, c) for c in spelling(word)).lower()
+            except FingerspellingError:
+                letters = ""
             if not letters:
                 raise BaselineInputError(f"cannot fingerspell {word!r}")
             return corpus.render_gloss([f"fs-{letters}"])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from robostar_core.motion.errors import FingerspellingError as CoreFingerspellingError
+
 
 class DataError(Exception):
     """Base class of every error raised by the data package."""
@@ -37,5 +39,7 @@ class CorpusConfigError(DataError, ValueError):
     """A SynthSign option is out of range (the message names it and its value)."""
 
 
-class FingerspellingError(DataError, RuntimeError):
-    """The fingerspelling lexicon cannot be found, read or fitted."""
+class FingerspellingError(DataError, CoreFingerspellingError):
+    """The fingerspelling lexicon cannot be found, read or fitted (a subclass of the motion
+    format's :class:`~robostar_core.motion.errors.FingerspellingError`, so one ``except``
+    catches both)."""

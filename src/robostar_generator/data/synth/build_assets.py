@@ -2,7 +2,8 @@
 
 ``python -m robostar_generator.data.synth.build_assets`` rewrites
 
-* ``assets/fingerspelling_ase.npz``: A-Z fitted from the installed spoken-to-signed lexicon;
+* ``robostar_core/assets/fingerspelling_ase.npz``: A-Z fitted from the installed
+  spoken-to-signed lexicon (the core reads it: the fingerspeller of the product path);
 * ``assets/inventory_seed0.json``: the distinct sign inventory of the lexicon (seed 0).
 
 Run it after changing the lexicon, the phonology or the renderer (the tests compare both

@@ -25,18 +25,21 @@ from __future__ import annotations
 
 import csv
 import functools
-import string
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from robostar_core.motion import layout
+from robostar_core.motion.fingerspelling import (
+    LETTERS,
+    SHIPPED_ALPHABET,
+    FingerspellingAlphabet,
+)
 from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_core.motion.hand import FINGER_JOINTS, hand_pose, to_mean_relative
 from robostar_generator.data.errors import FingerspellingError
 
-LETTERS = tuple(string.ascii_uppercase)
 DEPTH_SCALE = "width"  # multiply (z - z_wrist) by the image width; see the module docstring
 _N_PARAMS = 23
 _LOWER = np.r_[np.full(15, -0.35), np.full(5, -0.35), np.full(3, -1.6)]
@@ -221,52 +224,6 @@ def fit_hand_pose(landmarks: np.ndarray) -> HandFit:
     )
 
 
-@dataclass
-class FingerspellingAlphabet:
-    """Right-hand poses for A-Z fitted from real landmarks.
-
-    Attributes:
-        poses: letter -> (45,) right-hand pose (133-D convention).
-        rmse_mm: letter -> fit RMS error [mm].
-        max_mm: letter -> largest point error [mm].
-    """
-
-    poses: dict[str, np.ndarray]
-    rmse_mm: dict[str, float]
-    max_mm: dict[str, float]
-
-    @property
-    def mean_rmse_mm(self) -> float:
-        """Mean of the per-letter RMS errors [mm]."""
-        return float(np.mean(list(self.rmse_mm.values())))
-
-    def save(self, path: str | Path) -> None:
-        """Write the alphabet to an ``.npz`` file."""
-        np.savez(
-            Path(path),
-            letters=np.array(LETTERS),
-            poses=np.stack([self.poses[c] for c in LETTERS]),
-            rmse_mm=np.array([self.rmse_mm[c] for c in LETTERS]),
-            max_mm=np.array([self.max_mm[c] for c in LETTERS]),
-        )
-
-    @classmethod
-    def load(cls, path: str | Path) -> FingerspellingAlphabet:
-        """Read a file written by :meth:`save`."""
-        try:
-            with np.load(Path(path)) as f:
-                letters = [str(c) for c in f["letters"]]
-                return cls(
-                    poses={c: f["poses"][i].astype(np.float32) for i, c in enumerate(letters)},
-                    rmse_mm={c: float(f["rmse_mm"][i]) for i, c in enumerate(letters)},
-                    max_mm={c: float(f["max_mm"][i]) for i, c in enumerate(letters)},
-                )
-        except (OSError, KeyError, ValueError) as exc:
-            raise FingerspellingError(
-                f"cannot read fingerspelling alphabet {path}: {exc}"
-            ) from None
-
-
 def fit_alphabet(
     lexicon_dir: str | Path | None = None, *, depth_scale: str = DEPTH_SCALE, progress: bool = False
 ) -> FingerspellingAlphabet:
@@ -285,14 +242,10 @@ def fit_alphabet(
     )
 
 
-SHIPPED_ALPHABET = Path(__file__).parent / "assets" / "fingerspelling_ase.npz"
-"""The alphabet fitted by :func:`fit_alphabet` on ``spoken-to-signed`` 0.4.0, shipped so that
-rendering does not refit; ``python -m robostar_generator.data.synth.build_assets`` rewrites it."""
-
-
 @functools.cache
 def default_alphabet() -> FingerspellingAlphabet:
-    """The A-Z alphabet: the shipped fit if present, else fitted from the installed lexicon."""
+    """The A-Z alphabet: the shipped fit (``robostar_core/assets/fingerspelling_ase.npz``) if
+    present, else fitted from the installed lexicon."""
     if SHIPPED_ALPHABET.exists():
         return FingerspellingAlphabet.load(SHIPPED_ALPHABET)
     return fit_alphabet()

@@ -28,6 +28,7 @@ from typing import Final
 
 import numpy as np
 
+from robostar_core.motion import fingerspelling
 from robostar_core.motion.hand import FINGER_JOINTS, FINGERS, hand_pose
 
 
@@ -192,7 +193,7 @@ LOCATIONS: Final[dict[str, tuple[float, float, float]]] = {
 REST_LOCATION: Final = (-0.15, -0.07, 0.19)  # hands lowered in front of the thighs
 PASSIVE_LOCATION: Final = (-0.13, 0.03, 0.22)  # inactive hand during one-handed signs
 BASE_LOCATION: Final = (-0.04, 0.13, 0.31)  # non-dominant base hand (mirrored to x > 0)
-FINGERSPELL_LOCATION: Final = (-0.17, 0.34, 0.26)  # beside the shoulder, in front
+FINGERSPELL_LOCATION: Final = fingerspelling.FINGERSPELL_LOCATION  # beside the shoulder
 
 # unit directions in dominant-side coordinates: "out" = away from the midline
 DIRECTIONS: Final[dict[str, tuple[float, float, float]]] = {

@@ -24,6 +24,7 @@ import numpy as np
 
 from robostar_core.motion import layout
 from robostar_core.motion.arm_ik import DEFAULT_ELBOW_HINT, solve_arm
+from robostar_core.motion.fingerspelling import FINGERSPELL_FLEXION, FINGERSPELL_TWIST
 from robostar_core.motion.hand import (
     BUILTIN_HAND_MEAN,
     FINGER_JOINTS,
@@ -36,9 +37,7 @@ from robostar_generator.data.synth import phonology as ph
 _XM = np.array([-1.0, 1.0, 1.0])  # mirror a position across the midline
 MIN_FORWARD = 0.15  # [m] smallest wrist z in front of the body at torso/face height
 # forearm pronation and wrist extension [rad] that put the fingerspelling palm forward and the
-# fingers up at FINGERSPELL_LOCATION (palm normal ~ +z, fingers ~ +y, found by a grid search)
-FINGERSPELL_TWIST = -1.4
-FINGERSPELL_FLEXION = -0.75
+# fingers up at FINGERSPELL_LOCATION (found by a grid search): one definition, in the core
 TWIST_LIMIT = 1.7  # [rad] forearm pronation/supination range from the thumb-up neutral
 FLEXION_LIMIT = 0.95  # [rad] wrist flexion / extension range
 MIN_HAND_SEPARATION = 0.17  # [m] smallest |x| of each wrist's centre in two-handed signs

@@ -1,0 +1,75 @@
+"""Which words of a sentence are fingerspelled, and when: the generator's fingerspelling plan.
+
+A word is fingerspelled when the sign dictionary does not know it (exact form, then the lemma
+fallback of :mod:`robostar_generator.model.retrieval`), whatever its case (names and
+lower-case words alike) and numbers included, unless it is an English function word that has
+no sign of its own (:data:`robostar_generator.baselines.lexicon.FUNCTION_WORDS`: it is
+dropped, as the lexicon baseline drops it).
+
+The learned generator signs the sentence *without* the spelled words (it never saw most of
+them, and a name's few word pieces only blur its prompt), and each spelled word is spliced
+into the decoded motion at its predicted time: after the share of the sentence's signed words
+that precede it, mapped onto the motion between its rest margins
+(:func:`spell_frames`). The retarget stage does the splice
+(:class:`robostar_core.motion.fingerspelling.StreamSplicer`), so the tokens stay the model's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from robostar_core.motion.fingerspelling import spellable
+from robostar_generator.baselines.lexicon import FUNCTION_WORDS
+from robostar_generator.model.retrieval import normalise_word
+
+__all__ = ["SpellingPlan", "plan_spelling", "spell_frames"]
+
+REST_MARGIN_S = 0.3
+"""Rest the generated motion holds at its start and end [s] (SynthSign's renders: 7 frames)."""
+
+
+@dataclass(frozen=True)
+class SpellingPlan:
+    """A sentence split into what the model signs and what is fingerspelled.
+
+    Attributes:
+        text: the sentence without the spelled words (what the model reads).
+        words: ``(word, share)``: each spelled word (as written, punctuation stripped) and the
+            share of the signed words that precede it, in [0, 1].
+    """
+
+    text: str
+    words: tuple[tuple[str, float], ...]
+
+
+def plan_spelling(
+    text: str, known: Callable[[str], bool], *, function_words: frozenset[str] = FUNCTION_WORDS
+) -> SpellingPlan:
+    """The fingerspelling plan of ``text``; ``known(word)`` says if the dictionary signs it."""
+    kept: list[str] = []
+    spelled: list[tuple[str, int]] = []  # (word, signed words before it)
+    signed = 0
+    for word in str(text).split():
+        w = normalise_word(word)
+        if not w or known(word) or w in function_words or not spellable(w):
+            kept.append(word)
+            signed += 1 if w and w not in function_words else 0
+            continue
+        spelled.append((word.strip(".,;:!?\"'()[]{}"), signed))
+    if not spelled:
+        return SpellingPlan(str(text), ())
+    total = max(signed, 1)
+    model_text = " ".join(kept)
+    if not any(normalise_word(w) not in function_words for w in kept):
+        model_text = ""  # nothing left to sign: the motion is the fingerspelling alone
+    return SpellingPlan(model_text, tuple((w, min(1.0, k / total)) for w, k in spelled))
+
+
+def spell_frames(
+    plan: SpellingPlan, n_frames: int, *, fps: float, margin_s: float = REST_MARGIN_S
+) -> tuple[tuple[str, int], ...]:
+    """``(word, frame)`` of each spelled word in a generated motion of ``n_frames`` frames."""
+    margin = min(round(margin_s * fps), n_frames // 4)
+    span = max(0, n_frames - 2 * margin)
+    return tuple((w, round(margin + share * span)) for w, share in plan.words)
