@@ -153,6 +153,12 @@ class UtteranceTokens:
                     f"{MSG_PART_FIELDS[p]} has {t.shape[0] if t.ndim == 1 else t.shape} tokens, "
                     f"expected {expected} (present per scale: {list(self.present)})"
                 )
+            K = self.vocab_sizes[p]
+            if t.size and (t.min() < 0 or t.max() >= K):
+                raise InvalidMessageError(
+                    f"{MSG_PART_FIELDS[p]} holds ids outside [0, {K}): "
+                    f"min {int(t.min())}, max {int(t.max())}"
+                )
         n_frames = L * self.frames_per_token
         for word, frame in self.spelled:
             if not any(c.isascii() and c.isalnum() for c in word) or len(word) > MAX_SPELLED_CHARS:
@@ -164,12 +170,6 @@ class UtteranceTokens:
                 raise InvalidMessageError(
                     f"spelled_at_frames {frame} for {word!r} not in [0, {n_frames}] (the "
                     f"decoded motion's frames)"
-                )
-            K = self.vocab_sizes[p]
-            if t.size and (t.min() < 0 or t.max() >= K):
-                raise InvalidMessageError(
-                    f"{MSG_PART_FIELDS[p]} holds ids outside [0, {K}): "
-                    f"min {int(t.min())}, max {int(t.max())}"
                 )
 
 

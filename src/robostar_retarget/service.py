@@ -74,6 +74,7 @@ class DecodedMotion:
     text: str
     data: np.ndarray  # (T, 133) [rad]
     fps: float
+    spelled: tuple[tuple[str, int, int], ...] = ()  # fingerspelled (word, first, end frame)
 
 
 @dataclass
@@ -252,4 +253,9 @@ class RetargetService:
         self._utts.pop(utt.uid, None)
         if decoded and self._on_decoded is not None and utt.frames:
             data = np.concatenate(utt.frames)
-            self._on_decoded(DecodedMotion(utt.uid, utt.text, data, utt.fps))
+            spelled = ()
+            if isinstance(utt.decoder, _SplicingDecoder):
+                spelled = tuple(
+                    (w.word, start, start + len(w.data)) for w, start in utt.decoder.splicer.placed
+                )
+            self._on_decoded(DecodedMotion(utt.uid, utt.text, data, utt.fps, spelled))

@@ -32,6 +32,8 @@ def sign_tokens() -> SignTokens:
         body_tokens=[i % 96 for i in range(n)],
         left_hand_tokens=[(7 * i) % 192 for i in range(n)],
         right_hand_tokens=[191 - (i % 192) for i in range(n)],
+        spelled_words=["Zoë", "42"],
+        spelled_at_frames=[12, 80],
     )
 
 

@@ -78,6 +78,8 @@ def test_rosbags_serializes_identical_cdr(name: str) -> None:
         v = getattr(msg, field)
         if field == "header":
             v = Header(stamp=Time(sec=v.stamp.sec, nanosec=v.stamp.nanosec), frame_id=v.frame_id)
+        elif isinstance(getattr(obj, field), list):  # string[]: a list in rosbags too
+            v = list(v)
         elif hasattr(v, "typecode") or isinstance(v, list | np.ndarray):
             v = np.asarray(v, dtype=getattr(obj, field).dtype)
         kwargs[field] = v

@@ -41,6 +41,27 @@ def test_sign_tokens_round_trip(avail: int | None) -> None:
     assert back.scale(1)["body"].tolist() == pyr.tokens["body"][2:5].tolist()
 
 
+def test_spelled_words_round_trip_and_are_validated() -> None:
+    pyr = make(10)
+    pyr.spelled = (("Zoe", 12), ("42", 40))
+    back = I.pyramid_from_msg(I.pyramid_msg(pyr))
+    assert back.spelled == (("Zoe", 12), ("42", 40))
+    assert I.pyramid_from_msg(I.pyramid_msg(make(10))).spelled == ()
+    msg = I.pyramid_msg(pyr)
+    msg.spelled_at_frames = [12]
+    with pytest.raises(I.InvalidMessageError, match="spelled_words has 2"):
+        I.pyramid_from_msg(msg)
+    msg = I.pyramid_msg(pyr)
+    msg.spelled_at_frames = [12, 41]  # past the 10 x 4 decoded frames
+    with pytest.raises(I.InvalidMessageError, match=r"not in \[0, 40\]"):
+        I.pyramid_from_msg(msg)
+    for bad in ("", "--", "x" * 65):
+        msg = I.pyramid_msg(pyr)
+        msg.spelled_words = [bad, "42"]
+        with pytest.raises(I.InvalidMessageError, match="letter or digit"):
+            I.pyramid_from_msg(msg)
+
+
 def test_malformed_sign_tokens_are_rejected() -> None:
     msg = I.pyramid_msg(make(10))
     msg.left_hand_tokens = [*list(msg.left_hand_tokens)[:-1], 192]
