@@ -84,16 +84,31 @@ def cmd_generate(args: argparse.Namespace) -> int:
         gen.sampling = Sampling()
     if args.guidance is not None:
         gen.sampling = dataclasses.replace(gen.sampling, guidance=args.guidance)
-    [g] = gen.generate([args.text], lengths=None if args.length is None else [args.length])
+    from robostar_generator.spelling import plan_spelling, splice_plan
+    from robostar_generator.token_stream import known_word_test
+
+    known = None if args.no_fingerspell else known_word_test(gen)
+    plan = plan_spelling(args.text, known) if known is not None else None
+    model_text = (plan.text or args.text) if plan is not None else args.text
+    [g] = gen.generate([model_text], lengths=None if args.length is None else [args.length])
+    data, spelled = g.motion.data, []
+    if plan is not None and plan.words:
+        data, placed = splice_plan(data, plan, fps=g.motion.fps)
+        spelled = [
+            {"word": w.word, "letters": "".join(w.symbols), "frames": [s, s + len(w.data)]}
+            for w, s in placed
+        ]
     extra = {f"tokens_{m}_{p}": g.scales[m][p] for m in range(len(g.scales)) for p in g.scales[m]}
     out = write_motion(
-        args.out, g.motion.data, g.motion.fps, g.text, divisors=np.array(g.divisors), **extra
+        args.out, data, g.motion.fps, args.text, divisors=np.array(g.divisors), **extra
     )
     print(
         json.dumps(
             {
-                "text": g.text,
-                "frames": len(g.motion.data),
+                "text": args.text,
+                "model_text": g.text,
+                "frames": len(data),
+                "fingerspelled": spelled,
                 "fps": g.motion.fps,
                 "scale_lengths": [len(s["body"]) for s in g.scales],
                 "retrieved": g.retrieved,
@@ -195,6 +210,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--length", type=int, default=None, help="finest-scale length L_M [tokens]")
     g.add_argument("--device", default="cpu")
     g.add_argument("--no-retrieval", action="store_true")
+    g.add_argument(
+        "--no-fingerspell", action="store_true",
+        help="do not fingerspell words the sign dictionary lacks (names, numbers)",
+    )  # fmt: skip
     g.add_argument(
         "--guidance", type=float, default=None,
         help="classifier-free guidance scale (1 = off; default: the checkpoint's tuned value)",

@@ -19,11 +19,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from robostar_core.motion.fingerspelling import spellable
+import numpy as np
+
+from robostar_core.motion.fingerspelling import Fingerspeller, SpelledWord, insert, spellable
 from robostar_generator.baselines.lexicon import FUNCTION_WORDS
 from robostar_generator.model.retrieval import normalise_word
 
-__all__ = ["SpellingPlan", "plan_spelling", "spell_frames"]
+__all__ = ["SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
 
 REST_MARGIN_S = 0.3
 """Rest the generated motion holds at its start and end [s] (SynthSign's renders: 7 frames)."""
@@ -73,3 +75,12 @@ def spell_frames(
     margin = min(round(margin_s * fps), n_frames // 4)
     span = max(0, n_frames - 2 * margin)
     return tuple((w, round(margin + share * span)) for w, share in plan.words)
+
+
+def splice_plan(
+    data: np.ndarray, plan: SpellingPlan, *, fps: float, speller: Fingerspeller | None = None
+) -> tuple[np.ndarray, list[tuple[SpelledWord, int]]]:
+    """The generated (T, 133) motion with the plan's words fingerspelled in (offline, whole
+    motion; the retarget stage does the same while streaming). Returns the motion and, per
+    word, its :class:`~robostar_core.motion.fingerspelling.SpelledWord` and first frame."""
+    return insert(data, spell_frames(plan, len(data), fps=fps), fps=fps, speller=speller)

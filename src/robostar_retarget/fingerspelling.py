@@ -8,6 +8,11 @@ letter, the fingertip error after palm normalisation: the distance of each robot
 to its per-phalanx-scaled human target in the palm frame [mm], plus the thumb-to-fingertip
 pinch distances of human (scaled to the robot hand) and robot [mm], which show whether
 contacts such as the O or F shapes are kept.
+
+:func:`check_spelled_word` does the same for a fingerspelled *word* as the robot performs it:
+the whole motion is retarget frame by frame (the streaming path, with the hand's velocity
+limits), and each letter is scored at the last frame of its hold, when the hand should have
+formed it.
 """
 
 from __future__ import annotations
@@ -75,6 +80,53 @@ def check_letters(retargeter: Retargeter, poses: dict[str, np.ndarray]) -> dict[
         )
         for i, c in enumerate(letters)
     }
+
+
+def check_spelled_word(
+    retargeter: Retargeter,
+    data: np.ndarray,
+    symbols: list[str],
+    holds: list[tuple[int, int]],
+    *,
+    fps: float,
+) -> list[LetterResult]:
+    """Retarget a (T, 133) motion frame by frame and score each letter of a fingerspelled word.
+
+    Args:
+        retargeter: the retargeter (reset here).
+        data: the motion; ``holds[i]`` = ``(start, stop)`` frames of letter ``symbols[i]``.
+        fps: its frame rate [frames/s].
+    Returns:
+        one :class:`LetterResult` per letter, at the last frame of its hold.
+    Raises:
+        RobotModelError: the robot has no right hand.
+    """
+    if "right" not in retargeter.hands:
+        raise RobotModelError("fingerspelling needs a 20-DoF right hand")
+    solver = retargeter.hands["right"]
+    index = {n: i for i, n in enumerate(retargeter.spec.joint_names)}
+    cols = [index[n] for n in solver.hand.joint_names]
+    retargeter.reset()
+    q = np.stack([retargeter.retarget_frame(f, fps=fps).positions for f in np.asarray(data)])
+    frames = [stop - 1 for _, stop in holds]
+    kp = retargeter.targets(np.asarray(data)[frames]).hand[:, 1]
+    tgt = solver.keypoint_targets(kp)
+    qh = q[frames][:, cols]
+    pts = solver.hand.forward(qh)["points"]
+    tips = pts[:, :, 3]
+    err = np.linalg.norm(tips - tgt["points"][:, :, 2], axis=-1)
+    robot_pinch = np.linalg.norm(tips[:, 1:] - tips[:, :1], axis=-1)
+    human_pinch = np.linalg.norm(tgt["pinch"], axis=-1)
+    return [
+        LetterResult(
+            letter=c,
+            tip_error_mm=err[i] * 1e3,
+            human_pinch_mm=human_pinch[i] * 1e3,
+            robot_pinch_mm=robot_pinch[i] * 1e3,
+            joints=qh[i],
+        )
+        for i, c in enumerate(symbols)
+    ]
 
 
 def default_letter_poses() -> dict[str, np.ndarray]:
