@@ -28,3 +28,18 @@ def tiny_generator_checkpoint(path: Path) -> Path:
     )
     SignGenerator.build(cfg, tok).save(path)
     return path
+
+
+def tiny_generator_with_dictionary(path: Path, words: tuple[str, ...]) -> Path:
+    """The tiny checkpoint of :func:`tiny_generator_checkpoint` with a sign dictionary of
+    ``words`` (``retrieval.json``; the prompts stay cue-free, ``retrieval=False``)."""
+    import numpy as np
+
+    from robostar_generator.model import SignGenerator
+    from robostar_generator.model.retrieval import SignRetriever
+
+    gen = SignGenerator.load(tiny_generator_checkpoint(path.with_name(path.name + "-plain")))
+    codes = {p: np.arange(10) for p in ("body", "left_hand", "right_hand")}
+    gen.retriever = SignRetriever({w: codes for w in words})
+    gen.save(path)
+    return path

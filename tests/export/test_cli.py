@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from robostar.cli import main, read_motion
-from tests.models import tiny_generator_checkpoint
+from tests.models import tiny_generator_checkpoint, tiny_generator_with_dictionary
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
@@ -54,6 +54,25 @@ def test_everyday_jobs_chain(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         str(tmp_path / "s.npz"),
     )
     assert Path(e["pose"]).stat().st_size > 0 and Path(e["smplx"]).is_file()
+
+
+def test_generate_fingerspells_words_the_dictionary_lacks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from robostar_core.motion.fingerspelling import read_letters
+
+    ckpt = tiny_generator_with_dictionary(tmp_path / "gen", ("MY", "NAME"))
+    out = tmp_path / "m.npz"
+    g = run(capsys, "generate", "My name is Zoe", "--checkpoint", str(ckpt), "--out", str(out))
+    assert g["model_text"] == "My name is" and g["text"] == "My name is Zoe"
+    [spelled] = g["fingerspelled"]
+    assert spelled["word"] == "Zoe" and spelled["letters"] == "ZOE"
+    a, b = spelled["frames"]
+    motion = read_motion(out)
+    assert len(motion.data) == g["frames"] and read_letters(motion.data[a:b]) == ["Z", "O", "E"]
+    off = run(capsys, "generate", "My name is Zoe", "--checkpoint", str(ckpt),
+              "--no-fingerspell", "--out", str(out))  # fmt: skip
+    assert off["fingerspelled"] == [] and off["model_text"] == "My name is Zoe"
 
 
 def test_bad_motion_file_is_a_clear_error(tmp_path: Path) -> None:
