@@ -21,12 +21,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robostar_core.interfaces import MAX_SPELLED_CHARS
 from robostar_core.motion.fingerspelling import Fingerspeller, SpelledWord, insert, spellable
 from robostar_generator.baselines.lexicon import FUNCTION_WORDS
 from robostar_generator.model.retrieval import normalise_word
 
-__all__ = ["SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
+__all__ = ["MAX_SPELLED_WORDS", "SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
 
+MAX_SPELLED_WORDS = 8
+"""At most this many words are fingerspelled per sentence (2 s each at 4 letters/s for a
+typical word); further unknown words are dropped, so a sentence of noise cannot flood the
+robot's reference buffer."""
 REST_MARGIN_S = 0.3
 """Rest the generated motion holds at its start and end [s] (SynthSign's renders: 7 frames)."""
 
@@ -46,9 +51,18 @@ class SpellingPlan:
 
 
 def plan_spelling(
-    text: str, known: Callable[[str], bool], *, function_words: frozenset[str] = FUNCTION_WORDS
+    text: str,
+    known: Callable[[str], bool],
+    *,
+    function_words: frozenset[str] = FUNCTION_WORDS,
+    max_words: int = MAX_SPELLED_WORDS,
 ) -> SpellingPlan:
-    """The fingerspelling plan of ``text``; ``known(word)`` says if the dictionary signs it."""
+    """The fingerspelling plan of ``text``; ``known(word)`` says if the dictionary signs it.
+
+    Unknown words past the first ``max_words`` and words longer than
+    :data:`robostar_core.interfaces.MAX_SPELLED_CHARS` (not words: a URL, a run of noise)
+    are dropped: neither signed nor spelled.
+    """
     kept: list[str] = []
     spelled: list[tuple[str, int]] = []  # (word, signed words before it)
     signed = 0
@@ -58,7 +72,9 @@ def plan_spelling(
             kept.append(word)
             signed += 1 if w and w not in function_words else 0
             continue
-        spelled.append((word.strip(".,;:!?\"'()[]{}"), signed))
+        written = word.strip(".,;:!?\"'()[]{}")
+        if len(spelled) < max_words and len(written) <= MAX_SPELLED_CHARS:
+            spelled.append((written, signed))
     if not spelled:
         return SpellingPlan(str(text), ())
     total = max(signed, 1)

@@ -58,6 +58,10 @@ def test_plan_spells_unknown_words_whatever_their_case() -> None:
     assert plan_spelling("hello 42", _known).words == (("42", 1.0),)
     assert plan_spelling("the of", _known).words == ()  # function words are not spelled
     assert spell_frames(plan, 100, fps=24.0) == (("Zoe", 50), ("hippopotamus", 93))
+    # noise is bounded: at most 8 words spelled, nothing longer than 64 characters
+    noise = plan_spelling("hello " + " ".join(f"w{i}x" for i in range(20)) + " " + "a" * 70, _known)
+    assert [w for w, _ in noise.words] == [f"w{i}x" for i in range(8)]
+    assert noise.text == "hello"
 
 
 def _service(decoded: list, decoder_factory) -> RetargetService:

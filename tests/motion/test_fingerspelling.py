@@ -156,3 +156,15 @@ def test_letter_accuracy():
     assert letter_accuracy(list("ABC"), list("AXC")) == pytest.approx(1 / 3)
     assert letter_accuracy(list("ABC"), list("AC")) == pytest.approx(2 / 3)
     assert letter_accuracy(list("AB"), []) == 0.0
+
+
+def test_transition_speed_bound() -> None:
+    from robostar_core.motion.transition import MAX_FRAMES, transition
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        a, b = rng.uniform(-1.5, 1.5, (2, 133)).astype(np.float32)
+        frames = np.concatenate([a[None], transition(a, b, fps=FPS, max_speed=7.0), b[None]])
+        step = np.abs(np.diff(frames[:, :120], axis=0)).max()
+        assert step <= 7.0 / FPS + 1e-4 or len(frames) - 2 == MAX_FRAMES
+        assert len(frames) - 2 >= len(transition(a, b, fps=FPS))  # never shorter than without

@@ -47,6 +47,7 @@ from robostar_core.motion import layout
 from robostar_core.motion.arm_ik import DEFAULT_ELBOW_HINT, solve_arm
 from robostar_core.motion.errors import FingerspellingError
 from robostar_core.motion.fk import BuiltinSkeleton
+from robostar_core.motion.transition import MAX_FRAMES as MAX_TRANSITION_FRAMES
 from robostar_core.motion.transition import min_jerk, transition
 
 __all__ = [
@@ -193,6 +194,8 @@ class FingerspellingTiming:
         double_slide_m: outward slide of a doubled letter [m].
         movement_m: size of the J hook and of the Z strokes [m].
         j_supination: forearm supination over the J [rad].
+        transition_speed: fastest joint speed of the transitions into and out of a spelled
+            word [rad/s] (7: below the Wuji hand's 8.1-13.6 rad/s joint velocity limits).
     """
 
     letters_per_second: float = LETTERS_PER_SECOND
@@ -202,6 +205,7 @@ class FingerspellingTiming:
     double_slide_m: float = 0.03
     movement_m: float = 0.06
     j_supination: float = 1.0
+    transition_speed: float = 7.0
 
     def __post_init__(self) -> None:
         if not 0.5 <= self.letters_per_second <= 10.0:
@@ -297,7 +301,7 @@ class Fingerspeller:
         hold, change, move = self.timing.frames(fps)
         symbols = spelling(word)
         n = sum(move if s in MOVEMENT_LETTERS else hold for s in symbols)
-        return n + change * (len(symbols) - 1) + 2 * 12 + 1
+        return n + change * (len(symbols) - 1) + 2 * MAX_TRANSITION_FRAMES + 1
 
     def spell(
         self,
@@ -395,8 +399,9 @@ def _spliced(
     and the offset of the word in the returned frames."""
     end = before if after is None else after
     spelled = speller.spell(word, fps=fps, base_from=before, base_to=end)
-    t_in = transition(before, spelled.data[0], fps=fps, skeleton=speller.skeleton)
-    t_out = transition(spelled.data[-1], end, fps=fps, skeleton=speller.skeleton)
+    v = speller.timing.transition_speed
+    t_in = transition(before, spelled.data[0], fps=fps, skeleton=speller.skeleton, max_speed=v)
+    t_out = transition(spelled.data[-1], end, fps=fps, skeleton=speller.skeleton, max_speed=v)
     frames = [t_in, spelled.data, t_out]
     if after is None:
         frames.append(before[None].astype(np.float32))  # end where the motion ended

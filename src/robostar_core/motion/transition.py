@@ -4,7 +4,9 @@ One formula for every place that joins two pieces of motion (the lexicon baselin
 dictionary clips, fingerspelling spliced into generated motion): the transition lasts
 ``clip(round(fps * (0.1 + 0.6 d)), 3, 12)`` frames, ``d`` the larger distance the two wrists
 travel [m], so a longer reach takes longer, and the frames follow the minimum-jerk profile
-``10u^3 - 15u^4 + 6u^5`` (Flash & Hogan, 1985) in joint space.
+``10u^3 - 15u^4 + 6u^5`` (Flash & Hogan, 1985) in joint space. With ``max_speed`` the
+transition is also long enough that no manual joint (arms and hands) exceeds that speed at
+the profile's peak (1.875 times the mean speed), up to :data:`MAX_FRAMES`.
 """
 
 from __future__ import annotations
@@ -13,7 +15,12 @@ import numpy as np
 
 from robostar_core.motion.fk import BuiltinSkeleton
 
-__all__ = ["min_jerk", "transition", "transition_length"]
+__all__ = ["MAX_FRAMES", "min_jerk", "transition", "transition_length"]
+
+MAX_FRAMES = 24
+"""Longest transition with ``max_speed`` [frames]."""
+_MANUAL = slice(0, 120)  # body joints and both hands of the 133-D layout (no face)
+_PEAK = 1.875  # peak / mean speed of the minimum-jerk profile
 
 
 def min_jerk(u: np.ndarray) -> np.ndarray:
@@ -28,19 +35,35 @@ def _wrists(skeleton: BuiltinSkeleton, frames: np.ndarray) -> np.ndarray:
 
 
 def transition_length(
-    a: np.ndarray, b: np.ndarray, *, fps: float, skeleton: BuiltinSkeleton | None = None
+    a: np.ndarray,
+    b: np.ndarray,
+    *,
+    fps: float,
+    skeleton: BuiltinSkeleton | None = None,
+    max_speed: float | None = None,
 ) -> int:
-    """Frames of the transition from pose ``a`` to pose ``b`` (133,) at ``fps``."""
+    """Frames of the transition from pose ``a`` to pose ``b`` (133,) at ``fps``; with
+    ``max_speed`` [rad/s] no manual joint moves faster (at most :data:`MAX_FRAMES`)."""
     sk = skeleton if skeleton is not None else BuiltinSkeleton()
     w = _wrists(sk, np.stack([a, b]).astype(np.float32))
     dist = float(np.linalg.norm(w[1] - w[0], axis=-1).max())
-    return int(np.clip(round(fps * (0.1 + 0.6 * dist)), 3, 12))
+    n = int(np.clip(round(fps * (0.1 + 0.6 * dist)), 3, 12))
+    if max_speed is not None:
+        delta = float(np.abs(np.asarray(b, float)[_MANUAL] - np.asarray(a, float)[_MANUAL]).max())
+        n = max(n, min(MAX_FRAMES, int(np.ceil(_PEAK * delta * fps / max_speed)) - 1))
+    return n
 
 
 def transition(
-    a: np.ndarray, b: np.ndarray, *, fps: float, skeleton: BuiltinSkeleton | None = None
+    a: np.ndarray,
+    b: np.ndarray,
+    *,
+    fps: float,
+    skeleton: BuiltinSkeleton | None = None,
+    max_speed: float | None = None,
 ) -> np.ndarray:
-    """Minimum-jerk in-between frames (n, 133) from pose ``a`` to pose ``b``, both exclusive."""
-    n = transition_length(a, b, fps=fps, skeleton=skeleton)
+    """Minimum-jerk in-between frames (n, 133) from pose ``a`` to pose ``b``, both exclusive
+    (:func:`transition_length`)."""
+    n = transition_length(a, b, fps=fps, skeleton=skeleton, max_speed=max_speed)
     u = min_jerk(np.arange(1, n + 1) / (n + 1))[:, None]
     return ((1 - u) * np.asarray(a, np.float32) + u * np.asarray(b, np.float32)).astype(np.float32)
