@@ -66,20 +66,9 @@ def check_letters(retargeter: Retargeter, poses: dict[str, np.ndarray]) -> dict[
     Q, C, E = solver.candidates(kp)  # letters are independent: best candidate each
     best, rows = C.argmin(axis=0), np.arange(len(letters))
     q, tip_err = Q[best, rows], E[best, rows]
-    tgt = solver.keypoint_targets(kp)
     tips = solver.hand.forward(q)["points"][:, :, 3]
-    robot_pinch = np.linalg.norm(tips[:, 1:] - tips[:, :1], axis=-1)
-    human_pinch = np.linalg.norm(tgt["pinch"], axis=-1)
-    return {
-        c: LetterResult(
-            letter=c,
-            tip_error_mm=tip_err[i] * 1e3,
-            human_pinch_mm=human_pinch[i] * 1e3,
-            robot_pinch_mm=robot_pinch[i] * 1e3,
-            joints=q[i],
-        )
-        for i, c in enumerate(letters)
-    }
+    results = _letter_results(letters, q, tips, tip_err, solver.keypoint_targets(kp))
+    return {r.letter: r for r in results}
 
 
 def check_spelled_word(
@@ -112,20 +101,27 @@ def check_spelled_word(
     kp = retargeter.targets(np.asarray(data)[frames]).hand[:, 1]
     tgt = solver.keypoint_targets(kp)
     qh = q[frames][:, cols]
-    pts = solver.hand.forward(qh)["points"]
-    tips = pts[:, :, 3]
-    err = np.linalg.norm(tips - tgt["points"][:, :, 2], axis=-1)
+    tips = solver.hand.forward(qh)["points"][:, :, 3]
+    err = np.linalg.norm(tips - tgt["points"][:, :, 2], axis=-1)  # [m]
+    return _letter_results(list(symbols), qh, tips, err, tgt)
+
+
+def _letter_results(
+    letters: list[str], q: np.ndarray, tips: np.ndarray, tip_err: np.ndarray, tgt: dict
+) -> list[LetterResult]:
+    """Per letter: robot angles ``q`` (L, 20), fingertips ``tips`` (L, 5, 3) and their errors
+    (L, 5) [m], human pinches from the keypoint targets ``tgt``."""
     robot_pinch = np.linalg.norm(tips[:, 1:] - tips[:, :1], axis=-1)
     human_pinch = np.linalg.norm(tgt["pinch"], axis=-1)
     return [
         LetterResult(
             letter=c,
-            tip_error_mm=err[i] * 1e3,
+            tip_error_mm=tip_err[i] * 1e3,
             human_pinch_mm=human_pinch[i] * 1e3,
             robot_pinch_mm=robot_pinch[i] * 1e3,
-            joints=qh[i],
+            joints=q[i],
         )
-        for i, c in enumerate(symbols)
+        for i, c in enumerate(letters)
     ]
 
 
