@@ -77,13 +77,14 @@ def test_j_and_z_move_while_static_letters_stay(speller):
 
     assert travel(0) < 0.005 and travel(3) < 0.005
     assert travel(1) > 0.05 and travel(2) > 0.1
-    # J goes down; Z's strokes go to the signer's left (+x), back right-down, then left again
+    # both as the signer sees them: J goes down; Z's strokes go to the signer's right (-x),
+    # diagonally back to the left, then right again
     a, b = word.holds[1]
-    assert w[b - 1, 1] < w[a, 1] - 0.03
+    assert w[b - 1, 1] < w[a, 1] - 0.03 and w[b - 1, 0] > w[a, 0] + 0.01  # hook to the midline
     a, b = word.holds[2]
     dx = np.sign(np.round(np.diff(w[a:b, 0]), 4))
     strokes = [int(s) for i, s in enumerate(dx) if s != 0 and (i == 0 or s != dx[i - 1])]
-    assert [s for i, s in enumerate(strokes) if i == 0 or s != strokes[i - 1]] == [1, -1, 1]
+    assert [s for i, s in enumerate(strokes) if i == 0 or s != strokes[i - 1]] == [-1, 1, -1]
     # movement letters take longer than static ones
     assert np.diff(word.holds[2]) > 2 * np.diff(word.holds[0])
 

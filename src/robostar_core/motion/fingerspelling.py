@@ -20,10 +20,11 @@ fingerspelling lexicon of sign.mt's ``spoken-to-signed`` package
   :data:`FINGERSPELL_FLEXION`; the analytic arm IK of :mod:`robostar_core.motion.arm_ik`),
   drifting outward ``drift_m`` per letter as signers do.
 - **Movement.** J (the I handshape) and Z (the index handshape) last ``movement_periods``
-  letter periods: J moves the hand down and hooks it toward the midline while the forearm
-  supinates; Z traces the three strokes of a Z in the frontal plane, readable by the viewer
-  (the first stroke toward the signer's left). A doubled letter slides outward
-  ``double_slide_m`` instead of being re-formed.
+  letter periods, and both trace the printed letter *as the signer sees it* (the convention
+  for a right-handed signer, see the American manual alphabet's description, e.g. Wikipedia):
+  J moves the hand down and hooks it toward the midline (the signer's left) while the forearm
+  supinates; Z draws its three strokes in the frontal plane, the first toward the signer's
+  right. A doubled letter slides outward ``double_slide_m`` instead of being re-formed.
 - **Everything else** (left arm and hand, collars, neck, head, face) comes from the frames the
   word is spliced between, interpolated across it, so the other hand keeps its place.
 
@@ -246,8 +247,9 @@ class SpelledWord:
 
 
 def _z_path(u: np.ndarray, size: float) -> np.ndarray:
-    """(n, 2) frontal-plane offsets (x = the signer's left, y up) of a viewer-readable Z."""
-    corners = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, -1.0], [1.0, -1.0]]) * size
+    """(n, 2) frontal-plane offsets (x = the signer's left, y up) of a Z as the signer sees it:
+    top stroke to the signer's right (-x), diagonal down to the left, bottom stroke right."""
+    corners = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [-1.0, -1.0]]) * size
     s = np.clip(u, 0.0, 1.0) * 3.0
     k = np.minimum(s.astype(int), 2)
     w = min_jerk(s - k)[:, None]
