@@ -169,3 +169,13 @@ def test_transition_speed_bound() -> None:
         step = np.abs(np.diff(frames[:, :120], axis=0)).max()
         assert step <= 7.0 / FPS + 1e-4 or len(frames) - 2 == MAX_FRAMES
         assert len(frames) - 2 >= len(transition(a, b, fps=FPS))  # never shorter than without
+
+
+def test_adjacent_words_are_spelled_without_leaving_the_place(speller) -> None:
+    base = _signing(60, seed=7)
+    out, placed = insert(base, [("Zoe", 30), ("Smith", 30)], fps=FPS, speller=speller)
+    (zoe, a), (smith, b) = placed
+    assert b > a + len(zoe.data)  # one after the other, with a pause between
+    w = _wrist(out[a : b + len(smith.data)])
+    assert np.linalg.norm(w - np.array(FINGERSPELL_LOCATION), axis=1).max() < 0.12
+    assert read_letters(out[a : b + len(smith.data)]) == list("ZOESMITH")

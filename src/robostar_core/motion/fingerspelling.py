@@ -92,6 +92,8 @@ FINGERSPELL_TWIST = -1.4
 """Forearm pronation [rad] that turns the palm forward at :data:`FINGERSPELL_LOCATION`."""
 FINGERSPELL_FLEXION = -0.75
 """Wrist extension [rad] that points the fingers up there (palm normal ~ +z, fingers ~ +y)."""
+WORD_GAP_S = 0.2
+"""Hold of the last letter between two fingerspelled words that follow each other [s]."""
 SHIPPED_ALPHABET = Path(__file__).resolve().parent.parent / "assets" / "fingerspelling_ase.npz"
 
 _RIGHT_ARM = {
@@ -395,19 +397,38 @@ def _quiet_frame(data: np.ndarray, target: int, radius: int) -> int:
 
 
 def _spliced(
-    speller: Fingerspeller, word: str, before: np.ndarray, after: np.ndarray | None, fps: float
-) -> tuple[np.ndarray, SpelledWord, int]:
-    """Transition in + spelled word + transition out (to ``after``, or back to ``before``);
-    and the offset of the word in the returned frames."""
+    speller: Fingerspeller,
+    words: Sequence[str],
+    before: np.ndarray,
+    after: np.ndarray | None,
+    fps: float,
+) -> tuple[np.ndarray, list[tuple[SpelledWord, int]]]:
+    """Transition in + the spelled words + transition out (to ``after``, or back to
+    ``before``); consecutive words are joined at the fingerspelling place by a hold of
+    :data:`WORD_GAP_S` and a transition. Returns the frames and each word with its offset."""
     end = before if after is None else after
-    spelled = speller.spell(word, fps=fps, base_from=before, base_to=end)
     v = speller.timing.transition_speed
-    t_in = transition(before, spelled.data[0], fps=fps, skeleton=speller.skeleton, max_speed=v)
-    t_out = transition(spelled.data[-1], end, fps=fps, skeleton=speller.skeleton, max_speed=v)
-    frames = [t_in, spelled.data, t_out]
+    sk = speller.skeleton
+    frames: list[np.ndarray] = []
+    placed: list[tuple[SpelledWord, int]] = []
+    prev, n = before, 0
+    for k, word in enumerate(words):
+        spelled = speller.spell(word, fps=fps, base_from=prev if k else before, base_to=end)
+        if k:  # the pause between two spelled words
+            gap = np.repeat(prev[None], max(1, round(WORD_GAP_S * fps)), axis=0)
+            frames.append(gap.astype(np.float32))
+            n += len(gap)
+        join = transition(prev, spelled.data[0], fps=fps, skeleton=sk, max_speed=v)
+        frames.append(join)
+        n += len(join)
+        placed.append((spelled, n))
+        frames.append(spelled.data)
+        n += len(spelled.data)
+        prev = spelled.data[-1]
+    frames.append(transition(prev, end, fps=fps, skeleton=sk, max_speed=v))
     if after is None:
         frames.append(before[None].astype(np.float32))  # end where the motion ended
-    return np.concatenate(frames), spelled, len(t_in)
+    return np.concatenate(frames), placed
 
 
 def insert(
@@ -421,8 +442,9 @@ def insert(
     """Splice fingerspelled ``(word, frame)`` pairs into a whole (T, 133) motion.
 
     Each word goes in before the quietest frame within ``snap_s`` of its frame (a frame at or
-    past the end appends it). Returns the new motion and, per word, its :class:`SpelledWord`
-    and the frame where its first letter starts in the new motion.
+    past the end appends it); words planned at the same frame are spelled one after the other
+    without leaving the fingerspelling place. Returns the new motion and, per word, its
+    :class:`SpelledWord` and the frame where its first letter starts in the new motion.
     """
     splicer = StreamSplicer(words, fps=fps, speller=speller, snap_s=snap_s)
     out = np.concatenate([splicer.push(np.asarray(data, np.float32)), splicer.finish()])
@@ -491,11 +513,12 @@ class StreamSplicer:
             self._next = s
             before = data[s - 1] if s >= 1 else np.zeros(layout.DIM, np.float32)
             after = data[s] if s < T else None
-            frames, spelled, offset = _spliced(self.speller, p.word, before, after, self.fps)
-            self.placed.append((spelled, self._out + offset))
+            group = [q.word for q in self._pending if q.at == p.at]  # adjacent in the sentence
+            frames, placed = _spliced(self.speller, group, before, after, self.fps)
+            self.placed += [(w, self._out + offset) for w, offset in placed]
             out.append(frames)
             self._out += len(frames)
-            self._pending.pop(0)
+            del self._pending[: len(group)]
         hold_from = T if final or not self._pending else self._pending[0].at - self.snap
         limit = min(T, max(self._next, hold_from))
         out.append(data[self._next : limit])
