@@ -90,7 +90,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
     known = None if args.no_fingerspell else known_word_test(gen)
     plan = plan_spelling(args.text, known) if known is not None else None
     model_text = (plan.text or args.text) if plan is not None else args.text
-    [g] = gen.generate([model_text], lengths=None if args.length is None else [args.length])
+    length = args.length
+    if plan is not None and plan.words and not plan.text:
+        length = 1  # nothing left to sign: the shortest motion, then the letters
+    [g] = gen.generate([model_text], lengths=None if length is None else [length])
     data, spelled = g.motion.data, []
     if plan is not None and plan.words:
         data, placed = splice_plan(data, plan, fps=g.motion.fps)

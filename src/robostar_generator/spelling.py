@@ -41,7 +41,8 @@ class SpellingPlan:
     """A sentence split into what the model signs and what is fingerspelled.
 
     Attributes:
-        text: the sentence without the spelled words (what the model reads).
+        text: the sentence without the spelled words (what the model reads); empty when
+            nothing is left to sign (the model then runs for one finest token only).
         words: ``(word, share)``: each spelled word (as written, punctuation stripped) and the
             share of the signed words that precede it, in [0, 1].
     """

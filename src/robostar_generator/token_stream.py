@@ -86,10 +86,13 @@ def token_stream(
     """
     cfg = generator.config
     plan = plan_spelling(text, known) if known is not None else None
-    if plan is not None and plan.words:
-        text = plan.text or text  # a sentence of spelled words alone still gets its rest motion
-    step = chunk_tokens if stream else cfg.max_tokens
     length = None
+    if plan is not None and plan.words:
+        if plan.text:
+            text = plan.text
+        else:  # nothing left to sign: the shortest motion (one finest token), then the letters
+            length = 1
+    step = chunk_tokens if stream else cfg.max_tokens
     while True:
         chunks = generator.generate_stream(text, length=length, chunk_tokens=step)
         first = next(chunks)

@@ -115,5 +115,8 @@ def test_tokens_carry_the_plan_and_the_decoded_motion_spells_fifty_random_words(
         read = read_letters(d.data[start:stop])
         scores.append(letter_accuracy(collapse_doubles(spelling(word)), read))
     assert np.mean(scores) >= 0.9, scores
+    # a sentence of unknown words alone: the shortest model motion, then the letters
+    [alone] = list(token_stream(generator, "Hippopotamus!", known=known, stream=False))
+    assert alone.finest_length == 1 and alone.spelled == (("Hippopotamus", 1),)
     # without the plan nothing is spelled: the stream carries no words
     assert all(c.spelled == () for c in token_stream(generator, "my name Zoe", chunk_tokens=3))
