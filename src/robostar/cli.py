@@ -76,18 +76,17 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
     from robostar_generator.assets import default_generator as default_checkpoint
     from robostar_generator.model import Sampling, SignGenerator
+    from robostar_generator.spelling import plan_spelling, splice_plan
+    from robostar_generator.token_stream import known_word_test
 
     gen = SignGenerator.load(args.checkpoint or default_checkpoint(), device=args.device)
+    known = None if args.no_fingerspell else known_word_test(gen)  # the dictionary, cues or not
     if args.no_retrieval:
         gen.retriever = None
     if args.greedy:
         gen.sampling = Sampling()
     if args.guidance is not None:
         gen.sampling = dataclasses.replace(gen.sampling, guidance=args.guidance)
-    from robostar_generator.spelling import plan_spelling, splice_plan
-    from robostar_generator.token_stream import known_word_test
-
-    known = None if args.no_fingerspell else known_word_test(gen)
     plan = plan_spelling(args.text, known) if known is not None else None
     model_text = (plan.text or args.text) if plan is not None else args.text
     length = args.length

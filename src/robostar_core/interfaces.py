@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from robostar_core.motion import layout
+from robostar_core.motion.errors import FingerspellingError
+from robostar_core.motion.fingerspelling.alphabet import spelling
 
 __all__ = [
     "InvalidMessageError",
@@ -37,7 +39,9 @@ MSG_PART_FIELDS = {
     "right_hand": "right_hand_tokens",
 }
 MAX_FRAMES = 24 * 600  # 10 minutes at 24 fps: anything longer is a malformed clip
-MAX_SPELLED_CHARS = 64  # a longer "word" to fingerspell is a malformed message
+MAX_SPELLED_WORDS = 8  # words fingerspelled per utterance (about 2 s each at 4 letters/s)
+MAX_SPELLED_LETTERS = 64  # letters of one spelled word (16 s at 4 letters/s); digits count
+# as the letters they are spelled with (7 -> S-E-V-E-N)
 
 
 class InvalidMessageError(ValueError):
@@ -160,11 +164,18 @@ class UtteranceTokens:
                     f"min {int(t.min())}, max {int(t.max())}"
                 )
         n_frames = L * self.frames_per_token
+        if len(self.spelled) > MAX_SPELLED_WORDS:
+            raise InvalidMessageError(
+                f"{len(self.spelled)} spelled words, at most {MAX_SPELLED_WORDS} per utterance"
+            )
         for word, frame in self.spelled:
-            if not any(c.isascii() and c.isalnum() for c in word) or len(word) > MAX_SPELLED_CHARS:
+            try:
+                letters = len(spelling(word))
+            except FingerspellingError:
+                letters = 0
+            if not 1 <= letters <= MAX_SPELLED_LETTERS or len(word) > MAX_SPELLED_LETTERS:
                 raise InvalidMessageError(
-                    f"spelled word {word!r} must hold a letter or digit and at most "
-                    f"{MAX_SPELLED_CHARS} characters"
+                    f"spelled word {word[:80]!r} must spell 1 to {MAX_SPELLED_LETTERS} letters"
                 )
             if not 0 <= frame <= n_frames:
                 raise InvalidMessageError(

@@ -7,9 +7,10 @@ no sign of its own (:data:`robostar_generator.baselines.lexicon.FUNCTION_WORDS`:
 dropped, as the lexicon baseline drops it).
 
 The learned generator signs the sentence *without* the spelled words (it never saw most of
-them, and a name's few word pieces only blur its prompt), and each spelled word is spliced
-into the decoded motion at its predicted time: after the share of the sentence's signed words
-that precede it, mapped onto the motion between its rest margins
+them, and a name's few word pieces only blur its prompt; when no known word is left it runs
+on the whole sentence for one finest token only, so it signs nothing of its own), and each
+spelled word is spliced into the decoded motion at its predicted time: after the share of the
+sentence's signed words that precede it, mapped onto the motion between its rest margins
 (:func:`spell_frames`). The retarget stage does the splice
 (:class:`robostar_core.motion.fingerspelling.StreamSplicer`), so the tokens stay the model's.
 """
@@ -21,17 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robostar_core.interfaces import MAX_SPELLED_CHARS
-from robostar_core.motion.fingerspelling import Fingerspeller, SpelledWord, insert, spellable
+from robostar_core.interfaces import MAX_SPELLED_LETTERS, MAX_SPELLED_WORDS
+from robostar_core.motion.fingerspelling import (
+    Fingerspeller,
+    SpelledWord,
+    insert,
+    spellable,
+    spelling,
+)
 from robostar_generator.baselines.lexicon import FUNCTION_WORDS
 from robostar_generator.model.retrieval import normalise_word
 
-__all__ = ["MAX_SPELLED_WORDS", "SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
+__all__ = ["SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
 
-MAX_SPELLED_WORDS = 8
-"""At most this many words are fingerspelled per sentence (2 s each at 4 letters/s for a
-typical word); further unknown words are dropped, so a sentence of noise cannot flood the
-robot's reference buffer."""
 REST_MARGIN_S = 0.3
 """Rest the generated motion holds at its start and end [s] (SynthSign's renders: 7 frames)."""
 
@@ -60,29 +63,35 @@ def plan_spelling(
 ) -> SpellingPlan:
     """The fingerspelling plan of ``text``; ``known(word)`` says if the dictionary signs it.
 
-    Unknown words past the first ``max_words`` and words longer than
-    :data:`robostar_core.interfaces.MAX_SPELLED_CHARS` (not words: a URL, a run of noise)
-    are dropped: neither signed nor spelled.
+    Unknown words past the first ``max_words``, and words that spell more than
+    :data:`robostar_core.interfaces.MAX_SPELLED_LETTERS` letters (not words: a URL, a run of
+    noise, a long number), are dropped: neither signed nor spelled. Tokens with no letter or
+    digit (punctuation, another script) stay in the model's text but count as nothing to sign.
     """
     kept: list[str] = []
     spelled: list[tuple[str, int]] = []  # (word, signed words before it)
     signed = 0
     for word in str(text).split():
         w = normalise_word(word)
-        if not w or known(word) or w in function_words or not spellable(w):
+        if not w or known(word) or w in function_words:
             kept.append(word)
             signed += 1 if w and w not in function_words else 0
             continue
         written = word.strip(".,;:!?\"'()[]{}")
-        if len(spelled) < max_words and len(written) <= MAX_SPELLED_CHARS:
+        if not spellable(written):  # e.g. a symbol that normalises to letters of no alphabet
+            kept.append(word)
+            continue
+        if len(spelled) < max_words and _fits(written):
             spelled.append((written, signed))
     if not spelled:
         return SpellingPlan(str(text), ())
     total = max(signed, 1)
-    model_text = " ".join(kept)
-    if not any(normalise_word(w) not in function_words for w in kept):
-        model_text = ""  # nothing left to sign: the motion is the fingerspelling alone
+    model_text = " ".join(kept) if signed else ""  # "": nothing left to sign
     return SpellingPlan(model_text, tuple((w, min(1.0, k / total)) for w, k in spelled))
+
+
+def _fits(word: str) -> bool:
+    return len(word) <= MAX_SPELLED_LETTERS and len(spelling(word)) <= MAX_SPELLED_LETTERS
 
 
 def spell_frames(

@@ -53,6 +53,11 @@ class _SplicingDecoder:
     def finish(self) -> np.ndarray:
         return np.concatenate([self.splicer.push(self.inner.finish()), self.splicer.finish()])
 
+    @property
+    def spelled(self) -> tuple[tuple[str, int, int], ...]:
+        """(word, first frame, end frame) of each word spliced so far, in the output frames."""
+        return tuple((w.word, s, s + len(w.data)) for w, s in self.splicer.placed)
+
 
 class StreamDecoder(Protocol):
     """What the service needs from a streaming token decoder (one per utterance)."""
@@ -253,9 +258,5 @@ class RetargetService:
         self._utts.pop(utt.uid, None)
         if decoded and self._on_decoded is not None and utt.frames:
             data = np.concatenate(utt.frames)
-            spelled = ()
-            if isinstance(utt.decoder, _SplicingDecoder):
-                spelled = tuple(
-                    (w.word, start, start + len(w.data)) for w, start in utt.decoder.splicer.placed
-                )
+            spelled = getattr(utt.decoder, "spelled", ())  # a plain decoder spells nothing
             self._on_decoded(DecodedMotion(utt.uid, utt.text, data, utt.fps, spelled))

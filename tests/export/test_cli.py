@@ -73,6 +73,9 @@ def test_generate_fingerspells_words_the_dictionary_lacks(
     off = run(capsys, "generate", "My name is Zoe", "--checkpoint", str(ckpt),
               "--no-fingerspell", "--out", str(out))  # fmt: skip
     assert off["fingerspelled"] == [] and off["model_text"] == "My name is Zoe"
+    cue_free = run(capsys, "generate", "My name is Zoe", "--checkpoint", str(ckpt),
+                   "--no-retrieval", "--out", str(out))  # fmt: skip
+    assert [s["word"] for s in cue_free["fingerspelled"]] == ["Zoe"]  # the dictionary still counts
 
 
 def test_bad_motion_file_is_a_clear_error(tmp_path: Path) -> None:

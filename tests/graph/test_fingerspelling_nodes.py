@@ -28,11 +28,6 @@ def _start(module: str, ckpt: Path, env: dict[str, str], *params: str) -> subpro
     )
 
 
-def _is_subsequence(small: list[str], big: list[str]) -> bool:
-    it = iter(big)
-    return all(c in it for c in small)
-
-
 def test_the_robot_fingerspells_a_name_the_dictionary_lacks(
     tmp_path: Path, ros_env: dict[str, str]
 ) -> None:
@@ -68,7 +63,8 @@ def test_the_robot_fingerspells_a_name_the_dictionary_lacks(
         assert list(last.spelled_words) == ["Zoe"] and last.text == "My name is Zoe"
         data, _ = motion_from_clip_msg(clips[-1])
         assert len(data) > last.finest_length * last.frames_per_token + 3 * 6  # letters added
-        assert _is_subsequence(["Z", "O", "E"], read_letters(data))
+        read = "".join(read_letters(data))
+        assert "ZOE" in read, read  # the three letters in a row, nothing between them
 
         logs += _stop(gen)  # the same sentence with fingerspelling off
         gen = _start("robostar_generator.node", ckpt, ros_env, "fingerspell:=false")

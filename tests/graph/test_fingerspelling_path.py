@@ -62,6 +62,11 @@ def test_plan_spells_unknown_words_whatever_their_case() -> None:
     noise = plan_spelling("hello " + " ".join(f"w{i}x" for i in range(20)) + " " + "a" * 70, _known)
     assert [w for w, _ in noise.words] == [f"w{i}x" for i in range(8)]
     assert noise.text == "hello"
+    # punctuation and other scripts are nothing to sign; accents are spelled without them
+    assert plan_spelling("Bob ?", _known) == plan_spelling("Bob", _known)
+    assert plan_spelling("Bob — Alice!", _known).text == ""
+    assert plan_spelling("my name ß 東京", _known).words == (("ß", 1.0),)
+    assert plan_spelling("hello " + "7" * 20, _known).words == ()  # 100 letters: noise
 
 
 def _service(decoded: list, decoder_factory) -> RetargetService:
@@ -99,7 +104,8 @@ def test_tokens_carry_the_plan_and_the_decoded_motion_spells_fifty_random_words(
             chunks = list(token_stream(generator, text, known=known, chunk_tokens=3))
             assert all(c.spelled == chunks[0].spelled for c in chunks)
             ((w, frame),) = chunks[0].spelled
-            assert w == word.lower() and 0 <= frame <= chunks[0].finest_length * 4
+            n = chunks[0].finest_length * 4  # halfway: after MY NAME, before I LIKE
+            assert w == word.lower() and abs(frame - n / 2) <= 1
             lengths.append(chunks[-1].finest_length * 4)
             for c in chunks:
                 c.utterance_id = f"u{i}"
@@ -116,7 +122,10 @@ def test_tokens_carry_the_plan_and_the_decoded_motion_spells_fifty_random_words(
         scores.append(letter_accuracy(collapse_doubles(spelling(word)), read))
     assert np.mean(scores) >= 0.9, scores
     # a sentence of unknown words alone: the shortest model motion, then the letters
-    [alone] = list(token_stream(generator, "Hippopotamus!", known=known, stream=False))
-    assert alone.finest_length == 1 and alone.spelled == (("Hippopotamus", 1),)
+    for text in ("Hippopotamus!", "Hippopotamus ?"):
+        [alone] = list(token_stream(generator, text, known=known, stream=False))
+        assert alone.finest_length == 1 and alone.spelled == (("Hippopotamus", 1),)
+    [sz] = list(token_stream(generator, "my name ß", known=known, stream=False))  # no crash
+    assert sz.spelled[0][0] == "ß"
     # without the plan nothing is spelled: the stream carries no words
     assert all(c.spelled == () for c in token_stream(generator, "my name Zoe", chunk_tokens=3))

@@ -55,11 +55,17 @@ def test_spelled_words_round_trip_and_are_validated() -> None:
     msg.spelled_at_frames = [12, 41]  # past the 10 x 4 decoded frames
     with pytest.raises(I.InvalidMessageError, match=r"not in \[0, 40\]"):
         I.pyramid_from_msg(msg)
-    for bad in ("", "--", "x" * 65):
+    for bad in ("", "--", "東京", "x" * 65, "7" * 13):  # "7" * 13 spells 65 letters
         msg = I.pyramid_msg(pyr)
         msg.spelled_words = [bad, "42"]
-        with pytest.raises(I.InvalidMessageError, match="letter or digit"):
+        with pytest.raises(I.InvalidMessageError, match="must spell 1 to 64 letters"):
             I.pyramid_from_msg(msg)
+    msg = I.pyramid_msg(pyr)
+    msg.spelled_words, msg.spelled_at_frames = ["Zoë", "Straße"], [1, 2]  # spelled Z-O-E, ...
+    assert I.pyramid_from_msg(msg).spelled == (("Zoë", 1), ("Straße", 2))
+    msg.spelled_words, msg.spelled_at_frames = ["ab"] * 9, [1] * 9
+    with pytest.raises(I.InvalidMessageError, match="at most 8"):
+        I.pyramid_from_msg(msg)
 
 
 def test_malformed_sign_tokens_are_rejected() -> None:

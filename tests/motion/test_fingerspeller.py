@@ -45,7 +45,8 @@ def test_spelling_letters_digits_and_bad_words():
     assert spelling("R2-D2") == ("R", "2", "D", "2")
     assert spelling("3") == tuple("THREE")
     assert spelling("don't") == tuple("DONT")
-    for bad in ("", "!?", "éé"):
+    assert spelling("Zoë") == ("Z", "O", "E") and spelling("Straße") == tuple("STRASSE")
+    for bad in ("", "!?", "東京"):
         with pytest.raises(FingerspellingError, match="cannot fingerspell"):
             spelling(bad)
 
@@ -160,14 +161,14 @@ def test_letter_accuracy():
 
 
 def test_transition_speed_bound() -> None:
-    from robostar_core.motion.transition import MAX_FRAMES, transition
+    from robostar_core.motion.transition import max_frames, transition
 
     rng = np.random.default_rng(5)
     for _ in range(20):
         a, b = rng.uniform(-1.5, 1.5, (2, 133)).astype(np.float32)
         frames = np.concatenate([a[None], transition(a, b, fps=FPS, max_speed=7.0), b[None]])
         step = np.abs(np.diff(frames[:, :120], axis=0)).max()
-        assert step <= 7.0 / FPS + 1e-4 or len(frames) - 2 == MAX_FRAMES
+        assert step <= 7.0 / FPS + 1e-4 or len(frames) - 2 == max_frames(FPS)
         assert len(frames) - 2 >= len(transition(a, b, fps=FPS))  # never shorter than without
 
 
@@ -179,3 +180,47 @@ def test_adjacent_words_are_spelled_without_leaving_the_place(speller) -> None:
     w = _wrist(out[a : b + len(smith.data)])
     assert np.linalg.norm(w - np.array(FINGERSPELL_LOCATION), axis=1).max() < 0.12
     assert read_letters(out[a : b + len(smith.data)]) == list("ZOESMITH")
+
+
+def test_a_doubled_letter_slides_outward_and_reads_once(speller) -> None:
+    word = speller.spell("ALLY", fps=FPS)
+    w = _wrist(word.data)
+    (a1, b1), (a2, b2) = word.holds[1], word.holds[2]
+    np.testing.assert_array_equal(word.data[a2, 75:120], word.data[a1, 75:120])  # same shape
+    slide = w[b2 - 1, 0] - w[a2, 0]
+    assert slide < -0.02  # outward (-x) while the second L is held; the first L stays put
+    assert abs(w[b1 - 1, 0] - w[a1, 0]) < 0.005
+    assert read_letters(word.data) == ["A", "L", "Y"]
+
+
+def test_words_planned_close_together_share_one_splice(speller) -> None:
+    base = _signing(80, seed=2)
+    out, placed = insert(base, [("Zoe", 30), ("Smith", 33)], fps=FPS, speller=speller)
+    (_, a), (smith, b) = placed
+    w = _wrist(out[a : b + len(smith.data)])
+    assert np.linalg.norm(w - np.array(FINGERSPELL_LOCATION), axis=1).max() < 0.12
+    assert len(out) - len(base) < speller.max_frames("Zoe") + speller.max_frames("Smith")
+
+
+@pytest.mark.parametrize("fps", [24.0, 30.0, 60.0, 200.0])
+def test_max_frames_bounds_what_a_splice_adds(fps: float) -> None:
+    speller = Fingerspeller()
+    rng = np.random.default_rng(int(fps))
+    for _ in range(4):
+        words = ["".join(rng.choice(list(LETTERS), size=int(rng.integers(1, 9)))) for _ in range(4)]
+        base = _signing(int(3 * fps), seed=int(fps))
+        at = sorted(int(f) for f in rng.integers(0, len(base) + 5, size=4))
+        out, _ = insert(base, list(zip(words, at, strict=True)), fps=fps, speller=speller)
+        assert len(out) - len(base) <= sum(speller.max_frames(w, fps=fps) for w in words)
+
+
+def test_streaming_frame_by_frame_equals_the_whole_splice(speller) -> None:
+    rng = np.random.default_rng(11)
+    for case in range(6):
+        base = _signing(int(rng.integers(0, 90)), seed=case)
+        words = [(w, int(rng.integers(0, 100))) for w in ("ab", "Zoe", "7", "jazz")[: case % 4 + 1]]
+        whole, placed = insert(base, words, fps=FPS, speller=speller)
+        splicer = StreamSplicer(words, fps=FPS, speller=speller)
+        parts = [splicer.push(base[i : i + 1]) for i in range(len(base))] + [splicer.finish()]
+        np.testing.assert_array_equal(np.concatenate(parts), whole)
+        assert [s for _, s in splicer.placed] == [s for _, s in placed]

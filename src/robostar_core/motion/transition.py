@@ -6,7 +6,7 @@ dictionary clips, fingerspelling spliced into generated motion): the transition 
 travel [m], so a longer reach takes longer, and the frames follow the minimum-jerk profile
 ``10u^3 - 15u^4 + 6u^5`` (Flash & Hogan, 1985) in joint space. With ``max_speed`` the
 transition is also long enough that no manual joint (arms and hands) exceeds that speed at
-the profile's peak (1.875 times the mean speed), up to :data:`MAX_FRAMES`.
+the profile's peak (1.875 times the mean speed), up to :data:`MAX_SECONDS`.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import numpy as np
 
 from robostar_core.motion.fk import BuiltinSkeleton
 
-__all__ = ["MAX_FRAMES", "min_jerk", "transition", "transition_length"]
+__all__ = ["MAX_SECONDS", "max_frames", "min_jerk", "transition", "transition_length"]
 
-MAX_FRAMES = 24
-"""Longest transition with ``max_speed`` [frames]."""
+MAX_SECONDS = 1.0
+"""Longest transition with ``max_speed`` [s]."""
 _MANUAL = slice(0, 120)  # body joints and both hands of the 133-D layout (no face)
 _PEAK = 1.875  # peak / mean speed of the minimum-jerk profile
 
@@ -27,6 +27,11 @@ def min_jerk(u: np.ndarray) -> np.ndarray:
     """Minimum-jerk easing ``10u^3 - 15u^4 + 6u^5`` on [0, 1] (clipped outside)."""
     u = np.clip(u, 0.0, 1.0)
     return u**3 * (10 - 15 * u + 6 * u * u)
+
+
+def max_frames(fps: float) -> int:
+    """Longest transition with ``max_speed`` at ``fps`` [frames] (:data:`MAX_SECONDS`)."""
+    return int(np.ceil(MAX_SECONDS * fps))
 
 
 def _wrists(skeleton: BuiltinSkeleton, frames: np.ndarray) -> np.ndarray:
@@ -43,14 +48,14 @@ def transition_length(
     max_speed: float | None = None,
 ) -> int:
     """Frames of the transition from pose ``a`` to pose ``b`` (133,) at ``fps``; with
-    ``max_speed`` [rad/s] no manual joint moves faster (at most :data:`MAX_FRAMES`)."""
+    ``max_speed`` [rad/s] no manual joint moves faster (at most :func:`max_frames`)."""
     sk = skeleton if skeleton is not None else BuiltinSkeleton()
     w = _wrists(sk, np.stack([a, b]).astype(np.float32))
     dist = float(np.linalg.norm(w[1] - w[0], axis=-1).max())
     n = int(np.clip(round(fps * (0.1 + 0.6 * dist)), 3, 12))
     if max_speed is not None:
         delta = float(np.abs(np.asarray(b, float)[_MANUAL] - np.asarray(a, float)[_MANUAL]).max())
-        n = max(n, min(MAX_FRAMES, int(np.ceil(_PEAK * delta * fps / max_speed)) - 1))
+        n = max(n, min(max_frames(fps), int(np.ceil(_PEAK * delta * fps / max_speed)) - 1))
     return n
 
 

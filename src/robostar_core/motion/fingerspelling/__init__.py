@@ -43,7 +43,7 @@ from robostar_core.motion.fingerspelling.speller import (
     FingerspellingTiming,
     SpelledWord,
 )
-from robostar_core.motion.fingerspelling.splice import WORD_GAP_S, StreamSplicer, insert
+from robostar_core.motion.fingerspelling.splice import StreamSplicer, insert
 
 __all__ = [
     "DIGIT_HANDSHAPES",
@@ -55,7 +55,6 @@ __all__ = [
     "LETTERS_PER_SECOND",
     "MOVEMENT_LETTERS",
     "SHIPPED_ALPHABET",
-    "WORD_GAP_S",
     "Fingerspeller",
     "FingerspellingAlphabet",
     "FingerspellingTiming",

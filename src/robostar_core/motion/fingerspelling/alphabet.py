@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import string
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,14 +111,23 @@ def default_alphabet() -> FingerspellingAlphabet:
     return FingerspellingAlphabet.load(SHIPPED_ALPHABET)
 
 
+def _latin(word: str) -> str:
+    """Upper case with accents and ligatures reduced to A-Z where Unicode says how
+    (``Zoë -> ZOE``, ``ß -> SS``, ``æ -> AE`` via NFKD and upper-casing)."""
+    decomposed = unicodedata.normalize("NFKD", str(word))
+    base = "".join(c for c in decomposed if not unicodedata.combining(c))
+    return base.upper().replace("Æ", "AE").replace("Ø", "O").replace("Œ", "OE")
+
+
 def spelling(word: str) -> tuple[str, ...]:
-    """The handshape symbols of ``word``: letters, the digits 0 2 6 9, other digits by name.
+    """The handshape symbols of ``word``: letters (accents dropped), the digits 0 2 6 9, other
+    digits by name; anything else is skipped.
 
     Raises:
         FingerspellingError: ``word`` has no letter or digit.
     """
     out: list[str] = []
-    for ch in str(word).upper():
+    for ch in _latin(word):
         if ch in DIGIT_HANDSHAPES:
             out.append(ch)
         elif ch in DIGIT_NAMES:
@@ -130,5 +140,5 @@ def spelling(word: str) -> tuple[str, ...]:
 
 
 def spellable(word: str) -> bool:
-    """True if ``word`` has a letter or a digit."""
-    return any(c.isascii() and c.isalnum() for c in str(word))
+    """True if :func:`spelling` has something to spell in ``word``."""
+    return any("A" <= c <= "Z" or "0" <= c <= "9" for c in _latin(word))

@@ -36,7 +36,7 @@ from robostar_core.motion.fingerspelling.alphabet import (
     spelling,
 )
 from robostar_core.motion.fk import BuiltinSkeleton
-from robostar_core.motion.transition import MAX_FRAMES as MAX_TRANSITION_FRAMES
+from robostar_core.motion.transition import max_frames as max_transition_frames
 from robostar_core.motion.transition import min_jerk
 
 __all__ = [
@@ -79,8 +79,11 @@ class FingerspellingTiming:
         double_slide_m: outward slide of a doubled letter [m].
         movement_m: size of the J hook and of the Z strokes [m].
         j_supination: forearm supination over the J [rad].
-        transition_speed: fastest joint speed of the transitions into and out of a spelled
-            word [rad/s] (7: below the Wuji hand's 8.1-13.6 rad/s joint velocity limits).
+        transition_speed: fastest speed of any 133-D joint angle in the transitions into and
+            out of a spelled word [rad/s] (7, a little below the Wuji hand's 8.1-13.6 rad/s
+            joint velocity limits; the retargeter still applies the robot's own limits).
+        word_gap_s: hold of the last letter between two words spelled one after the other
+            [s].
     """
 
     letters_per_second: float = LETTERS_PER_SECOND
@@ -91,6 +94,7 @@ class FingerspellingTiming:
     movement_m: float = 0.06
     j_supination: float = 1.0
     transition_speed: float = 7.0
+    word_gap_s: float = 0.2
 
     def __post_init__(self) -> None:
         if not 0.5 <= self.letters_per_second <= 10.0:
@@ -101,6 +105,10 @@ class FingerspellingTiming:
             raise FingerspellingError(
                 f"hold_fraction must be in [0.1, 0.9], got {self.hold_fraction}"
             )
+
+    def gap_frames(self, fps: float) -> int:
+        """Frames of the pause between two words spelled one after the other."""
+        return max(1, round(self.word_gap_s * fps))
 
     def frames(self, fps: float) -> tuple[int, int, int]:
         """(hold, change, movement-letter hold) frame counts at ``fps``."""
@@ -183,11 +191,13 @@ class Fingerspeller:
         return self.alphabet.poses[DIGIT_HANDSHAPES.get(symbol, symbol)]
 
     def max_frames(self, word: str, *, fps: float = layout.DEFAULT_FPS) -> int:
-        """Most frames splicing ``word`` adds (its letters and both transitions)."""
+        """Most frames splicing ``word`` adds: its letters, the transition into it, the pause
+        before it when it follows another word, and the transition out (an upper bound)."""
         hold, change, move = self.timing.frames(fps)
         symbols = spelling(word)
         n = sum(move if s in MOVEMENT_LETTERS else hold for s in symbols)
-        return n + change * (len(symbols) - 1) + 2 * MAX_TRANSITION_FRAMES + 1
+        n += change * (len(symbols) - 1)
+        return n + 2 * max_transition_frames(fps) + self.timing.gap_frames(fps) + 1
 
     def spell(
         self,
