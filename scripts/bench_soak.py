@@ -9,7 +9,9 @@ generator's queue, and follows /robostar/events and /robostar/joint_reference. P
 - ``published``, ``accepted`` (QUEUED), ``signed`` (retarget FINISHED), ``rejected`` with the
   reason (generator FAILED / DROPPED, by detail), ``unaccounted`` (published sentences the
   generator gave no event at all: must be 0), ``failed_after_accept`` and, of those,
-  ``failed_after_first_reference`` (sentences cut off after the robot began them: must be 0);
+  ``failed_after_first_reference`` (sentences cut off after the robot began them: must be 0),
+  ``pending_at_timeout`` (accepted, but neither signed nor failed when ``--timeout``, the
+  whole run's budget, ran out: must be empty);
 - ``crashes`` (node exits seen by the launcher) and ``respawns``: must be 0;
 - ``text_to_first_reference_s``: p50 / p95 / max over signed sentences (queue waits included),
   and ``started_to_first_reference_s`` (generation start -> first reference, without them);
@@ -182,12 +184,17 @@ def main(argv: list[str] | None = None) -> int:
     out: dict = {}
     t_start = time.monotonic()
     try:
+        # the retarget node says "ready" once its subscriptions exist (its decoder log line
+        # comes before them): tokens published earlier would be lost and the sentence wait
+        # for ever; 1 s more lets DDS discovery match them
         t_end = time.monotonic() + 180
-        while not ("loaded generator" in "".join(log) and "token decoder from" in "".join(log)):
+        while not ("loaded generator" in "".join(log) and "ready: subscribed" in "".join(log)):
             if time.monotonic() > t_end or launch.poll() is not None:
                 raise SystemExit("soak: the graph did not start:\n" + "".join(log)[-3000:])
             time.sleep(0.2)
         while pub.get_subscription_count() == 0:
+            if time.monotonic() > t_end:
+                raise SystemExit("soak: nobody subscribes to " + T.TEXT)
             time.sleep(0.05)
         time.sleep(1.0)
         plan = sentences(n, args.seed)
@@ -211,11 +218,12 @@ def main(argv: list[str] | None = None) -> int:
             if time.monotonic() - t_start > args.timeout:
                 break
         # let the graph work through everything it accepted
-        t_end = time.monotonic() + args.timeout
-        while time.monotonic() < t_end:
+        t_end = t_start + args.timeout  # the whole run's budget
+        pending: set[str] = set()
+        while True:
             with tracker.lock:
                 pending = set(tracker.queued) - tracker.finished - set(tracker.failed_after)
-            if not pending:
+            if not pending or time.monotonic() > t_end:
                 break
             time.sleep(0.5)
         time.sleep(1.0)
@@ -245,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
                 ),
                 "rejected": dict(rejected),
                 "unaccounted": unaccounted,
+                # accepted, but neither finished nor failed when the run's time was up
+                "pending_at_timeout": sorted(pending),
                 "text_to_first_reference_s": {
                     "p50": float(np.percentile(latency, 50)) if latency else None,
                     "p95": float(np.percentile(latency, 95)) if latency else None,
@@ -286,7 +296,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=1))
-    ok = out.get("crashes") == 0 and out.get("respawns") == 0 and out.get("unaccounted") == 0
+    ok = (
+        out.get("crashes") == 0
+        and out.get("respawns") == 0
+        and out.get("unaccounted") == 0
+        and not out.get("pending_at_timeout")
+    )
     return 0 if ok else 1
 
 

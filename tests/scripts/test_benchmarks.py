@@ -62,6 +62,7 @@ def test_bench_soak_accounts_for_every_sentence(tmp_path: Path, ros_env: dict[st
     ckpt = tiny_generator_checkpoint(tmp_path / "gen")
     out = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "bench_soak.py"), "--n", "12", "--gap", "0.3",
+         "--timeout", "300",  # the bench ends and reports what is pending, never hangs
          "-p", f"generator.checkpoint={ckpt}", "-p", f"retarget.checkpoint={ckpt}"],
         capture_output=True, text=True, timeout=600, cwd=ROOT, env=ros_env,
     )  # fmt: skip
