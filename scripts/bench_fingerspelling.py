@@ -176,23 +176,19 @@ def main() -> int:
     }
 
     if not args.no_robot:
-        from robostar_retarget.fingerspelling import check_spelled_word, letter_motion
+        from robostar_retarget.fingerspelling import check_spelled_word, nearest_letters
         from robostar_retarget.retargeter import Retargeter
 
         rt = Retargeter()
-        solver = rt.hands["right"]
         poses = default_alphabet().poses
-        kp = rt.targets(np.concatenate([letter_motion(poses[c]) for c in LETTERS])).hand[:, 1]
-        targets = solver.keypoint_targets(kp)["points"][:, :, 2]
         errors, hits = [], []
         for r in tqdm(runs, desc="robot", file=sys.stderr):
             sw, s = r["spelled"], r["start"]
             holds = [(a + s, b + s) for a, b in sw.holds]
             res = check_spelled_word(rt, r["data"], list(sw.symbols), holds, fps=fps)
             errors += [x.mean_tip_error_mm for x in res]
-            tips = solver.hand.forward(np.stack([x.joints for x in res]))["points"][:, :, 3]
-            d = np.linalg.norm(tips[:, None] - targets[None], axis=-1).mean(-1)
-            hits += [LETTERS[k] == x.letter for k, x in zip(d.argmin(1), res, strict=True)]
+            seen = nearest_letters(rt, res, poses)
+            hits += [x.letter == c for x, c in zip(res, seen, strict=True)]
         report["robot"] = {
             "fingertip_error_mm_mean": float(np.mean(errors)),
             "fingertip_error_mm_p95": float(np.percentile(errors, 95)),

@@ -88,10 +88,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if args.guidance is not None:
         gen.sampling = dataclasses.replace(gen.sampling, guidance=args.guidance)
     plan = plan_spelling(args.text, known) if known is not None else None
-    model_text = (plan.text or args.text) if plan is not None else args.text
-    length = args.length
-    if plan is not None and plan.words and not plan.text:
-        length = 1  # nothing left to sign: the shortest motion, then the letters
+    model_text, length = (args.text, args.length)
+    if plan is not None:
+        model_text, length = plan.model_input(args.text, args.length)
     [g] = gen.generate([model_text], lengths=None if length is None else [length])
     data, spelled = g.motion.data, []
     if plan is not None and plan.words:

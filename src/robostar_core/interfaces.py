@@ -29,6 +29,7 @@ __all__ = [
     "motion_from_clip_msg",
     "pyramid_from_msg",
     "pyramid_msg",
+    "spelled_word_fits",
     "stamp_to_seconds",
 ]
 
@@ -42,6 +43,17 @@ MAX_FRAMES = 24 * 600  # 10 minutes at 24 fps: anything longer is a malformed cl
 MAX_SPELLED_WORDS = 8  # words fingerspelled per utterance (about 2 s each at 4 letters/s)
 MAX_SPELLED_LETTERS = 64  # letters of one spelled word (16 s at 4 letters/s); digits count
 # as the letters they are spelled with (7 -> S-E-V-E-N)
+
+
+def spelled_word_fits(word: str) -> bool:
+    """True if ``word`` spells 1 to :data:`MAX_SPELLED_LETTERS` letters and is no longer than
+    that as written: what a SignTokens message may ask to fingerspell."""
+    if len(word) > MAX_SPELLED_LETTERS:
+        return False
+    try:
+        return len(spelling(word)) <= MAX_SPELLED_LETTERS
+    except FingerspellingError:  # nothing to spell
+        return False
 
 
 class InvalidMessageError(ValueError):
@@ -169,11 +181,7 @@ class UtteranceTokens:
                 f"{len(self.spelled)} spelled words, at most {MAX_SPELLED_WORDS} per utterance"
             )
         for word, frame in self.spelled:
-            try:
-                letters = len(spelling(word))
-            except FingerspellingError:
-                letters = 0
-            if not 1 <= letters <= MAX_SPELLED_LETTERS or len(word) > MAX_SPELLED_LETTERS:
+            if not spelled_word_fits(word):
                 raise InvalidMessageError(
                     f"spelled word {word[:80]!r} must spell 1 to {MAX_SPELLED_LETTERS} letters"
                 )

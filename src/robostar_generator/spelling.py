@@ -22,14 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robostar_core.interfaces import MAX_SPELLED_LETTERS, MAX_SPELLED_WORDS
-from robostar_core.motion.fingerspelling import (
-    Fingerspeller,
-    SpelledWord,
-    insert,
-    spellable,
-    spelling,
-)
+from robostar_core.interfaces import MAX_SPELLED_WORDS, spelled_word_fits
+from robostar_core.motion.fingerspelling import Fingerspeller, SpelledWord, insert, spellable
 from robostar_generator.baselines.lexicon import FUNCTION_WORDS
 from robostar_generator.model.retrieval import normalise_word
 
@@ -52,6 +46,14 @@ class SpellingPlan:
 
     text: str
     words: tuple[tuple[str, float], ...]
+
+    def model_input(self, sentence: str, length: int | None = None) -> tuple[str, int | None]:
+        """What the model generates from: ``(text, finest length)`` for the ``sentence`` this
+        plan was made of (``length``: the caller's, ``None`` = predicted). Nothing left to
+        sign: the whole sentence (the model needs a text) for one finest token only."""
+        if self.words and not self.text:
+            return sentence, 1
+        return self.text or sentence, length
 
 
 def plan_spelling(
@@ -81,17 +83,13 @@ def plan_spelling(
         if not spellable(written):  # e.g. a symbol that normalises to letters of no alphabet
             kept.append(word)
             continue
-        if len(spelled) < max_words and _fits(written):
+        if len(spelled) < max_words and spelled_word_fits(written):
             spelled.append((written, signed))
     if not spelled:
         return SpellingPlan(str(text), ())
     total = max(signed, 1)
     model_text = " ".join(kept) if signed else ""  # "": nothing left to sign
     return SpellingPlan(model_text, tuple((w, min(1.0, k / total)) for w, k in spelled))
-
-
-def _fits(word: str) -> bool:
-    return len(word) <= MAX_SPELLED_LETTERS and len(spelling(word)) <= MAX_SPELLED_LETTERS
 
 
 def spell_frames(

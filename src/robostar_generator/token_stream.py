@@ -87,11 +87,8 @@ def token_stream(
     cfg = generator.config
     plan = plan_spelling(text, known) if known is not None else None
     length = None
-    if plan is not None and plan.words:
-        if plan.text:
-            text = plan.text
-        else:  # nothing left to sign: the shortest motion (one finest token), then the letters
-            length = 1
+    if plan is not None:
+        text, length = plan.model_input(text)
     step = chunk_tokens if stream else cfg.max_tokens
     while True:
         chunks = generator.generate_stream(text, length=length, chunk_tokens=step)

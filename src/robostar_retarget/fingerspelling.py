@@ -125,6 +125,21 @@ def _letter_results(
     ]
 
 
+def nearest_letters(
+    retargeter: Retargeter, results: list[LetterResult], poses: dict[str, np.ndarray]
+) -> list[str]:
+    """The letter each result's robot hand shows: the one of ``poses`` whose fingertip targets
+    (the human letter retargeted to the robot hand's proportions) are nearest its robot
+    fingertips, mean distance over the five fingers."""
+    solver = retargeter.hands["right"]
+    letters = list(poses)
+    kp = retargeter.targets(np.concatenate([letter_motion(poses[c]) for c in letters])).hand[:, 1]
+    targets = solver.keypoint_targets(kp)["points"][:, :, 2]  # (L, 5, 3) tip targets [m]
+    tips = solver.hand.forward(np.stack([r.joints for r in results]))["points"][:, :, 3]
+    dist = np.linalg.norm(tips[:, None] - targets[None], axis=-1).mean(-1)  # result x letter
+    return [letters[k] for k in dist.argmin(axis=1)]
+
+
 def default_letter_poses() -> dict[str, np.ndarray]:
     """A-Z right-hand poses of the shipped ASL alphabet."""
     from robostar_core.motion.fingerspelling import default_alphabet

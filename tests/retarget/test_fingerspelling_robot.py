@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from robostar_core.motion.fingerspelling import LETTERS, default_alphabet, insert
-from robostar_retarget.fingerspelling import check_spelled_word, letter_motion
+from robostar_retarget.fingerspelling import check_spelled_word, nearest_letters
 from robostar_retarget.retargeter import Retargeter
 
 
@@ -25,10 +25,5 @@ def test_streamed_alphabet_on_the_robot_hand(retargeter: Retargeter) -> None:
     assert [r.letter for r in res] == list(LETTERS)
     errors = np.array([r.mean_tip_error_mm for r in res])
     assert errors.mean() < 12.0 and errors.max() < 30.0, errors.round(1)
-    solver = retargeter.hands["right"]
-    tips = solver.hand.forward(np.stack([r.joints for r in res]))["points"][:, :, 3]
-    poses = default_alphabet().poses
-    kp = retargeter.targets(np.concatenate([letter_motion(poses[c]) for c in LETTERS])).hand[:, 1]
-    targets = solver.keypoint_targets(kp)["points"][:, :, 2]  # (26, 5, 3) tip targets [m]
-    dist = np.linalg.norm(tips[:, None] - targets[None], axis=-1).mean(-1)  # robot x letter
-    assert (dist.argmin(axis=1) == np.arange(26)).mean() >= 0.9
+    seen = nearest_letters(retargeter, res, default_alphabet().poses)
+    assert (np.array(seen) == np.array(LETTERS)).mean() >= 0.9

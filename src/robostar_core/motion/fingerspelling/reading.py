@@ -44,8 +44,9 @@ def read_letters(
     sk = skeleton if skeleton is not None else BuiltinSkeleton()
     wrist = sk.forward(x).joint("right_wrist")
     static = [c for c in LETTERS if c not in MOVEMENT_LETTERS]
+    moving = sorted(MOVEMENT_LETTERS)
     P_static = np.stack([alpha.poses[c] for c in static])
-    P_move = np.stack([alpha.poses[c] for c in sorted(MOVEMENT_LETTERS)])
+    P_move = np.stack([alpha.poses[c] for c in moving])
     out: list[str] = []
     i, T = 0, len(hand)
     while i < T:
@@ -60,13 +61,11 @@ def read_letters(
             float(np.linalg.norm(np.diff(wrist[i:j], axis=0), axis=-1).sum()) if j - i > 1 else 0.0
         )
         if travel > moving_m:
-            letter = sorted(MOVEMENT_LETTERS)[int(np.argmin(np.linalg.norm(P_move - mid, axis=1)))]
+            out.append(moving[int(np.argmin(np.linalg.norm(P_move - mid, axis=1)))])
         else:
-            letter = static[int(np.argmin(np.linalg.norm(P_static - mid, axis=1)))]
-        if not out or out[-1] != letter:
-            out.append(letter)
+            out.append(static[int(np.argmin(np.linalg.norm(P_static - mid, axis=1)))])
         i = j
-    return out
+    return collapse_doubles(out)
 
 
 def collapse_doubles(symbols: Iterable[str]) -> list[str]:

@@ -220,31 +220,31 @@ class Fingerspeller:
         offsets: list[np.ndarray] = []  # (n, 3) wrist offsets from the location [m]
         twists: list[np.ndarray] = []
         holds: list[tuple[int, int]] = []
+        w = min_jerk(np.arange(1, change + 1) / (change + 1))[:, None]  # handshape changes
         n = 0
-        slide = 0.0
+        slide = 0.0  # outward slides of the doubled letters so far [m]
         for i, sym in enumerate(symbols):
             pose = self.pose(sym).astype(np.float64)
+            doubled = i > 0 and sym == symbols[i - 1]
             k = move if sym in MOVEMENT_LETTERS else hold
             u = (np.arange(k) + 0.5) / k
             off = np.zeros((k, 3))
+            off[:, 0] = -(t.drift_m * i + slide)
             tw = np.zeros(k)
-            if i > 0 and sym == symbols[i - 1]:  # a doubled letter slides outward
+            if doubled:  # a doubled letter slides outward
                 off[:, 0] -= t.double_slide_m * min_jerk(u)
+                slide += t.double_slide_m
             if sym == "J":
                 off[:, :2] += _j_path(u, t.movement_m)
                 tw += t.j_supination * min_jerk(u)
             elif sym == "Z":
                 off[:, :2] += _z_path(u, t.movement_m)
-            base = -(t.drift_m * i + slide)
-            off[:, 0] += base
-            slide += t.double_slide_m if i > 0 and sym == symbols[i - 1] else 0.0
             holds.append((n, n + k))
             shapes.append(np.repeat(pose[None], k, axis=0))
             offsets.append(off)
             twists.append(tw)
             n += k
             if i + 1 < len(symbols):
-                w = min_jerk(np.arange(1, change + 1) / (change + 1))[:, None]
                 nxt = self.pose(symbols[i + 1]).astype(np.float64)
                 shapes.append((1 - w) * pose + w * nxt)
                 nxt_x = -(t.drift_m * (i + 1) + slide)

@@ -55,7 +55,7 @@ def _spliced(
     placed: list[tuple[SpelledWord, int]] = []
     prev, n = before, 0
     for k, word in enumerate(words):
-        spelled = speller.spell(word, fps=fps, base_from=prev if k else before, base_to=end)
+        spelled = speller.spell(word, fps=fps, base_from=prev, base_to=end)
         if k:  # the pause between two spelled words
             gap = np.repeat(prev[None], speller.timing.gap_frames(fps), axis=0)
             frames.append(gap.astype(np.float32))
