@@ -47,6 +47,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
 from robostar_core import topics as T  # noqa: E402
+from robostar_core.events import EventState  # noqa: E402
 
 NODES = ("generator", "retarget", "sim")
 VALID = [
@@ -101,9 +102,12 @@ class Tracker:
         self.failed_after: dict[str, str] = {}
         self.rejected: list[tuple[str, str]] = []  # (text, reason)
         self.received: set[str] = set()  # generator ids: one per sentence it was given
+        self.seen: dict[str, list[str]] = {}  # uid -> "stage STATE" of each event, in order
 
     def on_event(self, ev) -> None:
         with self.lock:
+            seen = self.seen.setdefault(ev.utterance_id, [])
+            seen.append(f"{ev.stage} {EventState(ev.state).name}")
             if ev.stage == "generator" and ev.state == 0:
                 self.queued[ev.utterance_id] = (ev.text, time.monotonic())
                 self.received.add(ev.utterance_id)
@@ -253,8 +257,9 @@ def main(argv: list[str] | None = None) -> int:
                 ),
                 "rejected": dict(rejected),
                 "unaccounted": unaccounted,
-                # accepted, but neither finished nor failed when the run's time was up
-                "pending_at_timeout": sorted(pending),
+                # accepted, but neither finished nor failed when the run's time was up: the
+                # events each one got (where it stopped)
+                "pending_at_timeout": {u: tracker.seen.get(u, []) for u in sorted(pending)},
                 "text_to_first_reference_s": {
                     "p50": float(np.percentile(latency, 50)) if latency else None,
                     "p95": float(np.percentile(latency, 95)) if latency else None,
@@ -289,7 +294,7 @@ def main(argv: list[str] | None = None) -> int:
         except subprocess.TimeoutExpired:
             launch.kill()
     print(json.dumps(out, indent=1))
-    if out.get("unaccounted"):
+    if out.get("unaccounted") or out.get("pending_at_timeout"):
         with tracker.lock:
             print(f"soak: generator ids seen {sorted(tracker.received)}", file=sys.stderr)
         print("".join(log)[-4000:], file=sys.stderr)

@@ -20,6 +20,10 @@ Choice of QoS, per topic:
   sample when its history is full, so a burst of sentences deeper than the history, arriving
   while the generator is busy, lost sentences silently (seen in the soak benchmark with a
   depth of 10); a full generator queue must reject a sentence with an event instead.
+- /robostar/sign_tokens keeps 100 samples for the same reason: with a small model a full
+  queue of sentences (8 waiting + 1) is generated in a fraction of a second, each in up to a
+  dozen streamed chunks, while the retarget node's executor may be busy; a depth of 10 could
+  overwrite a sentence's chunks, its final one included, before they were taken.
 - Everything else is VOLATILE: streams between long-running nodes, where a late joiner must
   not receive old data.
 - The joint reference stream is RELIABLE with a deep queue (100 = about 4 s at 24 fps), so a
@@ -90,7 +94,7 @@ TOPICS: dict[str, Topic] = {
             "/robostar/sign_tokens",
             "robostar_msgs/msg/SignTokens",
             True,
-            10,
+            100,
             "robostar_generator",
             "multi-scale part-wise FSQ tokens (streamed chunks)",
         ),

@@ -18,6 +18,9 @@ Parameters:
     gap_s (float): pause between consecutive sentences [s].
     max_buffer_s (float): most motion scheduled ahead [s] (all sentences together); a sentence
         that does not fit whole is refused with a FAILED event before any of it plays.
+    token_timeout_s (float): a sentence whose tokens stop before its pyramid is complete (the
+        generator died, or its last chunk was lost) is failed after this long without a
+        chunk [s]; what was scheduled of it still plays and its buffer is released.
     device (str): torch device of the token decoder.
     blend_from_measured (bool): subscribe /joint_states and start each sentence from the
         measured pose (the retargeter blends from it), so the controller's safety ramp-in
@@ -71,6 +74,7 @@ PARAMETERS: dict[str, Param] = {
     "lead_s": Param(0.25, "publish lead [s]", min=0.0),
     "gap_s": Param(0.3, "pause between sentences [s]", min=0.0),
     "max_buffer_s": Param(300.0, "most motion scheduled ahead [s]", positive=True),
+    "token_timeout_s": Param(10.0, "fail a sentence whose tokens stop short [s]", positive=True),
     "device": Param("cpu", "token decoder device"),
     "blend_from_measured": Param(
         True, "start each sentence from the measured pose on /joint_states"
@@ -110,6 +114,7 @@ class RetargetNode(Node):
             on_event=self._publish_event,
             on_decoded=self._publish_decoded,
             clock=self._now,
+            token_timeout=float(p["token_timeout_s"]),
         )
         self._pub_ref = self.create_publisher(
             JointState, T.JOINT_REFERENCE, T.qos_profile(T.JOINT_REFERENCE)

@@ -15,7 +15,9 @@ The logic of the retarget node without ROS (the node converts messages and runs 
 
 Events: STARTED when the first frame of an utterance is scheduled, FINISHED when its last
 frame is handed out by :meth:`tick`, FAILED with the reason when decoding or retargeting
-raises (the stage then goes on with the next utterance).
+raises, or when a token utterance stops short of its complete pyramid for ``token_timeout``
+seconds (its generator died, or its last chunk was lost): the frames already scheduled play
+out, its reserved buffer is released, and the stage goes on with the next utterance.
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ class _Utterance:
     frames: list[np.ndarray] = field(default_factory=list)  # decoded (k, 133) chunks
     done: bool = False
     expected: int | None = None  # whole length [frames at fps] when known at the start
+    heard: float = 0.0  # when its newest chunk was received [s, service clock]
 
 
 class RetargetService:
@@ -108,6 +111,8 @@ class RetargetService:
         clock: time source [s] shared with :meth:`tick`.
         speller: fingerspells the words an utterance marks (default: the shipped ASL
             alphabet at 4 letters/s).
+        token_timeout: an open token utterance that has received no chunk for this long [s]
+            while the service is idle is failed (``inf`` = wait for ever).
     """
 
     def __init__(
@@ -120,7 +125,11 @@ class RetargetService:
         on_decoded: Callable[[DecodedMotion], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
         speller: Fingerspeller | None = None,
+        token_timeout: float = 10.0,
     ) -> None:
+        if not token_timeout > 0:
+            raise ValueError(f"token_timeout must be > 0 [s], got {token_timeout}")
+        self.token_timeout = float(token_timeout)
         self._retarget = retarget
         self.speller = speller if speller is not None else Fingerspeller()
         self._decoder_factory = decoder_factory
@@ -139,7 +148,7 @@ class RetargetService:
 
     # -- inputs (any thread) ---------------------------------------------------------------
     def submit_tokens(self, pyr: UtteranceTokens) -> None:
-        self._work.put(("tokens", pyr))
+        self._work.put(("tokens", pyr, self._clock()))
 
     def submit_motion(self, uid: str, text: str, data: np.ndarray, fps: float) -> None:
         self._work.put(("motion", uid, text, np.asarray(data, np.float32), float(fps)))
@@ -167,16 +176,38 @@ class RetargetService:
     # -- worker ------------------------------------------------------------------------------
     def _run(self) -> None:
         while True:
-            item = self._work.get()
+            try:
+                item = self._work.get(timeout=min(1.0, self.token_timeout / 4))
+            except queue.Empty:
+                # idle: every chunk received so far has been processed, so an open utterance
+                # whose newest chunk is older than the timeout will get no more
+                self._expire_stalled()
+                continue
             try:
                 if item is None:
                     return
                 if item[0] == "tokens":
-                    self._tokens(item[1])
+                    self._tokens(*item[1:])
                 else:
                     self._motion(*item[1:])
             finally:
                 self._work.task_done()
+
+    def _expire_stalled(self) -> None:
+        now = self._clock()
+        for utt in [u for u in self._utts.values() if not u.done]:
+            silent = now - utt.heard
+            if silent > self.token_timeout:
+                scheduled = sum(len(f) for f in utt.frames)
+                self._fail(
+                    utt.uid,
+                    utt.text,
+                    TimeoutError(
+                        f"no tokens for {silent:.1f} s before the pyramid was complete (the "
+                        f"generator stopped or its last chunks were lost); the {scheduled} "
+                        "frames decoded so far still play"
+                    ),
+                )
 
     def _fail(self, uid: str, text: str, err: Exception) -> None:
         self._failed.add(uid)
@@ -210,7 +241,7 @@ class RetargetService:
         ratio = self.scheduler.fps / utt.fps
         return utt.expected if abs(ratio - 1.0) < 1e-9 else int(np.ceil(utt.expected * ratio)) + 1
 
-    def _tokens(self, pyr: UtteranceTokens) -> None:
+    def _tokens(self, pyr: UtteranceTokens, heard: float) -> None:
         uid = pyr.utterance_id
         if uid in self._failed or uid in self._closed:
             return
@@ -230,6 +261,7 @@ class RetargetService:
                 self._utts[uid] = utt
             if utt.done:
                 return
+            utt.heard = max(utt.heard, heard)
             finest = pyr.finest()
             n = int(pyr.finest_available)
             if n > utt.fed:

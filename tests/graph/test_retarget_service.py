@@ -169,3 +169,81 @@ def test_a_sentence_that_would_overflow_the_buffer_is_refused_before_it_starts()
     assert "refused before any frame" in next(e[3] for e in events if e[1] == "second")
     queued = {f.utterance_id for f in svc.scheduler._queue}
     assert queued == {"first"} and svc.scheduler.buffered == 32
+
+
+class FakeClock:
+    """The service's clock [s], moved by the test."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def wait_for(pred, timeout: float = 5.0) -> bool:
+    t_end = time.monotonic() + timeout
+    while not pred() and time.monotonic() < t_end:
+        time.sleep(0.01)
+    return pred()
+
+
+def test_a_sentence_whose_tokens_stop_short_is_failed_and_frees_its_buffer() -> None:
+    """The generator dies (or the final chunk is lost) mid-sentence: the sentence is failed
+    with the reason after token_timeout, its frames so far still play, the frames it reserved
+    are released, late chunks of it are ignored and the next sentence is signed whole."""
+    events, decoded = [], []
+    clock = FakeClock()
+    svc = RetargetService(
+        retarget=lambda motion, first: motion.data[:, :2].astype(np.float64) * 0.01,
+        decoder_factory=FakeDecoder,
+        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0, max_frames=40),
+        on_event=lambda *e: events.append(e),
+        on_decoded=decoded.append,
+        clock=clock,
+        token_timeout=0.4,
+    )
+    cut = list(chunks("cut", [5] * 8, [3, 8]))  # 32 frames reserved; only the first chunk
+    svc.submit_tokens(cut[0])
+    assert wait_for(lambda: any(e[0] == 1 for e in events))  # STARTED: 8 frames final
+    clock.t = 0.3  # silent for less than the timeout: still open
+    time.sleep(0.3)
+    assert not any(e[0] == 3 for e in events)
+    clock.t = 0.5
+    assert wait_for(lambda: any(e[0] == 3 for e in events))
+    failed = next(e for e in events if e[0] == 3)
+    assert failed[1] == "cut" and "no tokens for 0.5 s" in failed[3]
+    svc.submit_tokens(cut[1])  # arrives too late: ignored
+    # 32 frames: fits only because the stalled sentence's reservation (32) was released
+    for c in chunks("next", [2] * 8, [4, 8]):
+        svc.submit_tokens(c)
+    assert wait_for(lambda: any(e[0] == 1 and e[1] == "next" for e in events))
+    clock.t = 10.0
+    out = run_until(svc, 8 + 32)
+    svc.stop()
+    by_uid = [(f.utterance_id, round(f.positions[0] * 100)) for f in out]
+    assert by_uid == [("cut", 5)] * 8 + [("next", 2)] * 32  # what was scheduled still played
+    assert [(e[0], e[1]) for e in events if e[0] != 1] == [(3, "cut"), (2, "next")]
+    assert [d.utterance_id for d in decoded] == ["next"]
+
+
+def test_a_slow_stream_within_the_timeout_is_signed_whole() -> None:
+    events = []
+    clock = FakeClock()
+    svc = RetargetService(
+        retarget=lambda motion, first: motion.data[:, :2].astype(np.float64) * 0.01,
+        decoder_factory=FakeDecoder,
+        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0),
+        on_event=lambda *e: events.append(e),
+        clock=clock,
+        token_timeout=0.4,
+    )
+    for i, c in enumerate(chunks("slow", [1, 2, 3, 4, 5, 6], [1, 2, 3, 4, 5, 6])):
+        clock.t = 0.3 * i  # 1.5 s in all, never 0.4 s without a chunk
+        svc.submit_tokens(c)
+        time.sleep(0.15)  # the worker idles between chunks
+    clock.t = 10.0
+    out = run_until(svc, 24)
+    svc.stop()
+    assert [round(f.positions[0] * 100) for f in out] == [t for t in range(1, 7) for _ in range(4)]
+    assert [e[0] for e in events] == [1, 2]
