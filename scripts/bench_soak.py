@@ -143,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=3600.0, help="[s] for the whole run")
     ap.add_argument("-p", "--param", action="append", default=[], help="launch.py -p override")
     ap.add_argument("--json", type=Path, help="also write the result here")
+    ap.add_argument("--log", type=Path, help="write the whole graph log here")
     args = ap.parse_args(argv)
     n = 24 if args.quick else args.n
 
@@ -188,11 +189,12 @@ def main(argv: list[str] | None = None) -> int:
     out: dict = {}
     t_start = time.monotonic()
     try:
-        # the retarget node says "ready" once its subscriptions exist (its decoder log line
-        # comes before them): tokens published earlier would be lost and the sentence wait
-        # for ever; 1 s more lets DDS discovery match them
+        # the retarget node logs once its token subscription has matched the generator's
+        # publisher (discovery done; the topic's TRANSIENT_LOCAL history covers the rest)
         t_end = time.monotonic() + 180
-        while not ("loaded generator" in "".join(log) and "ready: subscribed" in "".join(log)):
+        while not (
+            "loaded generator" in "".join(log) and "matched a token publisher" in "".join(log)
+        ):
             if time.monotonic() > t_end or launch.poll() is not None:
                 raise SystemExit("soak: the graph did not start:\n" + "".join(log)[-3000:])
             time.sleep(0.2)
@@ -298,6 +300,9 @@ def main(argv: list[str] | None = None) -> int:
         with tracker.lock:
             print(f"soak: generator ids seen {sorted(tracker.received)}", file=sys.stderr)
         print("".join(log)[-4000:], file=sys.stderr)
+    if args.log:
+        args.log.parent.mkdir(parents=True, exist_ok=True)
+        args.log.write_text("".join(log))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=1))

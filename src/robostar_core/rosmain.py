@@ -141,7 +141,12 @@ class DedupedInput:
 
 
 def subscribe_any_publisher(
-    node: Any, msg_type: Any, topic: str, callback: Callable[[Any], None]
+    node: Any,
+    msg_type: Any,
+    topic: str,
+    callback: Callable[[Any], None],
+    *,
+    on_matched: Callable[[int], None] | None = None,
 ) -> list[Any]:
     """Subscribe a user-facing input so that every ordinary publisher is heard, once.
 
@@ -159,6 +164,9 @@ def subscribe_any_publisher(
 
     A VOLATILE reader never receives retained history, so only the first subscription can
     replay, and only within the lifespan.
+
+    ``on_matched(n)`` is called when the first (the topic's own profile) subscription has
+    matched one more publisher, with the number matched now (DDS discovery is done for it).
     """
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -176,8 +184,17 @@ def subscribe_any_publisher(
         reliability=ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.VOLATILE,
     )
+    from rclpy.event_handler import SubscriptionEventCallbacks
+
+    def matched(info: Any) -> None:
+        if on_matched is not None and info.current_count_change > 0:
+            on_matched(int(info.current_count))
+
     deduped = DedupedInput(callback)
-    return [
+    first = node.create_subscription(
+        msg_type, topic, deduped, own, event_callbacks=SubscriptionEventCallbacks(matched=matched)
+    )
+    return [first] + [
         node.create_subscription(msg_type, topic, deduped, qos)
-        for qos in (own, volatile_reliable, volatile_best_effort)
+        for qos in (volatile_reliable, volatile_best_effort)
     ]

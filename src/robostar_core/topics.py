@@ -23,7 +23,13 @@ Choice of QoS, per topic:
 - /robostar/sign_tokens keeps 100 samples for the same reason: with a small model a full
   queue of sentences (8 waiting + 1) is generated in a fraction of a second, each in up to a
   dozen streamed chunks, while the retarget node's executor may be busy; a depth of 10 could
-  overwrite a sentence's chunks, its final one included, before they were taken.
+  overwrite a sentence's chunks, its final one included, before they were taken. It is
+  TRANSIENT_LOCAL with a 2 s lifespan: DDS discovery between the generator's publisher and a
+  retarget node that has just subscribed took up to 2 s here, and every sentence generated
+  meanwhile was lost without a word (the soak benchmark lost up to all nine of a burst); the
+  generator's history now reaches the subscription once matched. The lifespan is shorter than
+  a retarget node takes to start, so a respawned node never replays the sentence its
+  predecessor died in.
 - Everything else is VOLATILE: streams between long-running nodes, where a late joiner must
   not receive old data.
 - The joint reference stream is RELIABLE with a deep queue (100 = about 4 s at 24 fps), so a
@@ -97,6 +103,8 @@ TOPICS: dict[str, Topic] = {
             100,
             "robostar_generator",
             "multi-scale part-wise FSQ tokens (streamed chunks)",
+            transient_local=True,
+            lifespan_s=2.0,
         ),
         Topic(
             "/robostar/motion",

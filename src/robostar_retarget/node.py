@@ -123,10 +123,12 @@ class RetargetNode(Node):
             MotionClip, T.MOTION_DECODED, T.qos_profile(T.MOTION_DECODED)
         )
         self._pub_events = self.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
-        self.create_subscription(
-            SignTokens, T.SIGN_TOKENS, self._on_tokens, T.qos_profile(T.SIGN_TOKENS)
+        # both inputs are heard from any publisher QoS, each sample once; the generator's
+        # tokens (TRANSIENT_LOCAL) reach the first subscription even if discovery is slow
+        subscribe_any_publisher(
+            self, SignTokens, T.SIGN_TOKENS, self._on_tokens, on_matched=self._on_token_publisher
         )
-        subscribe_any_publisher(self, MotionClip, T.MOTION, self._on_motion)  # any publisher QoS
+        subscribe_any_publisher(self, MotionClip, T.MOTION, self._on_motion)
         if p["blend_from_measured"]:
             self.create_subscription(
                 JointState, T.JOINT_STATES, self._on_joint_states, T.qos_profile(T.JOINT_STATES)
@@ -136,6 +138,9 @@ class RetargetNode(Node):
         # subscribed from here on; a publisher still needs DDS discovery to match the new
         # subscription (a respawned node misses what was sent before that)
         self.get_logger().info(f"ready: subscribed to {T.SIGN_TOKENS} and {T.MOTION}")
+
+    def _on_token_publisher(self, n: int) -> None:
+        self.get_logger().info(f"{T.SIGN_TOKENS}: matched a token publisher ({n} now)")
 
     # -- setup ---------------------------------------------------------------------------------
     def _load_decoder(self, p: dict[str, Any]):

@@ -72,14 +72,16 @@ class Launch:
 
 
 def wait_until_retarget_ready(launch: Launch, n: int, timeout: float = 120) -> None:
-    """Wait for the retarget node's n-th "ready" (its subscriptions exist), then 1 s more for
-    DDS discovery to match them: tokens published before that are not received."""
+    """Wait for the n-th retarget node (n = 2: the first respawn) to be subscribed and matched
+    with the generator's token publisher (DDS discovery done on its side; the topic's
+    TRANSIENT_LOCAL history covers the generator's side)."""
     t_end = time.monotonic() + timeout
-    while len(re.findall(r"\[retarget\] .*ready: subscribed", launch.log)) < n:
-        assert time.monotonic() < t_end, f"retarget not ready #{n}:\n{launch.log[-4000:]}"
-        assert launch.proc.poll() is None, f"launcher exited:\n{launch.log}"
-        time.sleep(0.1)
-    time.sleep(1.0)
+    for what in (r"ready: subscribed", r"matched a token publisher"):
+        while len(re.findall(rf"\[retarget\] .*{what}", launch.log)) < n:
+            assert time.monotonic() < t_end, f"retarget not {what} #{n}:\n{launch.log[-4000:]}"
+            assert launch.proc.poll() is None, f"launcher exited:\n{launch.log}"
+            time.sleep(0.1)
+    time.sleep(0.5)
 
 
 def say(text: str, env: dict[str, str], timeout: float = 120) -> subprocess.CompletedProcess:

@@ -249,3 +249,41 @@ def test_retarget_logs_every_event_severity_in_one_live_process(
     assert alive, out[-3000:]
     assert [ended(u)[0].state for u in ("good-1", "bad-1", "good-2", "bad-2")] == [2, 3, 2, 3]
     assert "Logger severity" not in out and "Traceback" not in out, out[-3000:]
+
+
+def test_token_history_reaches_a_late_retarget_subscription_within_the_lifespan_only(
+    ros_env: dict[str, str],
+) -> None:
+    """/robostar/sign_tokens as the retarget node subscribes to it: tokens the generator
+    published before discovery had matched the two (here: before the subscription existed) are
+    received, once, if younger than the 2 s lifespan; older ones (what a respawned node would
+    find) never; the match is reported."""
+    from robostar_msgs.msg import SignTokens
+
+    from robostar_core import topics as T
+    from robostar_core.rosmain import subscribe_any_publisher
+
+    probe = EventProbe("qos_probe_tokens")
+    pub = probe.node.create_publisher(SignTokens, T.SIGN_TOKENS, T.qos_profile(T.SIGN_TOKENS))
+    pub.publish(SignTokens(utterance_id="tok-old"))
+    probe.spin(T.TOPICS[T.SIGN_TOKENS].lifespan_s + 1.0)  # expires while nobody listens
+    pub.publish(SignTokens(utterance_id="tok-fresh"))
+    probe.spin(0.5)
+    got, matched = [], []
+    late = rclpy.create_node("late_retarget")
+    try:
+        subscribe_any_publisher(
+            late, SignTokens, T.SIGN_TOKENS, lambda m: got.append(m.utterance_id),
+            on_matched=matched.append,
+        )  # fmt: skip
+        t_end = time.monotonic() + 30
+        while time.monotonic() < t_end and not (got and matched):
+            rclpy.spin_once(late, timeout_sec=0.05)
+            probe.spin(0.01)
+        t_end = time.monotonic() + 2.0  # any duplicate would have arrived by now
+        while time.monotonic() < t_end:
+            rclpy.spin_once(late, timeout_sec=0.05)
+    finally:
+        late.destroy_node()
+        probe.close()
+    assert got == ["tok-fresh"] and matched == [1]
