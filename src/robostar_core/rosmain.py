@@ -168,6 +168,7 @@ def subscribe_any_publisher(
     ``on_matched(n)`` is called when the first (the topic's own profile) subscription has
     matched one more publisher, with the number matched now (DDS discovery is done for it).
     """
+    from rclpy.event_handler import SubscriptionEventCallbacks
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
     from robostar_core import topics as T
@@ -184,7 +185,6 @@ def subscribe_any_publisher(
         reliability=ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.VOLATILE,
     )
-    from rclpy.event_handler import SubscriptionEventCallbacks
 
     def matched(info: Any) -> None:
         if on_matched is not None and info.current_count_change > 0:

@@ -135,8 +135,8 @@ class RetargetNode(Node):
             )
         self._clips = 0
         self.create_timer(0.5 / rate, self._tick)  # twice the reference rate
-        # subscribed from here on; a publisher still needs DDS discovery to match the new
-        # subscription (a respawned node misses what was sent before that)
+        # subscribed from here on; DDS discovery still has to match the generator's publisher
+        # ("matched a token publisher" below), its 2 s token history bridges the wait
         self.get_logger().info(f"ready: subscribed to {T.SIGN_TOKENS} and {T.MOTION}")
 
     def _on_token_publisher(self, n: int) -> None:
