@@ -186,15 +186,19 @@ def subscribe_any_publisher(
         durability=DurabilityPolicy.VOLATILE,
     )
 
-    def matched(info: Any) -> None:
-        if on_matched is not None and info.current_count_change > 0:
-            on_matched(int(info.current_count))
+    events = None  # no event handler (an executor waitable) unless someone listens
+    if on_matched is not None:
 
+        def matched(info: Any) -> None:
+            if info.current_count_change > 0:
+                on_matched(int(info.current_count))
+
+        events = SubscriptionEventCallbacks(matched=matched)
     deduped = DedupedInput(callback)
-    first = node.create_subscription(
-        msg_type, topic, deduped, own, event_callbacks=SubscriptionEventCallbacks(matched=matched)
-    )
-    return [first] + [
-        node.create_subscription(msg_type, topic, deduped, qos)
-        for qos in (volatile_reliable, volatile_best_effort)
+    return [
+        node.create_subscription(msg_type, topic, deduped, own, event_callbacks=events),
+        *(
+            node.create_subscription(msg_type, topic, deduped, qos)
+            for qos in (volatile_reliable, volatile_best_effort)
+        ),
     ]

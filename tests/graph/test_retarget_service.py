@@ -66,7 +66,16 @@ def run_until(svc: RetargetService, n_frames: int, timeout: float = 5.0):
     return out
 
 
-def make(events: list, decoded: list, fail_on: float | None = None) -> RetargetService:
+def make(
+    events: list,
+    decoded: list,
+    fail_on: float | None = None,
+    *,
+    scheduler: ReferenceScheduler | None = None,
+    **service: object,
+) -> RetargetService:
+    """A service over the fake decoder and a fake retargeter (0.01 x the first two channels)."""
+
     def retarget(motion, first: bool) -> np.ndarray:
         if fail_on is not None and np.any(motion.data[:, 0] == fail_on):
             raise ValueError("unreachable target")
@@ -75,10 +84,18 @@ def make(events: list, decoded: list, fail_on: float | None = None) -> RetargetS
     return RetargetService(
         retarget=retarget,
         decoder_factory=FakeDecoder,
-        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0),
+        scheduler=scheduler or ReferenceScheduler(240.0, lead=0.0, gap=0.0),
         on_event=lambda *e: events.append(e),
         on_decoded=decoded.append,
+        **service,
     )
+
+
+def wait_for(pred, timeout: float = 5.0) -> bool:
+    t_end = time.monotonic() + timeout
+    while not pred() and time.monotonic() < t_end:
+        time.sleep(0.01)
+    return pred()
 
 
 def test_streamed_chunks_are_decoded_incrementally_and_in_order() -> None:
@@ -147,12 +164,8 @@ def test_retarget_package_import_does_not_import_torch() -> None:
 def test_a_sentence_that_would_overflow_the_buffer_is_refused_before_it_starts() -> None:
     """Streamed tokens announce the sentence's length: it is scheduled whole or not at all."""
     events, decoded = [], []
-    svc = RetargetService(
-        retarget=lambda motion, first: motion.data[:, :2].astype(np.float64) * 0.01,
-        decoder_factory=FakeDecoder,
-        scheduler=ReferenceScheduler(240.0, lead=60.0, gap=0.0, max_frames=40),
-        on_event=lambda *e: events.append(e),
-        on_decoded=decoded.append,
+    svc = make(
+        events, decoded, scheduler=ReferenceScheduler(240.0, lead=60.0, gap=0.0, max_frames=40)
     )
     for c in chunks("first", [1] * 8, [2, 8]):  # 32 frames, held back by the 60 s lead
         svc.submit_tokens(c)
@@ -160,9 +173,7 @@ def test_a_sentence_that_would_overflow_the_buffer_is_refused_before_it_starts()
     # announced up front the robot would start the sentence and stop half-way through
     for c in chunks("second", [2] * 4, [2, 3, 4]):
         svc.submit_tokens(c)
-    t_end = time.monotonic() + 5.0
-    while not any(e[0] == 3 for e in events) and time.monotonic() < t_end:
-        time.sleep(0.01)
+    wait_for(lambda: any(e[0] == 3 for e in events))
     svc.stop()
     states = [(e[0], e[1]) for e in events]
     assert (3, "second") in states and (1, "second") not in states  # FAILED, never STARTED
@@ -181,28 +192,16 @@ class FakeClock:
         return self.t
 
 
-def wait_for(pred, timeout: float = 5.0) -> bool:
-    t_end = time.monotonic() + timeout
-    while not pred() and time.monotonic() < t_end:
-        time.sleep(0.01)
-    return pred()
-
-
 def test_a_sentence_whose_tokens_stop_short_is_failed_and_frees_its_buffer() -> None:
     """The generator dies (or the final chunk is lost) mid-sentence: the sentence is failed
     with the reason after token_timeout, its frames so far still play, the frames it reserved
     are released, late chunks of it are ignored and the next sentence is signed whole."""
     events, decoded = [], []
     clock = FakeClock()
-    svc = RetargetService(
-        retarget=lambda motion, first: motion.data[:, :2].astype(np.float64) * 0.01,
-        decoder_factory=FakeDecoder,
-        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0, max_frames=40),
-        on_event=lambda *e: events.append(e),
-        on_decoded=decoded.append,
-        clock=clock,
-        token_timeout=0.4,
-    )
+    svc = make(
+        events, decoded, scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0, max_frames=40),
+        clock=clock, token_timeout=0.4,
+    )  # fmt: skip
     cut = list(chunks("cut", [5] * 8, [3, 8]))  # 32 frames reserved; only the first chunk
     svc.submit_tokens(cut[0])
     assert wait_for(lambda: any(e[0] == 1 for e in events))  # STARTED: 8 frames final
@@ -230,14 +229,7 @@ def test_a_sentence_whose_tokens_stop_short_is_failed_and_frees_its_buffer() -> 
 def test_a_slow_stream_within_the_timeout_is_signed_whole() -> None:
     events = []
     clock = FakeClock()
-    svc = RetargetService(
-        retarget=lambda motion, first: motion.data[:, :2].astype(np.float64) * 0.01,
-        decoder_factory=FakeDecoder,
-        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0),
-        on_event=lambda *e: events.append(e),
-        clock=clock,
-        token_timeout=0.4,
-    )
+    svc = make(events, [], clock=clock, token_timeout=0.4)
     for i, c in enumerate(chunks("slow", [1, 2, 3, 4, 5, 6], [1, 2, 3, 4, 5, 6])):
         clock.t = 0.3 * i  # 1.5 s in all, never 0.4 s without a chunk
         svc.submit_tokens(c)
