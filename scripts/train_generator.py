@@ -128,6 +128,14 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=int, default=0)
     o.add_argument("--no-bf16", action="store_true")
     o.add_argument("--no-resume", action="store_true")
+    o.add_argument(
+        "--init-from",
+        type=Path,
+        metavar="CKPT",
+        help="warm start: the network weights of this SignGenerator checkpoint (same architecture"
+        " as the model flags build; a fresh optimizer and lr schedule; ignored when OUT/last.pt"
+        " resumes a run)",
+    )
     o.add_argument("--threads", type=int, help="torch CPU threads")
     o.add_argument(
         "--eval-only",
@@ -267,9 +275,32 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def warm_start(generator: SignGenerator, checkpoint: Path) -> dict:
+    """Copy the network weights of the SignGenerator at ``checkpoint`` into ``generator``.
+
+    The architecture must be the one the model flags built (a named error otherwise); the
+    frozen backbone's weights come from its wheel in both. Returns the provenance record of the
+    start point (path, weights sha256 and that checkpoint's own provenance).
+    """
+    from robostar_generator.tokenizer.model import sha256_file
+
+    start = SignGenerator.load(checkpoint)
+    try:
+        generator.network.load_state_dict(start.network.state_dict(), strict=True)
+    except RuntimeError as exc:
+        raise SystemExit(f"--init-from {checkpoint}: not this architecture: {exc}") from None
+    weights = Path(checkpoint) / "weights.pt"
+    return {
+        "path": str(checkpoint),
+        "weights_sha256": sha256_file(weights) if weights.is_file() else None,
+        "provenance": dict(getattr(start, "provenance", {}) or {}),
+    }
+
+
 def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
     torch.manual_seed(args.seed)
     generator = SignGenerator.build(cfg, tokenizer, build_retriever(args, tokenizer))
+    init = warm_start(generator, args.init_from) if args.init_from else None
     from robostar_generator.provenance import run_record
     from robostar_generator.tokenizer.datasets import DataSpec, data_fingerprint
     from robostar_generator.tokenizer.model import sha256_file
@@ -280,6 +311,8 @@ def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
         "tokenizer_sha256": sha256_file(args.tokenizer),
         "source": args.source,
     } | run_record()
+    if init is not None:
+        generator.provenance["init_from"] = init
     if args.augment_seeds and args.source == "synthsign":
         from robostar_generator.data.synth import SynthSign
 

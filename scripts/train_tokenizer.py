@@ -66,6 +66,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="decoder residual stacks see only the past: 3 finest tokens of lookahead",
     )
     m.add_argument("--velocity-weight", type=float, help="frame-difference loss weight (0)")
+    m.add_argument(
+        "--velocity-loss",
+        choices=("smooth_l1", "l1"),
+        help="frame-difference loss (default smooth_l1)",
+    )
+    m.add_argument(
+        "--hold-weight",
+        type=float,
+        help="weight of an L1 penalty on the reconstruction's motion where the target holds"
+        " still (0)",
+    )
+    m.add_argument(
+        "--hold-threshold",
+        type=float,
+        help="a target frame pair holds still below this RMS difference [normalised units] (0.005)",
+    )
     m.add_argument("--fps", type=float, default=24.0, help="training frame rate [frames/s]")
     t = p.add_argument_group("optimisation")
     t.add_argument("--epochs", type=int, default=20)
@@ -87,6 +103,18 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--no-bf16", action="store_true", help="disable bf16 autocast on CUDA")
     t.add_argument("--no-resume", action="store_true", help="ignore an existing OUT/last.pt")
+    t.add_argument(
+        "--init-from",
+        metavar="CKPT",
+        help="warm start from this tokenizer checkpoint (its architecture, weights and"
+        " normalisation; the loss flags here apply)",
+    )
+    t.add_argument(
+        "--decoder-only",
+        action="store_true",
+        help="train the decoders only: every clip keeps its tokens, so generators trained on"
+        " them stay valid (FSQ)",
+    )
     t.add_argument("--device", help="cpu / cuda / cuda:N (default: auto)")
     t.add_argument("--threads", type=int, help="torch CPU threads")
     return p
@@ -106,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
             "depth": args.depth,
             "dilation_growth": args.dilation_growth,
             "velocity_weight": args.velocity_weight,
+            "velocity_loss": args.velocity_loss,
+            "hold_weight": args.hold_weight,
+            "hold_threshold": args.hold_threshold,
             "causal_decoder": args.causal_decoder or None,
         }.items()
         if v is not None
@@ -138,6 +169,8 @@ def main(argv: list[str] | None = None) -> int:
         ckpt_every=args.ckpt_every,
         lr_schedule=args.lr_schedule,
         warmup_steps=args.warmup_steps,
+        init_from=args.init_from,
+        decoder_only=args.decoder_only,
     )
     info = distributed.setup_distributed(device=args.device)
     # rank 0 renders / caches the corpus first so the other ranks read the cache

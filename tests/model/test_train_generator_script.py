@@ -44,3 +44,29 @@ def test_how2sign_cues_come_from_the_dictionary_folder(tmp_path: Path) -> None:
     assert words == ["LIBRARY"]
     assert mod.build_retriever(_args(), tok) is None  # How2Sign without a dictionary: no cues
     assert mod.build_retriever(_args(dictionary=root, no_retrieval=True), tok) is None
+
+
+def test_init_from_copies_the_start_weights_and_refuses_another_architecture(
+    tmp_path: Path,
+) -> None:
+    import pytest
+    import torch
+
+    mod = _script()
+    start = tiny_sign_generator(seed=1)
+    start.provenance = {"data_fingerprint": "synthsign0-test"}
+    start.save(tmp_path / "start")
+    fresh = tiny_sign_generator(seed=2)
+    assert not torch.equal(
+        fresh.network.state_dict()["heads.body.weight"],
+        start.network.state_dict()["heads.body.weight"],
+    )
+    record = mod.warm_start(fresh, tmp_path / "start")
+    for k, v in start.network.state_dict().items():
+        torch.testing.assert_close(fresh.network.state_dict()[k], v, rtol=0, atol=0)
+    assert record["path"] == str(tmp_path / "start")
+    assert record["provenance"]["data_fingerprint"] == "synthsign0-test"
+    assert len(record["weights_sha256"]) == 64
+    wider = tiny_sign_generator(seed=2, d_model=48)
+    with pytest.raises(SystemExit, match="not this architecture"):
+        mod.warm_start(wider, tmp_path / "start")

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,7 @@ from robostar_generator.tokenizer.train import (
 from robostar_generator.train.log import CurveLog
 
 from ._ddp_utils import run_processes
-from .conftest import TINY, procedural_motions
+from .conftest import TINY, pad_batch, procedural_motions
 
 
 def _train_cfg(**kw: object) -> TokenizerTrainConfig:
@@ -161,3 +162,83 @@ def test_ddp_two_processes_stay_in_sync(tmp_path: Path) -> None:
         # ranks computed different per-shard losses (different data) yet identical weights
         assert r0["history"][0]["loss"] != r1["history"][0]["loss"]
         assert (tmp_path / quantizer / "last.pt").is_file()
+
+
+def _trained_start(tmp_path: Path, quantizer: str = "fsq") -> tuple[Path, list[np.ndarray]]:
+    """A briefly trained tokenizer checkpoint (the start point) and its training motions."""
+    train = procedural_motions(16, seed=20)
+    cfg = TokenizerConfig(**TINY, quantizer=quantizer)
+    torch.manual_seed(0)
+    res = train_tokenizer(
+        train, None, model_config=cfg, train_config=_train_cfg(epochs=3), out_dir=tmp_path / "a"
+    )
+    return res.best_checkpoint, train
+
+
+def test_decoder_only_warm_start_keeps_every_token_and_changes_the_decoder(tmp_path: Path) -> None:
+    start, train = _trained_start(tmp_path)
+    before = MotionTokenizer.load(start)
+    res = train_tokenizer(
+        train,
+        None,
+        model_config=TokenizerConfig(velocity_weight=1.0, velocity_loss="l1"),  # default size
+        train_config=_train_cfg(epochs=3, init_from=str(start), decoder_only=True),
+        out_dir=tmp_path / "b",
+    )
+    after = MotionTokenizer.load(res.last_checkpoint)
+    # the checkpoint's architecture and statistics, the new loss settings, the start recorded
+    assert after.config.width == TINY["width"]
+    assert (after.config.velocity_weight, after.config.velocity_loss) == (1.0, "l1")
+    assert after.config.extra["init_from"]["path"] == str(start)
+    np.testing.assert_array_equal(after.normalizer.std, before.normalizer.std)
+    data, lengths = pad_batch(train)
+    ids_before, _ = before.encode(data, lengths)
+    ids_after, _ = after.encode(data, lengths)
+    for part in ids_before:
+        torch.testing.assert_close(ids_after[part], ids_before[part], rtol=0, atol=0)
+    sd_b, sd_a = before.state_dict(), after.state_dict()
+    changed = {k for k in sd_b if not torch.equal(sd_b[k], sd_a[k])}
+    assert changed, "nothing was trained"
+    assert all(".decoder." in k or ".proj_out." in k for k in changed), sorted(changed)
+
+
+def test_full_warm_start_moves_the_encoder_too(tmp_path: Path) -> None:
+    start, train = _trained_start(tmp_path)
+    res = train_tokenizer(
+        train,
+        None,
+        model_config=TokenizerConfig(**TINY),
+        train_config=_train_cfg(epochs=2, init_from=str(start)),
+        out_dir=tmp_path / "b",
+    )
+    sd_b = MotionTokenizer.load(start).state_dict()
+    sd_a = MotionTokenizer.load(res.last_checkpoint).state_dict()
+    assert any(not torch.equal(sd_b[k], sd_a[k]) for k in sd_b if ".encoder." in k)
+
+
+def test_decoder_only_refuses_the_vq_variant(tmp_path: Path) -> None:
+    start, train = _trained_start(tmp_path, quantizer="vq")
+    with pytest.raises(ShapeError, match="FSQ"):
+        train_tokenizer(
+            train,
+            None,
+            model_config=TokenizerConfig(**TINY),
+            train_config=_train_cfg(init_from=str(start), decoder_only=True),
+            out_dir=tmp_path / "b",
+        )
+
+
+def test_l1_velocity_loss_charges_a_small_jitter_in_proportion(tiny_tokenizer) -> None:
+    """On a still hold, a jitter of amplitude a costs ~a under L1 but ~a^2/2 under Smooth-L1."""
+    still = [np.zeros((32, 133), dtype=np.float32)]
+    out = tiny_tokenizer(*pad_batch(still))
+    jitter = 0.01 * torch.tensor([1.0, -1.0]).repeat(16)[None, :, None]  # (1, 32, 1)
+    out.recon = out.target + jitter.expand_as(out.target)
+    logs = {}
+    for kind in ("smooth_l1", "l1"):
+        tiny_tokenizer.config = replace(
+            tiny_tokenizer.config, velocity_weight=1.0, velocity_loss=kind
+        )
+        logs[kind] = tiny_tokenizer.loss(out)[1]["vel_body"]
+    assert logs["l1"] == pytest.approx(0.02, rel=1e-4)  # |+-0.01 - -+0.01|
+    assert logs["smooth_l1"] == pytest.approx(0.5 * 0.02**2, rel=1e-3)

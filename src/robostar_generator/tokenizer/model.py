@@ -276,8 +276,10 @@ class MotionTokenizer(nn.Module):
     def loss(self, out: TokenizerOutput) -> tuple[torch.Tensor, dict[str, float]]:
         """Sum over parts of masked Smooth-L1 (normalised features) + w * commitment.
 
-        With ``config.velocity_weight > 0`` a masked Smooth-L1 on the frame-to-frame
-        differences of the normalised features is added per part (pairs of valid frames).
+        With ``config.velocity_weight > 0`` a masked Smooth-L1 (``config.velocity_loss``
+        ``"smooth_l1"``) or L1 (``"l1"``) on the frame-to-frame differences of the normalised
+        features is added per part (pairs of valid frames). With ``config.hold_weight > 0``
+        :meth:`_hold_penalty` is added per part.
         Returns the total (scalar tensor) and a dict of float logs (per part and totals).
         """
         m = out.loss_mask[..., None].to(out.recon.dtype)  # (B, 4L, 1)
@@ -292,16 +294,36 @@ class MotionTokenizer(nn.Module):
             rec = (err * m).sum() / (m.sum() * len(ix)).clamp_min(1.0)
             total = total + rec + self.config.commitment_weight * po.commitment
             if w_vel > 0:
-                verr = F.smooth_l1_loss(
-                    rec_p.diff(dim=1), tgt_p.diff(dim=1), reduction="none"
-                )  # (B, 4L - 1, d_p)
+                vel_loss = F.l1_loss if self.config.velocity_loss == "l1" else F.smooth_l1_loss
+                verr = vel_loss(rec_p.diff(dim=1), tgt_p.diff(dim=1), reduction="none")
                 vel = (verr * m_vel).sum() / (m_vel.sum() * len(ix)).clamp_min(1.0)
                 total = total + w_vel * vel
                 logs[f"vel_{p}"] = float(vel.detach())
+            if self.config.hold_weight > 0:
+                hold = self._hold_penalty(rec_p, tgt_p, m_vel)
+                total = total + self.config.hold_weight * hold
+                logs[f"hold_{p}"] = float(hold.detach())
             logs[f"rec_{p}"] = float(rec.detach())
             logs[f"commit_{p}"] = float(po.commitment.detach())
         logs["loss"] = float(total.detach())
         return total, logs
+
+    def _hold_penalty(
+        self, rec: torch.Tensor, target: torch.Tensor, m_vel: torch.Tensor
+    ) -> torch.Tensor:
+        """Mean |frame difference| of ``rec`` over the frames where ``target`` holds still.
+
+        rec, target: (B, 4L, d_p) normalised; m_vel: (B, 4L - 1, 1) valid frame pairs. A pair
+        is still when the target's RMS frame difference over the part's dimensions is below
+        ``config.hold_threshold`` [normalised units]. L1, so a small jitter costs in proportion
+        to its size (under Smooth-L1 it would cost its square).
+        """
+        d_tgt = target.diff(dim=1)
+        still = (d_tgt.pow(2).mean(-1, keepdim=True).sqrt() < self.config.hold_threshold).to(
+            rec.dtype
+        ) * m_vel
+        jitter = rec.diff(dim=1).abs() * still
+        return jitter.sum() / (still.sum() * rec.shape[-1]).clamp_min(1.0)
 
     # --- inference ----------------------------------------------------------------------------
     @torch.no_grad()

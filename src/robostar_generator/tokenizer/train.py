@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +34,15 @@ from .exceptions import EmptyBatchError, ShapeError
 from .metrics import evaluate_reconstruction
 from .model import MotionTokenizer, fit_normalizer, read_checkpoint, sha256_file
 
-__all__ = ["TokenizerTrainConfig", "TrainResult", "batches_for_epoch", "collate", "train_tokenizer"]
+__all__ = [
+    "TokenizerTrainConfig",
+    "TrainResult",
+    "batches_for_epoch",
+    "collate",
+    "freeze_encoders",
+    "train_tokenizer",
+    "warm_start",
+]
 
 
 @dataclass
@@ -56,6 +64,13 @@ class TokenizerTrainConfig:
     warmup_steps: int = 0  # linear learning-rate warm-up [optimizer steps]
     min_lr_ratio: float = 0.1  # final lr / lr of the cosine schedule
     progress: bool = True  # tqdm bar on rank 0
+    # warm start from this MotionTokenizer checkpoint: its architecture, weights and
+    # normalisation statistics; the loss settings and ``extra`` of ``model_config`` apply
+    init_from: str | None = None
+    # train the decoders (and output projections) only: the encoders, input projections and
+    # FSQ grids stay as they are, so every clip keeps exactly its tokens and a generator
+    # trained on them stays valid (FSQ only: a VQ codebook moves with its EMA updates)
+    decoder_only: bool = False
 
 
 @dataclass
@@ -116,7 +131,42 @@ def batches_for_epoch(
 
 
 def _param_groups_by_part(model: MotionTokenizer) -> dict[str, list[torch.nn.Parameter]]:
-    return {p: list(m.parameters()) for p, m in model.parts.items()}
+    return {p: [q for q in m.parameters() if q.requires_grad] for p, m in model.parts.items()}
+
+
+def warm_start(checkpoint: str | Path, model_config: TokenizerConfig) -> MotionTokenizer:
+    """The tokenizer at ``checkpoint`` with the loss settings and ``extra`` of ``model_config``.
+
+    Architecture, weights and normalisation statistics are the checkpoint's (a different
+    architecture in ``model_config`` is ignored); ``extra`` records the start point.
+    """
+    model = MotionTokenizer.from_payload(read_checkpoint(checkpoint))
+    extra = dict(model_config.extra) | {
+        "init_from": {"path": str(checkpoint), "sha256": sha256_file(checkpoint)},
+        "init_extra": dict(model.config.extra),
+    }
+    model.config = replace(
+        model.config,
+        velocity_weight=model_config.velocity_weight,
+        velocity_loss=model_config.velocity_loss,
+        hold_weight=model_config.hold_weight,
+        hold_threshold=model_config.hold_threshold,
+        commitment_weight=model_config.commitment_weight,
+        extra=extra,
+    )
+    return model
+
+
+def freeze_encoders(model: MotionTokenizer) -> None:
+    """Stop gradients into every part's encoder and input projection (see ``decoder_only``).
+
+    Raises :class:`ShapeError` for the VQ variant, whose codebook would still move.
+    """
+    if model.config.quantizer != "fsq":
+        raise ShapeError("decoder-only training keeps the tokens only with the FSQ quantizer")
+    for part in model.parts.values():
+        for module in (part.encoder, part.proj_in):
+            module.requires_grad_(False)
 
 
 def train_tokenizer(
@@ -161,10 +211,15 @@ def train_tokenizer(
     if state is not None:
         model = MotionTokenizer.from_payload(state)
         model_config = model.config
+    elif tc.init_from is not None:
+        model = warm_start(tc.init_from, model_config)
     else:
         model = MotionTokenizer(model_config, normalizer or fit_normalizer(train))
+    if tc.decoder_only:
+        freeze_encoders(model)
     model.to(dev).train()
-    optimizer = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    trainable = [p for p in model.parameters() if p.requires_grad]
+    optimizer = torch.optim.AdamW(trainable, lr=tc.lr, weight_decay=tc.weight_decay)
     extra = dict(state.get("extra", {})) if state is not None else {}
     if state is not None and "optimizer" in extra:
         optimizer.load_state_dict(extra["optimizer"])
