@@ -40,7 +40,31 @@ from robostar_core.motion.fingerspelling import Fingerspeller, StreamSplicer
 from robostar_core.motion.resample import resample
 from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, ScheduleError
 
-__all__ = ["DecodedMotion", "RetargetService", "StreamDecoder"]
+__all__ = ["DecodedMotion", "RecentIds", "RetargetService", "StreamDecoder"]
+
+
+class RecentIds:
+    """A set of the last ``maxlen`` ids added (the oldest forgotten first): bounded memory for
+    a node that runs for days."""
+
+    def __init__(self, maxlen: int = 1024) -> None:
+        self._order: deque[str] = deque()
+        self._ids: set[str] = set()
+        self.maxlen = int(maxlen)
+
+    def add(self, uid: str) -> None:
+        if uid in self._ids:
+            return
+        self._order.append(uid)
+        self._ids.add(uid)
+        while len(self._order) > self.maxlen:
+            self._ids.discard(self._order.popleft())
+
+    def __contains__(self, uid: object) -> bool:
+        return uid in self._ids
+
+    def __len__(self) -> int:
+        return len(self._ids)
 
 
 class _SplicingDecoder:
@@ -140,9 +164,10 @@ class RetargetService:
         self._lock = threading.Lock()
         self._work: queue.Queue[tuple | None] = queue.Queue()
         self._utts: dict[str, _Utterance] = {}
-        self._failed: set[str] = set()
-        # ids of finished utterances, so a duplicate chunk never replays one (bounded)
-        self._closed: deque[str] = deque(maxlen=1024)
+        # ids of failed and of finished utterances, so a late or duplicate chunk never
+        # replays one and a failed one's remaining frames report no FINISHED
+        self._failed = RecentIds()
+        self._closed = RecentIds()
         self._worker = threading.Thread(target=self._run, name="retarget-worker", daemon=True)
         self._worker.start()
 
@@ -284,7 +309,7 @@ class RetargetService:
 
     def _close(self, utt: _Utterance, *, decoded: bool = True) -> None:
         utt.done = True
-        self._closed.append(utt.uid)
+        self._closed.add(utt.uid)
         with self._lock:
             self.scheduler.end(utt.uid, self._clock())
         self._utts.pop(utt.uid, None)

@@ -239,3 +239,28 @@ def test_a_slow_stream_within_the_timeout_is_signed_whole() -> None:
     svc.stop()
     assert [round(f.positions[0] * 100) for f in out] == [t for t in range(1, 7) for _ in range(4)]
     assert [e[0] for e in events] == [1, 2]
+
+
+def test_recent_ids_forget_the_oldest_beyond_their_bound() -> None:
+    from robostar_retarget.service import RecentIds
+
+    ids = RecentIds(maxlen=3)
+    for uid in ("a", "b", "a", "c", "d"):  # "a" again: not a second entry
+        ids.add(uid)
+    assert len(ids) == 3
+    assert "a" not in ids and all(u in ids for u in ("b", "c", "d"))
+
+
+def test_a_late_chunk_of_a_failed_sentence_stays_ignored() -> None:
+    events, decoded = [], []
+    svc = make(events, decoded, fail_on=7.0)
+    bad = list(chunks("bad", [7, 7, 7, 7], [2, 4]))
+    svc.submit_tokens(bad[0])
+    assert wait_for(lambda: any(e[0] == 3 for e in events))
+    svc.submit_tokens(bad[1])
+    for c in chunks("good", [2, 3], [2]):
+        svc.submit_tokens(c)
+    out = run_until(svc, 8)
+    svc.stop()
+    assert {f.utterance_id for f in out} == {"good"}
+    assert [e[1] for e in events if e[0] == 3] == ["bad"]  # failed once, not again

@@ -242,3 +242,23 @@ def test_l1_velocity_loss_charges_a_small_jitter_in_proportion(tiny_tokenizer) -
         logs[kind] = tiny_tokenizer.loss(out)[1]["vel_body"]
     assert logs["l1"] == pytest.approx(0.02, rel=1e-4)  # |+-0.01 - -+0.01|
     assert logs["smooth_l1"] == pytest.approx(0.5 * 0.02**2, rel=1e-3)
+
+
+def test_hold_penalty_charges_motion_only_where_the_target_holds_still(tiny_tokenizer) -> None:
+    """A ramp for 16 frames then a hold: the reconstruction's jitter is charged on the hold
+    only, in proportion to its size (L1)."""
+    ramp = np.linspace(0.0, 1.0, 16)[:, None] * np.ones((1, 133))
+    motion = np.concatenate([ramp, np.ones((16, 133))]).astype(np.float32)
+    out = tiny_tokenizer(*pad_batch([motion]))
+    tiny_tokenizer.config = replace(tiny_tokenizer.config, hold_weight=1.0, hold_threshold=5e-3)
+    jitter = 0.01 * torch.tensor([1.0, -1.0]).repeat(16)[None, :, None]
+    moving_only = torch.zeros(1, 32, 1)
+    moving_only[:, :15] = jitter[:, :15]  # frames 0-14: every pair it touches is a ramp pair
+    charged = {}
+    for name, noise in (("everywhere", jitter), ("on the ramp", moving_only)):
+        out.recon = out.target + noise.expand_as(out.target)
+        charged[name] = tiny_tokenizer.loss(out)[1]["hold_body"]
+    assert charged["everywhere"] == pytest.approx(
+        0.02, rel=1e-4
+    )  # still pairs (15, 16) .. (30, 31)
+    assert charged["on the ramp"] == pytest.approx(0.0, abs=1e-7)
