@@ -63,7 +63,8 @@ def tokenizes_identically(a: dict, b: dict) -> list[str]:
     normalisation statistics and every encoder and input-projection tensor, at fp16 (the
     precision the package stores).
     """
-    loss_keys = {
+    loss_keys = {  # and decoder-side settings: none of them changes a token
+        "hold_gate",
         "commitment_weight",
         "velocity_weight",
         "velocity_loss",

@@ -65,6 +65,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="decoder residual stacks see only the past: 3 finest tokens of lookahead",
     )
+    m.add_argument(
+        "--hold-gate",
+        action="store_true",
+        help="decoder output through the hold recurrence: still holds stay still (adds no"
+        " lookahead; with --init-from it is added to the checkpoint's decoder)",
+    )
     m.add_argument("--velocity-weight", type=float, help="frame-difference loss weight (0)")
     m.add_argument(
         "--velocity-loss",
@@ -138,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
             "hold_weight": args.hold_weight,
             "hold_threshold": args.hold_threshold,
             "causal_decoder": args.causal_decoder or None,
+            "hold_gate": args.hold_gate or None,
         }.items()
         if v is not None
     }

@@ -119,3 +119,42 @@ def test_causal_streaming_equals_batch(tiny_tokenizer: MotionTokenizer) -> None:
     assert sum(len(g) for g in got) == stream.final_frames(25) > 0
     got.append(stream.finish())
     np.testing.assert_allclose(np.concatenate(got), full, atol=1e-5)
+
+
+def _gated_tokenizer(seed: int = 2) -> MotionTokenizer:
+    """A causal tokenizer with a hold gate that opens and closes (random gate weights)."""
+    torch.manual_seed(seed)
+    cfg = TokenizerConfig(width=8, latent_dim=8, depth=2, causal_decoder=True, hold_gate=True)
+    tok = MotionTokenizer(cfg).eval()
+    with torch.no_grad():
+        for part in tok.parts.values():
+            part.decoder.gate_out.weight.normal_(0.0, 20.0)
+            part.decoder.gate_out.bias.zero_()
+    return tok
+
+
+@pytest.mark.parametrize("chunk", [1, 4])
+def test_hold_gated_streaming_equals_batch_and_keeps_the_lookahead(chunk: int) -> None:
+    tok = _gated_tokenizer()
+    toks = _random_tokens(tok, 25, seed=6)
+    full = tok.decode({p: t[None] for p, t in toks.items()})[0].numpy()
+    _, gates = tok.decode_proposals({p: t[None] for p, t in toks.items()})
+    g = torch.cat(list(gates.values()), -1)
+    assert (g > 0.9).any() and (g < 0.1).any()  # the recurrence really holds and passes
+    stream = StreamingDecoder(tok)
+    assert stream.lookahead == 3
+    got = [stream.push({p: t[s : s + chunk] for p, t in toks.items()}) for s in range(0, 25, chunk)]
+    got.append(stream.finish())
+    np.testing.assert_allclose(np.concatenate(got), full, atol=1e-5)
+
+
+def test_hold_gated_frames_ignore_tokens_past_the_lookahead() -> None:
+    """The recurrence is causal: token k still changes no frame of a token before k - 3."""
+    tok = _gated_tokenizer(seed=3)
+    toks = _random_tokens(tok, 30, seed=7)
+    base = tok.decode({p: t[None] for p, t in toks.items()})[0]
+    changed = {p: t.clone() for p, t in toks.items()}
+    for p, K in tok.vocab_sizes.items():
+        changed[p][20] = (changed[p][20] + 1) % K
+    out = tok.decode({p: t[None] for p, t in changed.items()})[0]
+    assert int(torch.nonzero((out != base).any(-1))[0, 0]) // 4 == 17

@@ -175,13 +175,17 @@ def _trained_start(tmp_path: Path, quantizer: str = "fsq") -> tuple[Path, list[n
     return res.best_checkpoint, train
 
 
-def test_decoder_only_warm_start_keeps_every_token_and_changes_the_decoder(tmp_path: Path) -> None:
+@pytest.mark.parametrize("hold_gate", [False, True])
+def test_decoder_only_warm_start_keeps_every_token_and_changes_the_decoder(
+    tmp_path: Path, hold_gate: bool
+) -> None:
     start, train = _trained_start(tmp_path)
     before = MotionTokenizer.load(start)
     res = train_tokenizer(
         train,
         None,
-        model_config=TokenizerConfig(velocity_weight=1.0, velocity_loss="l1"),  # default size
+        # the default size here: the checkpoint's architecture wins (a hold gate is added)
+        model_config=TokenizerConfig(velocity_weight=1.0, velocity_loss="l1", hold_gate=hold_gate),
         train_config=_train_cfg(epochs=3, init_from=str(start), decoder_only=True),
         out_dir=tmp_path / "b",
     )
@@ -200,6 +204,9 @@ def test_decoder_only_warm_start_keeps_every_token_and_changes_the_decoder(tmp_p
     changed = {k for k in sd_b if not torch.equal(sd_b[k], sd_a[k])}
     assert changed, "nothing was trained"
     assert all(".decoder." in k or ".proj_out." in k for k in changed), sorted(changed)
+    assert after.config.hold_gate == hold_gate
+    gate_keys = [k for k in sd_a if ".gate_out." in k]
+    assert len(gate_keys) == (6 if hold_gate else 0)  # weight and bias of three parts
 
 
 def test_full_warm_start_moves_the_encoder_too(tmp_path: Path) -> None:

@@ -26,6 +26,7 @@ class TokenizerConfig:
     dilation_growth: int = 3  # residual block i uses dilation growth**i
     down_stages: int = 2  # x2 temporal down/upsampling stages -> 2**stages compression (paper 2)
     causal_decoder: bool = False  # decoder residual stacks see only the past (lookahead 3 tokens)
+    hold_gate: bool = False  # decoder output through the hold recurrence (tokenizer.hold_gate)
     quantizer: Literal["fsq", "vq"] = "fsq"
     body_levels: tuple[int, ...] = BODY_LEVELS  # FSQ levels, K = 96
     hand_levels: tuple[int, ...] = HAND_LEVELS  # FSQ levels, K = 192

@@ -23,7 +23,11 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .hold_gate import apply_hold
+
 __all__ = ["Decoder", "Encoder", "ResBlock", "ResStack"]
+
+HOLD_GATE_BIAS = -4.0  # a new gate starts nearly open (sigmoid(-4) = 0.018): the plain decoder
 
 
 class ResBlock(nn.Module):
@@ -115,6 +119,7 @@ class Decoder(nn.Module):
         growth: int,
         stages: int,
         causal: bool = False,
+        hold_gate: bool = False,
     ) -> None:
         super().__init__()
         self.causal = causal
@@ -125,13 +130,23 @@ class Decoder(nn.Module):
         self.up_convs = nn.ModuleList(nn.Conv1d(width, width, 3, padding=1) for _ in range(stages))
         self.conv_mid = nn.Conv1d(width, width, 3, padding=1)
         self.conv_out = nn.Conv1d(width, d_out, 3, padding=1)
+        # the hold gate (robostar_generator.tokenizer.hold_gate): same reach as conv_out
+        self.gate_out: nn.Conv1d | None = None
+        if hold_gate:
+            self.gate_out = nn.Conv1d(width, 1, 3, padding=1)
+            nn.init.zeros_(self.gate_out.weight)
+            nn.init.constant_(self.gate_out.bias, HOLD_GATE_BIAS)
 
     @property
     def factor(self) -> int:
         """Frames per token, ``2**stages``."""
         return 2 ** len(self.stacks)
 
-    def forward(self, z: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    def proposals(
+        self, z: torch.Tensor, mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(B, latent, L) -> proposals (B, d_out, T) and hold gates (B, 1, T) in (0, 1) (None
+        without a hold gate); masked."""
         h = F.relu(self.conv_in(z * mask)) * mask  # (B, W, L)
         for stack, conv in zip(self.stacks, self.up_convs, strict=True):
             h = stack(h, mask)
@@ -139,7 +154,17 @@ class Decoder(nn.Module):
             mask = mask.repeat_interleave(2, dim=-1)
             h = conv(h) * mask  # (B, W, 2T)
         h = F.relu(self.conv_mid(h)) * mask
-        return self.conv_out(h) * mask  # (B, d_out, T)
+        gate = None if self.gate_out is None else torch.sigmoid(self.gate_out(h)) * mask
+        return self.conv_out(h) * mask, gate  # (B, d_out, T), (B, 1, T)
+
+    def forward(self, z: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """(B, latent, L) -> (B, d_out, T) normalised motion (the hold recurrence applied)."""
+        proposal, gate = self.proposals(z, mask)
+        if gate is None:
+            return proposal
+        m = mask.repeat_interleave(self.factor, dim=-1)
+        held = apply_hold(proposal.transpose(1, 2), gate.transpose(1, 2)).transpose(1, 2)
+        return held * m
 
     def token_reach(self, frame: int) -> tuple[int, int]:
         """Lowest and highest token index output ``frame`` depends on (may lie outside [0, L)).

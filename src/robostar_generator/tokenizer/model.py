@@ -116,7 +116,9 @@ class PartTokenizer(nn.Module):
             q_dim = c.vq_dim
         self.proj_in = nn.Linear(c.latent_dim, q_dim)  # P_in
         self.proj_out = nn.Linear(q_dim, c.latent_dim)
-        self.decoder = Decoder(d_part, c.width, c.latent_dim, **kw, causal=c.causal_decoder)
+        self.decoder = Decoder(
+            d_part, c.width, c.latent_dim, **kw, causal=c.causal_decoder, hold_gate=c.hold_gate
+        )
 
     @property
     def codebook_size(self) -> int:
@@ -147,9 +149,21 @@ class PartTokenizer(nn.Module):
 
     def decode(self, indices: torch.Tensor, token_mask: torch.Tensor) -> torch.Tensor:
         """(B, L) ids in [0, K) -> (B, 4L, d_p) normalised motion (raises TokenIndexError)."""
+        return self.decode_codes(self._codes(indices, token_mask), token_mask)
+
+    def decode_proposals(
+        self, indices: torch.Tensor, token_mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(B, L) ids -> the decoder's proposals (B, 4L, d_p) (normalised) and hold gates
+        (B, 4L, 1), before the hold recurrence (gates None without a hold gate)."""
+        m = token_mask[:, None, :].to(self.proj_out.weight.dtype)
+        h = self.proj_out(self._codes(indices, token_mask)).transpose(1, 2)
+        proposal, gate = self.decoder.proposals(h, m)
+        return proposal.transpose(1, 2), None if gate is None else gate.transpose(1, 2)
+
+    def _codes(self, indices: torch.Tensor, token_mask: torch.Tensor) -> torch.Tensor:
         safe = torch.where(token_mask, indices, torch.zeros_like(indices))
-        codes = self.quantizer.indices_to_codes(safe).to(self.proj_out.weight.dtype)
-        return self.decode_codes(codes, token_mask)
+        return self.quantizer.indices_to_codes(safe).to(self.proj_out.weight.dtype)
 
 
 class MotionTokenizer(nn.Module):
@@ -360,14 +374,35 @@ class MotionTokenizer(nn.Module):
             ShapeError / EmptyBatchError: inconsistent or empty tokens.
         """
         with torch.no_grad():
-            z, frame_mask = self._decode(tokens, lengths)
+            z, frame_mask, _ = self._decode(tokens, lengths)
             return (z * self.norm_scale + self.norm_mean) * frame_mask[..., None]
+
+    @property
+    def hold_gated(self) -> bool:
+        """Whether the decoders end in the hold recurrence (:mod:`.hold_gate`)."""
+        return bool(self.config.hold_gate)
+
+    def decode_proposals(
+        self,
+        tokens: Mapping[str, torch.Tensor | np.ndarray],
+        lengths: torch.Tensor | Sequence[int] | None = None,
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """As :meth:`decode`, but before the hold recurrence: raw proposals (B, 4L, 133) [rad]
+        and the hold gates ``{part: (B, 4L, 1)}`` (empty without a hold gate, when the
+        proposals are the motion). A streaming decoder runs the recurrence itself, from the
+        last frame it emitted."""
+        with torch.no_grad():
+            z, frame_mask, gates = self._decode(tokens, lengths, proposals=True)
+            raw = (z * self.norm_scale + self.norm_mean) * frame_mask[..., None]
+            return raw, gates
 
     def _decode(
         self,
         tokens: Mapping[str, torch.Tensor | np.ndarray],
         lengths: torch.Tensor | Sequence[int] | None,
-    ) -> tuple[torch.Tensor, torch.Tensor]:
+        *,
+        proposals: bool = False,
+    ) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
         missing = [p for p in layout.PARTS if p not in tokens]
         if missing:
             raise ShapeError(f"tokens lack parts {missing}; expected {list(layout.PARTS)}")
@@ -385,9 +420,16 @@ class MotionTokenizer(nn.Module):
             raise ShapeError(f"token lengths {n.tolist()} must be B={B} values in [1, {L}]")
         token_mask = torch.arange(L, device=self.device)[None, :] < n[:, None]
         out = torch.zeros(B, L * self.factor, layout.DIM, device=self.device)
+        gates: dict[str, torch.Tensor] = {}
         for p, part in self.parts.items():
-            out[..., self._index(p)] = part.decode(ids[p].long(), token_mask).float()
-        return out, token_mask.repeat_interleave(self.factor, dim=1)
+            if proposals:
+                z, g = part.decode_proposals(ids[p].long(), token_mask)
+                if g is not None:
+                    gates[p] = g.float()
+            else:
+                z = part.decode(ids[p].long(), token_mask)
+            out[..., self._index(p)] = z.float()
+        return out, token_mask.repeat_interleave(self.factor, dim=1), gates
 
     # --- persistence --------------------------------------------------------------------------
     def save(self, path: str | Path, *, extra: Mapping[str, object] | None = None) -> str:

@@ -15,6 +15,10 @@ frames, then 4 frames per token.
 Each push re-decodes only a window starting at ``lo`` of the first pending frame (the decoder is
 shift-equivariant by 4 frames per token away from the sequence start), so the cost per push is
 bounded by the receptive field, not by the prefix length.
+
+A decoder with a hold gate (:mod:`.hold_gate`) ends in a causal recurrence over frames: the
+window gives the proposals and gates of the pending frames, and the recurrence continues from
+the last frame emitted, so the stream still equals the batch decode.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import torch
 from robostar_core.motion import layout
 
 from .exceptions import ShapeError, TokenIndexError
+from .hold_gate import apply_hold
 from .model import MotionTokenizer
 
 __all__ = ["StreamingDecoder"]
@@ -47,6 +52,7 @@ class StreamingDecoder:
         self._decoder = tokenizer.parts["body"].decoder  # all parts share the architecture
         self._tokens: dict[str, list[int]] = {p: [] for p in layout.PARTS}
         self._emitted = 0  # frames returned so far
+        self._last: torch.Tensor | None = None  # (1, 133) the last frame returned (hold gate)
         self._finished = False
 
     @property
@@ -113,7 +119,19 @@ class StreamingDecoder:
         window = {
             p: torch.tensor(self._tokens[p][start:], dtype=torch.long)[None] for p in layout.PARTS
         }
-        raw = self.tokenizer.decode(window)[0]  # (4 (n - start), 133)
         lo, hi = self._emitted - start * f, upto - start * f
         self._emitted = upto
-        return raw[lo:hi].cpu().numpy().astype(np.float32)
+        if not self.tokenizer.hold_gated:
+            raw = self.tokenizer.decode(window)[0]  # (4 (n - start), 133)
+            return raw[lo:hi].cpu().numpy().astype(np.float32)
+        proposal, gates = self.tokenizer.decode_proposals(window)  # (1, 4 (n - start), 133)
+        out = proposal[:, lo:hi].clone()
+        for p, ix in self._part_index.items():
+            previous = None if self._last is None else self._last[:, ix]
+            out[..., ix] = apply_hold(proposal[:, lo:hi, ix], gates[p][:, lo:hi], previous)
+        self._last = out[:, -1]
+        return out[0].cpu().numpy().astype(np.float32)
+
+    @property
+    def _part_index(self) -> dict[str, torch.Tensor]:
+        return {p: self.tokenizer._index(p) for p in layout.PARTS}

@@ -138,9 +138,18 @@ def warm_start(checkpoint: str | Path, model_config: TokenizerConfig) -> MotionT
     """The tokenizer at ``checkpoint`` with the loss settings and ``extra`` of ``model_config``.
 
     Architecture, weights and normalisation statistics are the checkpoint's (a different
-    architecture in ``model_config`` is ignored); ``extra`` records the start point.
+    architecture in ``model_config`` is ignored), except that ``model_config.hold_gate`` adds
+    the hold gate (:mod:`.hold_gate`, new weights, starting nearly open) to a checkpoint without
+    one; ``extra`` records the start point.
     """
-    model = MotionTokenizer.from_payload(read_checkpoint(checkpoint))
+    payload = read_checkpoint(checkpoint)
+    model = MotionTokenizer.from_payload(payload)
+    if model_config.hold_gate and not model.config.hold_gate:
+        gated = MotionTokenizer(replace(model.config, hold_gate=True), model.normalizer)
+        missing, unexpected = gated.load_state_dict(payload["state_dict"], strict=False)
+        if unexpected or any(".gate_out." not in k for k in missing):
+            raise ShapeError(f"cannot add a hold gate to {checkpoint}: {missing} {unexpected}")
+        model = gated
     extra = dict(model_config.extra) | {
         "init_from": {"path": str(checkpoint), "sha256": sha256_file(checkpoint)},
         "init_extra": dict(model.config.extra),
