@@ -70,6 +70,7 @@ def tokenizes_identically(a: dict, b: dict) -> list[str]:
         "velocity_loss",
         "hold_weight",
         "hold_threshold",
+        "speed_weight",
         "extra",
     }
     diffs = []

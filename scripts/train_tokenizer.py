@@ -84,6 +84,11 @@ def build_parser() -> argparse.ArgumentParser:
         " still (0)",
     )
     m.add_argument(
+        "--speed-weight",
+        type=float,
+        help="weight of an L1 loss on the difference of reconstruction and target speed (0)",
+    )
+    m.add_argument(
         "--hold-threshold",
         type=float,
         help="a target frame pair holds still below this RMS difference [normalised units] (0.005)",
@@ -143,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
             "velocity_loss": args.velocity_loss,
             "hold_weight": args.hold_weight,
             "hold_threshold": args.hold_threshold,
+            "speed_weight": args.speed_weight,
             "causal_decoder": args.causal_decoder or None,
             "hold_gate": args.hold_gate or None,
         }.items()

@@ -269,3 +269,22 @@ def test_hold_penalty_charges_motion_only_where_the_target_holds_still(tiny_toke
         0.02, rel=1e-4
     )  # still pairs (15, 16) .. (30, 31)
     assert charged["on the ramp"] == pytest.approx(0.0, abs=1e-7)
+
+
+def test_speed_loss_charges_a_shrunken_movement_but_not_a_mirrored_one(tiny_tokenizer) -> None:
+    ramp = (np.linspace(0.0, 1.0, 32)[:, None] * np.ones((1, 133))).astype(np.float32)
+    out = tiny_tokenizer(*pad_batch([ramp]))
+    tiny_tokenizer.config = replace(tiny_tokenizer.config, speed_weight=1.0)
+    target = out.target
+    start = target[:, :1]
+    hand = target[..., tiny_tokenizer._index("left_hand")]  # (1, 32, 45)
+    speed = float(hand.diff(dim=1).norm(dim=-1).mean()) / 45**0.5
+    charged = {}
+    for name, recon in (
+        ("half as far", start + 0.5 * (target - start)),
+        ("mirrored", start - (target - start)),
+    ):
+        out.recon = recon
+        charged[name] = tiny_tokenizer.loss(out)[1]["speed_left_hand"]
+    assert charged["half as far"] == pytest.approx(0.5 * speed, rel=1e-3)
+    assert charged["mirrored"] == pytest.approx(0.0, abs=1e-6)

@@ -43,6 +43,10 @@ class TokenizerConfig:
     # decoder otherwise adds a small jitter to still holds (paper: none)
     hold_weight: float = 0.0
     hold_threshold: float = 0.005
+    # weight of an L1 loss between the reconstruction's and the target's speed (per part and
+    # frame, the norm of the frame difference): a decoder unsure of a movement's direction
+    # still moves at its speed instead of shrinking it (paper: none)
+    speed_weight: float = 0.0
     fps: float = layout.DEFAULT_FPS  # frame rate the tokenizer was trained at [frames/s]
     extra: dict[str, Any] = field(default_factory=dict)  # free-form provenance (data, seed)
 

@@ -293,7 +293,8 @@ class MotionTokenizer(nn.Module):
         With ``config.velocity_weight > 0`` a masked Smooth-L1 (``config.velocity_loss``
         ``"smooth_l1"``) or L1 (``"l1"``) on the frame-to-frame differences of the normalised
         features is added per part (pairs of valid frames). With ``config.hold_weight > 0``
-        :meth:`_hold_penalty` is added per part.
+        :meth:`_hold_penalty` is added per part, with ``config.speed_weight > 0``
+        :meth:`_speed_loss`.
         Returns the total (scalar tensor) and a dict of float logs (per part and totals).
         """
         m = out.loss_mask[..., None].to(out.recon.dtype)  # (B, 4L, 1)
@@ -313,6 +314,10 @@ class MotionTokenizer(nn.Module):
                 vel = (verr * m_vel).sum() / (m_vel.sum() * len(ix)).clamp_min(1.0)
                 total = total + w_vel * vel
                 logs[f"vel_{p}"] = float(vel.detach())
+            if self.config.speed_weight > 0:
+                speed = self._speed_loss(rec_p, tgt_p, m_vel)
+                total = total + self.config.speed_weight * speed
+                logs[f"speed_{p}"] = float(speed.detach())
             if self.config.hold_weight > 0:
                 hold = self._hold_penalty(rec_p, tgt_p, m_vel)
                 total = total + self.config.hold_weight * hold
@@ -321,6 +326,15 @@ class MotionTokenizer(nn.Module):
             logs[f"commit_{p}"] = float(po.commitment.detach())
         logs["loss"] = float(total.detach())
         return total, logs
+
+    @staticmethod
+    def _speed_loss(rec: torch.Tensor, target: torch.Tensor, m_vel: torch.Tensor) -> torch.Tensor:
+        """Mean |speed(rec) - speed(target)| over valid frame pairs; speed = the norm of the
+        part's frame difference / sqrt(d_p) [normalised units per frame]."""
+        d = rec.shape[-1] ** 0.5
+        speed = lambda x: x.diff(dim=1).norm(dim=-1, keepdim=True) / d  # noqa: E731
+        err = (speed(rec) - speed(target)).abs() * m_vel
+        return err.sum() / m_vel.sum().clamp_min(1.0)
 
     def _hold_penalty(
         self, rec: torch.Tensor, target: torch.Tensor, m_vel: torch.Tensor

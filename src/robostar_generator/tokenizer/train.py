@@ -160,6 +160,7 @@ def warm_start(checkpoint: str | Path, model_config: TokenizerConfig) -> MotionT
         velocity_loss=model_config.velocity_loss,
         hold_weight=model_config.hold_weight,
         hold_threshold=model_config.hold_threshold,
+        speed_weight=model_config.speed_weight,
         commitment_weight=model_config.commitment_weight,
         extra=extra,
     )
