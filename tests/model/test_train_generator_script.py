@@ -3,24 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 
 from robostar_core.motion import Motion
 from robostar_generator.data.dictionary import write_dictionary
+from tests.script_loader import load_script
 
 from ._helpers import tiny_sign_generator
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "train_generator.py"
-
 
 def _script():
-    spec = importlib.util.spec_from_file_location("train_generator_script", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("train_generator")
 
 
 def _args(**kw) -> argparse.Namespace:
