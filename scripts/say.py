@@ -10,7 +10,9 @@ The command waits until the generator subscribes to /robostar/text, publishes, a
 until every subscriber has acknowledged the sentence (the topic is TRANSIENT_LOCAL, so a
 subscriber whose side of the discovery is still catching up fetches it then).
 
-With --wait it returns when the retarget node has streamed the last joint reference of
+With --wait it first waits until its /robostar/events subscription has matched the retarget
+node's publisher (events are VOLATILE: a just-started or just-respawned peer can take seconds
+to discover), then returns when the retarget node has streamed the last joint reference of
 this sentence and /joint_states shows the robot settled (every joint slower than
 --settle-velocity for --settle-time). Exit status: 0 done, 1 failed or dropped by a stage
 (its reason is printed), 2 timed out or nobody listening.
@@ -32,7 +34,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from robostar_core import topics as T
-from robostar_core.rosmain import wait_for_subscriber
+from robostar_core.rosmain import wait_for_publisher, wait_for_subscriber
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -50,6 +52,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "--subscriber-node",
         default="robostar_generator",
         help="node whose subscription to wait for ('' = any subscriber)",
+    )
+    ap.add_argument(
+        "--events-node",
+        default="robostar_retarget",
+        help="with --wait: node whose /robostar/events publisher to match before publishing"
+        " (its events are not kept for late subscribers)",
     )
     ap.add_argument(
         "--ack-timeout",
@@ -98,8 +106,11 @@ def main(argv: list[str] | None = None) -> int:
             state["last_moving"] = time.monotonic()
 
     pub = node.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
+    events_sub = None
     if args.wait:
-        node.create_subscription(PipelineEvent, T.EVENTS, on_event, T.qos_profile(T.EVENTS))
+        events_sub = node.create_subscription(
+            PipelineEvent, T.EVENTS, on_event, T.qos_profile(T.EVENTS)
+        )
         node.create_subscription(
             JointState, T.JOINT_STATES, on_joints, T.qos_profile(T.JOINT_STATES)
         )
@@ -119,6 +130,14 @@ def main(argv: list[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return 2
+        if events_sub is not None and not wait_for_publisher(
+            node, events_sub, T.EVENTS, node_name=args.events_node, timeout=args.discovery_timeout
+        ):
+            print(
+                f"say: {args.events_node}'s /robostar/events not matched after"
+                f" {args.discovery_timeout:.0f} s; publishing anyway (its events may be missed)",
+                file=sys.stderr,
+            )
         pub.publish(String(data=text))
         acked = pub.wait_for_all_acked(Duration(nanoseconds=int(args.ack_timeout * 1e9)))
         note = "" if acked else " (not acknowledged by every subscriber)"

@@ -115,6 +115,33 @@ def wait_for_subscriber(
     return True
 
 
+def wait_for_publisher(
+    node: Any, subscription: Any, topic: str, *, node_name: str, timeout: float
+) -> bool:
+    """Spin ``node`` until ``subscription`` has matched every publisher of ``topic`` that the
+    graph shows, one of them belonging to the node ``node_name``.
+
+    For a VOLATILE topic whose first sample must not be missed (a process that has just
+    started, or a peer that has just been respawned, can take seconds to discover). Returns
+    False after ``timeout`` seconds [s] without that; never blocks longer.
+    """
+    import time
+
+    import rclpy
+
+    def ready() -> bool:
+        pubs = node.get_publishers_info_by_topic(topic)
+        wanted = any(p.node_name == node_name for p in pubs)
+        return wanted and subscription.get_publisher_count() >= len(pubs)
+
+    t_end = time.monotonic() + timeout
+    while not ready():
+        if time.monotonic() >= t_end:
+            return False
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return True
+
+
 class DedupedInput:
     """Pass each sample to ``callback`` once, however many subscriptions received it.
 

@@ -287,3 +287,35 @@ def test_token_history_reaches_a_late_retarget_subscription_within_the_lifespan_
         late.destroy_node()
         probe.close()
     assert got == ["tok-fresh"] and matched == [1]
+
+
+def test_wait_for_publisher_needs_the_named_nodes_publisher(ros_env: dict[str, str]) -> None:
+    """say.py --wait matches the retarget node's events publisher before it publishes: the
+    wait fails within its timeout while only another node publishes, succeeds once the named
+    one does."""
+    from robostar_msgs.msg import PipelineEvent
+
+    from robostar_core import topics as T
+    from robostar_core.rosmain import wait_for_publisher
+
+    probe = EventProbe("qos_probe_wait")
+    sub = next(iter(probe.node.subscriptions))
+    other = rclpy.create_node("some_other_node")
+    named = None
+    try:
+        other.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
+        t0 = time.monotonic()
+        assert not wait_for_publisher(
+            probe.node, sub, T.EVENTS, node_name="robostar_retarget", timeout=1.0
+        )
+        assert time.monotonic() - t0 < 5.0
+        named = rclpy.create_node("robostar_retarget")
+        named.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
+        assert wait_for_publisher(
+            probe.node, sub, T.EVENTS, node_name="robostar_retarget", timeout=30.0
+        )
+    finally:
+        for n in (other, named):
+            if n is not None:
+                n.destroy_node()
+        probe.close()
