@@ -90,6 +90,20 @@ def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> Non
         rclpy.try_shutdown()
 
 
+def _spin_until(node: Any, ready: Any, timeout: float) -> bool:
+    """Spin ``node`` until ``ready()``; False after ``timeout`` seconds [s], never longer."""
+    import time
+
+    import rclpy
+
+    t_end = time.monotonic() + timeout
+    while not ready():
+        if time.monotonic() >= t_end:
+            return False
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return True
+
+
 def wait_for_subscriber(
     node: Any, publisher: Any, topic: str, *, node_name: str | None, timeout: float
 ) -> bool:
@@ -98,21 +112,13 @@ def wait_for_subscriber(
 
     Returns False after ``timeout`` seconds [s] without that; never blocks longer.
     """
-    import time
-
-    import rclpy
 
     def ready() -> bool:
         subs = node.get_subscriptions_info_by_topic(topic)
         wanted = any(node_name is None or s.node_name == node_name for s in subs)
         return wanted and publisher.get_subscription_count() >= len(subs)
 
-    t_end = time.monotonic() + timeout
-    while not ready():
-        if time.monotonic() >= t_end:
-            return False
-        rclpy.spin_once(node, timeout_sec=0.05)
-    return True
+    return _spin_until(node, ready, timeout)
 
 
 def wait_for_publisher(
@@ -125,21 +131,13 @@ def wait_for_publisher(
     started, or a peer that has just been respawned, can take seconds to discover). Returns
     False after ``timeout`` seconds [s] without that; never blocks longer.
     """
-    import time
-
-    import rclpy
 
     def ready() -> bool:
         pubs = node.get_publishers_info_by_topic(topic)
         wanted = any(p.node_name == node_name for p in pubs)
         return wanted and subscription.get_publisher_count() >= len(pubs)
 
-    t_end = time.monotonic() + timeout
-    while not ready():
-        if time.monotonic() >= t_end:
-            return False
-        rclpy.spin_once(node, timeout_sec=0.05)
-    return True
+    return _spin_until(node, ready, timeout)
 
 
 class DedupedInput:

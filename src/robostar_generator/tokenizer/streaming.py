@@ -53,6 +53,7 @@ class StreamingDecoder:
         self._tokens: dict[str, list[int]] = {p: [] for p in layout.PARTS}
         self._emitted = 0  # frames returned so far
         self._last: torch.Tensor | None = None  # (1, 133) the last frame returned (hold gate)
+        self._part_index = {p: tokenizer._index(p) for p in layout.PARTS}
         self._finished = False
 
     @property
@@ -131,7 +132,3 @@ class StreamingDecoder:
             out[..., ix] = apply_hold(proposal[:, lo:hi, ix], gates[p][:, lo:hi], previous)
         self._last = out[:, -1]
         return out[0].cpu().numpy().astype(np.float32)
-
-    @property
-    def _part_index(self) -> dict[str, torch.Tensor]:
-        return {p: self.tokenizer._index(p) for p in layout.PARTS}
