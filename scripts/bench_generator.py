@@ -14,11 +14,16 @@ several finest-scale lengths L_M (fixed through the user-length override):
   lookahead of tokens), median of --repeats runs; with ``--baseline CKPT`` the same for another
   checkpoint decoded in scale order (the code before wavefront decoding) and the ratio, the
   two timed in alternating runs (the ratio of medians and the median of per-pair ratios);
+  with ``--baseline-rev REV`` the same against the product as it was at a git revision: that
+  revision's ``src/`` (``git archive``) and its embedded default, timed in a child process that
+  imports the old code, in runs alternating with the model's;
 - peak resident memory of the process [MiB] (ru_maxrss, after each configuration).
 
 Example:
     python scripts/bench_generator.py --lengths 10 25 50 --repeats 2 > bench.json
     python scripts/bench_generator.py --checkpoint outputs/gen/best --batch 4
+    python scripts/bench_generator.py --checkpoint src/robostar_generator/assets/default/generator \
+        --first-frame-only --baseline-rev e4aba3f --repeats 25
 """
 
 from __future__ import annotations
@@ -28,7 +33,10 @@ import dataclasses
 import json
 import os
 import resource
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,6 +48,38 @@ from robostar_generator.model import BackboneConfig, GeneratorConfig, SignGenera
 from robostar_generator.tokenizer.streaming import StreamingDecoder
 
 SENTENCE = "my friend and i will meet at the library tomorrow morning"
+DEFAULT_CHECKPOINT = "src/robostar_generator/assets/default/generator"
+ROOT = Path(__file__).resolve().parents[1]
+
+# The child process of --baseline-rev: it imports the revision's robostar_generator (only the
+# calls every revision since streaming has: SignGenerator.load, generate_stream with length
+# and chunk_tokens, StreamingDecoder.push / finish) and times one first final frame per line
+# read from stdin, after two warm-up runs.
+_REVISION_TIMER = """
+import os, sys, time
+import torch
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+torch.set_num_threads(int(sys.argv[3]))
+from robostar_generator.model import SignGenerator
+from robostar_generator.tokenizer.streaming import StreamingDecoder
+gen = SignGenerator.load(sys.argv[1])
+gen.network.eval()
+text, L = sys.argv[2], int(sys.argv[4])
+def first_frame():
+    dec = StreamingDecoder(gen.tokenizer)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for chunk in gen.generate_stream(text, length=L, chunk_tokens=1):
+        frames = dec.push(chunk.tokens)
+        if chunk.final and len(frames) == 0:
+            frames = dec.finish()
+        if len(frames):
+            break
+    return time.perf_counter() - t0, time.process_time() - c0
+first_frame(); first_frame()
+print("ready", flush=True)
+for line in sys.stdin:
+    print("%.9f %.9f" % first_frame(), flush=True)
+"""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,6 +101,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--baseline", type=Path,
         help="another checkpoint whose time to the first final frame is measured in the same "
         "run (scale order, as the code before wavefront decoding), with the ratio",
+    )  # fmt: skip
+    p.add_argument(
+        "--baseline-rev", metavar="REV",
+        help="a git revision of this repository whose code and embedded default are timed to the "
+        "first final frame in a child process, alternating with the model (the product as it was)",
+    )  # fmt: skip
+    p.add_argument(
+        "--baseline-rev-checkpoint", default=DEFAULT_CHECKPOINT,
+        help="the checkpoint inside that revision (default: its embedded default)",
     )  # fmt: skip
     p.add_argument("--first-frame-only", action="store_true", help="only the first-frame timings")
     p.add_argument(
@@ -172,6 +221,95 @@ def paired_first_frame(
     )
 
 
+def revision_source(rev: str, into: Path) -> tuple[str, Path]:
+    """Extract ``src/`` of git revision ``rev`` of this repository into ``into``; return the
+    full commit id and the extracted ``src`` folder."""
+    sha = subprocess.run(
+        ["git", "rev-parse", "--verify", f"{rev}^{{commit}}"],
+        cwd=ROOT, capture_output=True, text=True,
+    )  # fmt: skip
+    if sha.returncode != 0:
+        raise SystemExit(f"--baseline-rev {rev!r}: not a revision of {ROOT} ({sha.stderr.strip()})")
+    commit = sha.stdout.strip()
+    tar = into / "src.tar"
+    with tar.open("wb") as f:
+        subprocess.run(["git", "archive", commit, "src"], cwd=ROOT, stdout=f, check=True)
+    with tarfile.open(tar) as t:
+        t.extractall(into, filter="data")
+    return commit, into / "src"
+
+
+class RevisionTimer:
+    """A child process running another revision's code: each :meth:`time` is one first final
+    frame (wall, CPU seconds) measured there."""
+
+    def __init__(self, src: Path, checkpoint: Path, text: str, L: int, threads: int) -> None:
+        env = {**os.environ, "PYTHONPATH": str(src), "HF_HUB_OFFLINE": "1"}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", _REVISION_TIMER, str(checkpoint), text, str(threads), str(L)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=src.parent,
+        )  # fmt: skip
+        if self._line() != "ready":
+            raise SystemExit(f"the revision's timer did not start (exit {self.proc.poll()})")
+
+    def _line(self) -> str:
+        line = self.proc.stdout.readline()
+        if not line:
+            raise SystemExit(f"the revision's timer stopped (exit {self.proc.wait()})")
+        return line.strip()
+
+    def time(self) -> tuple[float, float]:
+        self.proc.stdin.write("go\n")
+        self.proc.stdin.flush()
+        wall, cpu = self._line().split()
+        return float(wall), float(cpu)
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(timeout=60)
+
+
+def first_frame_vs_revision(gen: SignGenerator, args) -> dict:
+    """The model against ``--baseline-rev``: alternating runs, medians and per-pair ratios."""
+    L = 25
+    with tempfile.TemporaryDirectory(prefix="robostar-rev-") as tmp:
+        commit, src = revision_source(args.baseline_rev, Path(tmp))
+        checkpoint = src.parent / args.baseline_rev_checkpoint
+        if not (checkpoint / "generator.json").is_file():
+            raise SystemExit(f"{args.baseline_rev_checkpoint} is not a generator at {commit[:12]}")
+        timer = RevisionTimer(src, checkpoint, args.text, L, args.threads)
+        try:
+            first_frame_seconds(gen, args.text, L, args.order)  # warm-up
+            runs = {"base": ([], []), "model": ([], [])}
+            for k in range(max(1, args.repeats)):
+                for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
+                    if name == "base":
+                        wall, cpu = timer.time()
+                    else:
+                        c0 = time.process_time()
+                        wall = first_frame_seconds(gen, args.text, L, args.order)[0]
+                        cpu = time.process_time() - c0
+                    runs[name][0].append(wall)
+                    runs[name][1].append(cpu)
+        finally:
+            timer.close()
+    (bw, bc), (mw, mc) = runs["base"], runs["model"]
+    return {
+        "L_M": L,
+        "baseline_rev": args.baseline_rev,
+        "baseline_commit": commit,
+        "baseline_checkpoint": args.baseline_rev_checkpoint,
+        "baseline_time_to_first_final_frame_s": float(np.median(bw)),
+        "baseline_cpu_s_to_first_final_frame": float(np.median(bc)),
+        "model_order": args.order,
+        "model_time_to_first_final_frame_s": float(np.median(mw)),
+        "model_cpu_s_to_first_final_frame": float(np.median(mc)),
+        "ratio_wall": float(np.median(mw) / np.median(bw)),
+        "ratio_cpu": float(np.median(mc) / np.median(bc)),
+        "ratio_wall_paired_median": float(np.median(np.asarray(mw) / np.asarray(bw))),
+    }
+
+
 def bench(gen: SignGenerator, name: str, args) -> dict:
     texts = [args.text] * args.batch
     fps = gen.config.fps
@@ -262,6 +400,8 @@ def main(argv: list[str] | None = None) -> int:
             "ratio_cpu": n_cpu / b_cpu,
             "ratio_wall_paired_median": paired,
         }
+    if args.baseline_rev:
+        out["first_frame_vs_revision"] = first_frame_vs_revision(gen, args)
     out["load_average_1min_at_end"] = os.getloadavg()[0]
     print(json.dumps(out, indent=1))
     return 0

@@ -5,8 +5,14 @@ use_cache=False) -> (h, cache)``:
 
 - x: (B, L, D) decoder inputs (motion-token embeddings + scale + position + H_m);
 - memory: (B, S, H) encoder states, memory_mask: (B, S) bool (True = real token);
-- cache: the state returned by the previous call *within the same scale* (a scale always
-  starts with ``cache=None``: self-attention never sees another scale).
+- cache: the state returned by the previous call *within the same scale* (a scale starts
+  with ``cache=None`` or with ``decoder.new_cache(memory)``: self-attention never sees another
+  scale).
+
+``decoder.new_cache(memory)`` returns an empty per-scale cache (or ``None``). Ours fills in the
+cross-attention keys/values of the memory, computed once per sentence by ``memory_kv`` and
+shared by every scale: the memory is the same for all of them, and projecting it (text states
+plus cue rows, about 90 rows of width 384) is the most expensive part of a decoding step.
 
 :class:`TransformerMotionDecoder` is ours (pre-LN, used with the MiniLM / from-scratch
 encoders); :class:`HFMotionDecoder` runs a Hugging Face encoder-decoder's own decoder stack
@@ -32,11 +38,20 @@ class LayerCache:
     cross_v: torch.Tensor | None = None
 
 
+MemoryKV = list[tuple[torch.Tensor, torch.Tensor]]  # per layer: cross keys, values (B, h, S, dh)
+
+
 @dataclass
 class DecoderCache:
     """KV cache of :class:`TransformerMotionDecoder` for one scale."""
 
     layers: list[LayerCache] = field(default_factory=list)
+
+    @classmethod
+    def from_memory(cls, memory_kv: MemoryKV) -> DecoderCache:
+        """An empty cache whose cross-attention keys/values are ``memory_kv`` (shared, never
+        written in place)."""
+        return cls([LayerCache(cross_k=k, cross_v=v) for k, v in memory_kv])
 
     @property
     def length(self) -> int:
@@ -92,11 +107,13 @@ class _DecoderLayer(nn.Module):
         if cache is not None and cache.self_k is not None:
             k = torch.cat([cache.self_k, k], dim=2)
             v = torch.cat([cache.self_v, v], dim=2)
-        past = k.shape[2] - x.shape[1]
+        L = x.shape[1]
+        past = k.shape[2] - L
         if past == 0:
-            x = x + self.drop(self.self_attn.attend(h, k, v, None, causal=x.shape[1] > 1))
+            x = x + self.drop(self.self_attn.attend(h, k, v, None, causal=L > 1))
+        elif L == 1:  # one new query (a cached decoding step) sees every key: no mask
+            x = x + self.drop(self.self_attn.attend(h, k, v, None, causal=False))
         else:  # new queries at positions past..past+L-1 see keys 0..their own position
-            L = x.shape[1]
             allowed = torch.ones(L, k.shape[2], dtype=torch.bool, device=x.device).tril(past)
             x = x + self.drop(self.self_attn.attend(h, k, v, allowed, causal=False))
         if cache is not None:
@@ -135,6 +152,36 @@ class TransformerMotionDecoder(nn.Module):
         self.ln_out = nn.LayerNorm(d_model)
         self.drop = nn.Dropout(dropout)
 
+    def memory_kv(self, memory: torch.Tensor, mask: torch.Tensor | None = None) -> MemoryKV:
+        """Cross-attention keys/values of the memory (B, S, H), one pair per layer.
+
+        With ``mask`` (B, S) only the real rows are projected; the keys/values of padded rows
+        are zeros, which attention never reads (their mask is False). A guided batch pads the
+        two-row empty prompt to the sentence's memory length, so this halves the work.
+        """
+        if mask is None or bool(mask.all()):
+            return [layer.cross_attn.project_kv(memory) for layer in self.layers]
+        rows = memory[mask][None]  # (1, N, H) the real rows of every sample
+        out = []
+        for layer in self.layers:
+            k, v = layer.cross_attn.project_kv(rows)  # (1, h, N, dh)
+            full_k = k.new_zeros(*mask.shape, k.shape[1], k.shape[3])  # (B, S, h, dh)
+            full_v = torch.zeros_like(full_k)
+            full_k[mask], full_v[mask] = k[0].transpose(0, 1), v[0].transpose(0, 1)
+            out.append((full_k.transpose(1, 2), full_v.transpose(1, 2)))
+        return out
+
+    def new_cache(
+        self,
+        memory: torch.Tensor,
+        memory_kv: MemoryKV | None = None,
+        mask: torch.Tensor | None = None,
+    ) -> DecoderCache:
+        """An empty cache for one scale, its cross-attention keys/values those of ``memory``
+        (``memory_kv`` when given, computed once and shared by every scale of a sentence)."""
+        kv = self.memory_kv(memory, mask) if memory_kv is None else memory_kv
+        return DecoderCache.from_memory(kv)
+
     def forward(
         self,
         x: torch.Tensor,
@@ -167,6 +214,14 @@ class HFMotionDecoder(nn.Module):
         super().__init__()
         self.stack = decoder
         self.d_model = d_model
+
+    def memory_kv(self, memory: torch.Tensor, mask: torch.Tensor | None = None) -> None:
+        """Nothing to share: the Hugging Face stack builds its own cache."""
+        return None
+
+    def new_cache(self, memory: torch.Tensor, memory_kv: None = None, mask=None) -> None:
+        """``None``: the stack's own cache starts empty on the first call of a scale."""
+        return None
 
     def forward(self, x, memory, memory_mask, cache=None, use_cache: bool = False):
         """Same contract as :meth:`TransformerMotionDecoder.forward`."""

@@ -400,6 +400,7 @@ class NextScaleGenerator(nn.Module):
         text, lengths, gen = self._guided(text, lengths, sampling, uncond)
         lens = scale_lengths(lengths, self.config.divisors)
         contexts: list[torch.Tensor] = []
+        memory_kv = self.decoder.memory_kv(text.hidden, text.mask) if use_cache else None
         for m in range(self.config.num_scales):
             width = int(lens[m].max())
             H_m = self.cross_scale(m, contexts, lens[:m], lens[m], width)
@@ -407,7 +408,8 @@ class NextScaleGenerator(nn.Module):
                 p: torch.zeros(len(lengths), width, dtype=torch.long, device=lengths.device)
                 for p in PARTS
             }
-            cache, prev, inputs = None, None, []
+            cache = self.decoder.new_cache(text.hidden, memory_kv) if use_cache else None
+            prev, inputs = None, []
             for t in range(width):
                 x_t = self.step_input(m, t, prev, H_m[:, t], lens[m])  # (B, 1, D)
                 if use_cache:
@@ -458,7 +460,9 @@ class NextScaleGenerator(nn.Module):
             [alignment_indices(lens[k], lens[m], widths[m]) for k in range(m)] for m in range(M)
         ]
         need = [[src.max(0).values for src in sources[m]] for m in range(M)]  # (width_m,) each
-        state = {"pos": [0] * M, "cache": [None] * M, "prev": [None] * M}
+        memory_kv = self.decoder.memory_kv(text.hidden, text.mask)  # shared by every scale
+        caches = [self.decoder.new_cache(text.hidden, memory_kv) for _ in range(M)]
+        state = {"pos": [0] * M, "cache": caches, "prev": [None] * M}
 
         def advance(m: int) -> Iterator[DecodeStep]:
             t = state["pos"][m]

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
 
 from robostar_core.motion import Motion
 from robostar_generator.model.backbone import build_backbone, write_backbone_manifest
@@ -146,6 +147,7 @@ class SignGenerator:
         self.use_cache = use_cache
         self.sampling = sampling if sampling is not None else Sampling()
         self._uncond_cache: tuple[tuple, Any] | None = None
+        self._params: tuple[nn.Module, list[nn.Parameter]] | None = None
         self.provenance: dict[str, Any] = {}  # e.g. data_fingerprint; saved in generator.json
 
     @property
@@ -240,7 +242,9 @@ class SignGenerator:
         if sampling is None or not sampling.guided:
             return None
         net = self._inference_network()
-        key = (str(self.device), sum(p._version for p in net.parameters()))
+        if self._params is None or self._params[0] is not net:  # walking the modules costs ~1 ms
+            self._params = (net, list(net.parameters()))
+        key = (str(self.device), sum(p._version for p in self._params[1]))
         if self._uncond_cache is None or self._uncond_cache[0] != key:
             self._uncond_cache = (key, net.condition(net.encode_prompts([""]), None))
         return self._uncond_cache[1]

@@ -48,7 +48,8 @@ class StreamingDecoder:
     """
 
     def __init__(self, tokenizer: MotionTokenizer) -> None:
-        self.tokenizer = tokenizer.eval()
+        # eval() walks every submodule: only when needed (a decoder is made per sentence)
+        self.tokenizer = tokenizer.eval() if tokenizer.training else tokenizer
         self._decoder = tokenizer.parts["body"].decoder  # all parts share the architecture
         self._tokens: dict[str, list[int]] = {p: [] for p in layout.PARTS}
         self._emitted = 0  # frames returned so far
