@@ -221,16 +221,21 @@ def paired_first_frame(
     )
 
 
-def revision_source(rev: str, into: Path) -> tuple[str, Path]:
-    """Extract ``src/`` of git revision ``rev`` of this repository into ``into``; return the
-    full commit id and the extracted ``src`` folder."""
+def resolve_revision(rev: str) -> str:
+    """The full commit id of ``rev`` in this repository (SystemExit when there is none)."""
     sha = subprocess.run(
         ["git", "rev-parse", "--verify", f"{rev}^{{commit}}"],
         cwd=ROOT, capture_output=True, text=True,
     )  # fmt: skip
     if sha.returncode != 0:
         raise SystemExit(f"--baseline-rev {rev!r}: not a revision of {ROOT} ({sha.stderr.strip()})")
-    commit = sha.stdout.strip()
+    return sha.stdout.strip()
+
+
+def revision_source(rev: str, into: Path) -> tuple[str, Path]:
+    """Extract ``src/`` of git revision ``rev`` of this repository into ``into``; return the
+    full commit id and the extracted ``src`` folder."""
+    commit = resolve_revision(rev)
     tar = into / "src.tar"
     with tar.open("wb") as f:
         subprocess.run(["git", "archive", commit, "src"], cwd=ROOT, stdout=f, check=True)
@@ -353,6 +358,8 @@ def bench(gen: SignGenerator, name: str, args) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    if args.baseline_rev:
+        resolve_revision(args.baseline_rev)  # fail before loading anything
     torch.set_num_threads(args.threads)
     if args.checkpoint:
         gen = SignGenerator.load(args.checkpoint)

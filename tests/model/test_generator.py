@@ -170,3 +170,44 @@ def test_wavefront_decoding_gives_the_scale_order_tokens(seed: int) -> None:
         first_finest = next(i for i, (m, _, _) in enumerate(order) if m == 3)
         coarse_total = sum(int(-(-max(L) // d)) for d in (8, 4, 2))
         assert first_finest <= 3 < coarse_total or max(L) <= 2
+
+
+def _count_memory_projections(net) -> list[int]:
+    """A counter of calls to the decoder's cross-attention key/value projections."""
+    calls = [0]
+    for layer in net.decoder.layers:
+        layer.cross_attn.kv.register_forward_hook(lambda *_: calls.__setitem__(0, calls[0] + 1))
+    return calls
+
+
+def test_the_memory_is_projected_once_per_sentence_not_once_per_scale() -> None:
+    """The cross-attention keys/values of the text (and cue) memory are the same for every
+    scale: scale order and wavefront order project them once per decoder layer."""
+    net = tiny_network(seed=3).eval()
+    enc = net.backbone.encode(["the quick brown fox", "hi"])
+    calls = _count_memory_projections(net)
+    net.decode(enc, torch.tensor([13, 6]))
+    assert calls[0] == len(net.decoder.layers)
+    calls[0] = 0
+    list(net.iter_decode_wavefront(enc, torch.tensor([13, 6])))
+    assert calls[0] == len(net.decoder.layers)
+
+
+def test_padded_memory_rows_never_change_the_tokens() -> None:
+    """Only real memory rows are projected: garbage in a padded row changes nothing."""
+    net = tiny_network(seed=4).eval()
+    enc = net.backbone.encode(["a much longer sentence than the other", "b"])
+    L = torch.tensor([9, 7])
+    assert not bool(enc.mask.all())
+    ref = net.decode(enc, L)
+    hidden = enc.hidden.clone()
+    hidden[~enc.mask] = 1e6
+    noisy = type(enc)(hidden, enc.mask, enc.truncated)
+    for a, b in zip(ref, net.decode(noisy, L), strict=True):
+        for p in PARTS:
+            assert torch.equal(a[p], b[p])
+    kv_full = net.decoder.memory_kv(enc.hidden)
+    kv_real = net.decoder.memory_kv(noisy.hidden, noisy.mask)
+    keep = enc.mask[:, None, :, None]  # (B, 1, S, 1)
+    for (kf, vf), (kr, vr) in zip(kv_full, kv_real, strict=True):
+        assert torch.allclose(kf * keep, kr, atol=1e-5) and torch.allclose(vf * keep, vr, atol=1e-5)

@@ -75,3 +75,28 @@ def test_bench_soak_accounts_for_every_sentence(tmp_path: Path, ros_env: dict[st
     assert report["signed"] + sum(report["failed_after_accept"].values()) == report["accepted"]
     assert report["failed_after_first_reference"] == 0
     assert set(report["rss_mib"]) == {"generator", "retarget", "sim"}
+
+
+def test_bench_generator_times_a_git_revision_against_the_model() -> None:
+    """--baseline-rev runs the product as it was at a revision (here HEAD's own code and
+    default) in a child process, alternating with the model."""
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not a git checkout")
+    report = _run("bench_generator.py", "--checkpoint",
+                  "src/robostar_generator/assets/default/generator", "--first-frame-only",
+                  "--baseline-rev", "HEAD", "--repeats", "2")  # fmt: skip
+    rev = report["first_frame_vs_revision"]
+    assert rev["baseline_commit"] == head.stdout.strip() and rev["L_M"] == 25
+    for who in ("baseline", "model"):
+        assert rev[f"{who}_time_to_first_final_frame_s"] > 0
+        assert rev[f"{who}_cpu_s_to_first_final_frame"] > 0
+    assert rev["ratio_wall"] == pytest.approx(
+        rev["model_time_to_first_final_frame_s"] / rev["baseline_time_to_first_final_frame_s"]
+    )
+    bad = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "bench_generator.py"), "--first-frame-only",
+         "--baseline-rev", "no-such-revision-xyz"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT,
+    )  # fmt: skip
+    assert bad.returncode != 0 and "not a revision" in bad.stderr
