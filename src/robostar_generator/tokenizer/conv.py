@@ -48,9 +48,30 @@ class ResBlock(nn.Module):
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         h = F.pad(F.relu(x), (self.left, self.right))
-        h = self.conv1(h) * mask  # (B, C, T)
+        h = _dilated_conv(self.conv1, h) * mask  # (B, C, T)
         h = self.conv2(F.relu(h))
         return (x + h) * mask
+
+
+def _dilated_conv(conv: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
+    """``conv(x)``, through oneDNN for a dilated conv of one float32 CPU sequence.
+
+    PyTorch sends a batch-1 CPU convolution of a short input (under 20,480 values) to its
+    native kernels, and a dilated one to ``slow_conv_dilated2d``, which is 2-3x slower than
+    oneDNN here (0.29 against 0.11 ms at width 128, 12 frames, one thread): that is the streaming
+    decoder's every window. Larger batches already take oneDNN. Same result to float rounding.
+    """
+    if (
+        conv.dilation[0] > 1
+        and x.shape[0] == 1
+        and x.device.type == "cpu"
+        and x.dtype == torch.float32
+        and torch.backends.mkldnn.is_available()
+    ):
+        return torch.mkldnn_convolution(
+            x, conv.weight, conv.bias, conv.padding, conv.stride, conv.dilation, conv.groups
+        )
+    return conv(x)
 
 
 class ResStack(nn.Module):
