@@ -151,7 +151,9 @@ class PretrainedEncoderBackbone(LanguageBackbone):
         self.encoder = encoder
 
     def run_encoder(self, ids, mask):
-        return self.encoder(input_ids=ids, attention_mask=mask.long()).last_hidden_state
+        # no padding (one sentence): no mask, the same states without building a 4-D mask
+        attention = None if bool(mask.all()) else mask.long()
+        return self.encoder(input_ids=ids, attention_mask=attention).last_hidden_state
 
     def pretrained_parameters(self) -> list[nn.Parameter]:
         return list(self.encoder.parameters())
