@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,15 +11,12 @@ import torch
 from robostar_core.motion.motion import Motion
 from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
 from tests.eval._motions import motion_set
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "evaluate.py"
+from tests.script_loader import load_script
 
 
 @pytest.fixture
 def evaluate(monkeypatch):
-    spec = importlib.util.spec_from_file_location("evaluate_script", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("evaluate")
     splits = {
         s: [
             Motion(x, fps=24.0, text=f"{s} sentence {i}", name=f"{s}_{i}")

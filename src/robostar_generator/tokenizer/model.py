@@ -143,9 +143,7 @@ class PartTokenizer(nn.Module):
 
     def decode_codes(self, codes: torch.Tensor, token_mask: torch.Tensor) -> torch.Tensor:
         """(B, L, d_q) code vectors -> (B, 4L, d_p) normalised motion."""
-        m = token_mask[:, None, :].to(codes.dtype)  # (B, 1, L)
-        h = self.proj_out(codes).transpose(1, 2)  # (B, C, L)
-        return self.decoder(h, m).transpose(1, 2)
+        return self.decoder(*self._decoder_input(codes, token_mask)).transpose(1, 2)
 
     def decode(self, indices: torch.Tensor, token_mask: torch.Tensor) -> torch.Tensor:
         """(B, L) ids in [0, K) -> (B, 4L, d_p) normalised motion (raises TokenIndexError)."""
@@ -156,10 +154,16 @@ class PartTokenizer(nn.Module):
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """(B, L) ids -> the decoder's proposals (B, 4L, d_p) (normalised) and hold gates
         (B, 4L, 1), before the hold recurrence (gates None without a hold gate)."""
-        m = token_mask[:, None, :].to(self.proj_out.weight.dtype)
-        h = self.proj_out(self._codes(indices, token_mask)).transpose(1, 2)
+        h, m = self._decoder_input(self._codes(indices, token_mask), token_mask)
         proposal, gate = self.decoder.proposals(h, m)
         return proposal.transpose(1, 2), None if gate is None else gate.transpose(1, 2)
+
+    def _decoder_input(
+        self, codes: torch.Tensor, token_mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, L, d_q) codes -> the decoder's input (B, C, L) and mask (B, 1, L)."""
+        m = token_mask[:, None, :].to(codes.dtype)
+        return self.proj_out(codes).transpose(1, 2), m
 
     def _codes(self, indices: torch.Tensor, token_mask: torch.Tensor) -> torch.Tensor:
         safe = torch.where(token_mask, indices, torch.zeros_like(indices))
