@@ -136,6 +136,12 @@ def build_parser() -> argparse.ArgumentParser:
         " as the model flags build; a fresh optimizer and lr schedule; ignored when OUT/last.pt"
         " resumes a run)",
     )
+    o.add_argument(
+        "--schedule-offset", type=int, default=0, metavar="N",
+        help="updates added to the step the self-conditioning / context-corruption ramps see: with"
+        " --init-from a checkpoint trained for N updates, N continues them at the strength they"
+        " had reached (0: they restart)",
+    )  # fmt: skip
     o.add_argument("--threads", type=int, help="torch CPU threads")
     o.add_argument(
         "--eval-only",
@@ -336,6 +342,7 @@ def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
         lr_schedule=args.lr_schedule,
         warmup_updates=args.warmup,
         ckpt_every=args.ckpt_every,
+        schedule_offset=args.schedule_offset,
     )
     return Trainer(generator, train_set, val, tc, val_references=val_references).fit()
 

@@ -94,6 +94,28 @@ def test_resume_continues_from_the_last_state(tmp_path, toy_data) -> None:
     assert t.fit()["step"] == 3
 
 
+@pytest.mark.parametrize("offset", [0, 2000])
+def test_schedule_offset_moves_the_corruption_ramps_not_the_updates(
+    tmp_path, toy_data, offset: int
+) -> None:
+    """A warm start continues self-conditioning / context corruption where they were."""
+    train, _ = toy_data
+    gen = tiny_sign_generator()
+    seen: list[int] = []
+    forward = gen.network.forward
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs["step"])
+        return forward(*args, **kwargs)
+
+    gen.network.forward = spy
+    cfg = _config(tmp_path, max_updates=3, batch_size=2, schedule_offset=offset)
+    assert Trainer(gen, train, [], cfg).fit()["step"] == 3
+    assert seen == [offset, offset + 1, offset + 2]
+    with pytest.raises(TrainError, match="schedule_offset"):
+        Trainer(gen, train, [], _config(tmp_path, schedule_offset=-1))
+
+
 def test_early_stopping_after_patience(tmp_path, toy_data) -> None:
     train, val = toy_data
     cfg = _config(

@@ -57,6 +57,10 @@ class GeneratorTrainConfig:
         lr_schedule: ``"constant"`` (the paper states none) or ``"cosine"`` (decay to
             ``min_lr_ratio`` at ``max_updates``); warmup_updates: linear warm-up.
         ckpt_every: updates between ``last.pt`` saves (also at every evaluation; 0 = only then).
+        schedule_offset: updates added to the step that the self-conditioning and
+            context-corruption ramps see (paper A.3), so a warm start from a checkpoint trained
+            for N updates continues them where they were (pass N) instead of restarting them
+            at 0; the lr schedule still starts fresh.
     """
 
     out_dir: str = "runs/generator"
@@ -81,6 +85,7 @@ class GeneratorTrainConfig:
     warmup_updates: int = 0
     min_lr_ratio: float = 0.1
     ckpt_every: int = 0
+    schedule_offset: int = 0
 
 
 class Trainer:
@@ -109,6 +114,8 @@ class Trainer:
             raise TrainError(f"val_metric={config.val_metric!r}; expected 'dtw_jpe' or 'loss'")
         if config.batch_size < 1 or config.grad_accum < 1:
             raise TrainError(f"batch_size={config.batch_size}, grad_accum={config.grad_accum}")
+        if config.schedule_offset < 0:
+            raise TrainError(f"schedule_offset={config.schedule_offset} must be >= 0")
         self.info = dist_utils.setup_distributed()
         self.generator = generator
         self.config = config
@@ -215,7 +222,7 @@ class Trainer:
                     batch.prompts,
                     batch.scales,
                     batch.lengths,
-                    step=self.step,
+                    step=self.step + cfg.schedule_offset,
                     generator=self.torch_gen,
                     cues=batch.cues,
                 )
