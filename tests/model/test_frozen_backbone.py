@@ -17,13 +17,12 @@ from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
 def build(**overrides) -> SignGenerator:
     torch.manual_seed(0)
     cfg = GeneratorConfig(
-        **overrides,
+        **{"retrieval": False, **overrides},
         d_model=32,
         n_layers=1,
         n_heads=2,
         d_ff=64,
         max_tokens=12,
-        retrieval=False,
         backbone=BackboneConfig(kind="minilm", frozen=True),
     )
     tok = MotionTokenizer(TokenizerConfig(width=16, latent_dim=16, depth=1))
@@ -91,3 +90,32 @@ def test_cached_text_states_give_the_same_loss_as_encoding() -> None:
     assert set(net._text_cache) == set(prompts)
     torch.testing.assert_close(first, direct)
     torch.testing.assert_close(cached, direct)
+
+
+def test_loading_encodes_every_cue_word_once_so_sentences_encode_only_their_prompt(
+    tmp_path: Path,
+) -> None:
+    """A sentence's first frame never waits for its cue words: load() encodes the whole
+    dictionary (sorted batches), and each word's vector is the same as the word alone."""
+    import numpy as np
+
+    from robostar_generator.model.retrieval import SignRetriever
+
+    gen = build(retrieval=True, retrieval_memory=True, retrieval_top_k=4)
+    words = ("LIBRARY", "FRIEND", "MEET", "TOMORROW", "MORNING")
+    codes = {p: np.arange(6) for p in ("body", "left_hand", "right_hand")}
+    gen.retriever = SignRetriever({w: codes for w in words}, top_k=4, tokens_per_part=0)
+    gen.save(tmp_path / "g")
+    loaded = SignGenerator.load(tmp_path / "g")
+    net = loaded.network
+    assert sorted(net._word_cache) == sorted(words)
+    assert loaded.prepare_cue_words() == 0  # nothing left to encode
+    alone = net.word_vectors([["MEET"]], 1)[0, 0]  # cached: compare with a fresh encoding
+    fresh = net.backbone.encode(["meet"])
+    assert torch.allclose(alone, fresh.hidden[0, fresh.mask[0]].mean(0), atol=1e-5)
+
+    calls: list[list[str]] = []
+    encode = net.backbone.encode
+    net.backbone.encode = lambda texts: calls.append(list(texts)) or encode(texts)
+    loaded.generate(["my friend will meet me at the library tomorrow morning"], lengths=[6])
+    assert calls == [["my friend will meet me at the library tomorrow morning"]]

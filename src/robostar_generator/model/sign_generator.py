@@ -434,4 +434,28 @@ class SignGenerator:
             raise CheckpointError(f"{path}: bad 'sampling' in generator.json: {e}") from e
         out = cls(network, tokenizer, retriever, sampling=sampling)
         out.provenance = dict(meta.get("provenance", {}))
+        out.prepare_cue_words()
         return out
+
+    @torch.no_grad()
+    def prepare_cue_words(self, batch_size: int = 64) -> int:
+        """Encode the word vector of every dictionary word's cue now (a frozen backbone keeps
+        them), in sorted batches.
+
+        Otherwise each sentence encodes the cue words it brings in for the first time on the
+        way to its first frame (about 18 ms for a sentence of new words on one CPU thread, a
+        third of the time to the first final frame), and a word's vector carries the float
+        rounding of whichever batch first held it. Done by :meth:`load`; returns the number of
+        words encoded (0 for a trainable backbone or a model without a cue memory).
+        """
+        net = self.network
+        if not (self._retrieves and self.config.retrieval_memory and net.backbone.frozen):
+            return 0
+        words = sorted(set(self.retriever.prototypes) - set(net._word_cache))
+        training = net.training
+        net.eval()
+        for i in range(0, len(words), batch_size):
+            chunk = words[i : i + batch_size]
+            net.word_vectors([chunk], len(chunk))
+        net.train(training)
+        return len(words)
