@@ -211,3 +211,52 @@ def test_padded_memory_rows_never_change_the_tokens() -> None:
     keep = enc.mask[:, None, :, None]  # (B, 1, S, 1)
     for (kf, vf), (kr, vr) in zip(kv_full, kv_real, strict=True):
         assert torch.allclose(kf * keep, kr, atol=1e-5) and torch.allclose(vf * keep, vr, atol=1e-5)
+
+
+def test_a_teacher_forced_prefix_is_kept_and_conditions_the_finer_scales() -> None:
+    """iter_decode(prefix=...) takes the given coarse scales as decoded: they come back
+    unchanged, the finest scale is what the model predicts from them (the scale-order
+    decode of those same tokens, position for position), and bad prefixes raise."""
+    net = tiny_network(seed=5).eval()
+    enc = net.backbone.encode(["the quick brown fox", "hi"])
+    L = torch.tensor([13, 6])
+    free = net.decode(enc, L)
+    forced_src = random_pyramid(net.config, L, seed=3)
+    for k in (1, 2, 3):
+        out = net.decode(enc, L, prefix=forced_src[:k])
+        lens = scale_lengths(L, net.config.divisors)
+        for m in range(k):
+            for p in PARTS:
+                for b in range(2):
+                    n = int(lens[m][b])
+                    assert torch.equal(out[m][p][b, :n], forced_src[m][p][b, :n])
+        # forcing a scale to what the model itself decoded changes nothing downstream
+        same = net.decode(enc, L, prefix=free[:k])
+        for a, c in zip(same, free, strict=True):
+            for p in PARTS:
+                assert torch.equal(a[p], c[p])
+    assert any(
+        not torch.equal(net.decode(enc, L, prefix=forced_src[:3])[3][p], free[3][p]) for p in PARTS
+    )
+    with pytest.raises(TokenRangeError, match="nothing to decode"):
+        net.decode(enc, L, prefix=forced_src)
+    bad = [{p: v.clone() for p, v in forced_src[0].items()}]
+    bad[0]["body"][0, 0] = net.config.vocab_sizes["body"]
+    with pytest.raises(TokenRangeError):
+        net.decode(enc, L, prefix=bad)
+
+
+def test_a_teacher_forced_prefix_under_guidance() -> None:
+    """With classifier-free guidance both halves of the batch read the given coarse ids."""
+    from robostar_generator.model import Sampling
+
+    net = tiny_network(seed=6).eval()
+    enc = net.backbone.encode(["one two three", "four"])
+    uncond = net.backbone.encode([""])
+    L = torch.tensor([9, 5])
+    guided = Sampling(guidance=2.0)
+    free = net.decode(enc, L, sampling=guided, uncond=uncond)
+    same = net.decode(enc, L, sampling=guided, uncond=uncond, prefix=free[:2])
+    for a, c in zip(same, free, strict=True):
+        for p in PARTS:
+            assert torch.equal(a[p], c[p])

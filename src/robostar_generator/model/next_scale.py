@@ -385,6 +385,7 @@ class NextScaleGenerator(nn.Module):
         use_cache: bool = True,
         sampling: Sampling | None = None,
         uncond: EncodedText | None = None,
+        prefix: Sequence[Tokens] = (),
     ) -> Iterator[DecodeStep]:
         """Decoding scale by scale, yielding every position as it is decoded.
 
@@ -394,9 +395,14 @@ class NextScaleGenerator(nn.Module):
         whole prefix (the reference the cache must reproduce token for token). Tokens are the
         argmax unless ``sampling`` says otherwise (:mod:`robostar_generator.model.sampling`;
         guidance needs ``uncond``, the memory of an empty prompt without cues, (1, S', H)).
+
+        ``prefix`` teacher-forces the first ``len(prefix)`` scales: {part: (B, >= L_m)} ids each,
+        taken as decoded (and yielded) instead of predicted, e.g. a ground-truth pyramid, to
+        measure how well the finer scales are predicted from it (``scripts/forced_scales.py``).
         """
         check_lengths(lengths, self.config.max_tokens)
         n_real = len(lengths)
+        forced = self._check_prefix(prefix, lengths)
         text, lengths, gen = self._guided(text, lengths, sampling, uncond)
         lens = scale_lengths(lengths, self.config.divisors)
         contexts: list[torch.Tensor] = []
@@ -408,6 +414,13 @@ class NextScaleGenerator(nn.Module):
                 p: torch.zeros(len(lengths), width, dtype=torch.long, device=lengths.device)
                 for p in PARTS
             }
+            if m < len(forced):  # teacher-forced: both guidance halves read the given ids
+                reps = len(lengths) // n_real
+                out = {p: forced[m][p][:, :width].repeat(reps, 1) for p in PARTS}
+                for t in range(width):
+                    yield DecodeStep(m, t, {p: v[:n_real, t] for p, v in out.items()})
+                contexts.append(self.embed_tokens(out))
+                continue
             cache = self.decoder.new_cache(text.hidden, memory_kv) if use_cache else None
             prev, inputs = None, []
             for t in range(width):
@@ -424,6 +437,26 @@ class NextScaleGenerator(nn.Module):
                 yield DecodeStep(m, t, {p: v[:n_real] for p, v in prev.items()})
             if m + 1 < self.config.num_scales:
                 contexts.append(self.embed_tokens(out))
+
+    def _check_prefix(self, prefix: Sequence[Tokens], lengths: torch.Tensor) -> list[Tokens]:
+        """The teacher-forced scales as long tensors on the lengths' device (at most the
+        coarser scales: the finest is what is decoded)."""
+        if len(prefix) >= self.config.num_scales:
+            raise TokenRangeError(
+                f"a prefix of {len(prefix)} scales leaves nothing to decode "
+                f"({self.config.num_scales} scales)"
+            )
+        scales = [
+            {p: torch.as_tensor(s[p], dtype=torch.long, device=lengths.device) for p in PARTS}
+            for s in prefix
+        ]
+        if scales:  # shapes and ids checked as for training
+            full = scales + [
+                {p: torch.zeros(len(lengths), int(L.max()), dtype=torch.long) for p in PARTS}
+                for L in scale_lengths(lengths, self.config.divisors)[len(scales) :]
+            ]
+            self.check_tokens(full, lengths)
+        return scales
 
     @torch.no_grad()
     def iter_decode_wavefront(
@@ -497,6 +530,7 @@ class NextScaleGenerator(nn.Module):
         use_cache: bool = True,
         sampling: Sampling | None = None,
         uncond: EncodedText | None = None,
+        prefix: Sequence[Tokens] = (),
     ) -> list[Tokens]:
         """All scales, coarse to fine, {part: (B, L_m_pad)} each (see :meth:`iter_decode`)."""
         lens = scale_lengths(lengths, self.config.divisors)
@@ -505,7 +539,7 @@ class NextScaleGenerator(nn.Module):
             for L in lens
         ]
         steps = self.iter_decode(
-            text, lengths, use_cache=use_cache, sampling=sampling, uncond=uncond
+            text, lengths, use_cache=use_cache, sampling=sampling, uncond=uncond, prefix=prefix
         )
         for s in steps:
             for p in PARTS:

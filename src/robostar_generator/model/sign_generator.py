@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -256,6 +256,7 @@ class SignGenerator:
         *,
         lengths: Sequence[int | None] | None = None,
         sampling: Sampling | None = None,
+        prefix: Sequence[Mapping[str, np.ndarray | torch.Tensor]] = (),
     ) -> list[Generation]:
         """Generate every scale and the decoded motion for a batch of sentences.
 
@@ -266,13 +267,23 @@ class SignGenerator:
             sampling: decoding controls (:class:`~robostar_generator.model.sampling.Sampling`;
                 ``None``: :attr:`sampling`, the checkpoint's default; ``Sampling()`` is the
                 paper's greedy argmax).
+            prefix: teacher-forced coarsest scales, {part: (B, >= L_m)} ids each (padded),
+                e.g. the ground truth's pyramid (:meth:`NextScaleGenerator.iter_decode`); needs
+                every length given.
         """
         sampling = self.sampling if sampling is None else sampling
         texts = clean_texts(texts)
         user = self._lengths(lengths, len(texts))
+        if len(prefix) and any(n is None for n in user):
+            raise LengthRangeError("a teacher-forced prefix needs the length of every sentence")
         enc, L, prompts, words = self._encode(texts, user)
         scales = self.network.decode(
-            enc, L, use_cache=self.use_cache, sampling=sampling, uncond=self._uncond(sampling)
+            enc,
+            L,
+            use_cache=self.use_cache,
+            sampling=sampling,
+            uncond=self._uncond(sampling),
+            prefix=prefix,
         )
         per_scale = scale_lengths(L.cpu(), self.config.divisors)
         out = []
