@@ -48,6 +48,19 @@ from robostar_generator.model import BackboneConfig, GeneratorConfig, SignGenera
 from robostar_generator.tokenizer.streaming import StreamingDecoder
 
 SENTENCE = "my friend and i will meet at the library tomorrow morning"
+# --sentences N: first-frame pairs cycle through these (SynthSign vocabulary), so every run can
+# be a sentence the model has not just seen (no cache of the previous run helps)
+SENTENCES = (
+    SENTENCE,
+    "Goodbye later your son will pay their bear again.",
+    "Her soldier loves nine wolfs in the winter.",
+    "Bella will drive to the mountain soon because she walks again.",
+    "In the fall our driver only brings the pink bread.",
+    "The dirty parent has hundred windows at the house.",
+    "On friday the free artist will cry but her monkey is there.",
+    "Does her son prefer world?",
+)
+WARM_UP = "good morning"  # the warm-up run's sentence, never timed
 DEFAULT_CHECKPOINT = "src/robostar_generator/assets/default/generator"
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -65,7 +78,7 @@ from robostar_generator.tokenizer.streaming import StreamingDecoder
 gen = SignGenerator.load(sys.argv[1])
 gen.network.eval()
 text, L = sys.argv[2], int(sys.argv[4])
-def first_frame():
+def first_frame(text=text):
     dec = StreamingDecoder(gen.tokenizer)
     t0, c0 = time.perf_counter(), time.process_time()
     for chunk in gen.generate_stream(text, length=L, chunk_tokens=1):
@@ -78,7 +91,7 @@ def first_frame():
 first_frame(); first_frame()
 print("ready", flush=True)
 for line in sys.stdin:
-    print("%.9f %.9f" % first_frame(), flush=True)
+    print("%.9f %.9f" % first_frame(line.rstrip("\\n")), flush=True)
 """
 
 
@@ -110,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--baseline-rev-checkpoint", default=DEFAULT_CHECKPOINT,
         help="the checkpoint inside that revision (default: its embedded default)",
+    )  # fmt: skip
+    p.add_argument(
+        "--sentences", type=int, default=1, metavar="N",
+        help=f"the first-frame pairs cycle through the first N of {len(SENTENCES)} built-in "
+        "sentences (1: --text every time; with N > 1 caches of the previous run do not help)",
     )  # fmt: skip
     p.add_argument("--first-frame-only", action="store_true", help="only the first-frame timings")
     p.add_argument(
@@ -193,10 +211,10 @@ def first_frame_timing(
 
 
 def paired_first_frame(
-    base: SignGenerator, gen: SignGenerator, text: str, L: int, order: str, repeats: int
+    base: SignGenerator, gen: SignGenerator, texts: list[str], L: int, order: str, repeats: int
 ) -> tuple[tuple[float, float], tuple[float, float], float]:
     """Baseline (scale order) and model timed in alternating runs, so that a change of machine
-    load during the benchmark hits both alike.
+    load during the benchmark hits both alike; pair k times ``texts[k % len(texts)]`` on both.
 
     Returns (baseline wall, baseline CPU), (model wall, model CPU) medians [s] and the median of
     the per-pair wall ratios model / baseline.
@@ -204,8 +222,9 @@ def paired_first_frame(
     runs = {"base": ([], []), "model": ([], [])}
     plan = {"base": (base, "scale"), "model": (gen, order)}
     for g, o in plan.values():
-        first_frame_seconds(g, text, L, o)  # warm-up
+        first_frame_seconds(g, WARM_UP, L, o)
     for k in range(max(1, repeats)):
+        text = texts[k % len(texts)]
         for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
             g, o = plan[name]
             c0 = time.process_time()
@@ -263,8 +282,8 @@ class RevisionTimer:
             raise SystemExit(f"the revision's timer stopped (exit {self.proc.wait()})")
         return line.strip()
 
-    def time(self) -> tuple[float, float]:
-        self.proc.stdin.write("go\n")
+    def time(self, text: str) -> tuple[float, float]:
+        self.proc.stdin.write(text.replace("\n", " ") + "\n")
         self.proc.stdin.flush()
         wall, cpu = self._line().split()
         return float(wall), float(cpu)
@@ -272,6 +291,11 @@ class RevisionTimer:
     def close(self) -> None:
         self.proc.stdin.close()
         self.proc.wait(timeout=60)
+
+
+def pair_texts(args) -> list[str]:
+    """The sentences the first-frame pairs cycle through: --text, or the first --sentences."""
+    return [args.text] if args.sentences <= 1 else list(SENTENCES[: args.sentences])
 
 
 def first_frame_vs_revision(gen: SignGenerator, args) -> dict:
@@ -282,17 +306,19 @@ def first_frame_vs_revision(gen: SignGenerator, args) -> dict:
         checkpoint = src.parent / args.baseline_rev_checkpoint
         if not (checkpoint / "generator.json").is_file():
             raise SystemExit(f"{args.baseline_rev_checkpoint} is not a generator at {commit[:12]}")
-        timer = RevisionTimer(src, checkpoint, args.text, L, args.threads)
+        timer = RevisionTimer(src, checkpoint, WARM_UP, L, args.threads)
+        texts = pair_texts(args)
         try:
-            first_frame_seconds(gen, args.text, L, args.order)  # warm-up
+            first_frame_seconds(gen, WARM_UP, L, args.order)
             runs = {"base": ([], []), "model": ([], [])}
             for k in range(max(1, args.repeats)):
+                text = texts[k % len(texts)]
                 for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
                     if name == "base":
-                        wall, cpu = timer.time()
+                        wall, cpu = timer.time(text)
                     else:
                         c0 = time.process_time()
-                        wall = first_frame_seconds(gen, args.text, L, args.order)[0]
+                        wall = first_frame_seconds(gen, text, L, args.order)[0]
                         cpu = time.process_time() - c0
                     runs[name][0].append(wall)
                     runs[name][1].append(cpu)
@@ -301,6 +327,7 @@ def first_frame_vs_revision(gen: SignGenerator, args) -> dict:
     (bw, bc), (mw, mc) = runs["base"], runs["model"]
     return {
         "L_M": L,
+        "sentences": pair_texts(args),
         "baseline_rev": args.baseline_rev,
         "baseline_commit": commit,
         "baseline_checkpoint": args.baseline_rev_checkpoint,
@@ -390,10 +417,11 @@ def main(argv: list[str] | None = None) -> int:
         base.network.eval()
         L = 25
         (b_ff, b_cpu), (n_ff, n_cpu), paired = paired_first_frame(
-            base, gen, args.text, L, args.order, args.repeats
+            base, gen, pair_texts(args), L, args.order, args.repeats
         )
         out["first_frame_vs_baseline"] = {
             "L_M": L,
+            "sentences": pair_texts(args),
             "baseline": str(args.baseline),
             "baseline_order": "scale",
             "baseline_lookahead_tokens": StreamingDecoder(base.tokenizer).lookahead,

@@ -85,9 +85,10 @@ def test_bench_generator_times_a_git_revision_against_the_model() -> None:
         pytest.skip("not a git checkout")
     report = _run("bench_generator.py", "--checkpoint",
                   "src/robostar_generator/assets/default/generator", "--first-frame-only",
-                  "--baseline-rev", "HEAD", "--repeats", "2")  # fmt: skip
+                  "--baseline-rev", "HEAD", "--repeats", "2", "--sentences", "2")  # fmt: skip
     rev = report["first_frame_vs_revision"]
     assert rev["baseline_commit"] == head.stdout.strip() and rev["L_M"] == 25
+    assert len(rev["sentences"]) == 2 and rev["sentences"][0] != rev["sentences"][1]
     for who in ("baseline", "model"):
         assert rev[f"{who}_time_to_first_final_frame_s"] > 0
         assert rev[f"{who}_cpu_s_to_first_final_frame"] > 0
