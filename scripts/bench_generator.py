@@ -38,6 +38,7 @@ import sys
 import tarfile
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -210,27 +211,50 @@ def first_frame_timing(
     return float(np.median(walls)), float(np.median(tokens)), float(np.median(cpus))
 
 
+def alternate(
+    time_base: Callable[[str], tuple[float, float]],
+    time_model: Callable[[str], tuple[float, float]],
+    texts: list[str],
+    repeats: int,
+) -> dict[str, tuple[list[float], list[float]]]:
+    """``repeats`` pairs of (wall, CPU) timings, baseline and model in alternating order, so
+    that a change of machine load during the benchmark hits both alike; pair k times
+    ``texts[k % len(texts)]`` on both. Returns {"base" | "model": (walls, cpus)}."""
+    runs: dict[str, tuple[list[float], list[float]]] = {"base": ([], []), "model": ([], [])}
+    timers = {"base": time_base, "model": time_model}
+    for k in range(max(1, repeats)):
+        text = texts[k % len(texts)]
+        for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
+            wall, cpu = timers[name](text)
+            runs[name][0].append(wall)
+            runs[name][1].append(cpu)
+    return runs
+
+
+def timed_first_frame(gen: SignGenerator, L: int, order: str) -> Callable[[str], tuple]:
+    """``text -> (wall, CPU)`` seconds to the first final frame of ``gen`` in this process."""
+
+    def run(text: str) -> tuple[float, float]:
+        c0 = time.process_time()
+        wall = first_frame_seconds(gen, text, L, order)[0]
+        return wall, time.process_time() - c0
+
+    return run
+
+
 def paired_first_frame(
     base: SignGenerator, gen: SignGenerator, texts: list[str], L: int, order: str, repeats: int
 ) -> tuple[tuple[float, float], tuple[float, float], float]:
-    """Baseline (scale order) and model timed in alternating runs, so that a change of machine
-    load during the benchmark hits both alike; pair k times ``texts[k % len(texts)]`` on both.
+    """Baseline (scale order) and model timed in alternating runs (:func:`alternate`).
 
     Returns (baseline wall, baseline CPU), (model wall, model CPU) medians [s] and the median of
     the per-pair wall ratios model / baseline.
     """
-    runs = {"base": ([], []), "model": ([], [])}
-    plan = {"base": (base, "scale"), "model": (gen, order)}
-    for g, o in plan.values():
+    for g, o in ((base, "scale"), (gen, order)):
         first_frame_seconds(g, WARM_UP, L, o)
-    for k in range(max(1, repeats)):
-        text = texts[k % len(texts)]
-        for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
-            g, o = plan[name]
-            c0 = time.process_time()
-            ff, _ = first_frame_seconds(g, text, L, o)
-            runs[name][0].append(ff)
-            runs[name][1].append(time.process_time() - c0)
+    runs = alternate(
+        timed_first_frame(base, L, "scale"), timed_first_frame(gen, L, order), texts, repeats
+    )
     (bw, bc), (mw, mc) = runs["base"], runs["model"]
     ratios = np.asarray(mw) / np.asarray(bw)
     return (
@@ -307,21 +331,11 @@ def first_frame_vs_revision(gen: SignGenerator, args) -> dict:
         if not (checkpoint / "generator.json").is_file():
             raise SystemExit(f"{args.baseline_rev_checkpoint} is not a generator at {commit[:12]}")
         timer = RevisionTimer(src, checkpoint, WARM_UP, L, args.threads)
-        texts = pair_texts(args)
         try:
             first_frame_seconds(gen, WARM_UP, L, args.order)
-            runs = {"base": ([], []), "model": ([], [])}
-            for k in range(max(1, args.repeats)):
-                text = texts[k % len(texts)]
-                for name in ("base", "model") if k % 2 == 0 else ("model", "base"):
-                    if name == "base":
-                        wall, cpu = timer.time(text)
-                    else:
-                        c0 = time.process_time()
-                        wall = first_frame_seconds(gen, text, L, args.order)[0]
-                        cpu = time.process_time() - c0
-                    runs[name][0].append(wall)
-                    runs[name][1].append(cpu)
+            runs = alternate(
+                timer.time, timed_first_frame(gen, L, args.order), pair_texts(args), args.repeats
+            )
         finally:
             timer.close()
     (bw, bc), (mw, mc) = runs["base"], runs["model"]

@@ -30,6 +30,7 @@ from tqdm.auto import tqdm
 from robostar_generator.eval.suite import EvalSuite
 from robostar_generator.model import SignGenerator
 from robostar_generator.model.config import PARTS
+from robostar_generator.tokenizer.datasets import DataSpec, load_motions
 from robostar_generator.train import tokenize_motions
 
 KEYS = ("jpe_body", "jpe_hand", "dynamic_degree", "magnitude_ratio")
@@ -57,23 +58,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def load_split(args: argparse.Namespace, split: str) -> list:
-    if args.synth:
-        from robostar_generator.data.synth import SynthSign
-
-        return SynthSign.cached(args.synth_cache, args.data_seed, progress=True).split(split)
-    from robostar_generator.data import how2sign
-
-    return how2sign.load_split(args.how2sign, split, on_error="skip")
+    spec = DataSpec("synthsign" if args.synth else "how2sign", args.how2sign, args.data_seed,
+                    cache_dir=args.synth_cache)  # fmt: skip
+    return load_motions(spec, split, progress=True)
 
 
-def forced_predictions(gen: SignGenerator, gt: list, k: int, batch: int) -> list:
-    """Motions of ``gt``'s texts with the first ``k`` scales of their pyramids given."""
-    divisors = gen.config.divisors
-    examples = tokenize_motions(gt, gen.tokenizer, divisors, max_tokens=gen.config.max_tokens,
-                                progress=False)  # fmt: skip
+def ground_truth_pyramids(gen: SignGenerator, gt: list) -> list[list[dict]]:
+    """The token pyramid of each reference (its tokenizer encoding, downsampled as in training)."""
+    examples = tokenize_motions(gt, gen.tokenizer, gen.config.divisors,
+                                max_tokens=gen.config.max_tokens, progress=False)  # fmt: skip
     by_name = {e.name: e for e in examples}
-    pyramids = [by_name[m.name].scales for m in gt]
-    if k == len(divisors):  # every scale given: the tokenizer's reconstruction
+    return [by_name[m.name].scales for m in gt]
+
+
+def forced_predictions(
+    gen: SignGenerator, gt: list, k: int, batch: int, pyramids: list | None = None
+) -> list:
+    """Motions of ``gt``'s texts with the first ``k`` scales of their pyramids given
+    (``pyramids``: :func:`ground_truth_pyramids`, computed here when not given)."""
+    if pyramids is None:
+        pyramids = ground_truth_pyramids(gen, gt)
+    if k == len(gen.config.divisors):  # every scale given: the tokenizer's reconstruction
         return [gen.decode_motion(p[-1]).data for p in pyramids]
     out = []
     for s in tqdm(range(0, len(gt), batch), desc=f"k={k}", leave=False):
@@ -103,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     suite = EvalSuite(gt, stats_motions=stats, drop_constant_dims=args.drop_constant_dims)
     M = gen.config.num_scales
     rows = {}
+    pyramids = ground_truth_pyramids(gen, gt)  # one encoding for every k
     for k in tqdm(range(M + 1), desc="forced scales"):
-        row, _ = suite.score(forced_predictions(gen, gt, k, args.batch))
+        row, _ = suite.score(forced_predictions(gen, gt, k, args.batch, pyramids))
         rows[str(k)] = {key: row[key] for key in KEYS}
     out = {
         "checkpoint": str(args.checkpoint),

@@ -171,16 +171,10 @@ class TransformerMotionDecoder(nn.Module):
             out.append((full_k.transpose(1, 2), full_v.transpose(1, 2)))
         return out
 
-    def new_cache(
-        self,
-        memory: torch.Tensor,
-        memory_kv: MemoryKV | None = None,
-        mask: torch.Tensor | None = None,
-    ) -> DecoderCache:
+    def new_cache(self, memory: torch.Tensor, memory_kv: MemoryKV | None = None) -> DecoderCache:
         """An empty cache for one scale, its cross-attention keys/values those of ``memory``
         (``memory_kv`` when given, computed once and shared by every scale of a sentence)."""
-        kv = self.memory_kv(memory, mask) if memory_kv is None else memory_kv
-        return DecoderCache.from_memory(kv)
+        return DecoderCache.from_memory(self.memory_kv(memory) if memory_kv is None else memory_kv)
 
     def forward(
         self,
@@ -219,7 +213,7 @@ class HFMotionDecoder(nn.Module):
         """Nothing to share: the Hugging Face stack builds its own cache."""
         return None
 
-    def new_cache(self, memory: torch.Tensor, memory_kv: None = None, mask=None) -> None:
+    def new_cache(self, memory: torch.Tensor, memory_kv: None = None) -> None:
         """``None``: the stack's own cache starts empty on the first call of a scale."""
         return None
 
