@@ -16,7 +16,7 @@ import signal
 import sys
 import threading
 
-from robostar_sim.dds import DdsParticipant
+from robostar_sim.dds import DdsParticipant, dds_version
 from robostar_sim.fake_robot import FakeG1, FakeG1Config
 from robostar_sim.model import default_model_path
 
@@ -77,10 +77,12 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     print(
-        f"fake G1 on domain {args.domain} ({args.interface}), mode_machine {args.mode_machine}",
+        f"fake G1 on domain {args.domain} ({args.interface}), mode_machine {args.mode_machine}; "
+        f"{dds_version()}",
         flush=True,
     )
-    fake.serve(participant, duration_s=args.duration, stop=stop, state_every=args.state_every)
+    with participant:
+        fake.serve(participant, duration_s=args.duration, stop=stop, state_every=args.state_every)
     print(
         f"accepted {fake.accepted}, rejected crc {fake.rejected_crc}, "
         f"rejected mode_machine {fake.rejected_mode_machine}, "

@@ -58,6 +58,7 @@ def build_specs(args: argparse.Namespace, config: dict[str, Any]) -> list[Proces
     overrides: dict[str, dict[str, str]] = {}
     for item in args.param:
         key, _, value = item.partition("=")
+        key = key.removesuffix(":")  # NODE.PARAM:=VALUE (the ROS spelling) = NODE.PARAM=VALUE
         node, _, pname = key.partition(".")
         if not pname or node not in NODES:
             raise SystemExit(

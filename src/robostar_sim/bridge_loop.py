@@ -5,6 +5,13 @@ command to `rt/arm_sdk` or `rt/lowcmd`. In dry run no command writer is created 
 can reach the robot. Runs in a background thread (`start` / `stop`) or in the caller's (`run`).
 An exception inside a tick latches the bridge's e-stop (damping commands keep flowing) and is kept
 in :attr:`BridgeLoop.error`.
+
+Before the first state is taken, and every ``type_check_every`` ticks after, a
+:class:`~robostar_sim.dds.PeerTypeGuard` looks at what discovery found on the robot topics: a peer
+whose type information differs from ours (another Cyclone DDS version, another IDL) is refused.
+Before the first state that means nothing is ever sent (the bridge sends nothing until a state
+arrives, and the states of a refused peer are not taken); later it latches the e-stop.
+:attr:`BridgeLoop.refused` holds the :class:`~robostar_sim.dds.PeerTypeMismatchError`.
 """
 
 from __future__ import annotations
@@ -14,7 +21,14 @@ import time
 from collections.abc import Callable
 
 from robostar_sim.bridge import G1Bridge, HandSink
-from robostar_sim.dds import TOPIC_ARM_SDK, TOPIC_LOWCMD, TOPIC_LOWSTATE, DdsParticipant
+from robostar_sim.dds import (
+    TOPIC_ARM_SDK,
+    TOPIC_LOWCMD,
+    TOPIC_LOWSTATE,
+    DdsParticipant,
+    PeerTypeGuard,
+    PeerTypeMismatchError,
+)
 from robostar_sim.realtime import RateLoop
 from robostar_sim.unitree_hg import LowCmd_, LowState_
 
@@ -31,6 +45,8 @@ class BridgeLoop:
         clock: Time source [s] of the reference stamps and state arrival times (default: the
             monotonic clock; the ROS node passes ROS time). The loop's pacing always uses the
             monotonic clock.
+        check_peer_types: Refuse peers whose type information differs (module docstring).
+        type_check_every: Ticks between discovery checks once running.
     """
 
     def __init__(
@@ -40,11 +56,24 @@ class BridgeLoop:
         *,
         hand_sink: HandSink | None = None,
         clock: Callable[[], float] = time.monotonic,
+        check_peer_types: bool = True,
+        type_check_every: int = 50,
     ) -> None:
         self.bridge = bridge
         self.clock = clock
         self.participant = participant  # keeps the DDS entities alive
         self._state_reader = participant.reader(TOPIC_LOWSTATE, LowState_)
+        self._guard = (
+            PeerTypeGuard(
+                participant,
+                {TOPIC_LOWSTATE: LowState_, TOPIC_LOWCMD: LowCmd_, TOPIC_ARM_SDK: LowCmd_},
+            )
+            if check_peer_types
+            else None
+        )
+        self._type_check_every = max(1, int(type_check_every))
+        self._ticks = 0
+        self.refused: PeerTypeMismatchError | None = None
         writer = None
         if bridge.config.armed:
             topic = TOPIC_ARM_SDK if bridge.config.mode == "arm_sdk" else TOPIC_LOWCMD
@@ -60,6 +89,15 @@ class BridgeLoop:
 
     def tick(self, now: float) -> None:
         """One control step at `now` [s] (monotonic clock)."""
+        self._ticks += 1
+        due = not self.bridge.has_state or self._ticks % self._type_check_every == 0
+        if self._guard is not None and due and self._guard.poll():
+            self.refused = PeerTypeMismatchError(self._guard.mismatches)
+            if self.bridge.has_state:
+                self.bridge.estop(str(self.refused))
+        if self.refused is not None and not self.bridge.has_state:
+            self._state_reader.take_latest()  # a refused peer's states are never taken
+            return
         state = self._state_reader.take_latest()
         if state is not None:
             self.bridge.on_lowstate(state, now)

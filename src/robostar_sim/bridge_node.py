@@ -28,6 +28,8 @@ Parameters (read at start-up):
         (every motor; robot on a gantry).
     network_interface (str, ""): interface of the robot network ("" = Cyclone's choice).
     dds_domain (int, 0): DDS domain of the robot (Unitree uses 0); independent of ROS_DOMAIN_ID.
+    dds_peers (str, ""): comma-separated unicast discovery peers (a network without multicast;
+        a loopback interface adds 127.0.0.1 by itself, see robostar_sim.dds).
     model_path (str, ""): robot MJCF for joint/torque limits and gravity ("" = project robot).
     hands (bool, true): drive the hands too.
     left_hand_ns, right_hand_ns (str, "hand_left" / "hand_right"): namespaces of the two Wuji
@@ -60,7 +62,7 @@ from robostar_core.rosmain import run_node
 from robostar_sim.bridge import MODES, BridgeConfig, BridgeState, G1Bridge
 from robostar_sim.bridge_loop import BridgeLoop
 from robostar_sim.controller import TRACKING_PARAMETERS, follower_config
-from robostar_sim.dds import DdsParticipant
+from robostar_sim.dds import DdsParticipant, dds_version
 from robostar_sim.exceptions import BridgeError, RobostarSimError
 from robostar_sim.g1_motors import ARM_SDK_JOINTS, G1_MOTOR_NAMES
 from robostar_sim.model import GravityModel, build_sim_model, default_model_path
@@ -77,6 +79,11 @@ PARAMETERS: dict[str, Param] = {
     ),
     "network_interface": Param("", "robot network interface, e.g. eth0 (empty = any)"),
     "dds_domain": Param(0, "DDS domain of the robot's low-level topics"),
+    "dds_peers": Param(
+        "",
+        "comma-separated unicast discovery peers (host or host:port) for a network without "
+        "multicast; a loopback network_interface adds 127.0.0.1 by itself",
+    ),
     "model_path": Param("", "robot MJCF for limits and gravity; empty = the project robot"),
     "hands": Param(True, "drive the Wuji hands through their driver topics"),
     "left_hand_ns": Param(WUJI_HAND_NAMESPACES["left"], "namespace of the left Wuji driver"),
@@ -119,8 +126,9 @@ class BridgeNode(Node):
         ]  # joints of the model the bridge may drive
         idx = [sm.index(n) for n in names]
         body = [n for n in names if n in allowed]
+        peers = [a.strip() for a in str(p["dds_peers"]).split(",") if a.strip()]
         participant = DdsParticipant(
-            int(p["dds_domain"]), network_interface=p["network_interface"] or None
+            int(p["dds_domain"]), network_interface=p["network_interface"] or None, peers=peers
         )
         armed = bool(p["armed"])
         if armed and p["mode"] == "lowcmd" and p["release_motion_control"]:
@@ -151,7 +159,10 @@ class BridgeNode(Node):
             config=config,
             gravity=gravity,
         )
-        self._known = set(names)
+        # a reference may name any joint of the robot model; the bridge takes the ones it drives
+        # (with hands off, or on a waist-locked G1, the rest are left out, not the whole message)
+        self._known = set(sm.names)
+        self._driven = set(names)
         self._hand_pubs = {}
         if p["hands"]:
             for side in ("left", "right"):
@@ -173,11 +184,12 @@ class BridgeNode(Node):
         self.create_timer(1.0 / p["publish_rate_hz"], self._publish)
         self.loop = BridgeLoop(self.bridge, participant, hand_sink=self._send_hand, clock=self._now)
         self._last_state = self.bridge.state
+        self._refusal_reported = False
         self.loop.start()
         self.get_logger().info(
             f"{'ARMED' if config.armed else 'DRY RUN'}: {config.mode} on DDS domain "
             f"{p['dds_domain']} ({p['network_interface'] or 'any interface'}), "
-            f"{len(body)} body joints, {len(names) - len(body)} hand joints"
+            f"{len(body)} body joints, {len(names) - len(body)} hand joints; {dds_version()}"
         )
 
     def _now(self) -> float:
@@ -186,8 +198,14 @@ class BridgeNode(Node):
     def _on_reference(self, msg: JointState) -> None:
         try:
             sample = joint_sample_from_msg(msg, known=self._known)
+            keep = [i for i, n in enumerate(sample.names) if n in self._driven]
+            if not keep:
+                return
             self.bridge.add_reference(
-                sample.stamp, sample.names, sample.positions, sample.velocities
+                sample.stamp,
+                [sample.names[i] for i in keep],
+                sample.positions[keep],
+                None if sample.velocities is None else sample.velocities[keep],
             )
         except (InvalidMessageError, RobostarSimError) as e:
             self.get_logger().warn(f"dropped joint reference: {e}", throttle_duration_sec=1.0)
@@ -209,7 +227,19 @@ class BridgeNode(Node):
             if self.context.ok():
                 raise
 
+    def _report_refusal(self) -> None:
+        """Once: a peer with other type information was refused (BridgeLoop.refused)."""
+        if self.loop.refused is None or self._refusal_reported:
+            return
+        self._refusal_reported = True
+        self.get_logger().error(str(self.loop.refused))
+        ev = PipelineEvent(stage="controller", state=PipelineEvent.FAILED)
+        ev.detail = str(self.loop.refused)
+        ev.header.stamp = self.get_clock().now().to_msg()
+        self._pub_events.publish(ev)
+
     def _publish(self) -> None:
+        self._report_refusal()
         state = self.bridge.state
         if state is not self._last_state:
             reason = f" ({self.bridge.estop_reason})" if state is BridgeState.ESTOP else ""
@@ -238,6 +268,7 @@ class BridgeNode(Node):
 
     def destroy_node(self) -> None:
         self.loop.stop()
+        self.loop.participant.close()
         super().destroy_node()
 
 

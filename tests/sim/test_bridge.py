@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
@@ -373,7 +371,7 @@ def test_joint_sets_and_config_are_validated(test_sim_model) -> None:
         BridgeConfig(state_timeout_s=0.0)
 
 
-def test_exception_in_the_loop_latches_estop_and_keeps_damping(test_sim_model) -> None:
+def test_exception_in_the_loop_latches_estop_and_keeps_damping(test_sim_model, dds_domain) -> None:
     """BridgeLoop.run against an in-process FakeG1 on a private DDS domain; the hand sink
     raises: the loop must survive, latch the e-stop and keep sending damping commands."""
     import threading
@@ -384,25 +382,27 @@ def test_exception_in_the_loop_latches_estop_and_keeps_damping(test_sim_model) -
     def broken_sink(side, names, q):
         raise OSError("hand driver gone")
 
-    domain = 100 + (os.getpid() % 100)
     fake = FakeG1(test_sim_model)
     stop = threading.Event()
+    robot_side = DdsParticipant(dds_domain, network_interface="lo")
     server = threading.Thread(
         target=fake.serve,
-        args=(DdsParticipant(domain, network_interface="lo"),),
+        args=(robot_side,),
         kwargs={"stop": stop, "state_every": 2},
         daemon=True,
     )
     server.start()
     bridge = make_bridge(test_sim_model, [], hand_rate_hz=100.0, control_rate_hz=250.0)
     wuji_state(bridge)
-    loop = BridgeLoop(bridge, DdsParticipant(domain, network_interface="lo"),
-                      hand_sink=broken_sink)  # fmt: skip
+    bridge_side = DdsParticipant(dds_domain, network_interface="lo")
+    loop = BridgeLoop(bridge, bridge_side, hand_sink=broken_sink)
     try:
         loop.run(duration_s=3.0)
     finally:
         stop.set()
         server.join(timeout=5)
+        bridge_side.close()
+        robot_side.close()
     assert isinstance(loop.error, OSError)
     assert bridge.state is BridgeState.ESTOP and "hand driver gone" in bridge.estop_reason
     assert fake.accepted > 10  # commands kept flowing after the error (damping)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import random
 import subprocess
 import sys
 import time
@@ -25,9 +23,9 @@ FAKE = Path(__file__).resolve().parents[2] / "scripts" / "fake_g1.py"
 
 
 @pytest.fixture()
-def fake_robot(tmp_path: Path) -> Iterator[int]:
+def fake_robot(tmp_path: Path, dds_domain: int) -> Iterator[int]:
     """A fake G1 process on a private DDS domain (loopback); yields the domain id."""
-    domain = random.Random(os.getpid() ^ int(time.time() * 1e3)).randint(100, 199)
+    domain = dds_domain
     xml = tmp_path / "robot.xml"
     xml.write_text(robot_mjcf())
     proc = subprocess.Popen(
@@ -41,6 +39,13 @@ def fake_robot(tmp_path: Path) -> Iterator[int]:
         proc.terminate()
         out, _ = proc.communicate(timeout=10)
         print(out)
+
+
+@pytest.fixture()
+def participant(fake_robot: int) -> Iterator[DdsParticipant]:
+    """This process' participant on the fake robot's domain, closed after the test."""
+    with DdsParticipant(fake_robot, network_interface="lo") as p:
+        yield p
 
 
 def wait_for(predicate, timeout: float = 15.0) -> bool:
@@ -74,8 +79,9 @@ def make_bridge(sm: SimModel, **cfg) -> G1Bridge:
 
 
 @pytest.mark.slow
-def test_round_trip_bridge_to_fake_robot_and_back(fake_robot: int, test_sim_model) -> None:
-    participant = DdsParticipant(fake_robot, network_interface="lo")
+def test_round_trip_bridge_to_fake_robot_and_back(
+    participant: DdsParticipant, test_sim_model
+) -> None:
     bridge = make_bridge(test_sim_model, armed=True)
     loop = BridgeLoop(bridge, participant)
     loop.start()
@@ -93,8 +99,7 @@ def test_round_trip_bridge_to_fake_robot_and_back(fake_robot: int, test_sim_mode
 
 
 @pytest.mark.slow
-def test_fake_robot_ignores_bad_crc_and_wrong_mode_machine(fake_robot: int) -> None:
-    participant = DdsParticipant(fake_robot, network_interface="lo")
+def test_fake_robot_ignores_bad_crc_and_wrong_mode_machine(participant: DdsParticipant) -> None:
     writer = participant.writer(TOPIC_LOWCMD, LowCmd_)
     reader = participant.reader(TOPIC_LOWSTATE, LowState_)
     elbow = motor_index("left_elbow_joint")
@@ -121,8 +126,7 @@ def test_fake_robot_ignores_bad_crc_and_wrong_mode_machine(fake_robot: int) -> N
 
 
 @pytest.mark.slow
-def test_dry_run_sends_nothing(fake_robot: int, test_sim_model) -> None:
-    participant = DdsParticipant(fake_robot, network_interface="lo")
+def test_dry_run_sends_nothing(participant: DdsParticipant, test_sim_model) -> None:
     spy_arm = participant.reader(TOPIC_ARM_SDK, LowCmd_)
     spy_low = participant.reader(TOPIC_LOWCMD, LowCmd_)
     bridge = make_bridge(test_sim_model, armed=False)

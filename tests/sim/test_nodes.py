@@ -184,6 +184,31 @@ def test_bridge_node_drives_the_fake_robot_only_when_armed(ros_env, robot_xml, a
     assert (accepted > 100) if armed else (accepted == 0)
 
 
+def test_bridge_node_without_hands_follows_the_arm_joints_of_full_references(
+    ros_env, robot_xml
+) -> None:
+    """The retarget node's references name hand joints too; with hands:=false (or a waist-locked
+    G1) the bridge takes the joints it drives instead of dropping every message."""
+    domain = ros_env["ROS_DOMAIN_ID"]
+    fake = start([str(FAKE), "--domain", domain, "--model", str(robot_xml), "--state-every", "2"],
+                 ros_env)  # fmt: skip
+    bridge = _bridge(domain, robot_xml, ros_env, "-p", "hands:=false")
+    probe = Probe()
+    try:
+        assert probe.spin(40.0, until=lambda: bool(probe.states)), "bridge published no state"
+        now = probe.now()
+        for k in range(150):
+            probe.send(
+                ["left_elbow_joint", "left_finger2_joint1"], [0.5, 0.7], stamp=now + 0.02 * k
+            )
+        assert probe.spin(8.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.5) < 0.1)
+    finally:
+        probe.close()
+        out_bridge = stop(bridge)
+        stop(fake)
+    assert "dropped joint reference" not in out_bridge and probe.hands == []
+
+
 def test_bridge_node_rejects_a_bad_mode(ros_env) -> None:
     out = subprocess.run(
         [sys.executable, "-m", "robostar_sim.bridge_node", "--ros-args", "-p", "mode:=walk"],
@@ -296,9 +321,8 @@ def test_waist_locked_commands_never_touch_waist_roll_or_pitch(ros_env, robot_xm
                  ros_env)  # fmt: skip
     bridge = _bridge(domain, robot_xml, ros_env, "-p", "mode:=lowcmd", "-p", "waist_locked:=true",
                      "-p", "hands:=false")  # fmt: skip
-    spy = DdsParticipant(int(domain), network_interface="lo").reader(
-        TOPIC_LOWCMD, LowCmd_, depth=64
-    )
+    spy_participant = DdsParticipant(int(domain), network_interface="lo")
+    spy = spy_participant.reader(TOPIC_LOWCMD, LowCmd_, depth=64)
     probe = Probe()
     seen: list = []
     try:
@@ -308,6 +332,7 @@ def test_waist_locked_commands_never_touch_waist_roll_or_pitch(ros_env, robot_xm
             seen += spy.take_all()
             time.sleep(0.02)
     finally:
+        spy_participant.close()
         probe.close()
         stop(bridge)
         stop(fake)
