@@ -239,9 +239,12 @@ def analyse(bag: Path, out: Path, *, gt=None, render: bool = True) -> dict:
         "robot_measured_csv": write_joint_csv(names, q_exec, FPS, out / "robot_measured.csv"),
     }
     if render:
-        files["video"] = render_video(sim_model, names, q_exec, motion, gt, out / "robot.mp4")
+        from robostar_sim.render import render_model
+
+        drawn = render_model()  # the G1's meshes where installed (make setup does)
+        files["video"] = render_video(drawn, names, q_exec, motion, gt, out / "robot.mp4")
         files["pose_and_robot_png"] = pose_and_robot(
-            files["pose"], sim_model, names, q_exec, out / "pose_and_robot.png", text=clip.text
+            files["pose"], drawn, names, q_exec, out / "pose_and_robot.png", text=clip.text
         )
     return {
         "recognised_text": texts[-1],

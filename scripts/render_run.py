@@ -37,6 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--max-frames", type=int, default=None, help="render at most N frames")
+    parser.add_argument(
+        "--no-meshes", action="store_true", help="draw primitives, not the public G1's meshes"
+    )
     parser.add_argument("--skeleton", action="store_true", help="human skeleton side by side")
     parser.add_argument(
         "--reference", action="store_true", help="render the reference, not the simulation"
@@ -51,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     from robostar_core.motion.fk import BuiltinSkeleton
     from robostar_retarget.retargeter import Retargeter
     from robostar_sim.model import build_sim_model, default_model_path
-    from robostar_sim.render import render_trajectory, skeleton_panel
+    from robostar_sim.render import render_model, render_trajectory, skeleton_panel
     from robostar_sim.sim import G1Sim
 
     if args.motion is not None:
@@ -87,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     bar = tqdm(total=q.shape[0], desc="render", unit="frame")
     out = render_trajectory(
-        sim_model,
+        render_model(args.model, meshes=False if args.no_meshes else None),
         trajectory.names,
         q,
         fps,

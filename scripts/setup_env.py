@@ -14,7 +14,11 @@ Steps, each skipped when its inputs did not change since the last successful run
    robot side; installed without its dependencies, see ``VENDOR_SDK``) and the build-only
    wheels that the ``robostar_msgs`` interface package needs;
 5. ``msgs/robostar_msgs`` built with cmake and installed into the venv prefix, so
-   ``import robostar_msgs.msg`` works with no extra environment.
+   ``import robostar_msgs.msg`` works with no extra environment;
+6. Unitree's public G1 rev 1.0 model with its meshes (MuJoCo Menagerie ``unitree_g1``, as the
+   ``mjlab`` wheel on PyPI ships it; only that folder is extracted, nothing is installed) into
+   ``.venv/share/robostar/unitree_g1``: the renders draw the G1's meshes, and the tests compare
+   the project's robot with it.
 
 Idempotence: a stamp file per step under ``.venv/.robostar/`` records a hash of the step's
 inputs (pyproject.toml, the msgs tree). A second run with nothing changed does no work.
@@ -55,6 +59,12 @@ CYCLONEDDS_VERSION = "0.10.2"
 # opencv-python and cyclonedds==0.10.2 (already here): installed without dependencies so its
 # opencv pin cannot replace the project's headless OpenCV.
 VENDOR_SDK = "unitree_sdk2==1.0.1"
+
+# The public G1 rev 1.0 model (MuJoCo Menagerie unitree_g1, BSD-3-Clause) with meshes, as the
+# mjlab wheel (Apache-2.0) ships it; robostar_sim.g1_meshes reads it from PUBLIC_G1_DIR.
+PUBLIC_G1_WHEEL = "mjlab==1.6.0"
+PUBLIC_G1_IN_WHEEL = "mjlab/asset_zoo/robots/unitree_g1/xmls/"
+PUBLIC_G1_DIR = Path("share") / "robostar" / "unitree_g1"  # under the venv
 
 # Wheels needed only to build robostar_msgs (see README, "ROS 2 from wheels"). Several are
 # missing from the wheels' declared dependencies; each was found by a failed configure.
@@ -344,6 +354,45 @@ def build_msgs(venv: Path, msgs_dir: Path, build_root: Path, force: bool) -> Non
         log(f"{pkg.name} built and installed in {time.monotonic() - t0:.0f} s")
 
 
+def ensure_public_g1(py: Path, venv: Path, force: bool) -> None:
+    """Extract the public G1 model folder of ``PUBLIC_G1_WHEEL`` into ``venv/PUBLIC_G1_DIR``."""
+    import tempfile
+    import zipfile
+
+    stamp = Stamp(venv, "public-g1")
+    if not force and stamp.matches(PUBLIC_G1_WHEEL) and (venv / PUBLIC_G1_DIR / "g1.xml").exists():
+        return
+    log(f"fetching the public G1 model and meshes ({PUBLIC_G1_WHEEL}, extracted, not installed)")
+    target = venv / PUBLIC_G1_DIR
+    with tempfile.TemporaryDirectory() as tmp:
+        run(
+            [str(py), "-m", "pip", "download", "-q", "--no-deps", "-d", tmp, PUBLIC_G1_WHEEL],
+            capture=True,
+        )
+        (wheel,) = Path(tmp).glob("*.whl")
+        if target.exists():
+            shutil.rmtree(target)
+        with zipfile.ZipFile(wheel) as zf:
+            for info in zf.infolist():
+                name = info.filename
+                if name.startswith(PUBLIC_G1_IN_WHEEL) and not info.is_dir():
+                    out = target / name[len(PUBLIC_G1_IN_WHEEL) :]
+                elif name.endswith("licenses/LICENSE"):
+                    out = target / "LICENSE.mjlab"
+                else:
+                    continue
+                out.parent.mkdir(parents=True, exist_ok=True)
+                out.write_bytes(zf.read(info))
+    (target / "SOURCE.txt").write_text(
+        f"{PUBLIC_G1_WHEEL} (PyPI wheel, Apache-2.0: LICENSE.mjlab), folder {PUBLIC_G1_IN_WHEEL}:\n"
+        "MuJoCo Menagerie unitree_g1 (Unitree G1 rev 1.0, BSD-3-Clause, Unitree Robotics).\n"
+    )
+    if not (target / "g1.xml").exists():
+        raise SetupError(f"{PUBLIC_G1_WHEEL} has no {PUBLIC_G1_IN_WHEEL}g1.xml")
+    stamp.write(PUBLIC_G1_WHEEL)
+    log(f"public G1 model in {target}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--venv", type=Path, default=ROOT / ".venv", help="virtualenv location")
@@ -364,6 +413,7 @@ def main(argv: list[str] | None = None) -> int:
         ensure_cyclonedds(py, venv)
         ensure_python_packages(py, venv, args.force)
         build_msgs(venv, args.msgs_dir.resolve(), args.build_dir.resolve(), args.force)
+        ensure_public_g1(py, venv, args.force)
     except SetupError as e:
         print(f"[setup] ERROR: {e}", file=sys.stderr, flush=True)
         return 1

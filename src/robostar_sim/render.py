@@ -18,7 +18,28 @@ import numpy as np
 from robostar_sim.exceptions import ShapeMismatchError, UnknownFrameError
 from robostar_sim.model import SimModel
 
-__all__ = ["render_trajectory", "robot_frames", "skeleton_panel"]
+__all__ = ["render_model", "render_trajectory", "robot_frames", "skeleton_panel"]
+
+
+def render_model(source: str | Path | None = None, *, meshes: bool | None = None) -> SimModel:
+    """The robot to draw: a scene (default: the project's) with the public G1's visual meshes.
+
+    Args:
+        source: Scene MJCF (default :func:`robostar_sim.model.default_model_path`).
+        meshes: True = attach the public G1's meshes (:mod:`robostar_sim.g1_meshes`; raises
+            ``ConfigError`` when they are not installed); False = primitives only; None = attach
+            them when they are installed.
+
+    Only visuals differ from :func:`robostar_sim.model.build_sim_model` of the same scene: masses,
+    joints and collision geometry are the same.
+    """
+    from robostar_sim.g1_meshes import attach_g1_meshes, public_g1_dir
+    from robostar_sim.model import build_sim_model, default_model_path
+
+    spec = mujoco.MjSpec.from_file(str(source or default_model_path()))
+    if meshes or (meshes is None and public_g1_dir() is not None):
+        attach_g1_meshes(spec)
+    return build_sim_model(spec)
 
 
 def skeleton_panel(

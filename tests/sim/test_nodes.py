@@ -58,6 +58,12 @@ class Probe:
         msg.position = [float(q)] * 20
         self.hand_pub.publish(msg)
 
+    def send_elbow_and_finger_reference(self) -> None:
+        """3 s of references: left elbow 0.5 rad, a left finger joint 0.7 rad."""
+        now = self.now()
+        for k in range(150):
+            self.send(["left_elbow_joint", "left_finger2_joint1"], [0.5, 0.7], stamp=now + 0.02 * k)
+
     def spin(self, seconds: float, until=None) -> bool:
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:
@@ -156,11 +162,7 @@ def test_bridge_node_drives_the_fake_robot_only_when_armed(ros_env, robot_xml, a
     probe = Probe()
     try:
         assert probe.spin(40.0, until=lambda: bool(probe.states)), "bridge published no state"
-        now = probe.now()
-        for k in range(150):
-            probe.send(
-                ["left_elbow_joint", "left_finger2_joint1"], [0.5, 0.7], stamp=now + 0.02 * k
-            )
+        probe.send_elbow_and_finger_reference()
         moved = probe.spin(8.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.5) < 0.1)
         assert moved is armed
         assert probe.hands == []  # no hand state yet: no hand command, whatever the references
@@ -196,11 +198,7 @@ def test_bridge_node_without_hands_follows_the_arm_joints_of_full_references(
     probe = Probe()
     try:
         assert probe.spin(40.0, until=lambda: bool(probe.states)), "bridge published no state"
-        now = probe.now()
-        for k in range(150):
-            probe.send(
-                ["left_elbow_joint", "left_finger2_joint1"], [0.5, 0.7], stamp=now + 0.02 * k
-            )
+        probe.send_elbow_and_finger_reference()
         assert probe.spin(8.0, until=lambda: abs(probe.position("left_elbow_joint") - 0.5) < 0.1)
     finally:
         probe.close()

@@ -5,7 +5,10 @@ Run ``python build_g1_wuji.py`` from anywhere; it rewrites ``g1_wuji.xml`` next 
 G1 chain and torque limits: MuJoCo Menagerie ``unitree_g1/g1.xml``; Wuji hand: vendor
 ``wuji-technology/wuji-description-release`` ``hand/body/mjcf/right.xml`` (release 2026.8.19);
 mount: a third-party estimate. See README.md for the source of every number.
-Inertias are plausible solid-box estimates (the public models' meshes are not shipped here).
+Inertials (centre of mass, principal axes, mass, principal moments): the public models' own, G1
+bodies from MuJoCo Menagerie ``unitree_g1/g1.xml`` (G1 rev 1.0), hand bodies from Wuji's
+``wuji-technology/wuji-hand-description`` ``mjcf/right.xml``; the wrist yaw link, which carries
+the Wuji docking adapter instead of the G1's own hand, keeps a solid-box estimate of its mass.
 """
 
 from __future__ import annotations
@@ -17,7 +20,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 # --- G1 rev 1.0 upper-body chain (MuJoCo Menagerie unitree_g1/g1.xml) -------------------
-# name, parent, pos, quat(wxyz), joint, axis, range, mass, box dims for inertia (m)
+# name, parent, pos, quat(wxyz), joint, axis, range, mass, box dims (m; used for the inertia of
+# the wrist yaw link only, see G1_INERTIAL)
 G1_CHAIN = [
     (
         "waist_yaw_link",
@@ -139,6 +143,63 @@ for side, s in (("left", 1.0), ("right", -1.0)):
         ),
     ]
 
+# Inertials of the G1 bodies this model shares with the public one (MuJoCo Menagerie
+# unitree_g1/g1.xml, G1 rev 1.0; the same file ships in the mjlab 1.6.0 wheel): body ->
+# (com pos, principal-axes quat wxyz, mass [kg], principal moments [kg m^2]), in the body frame
+# (our body frames are the public model's). *_wrist_yaw_link is not here: the public one carries
+# the G1's rubber hand, ours the Wuji docking adapter (mass above, box inertia).
+# fmt: off
+G1_INERTIAL = {
+    "pelvis": ((0, 0, -0.07605), (1, 0, -0.000399148, 0), 3.813, (0.010549, 0.0093089, 0.0079184)),
+    "waist_yaw_link": ((0.003494, 0.000233, 0.018034), (0.289697, 0.591001, -0.337795, 0.672821), 0.214, (0.000163531, 0.000107714, 0.000102205)),
+    "waist_roll_link": ((0, 2.3e-05, 0), (0.5, 0.5, -0.5, 0.5), 0.086, (8.245e-06, 7.079e-06, 6.339e-06)),
+    "torso_link": ((0.00203158, 0.000339683, 0.184568), (0.999803, -6.03319e-05, 0.0198256, 0.00131986), 7.818, (0.121847, 0.109825, 0.0273735)),
+    "left_shoulder_pitch_link": ((0, 0.035892, -0.011628), (0.654152, 0.0130458, -0.326267, 0.68225), 0.718, (0.000465864, 0.000432842, 0.000406394)),
+    "left_shoulder_roll_link": ((-0.000227, 0.00727, -0.063243), (0.701256, -0.0196223, -0.00710317, 0.712604), 0.643, (0.000691311, 0.000618011, 0.000388977)),
+    "left_shoulder_yaw_link": ((0.010773, -0.002949, -0.072009), (0.716879, -0.0964829, -0.0679942, 0.687134), 0.734, (0.00106187, 0.00103217, 0.000400661)),
+    "left_elbow_link": ((0.064956, 0.004454, -0.010062), (0.541765, 0.636132, 0.388821, 0.388129), 0.6, (0.000443035, 0.000421612, 0.000259353)),
+    "left_wrist_roll_link": ((0.0171394, 0.000537591, 4.8864e-07), (0.575338, 0.411667, -0.574906, 0.411094), 0.085445, (5.48211e-05, 4.96646e-05, 3.57798e-05)),
+    "left_wrist_pitch_link": ((0.0229999, -0.00111685, -0.00111658), (0.249998, 0.661363, 0.293036, 0.643608), 0.48405, (0.000430353, 0.000429873, 0.000164648)),
+    "right_shoulder_pitch_link": ((0, -0.035892, -0.011628), (0.68225, -0.326267, 0.0130458, 0.654152), 0.718, (0.000465864, 0.000432842, 0.000406394)),
+    "right_shoulder_roll_link": ((-0.000227, -0.00727, -0.063243), (0.712604, -0.00710317, -0.0196223, 0.701256), 0.643, (0.000691311, 0.000618011, 0.000388977)),
+    "right_shoulder_yaw_link": ((0.010773, 0.002949, -0.072009), (0.687134, -0.0679942, -0.0964829, 0.716879), 0.734, (0.00106187, 0.00103217, 0.000400661)),
+    "right_elbow_link": ((0.064956, -0.004454, -0.010062), (0.388129, 0.388821, 0.636132, 0.541765), 0.6, (0.000443035, 0.000421612, 0.000259353)),
+    "right_wrist_roll_link": ((0.0171394, -0.000537591, 4.8864e-07), (0.411667, 0.575338, -0.411094, 0.574906), 0.085445, (5.48211e-05, 4.96646e-05, 3.57798e-05)),
+    "right_wrist_pitch_link": ((0.0229999, 0.00111685, -0.00111658), (0.643608, 0.293036, 0.661363, 0.249998), 0.48405, (0.000430353, 0.000429873, 0.000164648)),
+}
+# wrist_yaw_link estimate (0.13653247 kg: the G1 flange and the Wuji adapter): a solid box of the
+# chain table's dims around this centre of mass [m]
+WRIST_YAW_COM = (0.05, 0, 0)
+
+# Inertials of the Wuji right hand's bodies (wuji-technology/wuji-hand-description, mjcf/right.xml,
+# release v2026.04.27; masses equal those of wuji-description-release 2026.8.19 used above), in
+# the body frames (ours are the vendor's): (com pos, principal-axes quat wxyz, principal moments
+# [kg m^2]); the left hand mirrors them like its bodies.
+WUJI_PALM_INERTIAL = ((-0.00297947143114252, 0.000455717622711663, 0.0366540864104669), (-0.01772809, -0.04274722, 0.09308295, 0.99458230), (1.40677446e-04, 9.58896475e-05, 5.81329061e-05))
+WUJI_INERTIAL = {  # (finger, link) -> (pos, quat, moments)
+    (1, 1): ((-0.00246282, -0.00124281, 0.00778015), (0.904243, 0.21652, 0.0443878, -0.365368), (3.37599e-07, 3.01198e-07, 2.11203e-07)),
+    (1, 2): ((-0.00116283, 1.22067e-05, 0.0156645), (0.815906, 0.0024483, -0.00462559, 0.57816), (2.81725e-06, 2.75299e-06, 6.79766e-07)),
+    (1, 3): ((-0.00112353, -1.57896e-05, 0.0130562), (0.999951, 0, 0.00989566, 0), (1.4604e-06, 1.42e-06, 4.49604e-07)),
+    (1, 4): ((-0.00163662, -0.000195004, 0.0113477), (0.705265, -0.0511723, -0.0492473, 0.705378), (2.60181e-06, 2.58203e-06, 7.59817e-07)),
+    (2, 1): ((-0.00132915, -3.29106e-08, 0.000319873), (0.92388, 0, 0.382683, 0), (1.1e-07, 7e-08, 5e-08)),
+    (2, 2): ((-4.1182e-07, 0.00615772, 0.0209112), (0.70703, 0.0104245, 0.0104245, 0.70703), (6.34e-06, 6.31472e-06, 8.85281e-07)),
+    (2, 3): ((-0.00112142, 4.36128e-06, 0.0157628), (0.999892, 0, -0.0146884, 0), (1.47088e-06, 1.44e-06, 4.49118e-07)),
+    (2, 4): ((-0.000803077, -1.67703e-05, 0.00770942), (0.998113, 0.0132268, -0.0537103, 0.0266451), (1.58809e-06, 1.49171e-06, 4.20573e-07)),
+    (3, 1): ((-0.00132914, 3.4987e-09, 0.000319937), (0.92388, 0, 0.382683, 0), (1.1e-07, 7e-08, 5e-08)),
+    (3, 2): ((-4.16442e-07, 0.00615758, 0.0209112), (0.70703, 0.0104245, 0.0104245, 0.70703), (6.34e-06, 6.31472e-06, 8.85281e-07)),
+    (3, 3): ((-0.00112142, 4.33099e-06, 0.0157628), (0.999892, 0, -0.0146884, 0), (1.47088e-06, 1.44e-06, 4.49118e-07)),
+    (3, 4): ((-0.000801144, -1.7052e-05, 0.00761196), (0.998033, 0.0128625, -0.0554378, 0.0263073), (1.55453e-06, 1.45763e-06, 4.20205e-07)),
+    (4, 1): ((-0.00132914, 1.00475e-08, 0.000319948), (0.92388, 0, 0.382683, 0), (1.1e-07, 7e-08, 5e-08)),
+    (4, 2): ((-4.16197e-07, 0.00615758, 0.0209112), (0.70703, 0.0104245, 0.0104245, 0.70703), (6.34e-06, 6.31472e-06, 8.85281e-07)),
+    (4, 3): ((-0.00112141, 4.34937e-06, 0.0157628), (0.999892, 0, -0.0146884, 0), (1.47088e-06, 1.44e-06, 4.49118e-07)),
+    (4, 4): ((-0.000801413, -2.37496e-05, 0.00770949), (0.998083, 0.0137537, -0.0536109, 0.0276923), (1.58832e-06, 1.49181e-06, 4.20836e-07)),
+    (5, 1): ((-0.00132914, 1.72348e-08, 0.000319969), (0.92388, 0, 0.382683, 0), (1.1e-07, 7e-08, 5e-08)),
+    (5, 2): ((-4.14939e-07, 0.00615759, 0.0209112), (0.70703, 0.0104245, 0.0104245, 0.70703), (6.34e-06, 6.31472e-06, 8.85281e-07)),
+    (5, 3): ((-0.00112141, 4.37031e-06, 0.0157628), (0.999892, 0, -0.0146884, 0), (1.47088e-06, 1.44e-06, 4.49118e-07)),
+    (5, 4): ((-0.000805572, -1.62002e-05, 0.0077094), (0.998111, 0.0131911, -0.0538918, 0.0263751), (1.58815e-06, 1.49167e-06, 4.20431e-07)),
+}
+# fmt: on
+
 # Torque limits [N m] (Menagerie unitree_g1) and velocity limits are in robot.py; armature
 # [kg m^2] follows the rotor-inertia x gear^2 values used by public G1 MuJoCo models
 # (mjlab/Menagerie classes): 7520-14 motor 0.01017752 (waist yaw), two 5020 motors 0.00721945 (waist
@@ -247,6 +308,22 @@ def _box_inertia(mass: float, dims) -> tuple[float, float, float]:
     return (mass * (b * b + c * c) / 12, mass * (a * a + c * c) / 12, mass * (a * a + b * b) / 12)
 
 
+def _inertial_xml(name: str, mass: float, dims) -> str:
+    """The public model's inertial of a shared G1 body; the wrist yaw link's box estimate."""
+    if name in G1_INERTIAL:
+        pos, quat, public_mass, diag = G1_INERTIAL[name]
+        assert abs(public_mass - mass) < 1e-9, name  # the chain table and the public model agree
+        return (
+            f'<inertial pos="{_fmt(pos)}" quat="{_fmt(quat)}" mass="{mass}" '
+            f'diaginertia="{_fmt(diag)}"/>'
+        )
+    assert name.endswith("wrist_yaw_link"), name
+    return (
+        f'<inertial pos="{_fmt(WRIST_YAW_COM)}" mass="{mass}" '
+        f'diaginertia="{_fmt(_box_inertia(mass, dims))}"/>'
+    )
+
+
 def _mirror_pos(p, side):
     return p if side == "right" else (p[0], -p[1], p[2])
 
@@ -261,13 +338,13 @@ def _hand_xml(side: str, indent: str) -> str:
     I = indent
     box_c = [0.5 * (lo + hi) for lo, hi in PALM_BOX]
     box_h = [0.5 * (hi - lo) for lo, hi in PALM_BOX]
-    palm_inertia = _box_inertia(PALM_MASS, [2 * h for h in box_h])
     out.append(
         f'{I}<body name="{side}_palm_link" pos="{_fmt(MOUNT_POS)}" quat="{_fmt(MOUNT_QUAT)}">'
     )
+    ppos, pquat, pdiag = WUJI_PALM_INERTIAL
     out.append(
-        f'{I}  <inertial pos="{_fmt(_mirror_pos(box_c, side))}" mass="{PALM_MASS}" '
-        f'diaginertia="{_fmt(palm_inertia)}"/>'
+        f'{I}  <inertial pos="{_fmt(_mirror_pos(ppos, side))}" '
+        f'quat="{_fmt(_mirror_quat(pquat, side))}" mass="{PALM_MASS}" diaginertia="{_fmt(pdiag)}"/>'
     )
     out.append(
         f'{I}  <geom name="{side}_palm_visual" class="visual" type="box" '
@@ -286,9 +363,8 @@ def _hand_xml(side: str, indent: str) -> str:
             nxt = _mirror_pos(nxt, side)
             seg = np.asarray(nxt, dtype=float)
             length = float(np.linalg.norm(seg))
-            com = 0.5 * seg
             r = 0.0085 if f == 1 else 0.0075
-            inertia = _box_inertia(mass, (2 * r, 2 * r, max(length, 2 * r)))
+            ipos, iquat, idiag = WUJI_INERTIAL[(f, k)]
             armature = 0.0005 if (k == 1 or (f == 1 and k == 2)) else 0.0002
             name = f"{side}_finger{f}_link{k}"
             out.append(
@@ -296,7 +372,9 @@ def _hand_xml(side: str, indent: str) -> str:
                 f'quat="{_fmt(_mirror_quat(quat, side))}">'
             )
             out.append(
-                f'{depth}  <inertial pos="{_fmt(com)}" mass="{mass}" diaginertia="{_fmt(inertia)}"/>'
+                f'{depth}  <inertial pos="{_fmt(_mirror_pos(ipos, side))}" '
+                f'quat="{_fmt(_mirror_quat(iquat, side))}" mass="{mass}" '
+                f'diaginertia="{_fmt(idiag)}"/>'
             )
             out.append(
                 f'{depth}  <joint name="{side}_finger{f}_joint{k}" class="wuji_finger" '
@@ -331,16 +409,8 @@ def _arm_xml(side: str, indent: str) -> str:
     depth = indent
     for name, _parent, pos, quat, joint, axis, rng, mass, dims in chain:
         key = joint.split("_", 1)[1]
-        inertia = _box_inertia(mass, dims)
         out.append(f'{depth}<body name="{name}" pos="{_fmt(pos)}" quat="{_fmt(quat)}">')
-        com = {
-            "shoulder_yaw_joint": (0, 0, -0.04),
-            "elbow_joint": (0.05, 0, -0.01),
-            "wrist_yaw_joint": (0.05, 0, 0),
-        }.get(key, (0, 0, 0))
-        out.append(
-            f'{depth}  <inertial pos="{_fmt(com)}" mass="{mass}" diaginertia="{_fmt(inertia)}"/>'
-        )
+        out.append(f"{depth}  {_inertial_xml(name, mass, dims)}")
         out.append(
             f'{depth}  <joint name="{joint}" axis="{_fmt(axis)}" range="{_fmt(rng)}" '
             f'actuatorfrcrange="{_fmt((-G1_FRC[key], G1_FRC[key]))}" armature="{G1_ARMATURE[key]}"/>'
@@ -411,9 +481,7 @@ def build() -> str:
     body = []
     depth = "    "
     body.append(f'{depth}<body name="pelvis" pos="0 0 0.793" childclass="g1_wuji">')
-    body.append(
-        f'{depth}  <inertial pos="0 0 -0.07605" mass="3.813" diaginertia="0.010549 0.0093089 0.0079184"/>'
-    )
+    body.append(f"{depth}  {_inertial_xml('pelvis', 3.813, None)}")
     body.append(
         f'{depth}  <geom name="pelvis_collision" class="collision" type="sphere" size="0.07" pos="0 0 -0.08"/>'
     )
@@ -425,12 +493,8 @@ def build() -> str:
     depth += "  "
     for name, _parent, pos, quat, joint, axis, rng, mass, dims in torso:
         key = joint
-        inertia = _box_inertia(mass, dims)
-        com = (0.002, 0.0, 0.2) if name == "torso_link" else (0, 0, 0)
         body.append(f'{depth}<body name="{name}" pos="{_fmt(pos)}" quat="{_fmt(quat)}">')
-        body.append(
-            f'{depth}  <inertial pos="{_fmt(com)}" mass="{mass}" diaginertia="{_fmt(inertia)}"/>'
-        )
+        body.append(f"{depth}  {_inertial_xml(name, mass, dims)}")
         body.append(
             f'{depth}  <joint name="{joint}" axis="{_fmt(axis)}" range="{_fmt(rng)}" '
             f'actuatorfrcrange="{_fmt((-G1_FRC[key], G1_FRC[key]))}" armature="{G1_ARMATURE[key]}"/>'

@@ -31,20 +31,20 @@
 
   <worldbody>
     <body name="pelvis" pos="0 0 0.793" childclass="g1_wuji">
-      <inertial pos="0 0 -0.07605" mass="3.813" diaginertia="0.010549 0.0093089 0.0079184"/>
+      <inertial pos="0 0 -0.07605" quat="1 0 -0.000399148 0" mass="3.813" diaginertia="0.010549 0.0093089 0.0079184"/>
       <geom name="pelvis_collision" class="collision" type="sphere" size="0.07" pos="0 0 -0.08"/>
       <geom class="visual" type="sphere" size="0.07" pos="0 0 -0.08"/>
       <geom name="stand" class="visual" type="cylinder" size="0.03 0.36" pos="0 0 -0.45" material="dark"/>
       <body name="waist_yaw_link" pos="0 0 0" quat="1 0 0 0">
-        <inertial pos="0 0 0" mass="0.214" diaginertia="7.3116667e-05 7.3116667e-05 8.9166667e-05"/>
+        <inertial pos="0.003494 0.000233 0.018034" quat="0.289697 0.591001 -0.337795 0.672821" mass="0.214" diaginertia="0.000163531 0.000107714 0.000102205"/>
         <joint name="waist_yaw_joint" axis="0 0 1" range="-2.618 2.618" actuatorfrcrange="-88 88" armature="0.01017752"/>
         <geom class="visual" type="cylinder" size="0.04 0.02"/>
         <body name="waist_roll_link" pos="-0.0039635 0 0.044" quat="1 0 0 0">
-          <inertial pos="0 0 0" mass="0.086" diaginertia="1.7916667e-05 1.7916667e-05 2.2933333e-05"/>
+          <inertial pos="0 2.3e-05 0" quat="0.5 0.5 -0.5 0.5" mass="0.086" diaginertia="8.245e-06 7.079e-06 6.339e-06"/>
           <joint name="waist_roll_joint" axis="1 0 0" range="-0.52 0.52" actuatorfrcrange="-50 50" armature="0.00721945"/>
           <geom class="visual" type="cylinder" size="0.04 0.02"/>
           <body name="torso_link" pos="0 0 0" quat="1 0 0 0">
-            <inertial pos="0.002 0 0.2" mass="7.818" diaginertia="0.115967 0.1011128 0.048211"/>
+            <inertial pos="0.00203158 0.000339683 0.184568" quat="0.999803 -6.03319e-05 0.0198256 0.00131986" mass="7.818" diaginertia="0.121847 0.109825 0.0273735"/>
             <joint name="waist_pitch_joint" axis="0 1 0" range="-0.52 0.52" actuatorfrcrange="-50 50" armature="0.00721945"/>
             <site name="torso" class="keypoint"/>
             <geom name="torso_visual" class="visual" type="capsule" size="0.09" fromto="0.01 0 0.08 0.01 0 0.2"/>
@@ -54,31 +54,31 @@
             <geom name="head_collision" class="collision" type="sphere" size="0.06" pos="0 0 0.43"/>
             <site name="head" class="keypoint" pos="0 0 0.43"/>
             <body name="left_shoulder_pitch_link" pos="0.0039563 0.10022 0.24778" quat="0.990264 0.139201 1.38722e-05 -9.86868e-05">
-              <inertial pos="0 0 0" mass="0.718" diaginertia="0.0004308 0.0004308 0.0004308"/>
+              <inertial pos="0 0.035892 -0.011628" quat="0.654152 0.0130458 -0.326267 0.68225" mass="0.718" diaginertia="0.000465864 0.000432842 0.000406394"/>
               <joint name="left_shoulder_pitch_joint" axis="0 1 0" range="-3.0892 2.6704" actuatorfrcrange="-25 25" armature="0.003609725"/>
               <geom class="visual" type="cylinder" size="0.035 0.025" pos="0 0.02 0" zaxis="0 1 0"/>
               <body name="left_shoulder_roll_link" pos="0 0.038 -0.013831" quat="0.990268 -0.139172 0 0">
-                <inertial pos="0 0 0" mass="0.643" diaginertia="0.00053583333 0.00053583333 0.0003858"/>
+                <inertial pos="-0.000227 0.00727 -0.063243" quat="0.701256 -0.0196223 -0.00710317 0.712604" mass="0.643" diaginertia="0.000691311 0.000618011 0.000388977"/>
                 <joint name="left_shoulder_roll_joint" axis="1 0 0" range="-1.5882 2.2515" actuatorfrcrange="-25 25" armature="0.003609725"/>
                 <site name="left_shoulder" class="keypoint"/>
                 <geom class="visual" type="capsule" size="0.032" fromto="0 0 0 0 0 -0.06"/>
                 <body name="left_shoulder_yaw_link" pos="0 0.00624 -0.1032" quat="1 0 0 0">
-                  <inertial pos="0 0 -0.04" mass="0.734" diaginertia="0.001101 0.001101 0.0004404"/>
+                  <inertial pos="0.010773 -0.002949 -0.072009" quat="0.716879 -0.0964829 -0.0679942 0.687134" mass="0.734" diaginertia="0.00106187 0.00103217 0.000400661"/>
                   <joint name="left_shoulder_yaw_joint" axis="0 0 1" range="-2.618 2.618" actuatorfrcrange="-25 25" armature="0.003609725"/>
                   <geom name="left_upper_arm_visual" class="visual" type="capsule" size="0.035" fromto="0 0 0.03 0 0 -0.08"/>
                   <geom name="left_upper_arm_collision" class="collision" type="capsule" size="0.035" fromto="0 0 -0.0 0 0 -0.06"/>
                   <body name="left_elbow_link" pos="0.015783 0 -0.080518" quat="1 0 0 0">
-                    <inertial pos="0.05 0 -0.01" mass="0.6" diaginertia="0.00036 0.000785 0.000785"/>
+                    <inertial pos="0.064956 0.004454 -0.010062" quat="0.541765 0.636132 0.388821 0.388129" mass="0.6" diaginertia="0.000443035 0.000421612 0.000259353"/>
                     <joint name="left_elbow_joint" axis="0 1 0" range="-1.0472 2.0944" actuatorfrcrange="-25 25" armature="0.003609725"/>
                     <site name="left_elbow" class="keypoint"/>
                     <geom name="left_forearm_visual" class="visual" type="capsule" size="0.035" fromto="-0.01 0 -0.01 0.09 0 -0.01"/>
                     <geom name="left_forearm_collision" class="collision" type="capsule" size="0.035" fromto="0.02 0 -0.01 0.09 0 -0.01"/>
                     <body name="left_wrist_roll_link" pos="0.1 0.00188791 -0.01" quat="1 0 0 0">
-                      <inertial pos="0 0 0" mass="0.085445" diaginertia="3.5602083e-05 2.9193708e-05 2.9193708e-05"/>
+                      <inertial pos="0.0171394 0.000537591 4.8864e-07" quat="0.575338 0.411667 -0.574906 0.411094" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05"/>
                       <joint name="left_wrist_roll_joint" axis="1 0 0" range="-1.97222 1.97222" actuatorfrcrange="-25 25" armature="0.003609725"/>
                       <geom class="visual" type="sphere" size="0.03"/>
                       <body name="left_wrist_pitch_link" pos="0.038 0 0" quat="1 0 0 0">
-                        <inertial pos="0 0 0" mass="0.48405" diaginertia="0.00029043 0.00024605875 0.00024605875"/>
+                        <inertial pos="0.0229999 -0.00111685 -0.00111658" quat="0.249998 0.661363 0.293036 0.643608" mass="0.48405" diaginertia="0.000430353 0.000429873 0.000164648"/>
                         <joint name="left_wrist_pitch_joint" axis="0 1 0" range="-1.61443 1.61443" actuatorfrcrange="-5 5" armature="0.00425"/>
                         <geom name="left_wrist_visual" class="visual" type="capsule" size="0.03" fromto="-0.01 0 0 0.05 0 0"/>
                         <geom name="left_wrist_collision" class="collision" type="capsule" size="0.03" fromto="0.0 0 0 0.04 0 0"/>
@@ -88,27 +88,27 @@
                           <site name="left_wrist" class="keypoint" quat="0.7071068 0 0.7071068 0"/>
                           <geom name="left_adapter_visual" class="visual" type="box" size="0.0248 0.0128 0.014" pos="0.0663 0 0" material="dark"/>
                           <body name="left_palm_link" pos="0.0911 0 0" quat="0.7071068 0 0.7071068 0">
-                            <inertial pos="-0.00185 0.00235 0.0434" mass="0.16914" diaginertia="0.00024751172 0.00016914916 0.00010704899"/>
+                            <inertial pos="-0.0029794714 -0.00045571762 0.036654086" quat="-0.01772809 0.04274722 0.09308295 -0.9945823" mass="0.16914" diaginertia="0.00014067745 9.5889648e-05 5.8132906e-05"/>
                             <geom name="left_palm_visual" class="visual" type="box" size="0.01595 0.04055 0.0524" pos="-0.00185 0.00235 0.0434"/>
                             <geom name="left_palm_collision" class="collision" type="box" size="0.01595 0.04055 0.0524" pos="-0.00185 0.00235 0.0434"/>
                             <site name="left_palm" class="keypoint"/>
                             <body name="left_finger1_link1" pos="0.0084399 -0.020587 0.028893" quat="0.682219 0.617669 0.0805047 0.382859">
-                              <inertial pos="-0.00237745 0.00290955 0.007066" mass="0.0075" diaginertia="3.6125e-07 3.6125e-07 3.6125e-07"/>
+                              <inertial pos="-0.00246282 0.00124281 0.00778015" quat="0.904243 -0.21652 0.0443878 0.365368" mass="0.0075" diaginertia="3.37599e-07 3.01198e-07 2.11203e-07"/>
                               <joint name="left_finger1_joint1" class="wuji_finger" range="0.0475 1.6033" actuatorfrcrange="-0.4452 0.4452" armature="0.0005"/>
                               <geom name="left_finger1_link1_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 -0.0047549 0.0058191 0.014132"/>
                               <geom name="left_finger1_link1_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 -0.0047549 0.0058191 0.014132"/>
                               <body name="left_finger1_link2" pos="-0.0047549 0.0058191 0.014132" quat="0.726252 -0.290851 -0.0855912 0.616958">
-                                <inertial pos="-0.0001333525 -0.000495751 0.0173328" mass="0.0248" diaginertia="3.0829666e-06 3.0829666e-06 1.1945333e-06"/>
+                                <inertial pos="-0.00116283 -1.22067e-05 0.0156645" quat="0.815906 -0.0024483 -0.00462559 -0.57816" mass="0.0248" diaginertia="2.81725e-06 2.75299e-06 6.79766e-07"/>
                                 <joint name="left_finger1_joint2" class="wuji_finger" range="-0.1387 0.9324" actuatorfrcrange="-0.4259 0.4259" armature="0.0005"/>
                                 <geom name="left_finger1_link2_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 -0.000266705 -0.000991502 0.0346656"/>
                                 <geom name="left_finger1_link2_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 -0.000266705 -0.000991502 0.0346656"/>
                                 <body name="left_finger1_link3" pos="-0.000266705 -0.000991502 0.0346656" quat="0.815739 -0.0150036 0.0212382 -0.577836">
-                                  <inertial pos="0 -0.0001 0.01475" mass="0.0165" diaginertia="1.5940238e-06 1.5940238e-06 7.9475e-07"/>
+                                  <inertial pos="-0.00112353 1.57896e-05 0.0130562" quat="0.999951 0 0.00989566 0" mass="0.0165" diaginertia="1.4604e-06 1.42e-06 4.49604e-07"/>
                                   <joint name="left_finger1_joint3" class="wuji_finger" range="-0.4642 1.5623" actuatorfrcrange="-0.1888 0.1888" armature="0.0002"/>
                                   <geom name="left_finger1_link3_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <geom name="left_finger1_link3_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <body name="left_finger1_link4" pos="0 -0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000525 0.0001 0.01565" mass="0.0206" diaginertia="2.1798791e-06 2.1798791e-06 9.9223333e-07"/>
+                                    <inertial pos="-0.00163662 0.000195004 0.0113477" quat="0.705265 0.0511723 -0.0492473 -0.705378" mass="0.0206" diaginertia="2.60181e-06 2.58203e-06 7.59817e-07"/>
                                     <joint name="left_finger1_joint4" class="wuji_finger" range="-0.4699 1.5568" actuatorfrcrange="-0.1468 0.1468" armature="0.0002"/>
                                     <geom name="left_finger1_link4_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 -0.00105 0.0002 0.0313"/>
                                     <geom name="left_finger1_link4_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 -0.00105 0.0002 0.0313"/>
@@ -118,20 +118,20 @@
                               </body>
                             </body>
                             <body name="left_finger2_link1" pos="-0.0058701 -0.029434 0.091917" quat="0.991689 0.0588295 -0.0292755 0.110614">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132915 3.29106e-08 0.000319873" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="left_finger2_joint1" class="wuji_finger" range="-0.1585 1.5604" actuatorfrcrange="-0.6188 0.6188" armature="0.0005"/>
                               <body name="left_finger2_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 -0.707107">
-                                <inertial pos="0 -0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.1182e-07 -0.00615772 0.0209112" quat="0.70703 -0.0104245 0.0104245 -0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="left_finger2_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1822 0.1822" armature="0.0002"/>
                                 <geom name="left_finger2_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <geom name="left_finger2_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <body name="left_finger2_link3" pos="0 -0.00475 0.0436177" quat="0.707012 0 0 0.707202">
-                                  <inertial pos="0 0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112142 -4.36128e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="left_finger2_joint3" class="wuji_finger" range="-0.4777 1.5485" actuatorfrcrange="-0.2251 0.2251" armature="0.0002"/>
                                   <geom name="left_finger2_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <geom name="left_finger2_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <body name="left_finger2_link4" pos="0 0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000525 -0.0001 0.01335" mass="0.01718" diaginertia="1.3443815e-06 1.3443815e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000803077 1.67703e-05 0.00770942" quat="0.998113 -0.0132268 -0.0537103 -0.0266451" mass="0.01718" diaginertia="1.58809e-06 1.49171e-06 4.20573e-07"/>
                                     <joint name="left_finger2_joint4" class="wuji_finger" range="-0.4683 1.5753" actuatorfrcrange="-0.217 0.217" armature="0.0002"/>
                                     <geom name="left_finger2_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00105 -0.0002 0.0267"/>
                                     <geom name="left_finger2_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00105 -0.0002 0.0267"/>
@@ -141,20 +141,20 @@
                               </body>
                             </body>
                             <body name="left_finger3_link1" pos="-0.01046 -0.0074615 0.089544" quat="0.999048 1.26848e-05 -0.0436192 -0.000290547">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132914 -3.4987e-09 0.000319937" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="left_finger3_joint1" class="wuji_finger" range="-0.1644 1.5516" actuatorfrcrange="-0.6494 0.6494" armature="0.0005"/>
                               <body name="left_finger3_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 -0.707107">
-                                <inertial pos="0 -0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.16442e-07 -0.00615758 0.0209112" quat="0.70703 -0.0104245 0.0104245 -0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="left_finger3_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1827 0.1827" armature="0.0002"/>
                                 <geom name="left_finger3_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <geom name="left_finger3_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <body name="left_finger3_link3" pos="0 -0.00475 0.0436177" quat="0.707012 0 0 0.707202">
-                                  <inertial pos="0 0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112142 -4.33099e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="left_finger3_joint3" class="wuji_finger" range="-0.4739 1.5512" actuatorfrcrange="-0.2078 0.2078" armature="0.0002"/>
                                   <geom name="left_finger3_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <geom name="left_finger3_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <body name="left_finger3_link4" pos="0 0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000524545 -0.00010052 0.01335" mass="0.01718" diaginertia="1.3443794e-06 1.3443794e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000801144 1.7052e-05 0.00761196" quat="0.998033 -0.0128625 -0.0554378 -0.0263073" mass="0.01718" diaginertia="1.55453e-06 1.45763e-06 4.20205e-07"/>
                                     <joint name="left_finger3_joint4" class="wuji_finger" range="-0.4684 1.5745" actuatorfrcrange="-0.2018 0.2018" armature="0.0002"/>
                                     <geom name="left_finger3_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00104909 -0.00020104 0.0267"/>
                                     <geom name="left_finger3_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00104909 -0.00020104 0.0267"/>
@@ -164,20 +164,20 @@
                               </body>
                             </body>
                             <body name="left_finger4_link1" pos="-0.0076649 0.013712 0.084429" quat="0.997789 -0.0461019 -0.0405884 -0.0254002">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132914 -1.00475e-08 0.000319948" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="left_finger4_joint1" class="wuji_finger" range="-0.1554 1.5585" actuatorfrcrange="-0.6389 0.6389" armature="0.0005"/>
                               <body name="left_finger4_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 -0.707107">
-                                <inertial pos="0 -0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.16197e-07 -0.00615758 0.0209112" quat="0.70703 -0.0104245 0.0104245 -0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="left_finger4_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1832 0.1832" armature="0.0002"/>
                                 <geom name="left_finger4_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <geom name="left_finger4_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <body name="left_finger4_link3" pos="0 -0.00475 0.0436177" quat="0.707012 0 0 0.707202">
-                                  <inertial pos="0 0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112141 -4.34937e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="left_finger4_joint3" class="wuji_finger" range="-0.4765 1.5487" actuatorfrcrange="-0.2249 0.2249" armature="0.0002"/>
                                   <geom name="left_finger4_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <geom name="left_finger4_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <body name="left_finger4_link4" pos="0 0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000529805 -9.52255e-05 0.01335" mass="0.01718" diaginertia="1.3444052e-06 1.3444052e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000801413 2.37496e-05 0.00770949" quat="0.998083 -0.0137537 -0.0536109 -0.0276923" mass="0.01718" diaginertia="1.58832e-06 1.49181e-06 4.20836e-07"/>
                                     <joint name="left_finger4_joint4" class="wuji_finger" range="-0.4777 1.5634" actuatorfrcrange="-0.2044 0.2044" armature="0.0002"/>
                                     <geom name="left_finger4_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00105961 -0.000190451 0.0267"/>
                                     <geom name="left_finger4_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00105961 -0.000190451 0.0267"/>
@@ -187,20 +187,20 @@
                               </body>
                             </body>
                             <body name="left_finger5_link1" pos="-0.00226865 0.0340011 0.0742813" quat="0.990869 -0.0993173 -0.0383255 -0.0827362">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132914 -1.72348e-08 0.000319969" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="left_finger5_joint1" class="wuji_finger" range="-0.1626 1.5585" actuatorfrcrange="-0.6441 0.6441" armature="0.0005"/>
                               <body name="left_finger5_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 -0.707107">
-                                <inertial pos="0 -0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.14939e-07 -0.00615759 0.0209112" quat="0.70703 -0.0104245 0.0104245 -0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="left_finger5_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1798 0.1798" armature="0.0002"/>
                                 <geom name="left_finger5_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <geom name="left_finger5_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.00475 0.0436177"/>
                                 <body name="left_finger5_link3" pos="0 -0.00475 0.0436177" quat="0.707012 0 0 0.707202">
-                                  <inertial pos="0 0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112141 -4.37031e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="left_finger5_joint3" class="wuji_finger" range="-0.4768 1.549" actuatorfrcrange="-0.2384 0.2384" armature="0.0002"/>
                                   <geom name="left_finger5_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <geom name="left_finger5_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <body name="left_finger5_link4" pos="0 0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.00052232 -0.000105655 0.01335" mass="0.01718" diaginertia="1.3443721e-06 1.3443721e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000805572 1.62002e-05 0.0077094" quat="0.998111 -0.0131911 -0.0538918 -0.0263751" mass="0.01718" diaginertia="1.58815e-06 1.49167e-06 4.20431e-07"/>
                                     <joint name="left_finger5_joint4" class="wuji_finger" range="-0.4683 1.5735" actuatorfrcrange="-0.1866 0.1866" armature="0.0002"/>
                                     <geom name="left_finger5_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00104464 -0.00021131 0.0267"/>
                                     <geom name="left_finger5_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00104464 -0.00021131 0.0267"/>
@@ -218,31 +218,31 @@
               </body>
             </body>
             <body name="right_shoulder_pitch_link" pos="0.0039563 -0.10021 0.24778" quat="0.990264 -0.139201 1.38722e-05 9.86868e-05">
-              <inertial pos="0 0 0" mass="0.718" diaginertia="0.0004308 0.0004308 0.0004308"/>
+              <inertial pos="0 -0.035892 -0.011628" quat="0.68225 -0.326267 0.0130458 0.654152" mass="0.718" diaginertia="0.000465864 0.000432842 0.000406394"/>
               <joint name="right_shoulder_pitch_joint" axis="0 1 0" range="-3.0892 2.6704" actuatorfrcrange="-25 25" armature="0.003609725"/>
               <geom class="visual" type="cylinder" size="0.035 0.025" pos="0 -0.02 0" zaxis="0 1 0"/>
               <body name="right_shoulder_roll_link" pos="0 -0.038 -0.013831" quat="0.990268 0.139172 0 0">
-                <inertial pos="0 0 0" mass="0.643" diaginertia="0.00053583333 0.00053583333 0.0003858"/>
+                <inertial pos="-0.000227 -0.00727 -0.063243" quat="0.712604 -0.00710317 -0.0196223 0.701256" mass="0.643" diaginertia="0.000691311 0.000618011 0.000388977"/>
                 <joint name="right_shoulder_roll_joint" axis="1 0 0" range="-2.2515 1.5882" actuatorfrcrange="-25 25" armature="0.003609725"/>
                 <site name="right_shoulder" class="keypoint"/>
                 <geom class="visual" type="capsule" size="0.032" fromto="0 0 0 0 0 -0.06"/>
                 <body name="right_shoulder_yaw_link" pos="0 -0.00624 -0.1032" quat="1 0 0 0">
-                  <inertial pos="0 0 -0.04" mass="0.734" diaginertia="0.001101 0.001101 0.0004404"/>
+                  <inertial pos="0.010773 0.002949 -0.072009" quat="0.687134 -0.0679942 -0.0964829 0.716879" mass="0.734" diaginertia="0.00106187 0.00103217 0.000400661"/>
                   <joint name="right_shoulder_yaw_joint" axis="0 0 1" range="-2.618 2.618" actuatorfrcrange="-25 25" armature="0.003609725"/>
                   <geom name="right_upper_arm_visual" class="visual" type="capsule" size="0.035" fromto="0 0 0.03 0 0 -0.08"/>
                   <geom name="right_upper_arm_collision" class="collision" type="capsule" size="0.035" fromto="0 0 -0.0 0 0 -0.06"/>
                   <body name="right_elbow_link" pos="0.015783 0 -0.080518" quat="1 0 0 0">
-                    <inertial pos="0.05 0 -0.01" mass="0.6" diaginertia="0.00036 0.000785 0.000785"/>
+                    <inertial pos="0.064956 -0.004454 -0.010062" quat="0.388129 0.388821 0.636132 0.541765" mass="0.6" diaginertia="0.000443035 0.000421612 0.000259353"/>
                     <joint name="right_elbow_joint" axis="0 1 0" range="-1.0472 2.0944" actuatorfrcrange="-25 25" armature="0.003609725"/>
                     <site name="right_elbow" class="keypoint"/>
                     <geom name="right_forearm_visual" class="visual" type="capsule" size="0.035" fromto="-0.01 0 -0.01 0.09 0 -0.01"/>
                     <geom name="right_forearm_collision" class="collision" type="capsule" size="0.035" fromto="0.02 0 -0.01 0.09 0 -0.01"/>
                     <body name="right_wrist_roll_link" pos="0.1 -0.00188791 -0.01" quat="1 0 0 0">
-                      <inertial pos="0 0 0" mass="0.085445" diaginertia="3.5602083e-05 2.9193708e-05 2.9193708e-05"/>
+                      <inertial pos="0.0171394 -0.000537591 4.8864e-07" quat="0.411667 0.575338 -0.411094 0.574906" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05"/>
                       <joint name="right_wrist_roll_joint" axis="1 0 0" range="-1.97222 1.97222" actuatorfrcrange="-25 25" armature="0.003609725"/>
                       <geom class="visual" type="sphere" size="0.03"/>
                       <body name="right_wrist_pitch_link" pos="0.038 0 0" quat="1 0 0 0">
-                        <inertial pos="0 0 0" mass="0.48405" diaginertia="0.00029043 0.00024605875 0.00024605875"/>
+                        <inertial pos="0.0229999 0.00111685 -0.00111658" quat="0.643608 0.293036 0.661363 0.249998" mass="0.48405" diaginertia="0.000430353 0.000429873 0.000164648"/>
                         <joint name="right_wrist_pitch_joint" axis="0 1 0" range="-1.61443 1.61443" actuatorfrcrange="-5 5" armature="0.00425"/>
                         <geom name="right_wrist_visual" class="visual" type="capsule" size="0.03" fromto="-0.01 0 0 0.05 0 0"/>
                         <geom name="right_wrist_collision" class="collision" type="capsule" size="0.03" fromto="0.0 0 0 0.04 0 0"/>
@@ -252,27 +252,27 @@
                           <site name="right_wrist" class="keypoint" quat="0.7071068 0 0.7071068 0"/>
                           <geom name="right_adapter_visual" class="visual" type="box" size="0.0248 0.0128 0.014" pos="0.0663 0 0" material="dark"/>
                           <body name="right_palm_link" pos="0.0911 0 0" quat="0.7071068 0 0.7071068 0">
-                            <inertial pos="-0.00185 -0.00235 0.0434" mass="0.16914" diaginertia="0.00024751172 0.00016914916 0.00010704899"/>
+                            <inertial pos="-0.0029794714 0.00045571762 0.036654086" quat="-0.01772809 -0.04274722 0.09308295 0.9945823" mass="0.16914" diaginertia="0.00014067745 9.5889648e-05 5.8132906e-05"/>
                             <geom name="right_palm_visual" class="visual" type="box" size="0.01595 0.04055 0.0524" pos="-0.00185 -0.00235 0.0434"/>
                             <geom name="right_palm_collision" class="collision" type="box" size="0.01595 0.04055 0.0524" pos="-0.00185 -0.00235 0.0434"/>
                             <site name="right_palm" class="keypoint"/>
                             <body name="right_finger1_link1" pos="0.0084399 0.020587 0.028893" quat="0.682219 -0.617669 0.0805047 -0.382859">
-                              <inertial pos="-0.00237745 -0.00290955 0.007066" mass="0.0075" diaginertia="3.6125e-07 3.6125e-07 3.6125e-07"/>
+                              <inertial pos="-0.00246282 -0.00124281 0.00778015" quat="0.904243 0.21652 0.0443878 -0.365368" mass="0.0075" diaginertia="3.37599e-07 3.01198e-07 2.11203e-07"/>
                               <joint name="right_finger1_joint1" class="wuji_finger" range="0.0475 1.6033" actuatorfrcrange="-0.4452 0.4452" armature="0.0005"/>
                               <geom name="right_finger1_link1_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 -0.0047549 -0.0058191 0.014132"/>
                               <geom name="right_finger1_link1_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 -0.0047549 -0.0058191 0.014132"/>
                               <body name="right_finger1_link2" pos="-0.0047549 -0.0058191 0.014132" quat="0.726252 0.290851 -0.0855912 -0.616958">
-                                <inertial pos="-0.0001333525 0.000495751 0.0173328" mass="0.0248" diaginertia="3.0829666e-06 3.0829666e-06 1.1945333e-06"/>
+                                <inertial pos="-0.00116283 1.22067e-05 0.0156645" quat="0.815906 0.0024483 -0.00462559 0.57816" mass="0.0248" diaginertia="2.81725e-06 2.75299e-06 6.79766e-07"/>
                                 <joint name="right_finger1_joint2" class="wuji_finger" range="-0.1387 0.9324" actuatorfrcrange="-0.4259 0.4259" armature="0.0005"/>
                                 <geom name="right_finger1_link2_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 -0.000266705 0.000991502 0.0346656"/>
                                 <geom name="right_finger1_link2_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 -0.000266705 0.000991502 0.0346656"/>
                                 <body name="right_finger1_link3" pos="-0.000266705 0.000991502 0.0346656" quat="0.815739 0.0150036 0.0212382 0.577836">
-                                  <inertial pos="0 0.0001 0.01475" mass="0.0165" diaginertia="1.5940238e-06 1.5940238e-06 7.9475e-07"/>
+                                  <inertial pos="-0.00112353 -1.57896e-05 0.0130562" quat="0.999951 0 0.00989566 0" mass="0.0165" diaginertia="1.4604e-06 1.42e-06 4.49604e-07"/>
                                   <joint name="right_finger1_joint3" class="wuji_finger" range="-0.4642 1.5623" actuatorfrcrange="-0.1888 0.1888" armature="0.0002"/>
                                   <geom name="right_finger1_link3_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <geom name="right_finger1_link3_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 0 0.0002 0.0295"/>
                                   <body name="right_finger1_link4" pos="0 0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000525 -0.0001 0.01565" mass="0.0206" diaginertia="2.1798791e-06 2.1798791e-06 9.9223333e-07"/>
+                                    <inertial pos="-0.00163662 -0.000195004 0.0113477" quat="0.705265 -0.0511723 -0.0492473 0.705378" mass="0.0206" diaginertia="2.60181e-06 2.58203e-06 7.59817e-07"/>
                                     <joint name="right_finger1_joint4" class="wuji_finger" range="-0.4699 1.5568" actuatorfrcrange="-0.1468 0.1468" armature="0.0002"/>
                                     <geom name="right_finger1_link4_visual" class="visual" type="capsule" size="0.0085" fromto="0 0 0 -0.00105 -0.0002 0.0313"/>
                                     <geom name="right_finger1_link4_collision" class="collision" type="capsule" size="0.0085" fromto="0 0 0 -0.00105 -0.0002 0.0313"/>
@@ -282,20 +282,20 @@
                               </body>
                             </body>
                             <body name="right_finger2_link1" pos="-0.0058701 0.029434 0.091917" quat="0.991689 -0.0588295 -0.0292755 -0.110614">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132915 -3.29106e-08 0.000319873" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="right_finger2_joint1" class="wuji_finger" range="-0.1585 1.5604" actuatorfrcrange="-0.6188 0.6188" armature="0.0005"/>
                               <body name="right_finger2_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 0.707107">
-                                <inertial pos="0 0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.1182e-07 0.00615772 0.0209112" quat="0.70703 0.0104245 0.0104245 0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="right_finger2_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1822 0.1822" armature="0.0002"/>
                                 <geom name="right_finger2_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <geom name="right_finger2_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <body name="right_finger2_link3" pos="0 0.00475 0.0436177" quat="0.707012 0 0 -0.707202">
-                                  <inertial pos="0 -0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112142 4.36128e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="right_finger2_joint3" class="wuji_finger" range="-0.4777 1.5485" actuatorfrcrange="-0.2251 0.2251" armature="0.0002"/>
                                   <geom name="right_finger2_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <geom name="right_finger2_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <body name="right_finger2_link4" pos="0 -0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000525 0.0001 0.01335" mass="0.01718" diaginertia="1.3443815e-06 1.3443815e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000803077 -1.67703e-05 0.00770942" quat="0.998113 0.0132268 -0.0537103 0.0266451" mass="0.01718" diaginertia="1.58809e-06 1.49171e-06 4.20573e-07"/>
                                     <joint name="right_finger2_joint4" class="wuji_finger" range="-0.4683 1.5753" actuatorfrcrange="-0.217 0.217" armature="0.0002"/>
                                     <geom name="right_finger2_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00105 0.0002 0.0267"/>
                                     <geom name="right_finger2_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00105 0.0002 0.0267"/>
@@ -305,20 +305,20 @@
                               </body>
                             </body>
                             <body name="right_finger3_link1" pos="-0.01046 0.0074615 0.089544" quat="0.999048 -1.26848e-05 -0.0436192 0.000290547">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132914 3.4987e-09 0.000319937" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="right_finger3_joint1" class="wuji_finger" range="-0.1644 1.5516" actuatorfrcrange="-0.6494 0.6494" armature="0.0005"/>
                               <body name="right_finger3_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 0.707107">
-                                <inertial pos="0 0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.16442e-07 0.00615758 0.0209112" quat="0.70703 0.0104245 0.0104245 0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="right_finger3_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1827 0.1827" armature="0.0002"/>
                                 <geom name="right_finger3_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <geom name="right_finger3_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <body name="right_finger3_link3" pos="0 0.00475 0.0436177" quat="0.707012 0 0 -0.707202">
-                                  <inertial pos="0 -0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112142 4.33099e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="right_finger3_joint3" class="wuji_finger" range="-0.4739 1.5512" actuatorfrcrange="-0.2078 0.2078" armature="0.0002"/>
                                   <geom name="right_finger3_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <geom name="right_finger3_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <body name="right_finger3_link4" pos="0 -0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000524545 0.00010052 0.01335" mass="0.01718" diaginertia="1.3443794e-06 1.3443794e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000801144 -1.7052e-05 0.00761196" quat="0.998033 0.0128625 -0.0554378 0.0263073" mass="0.01718" diaginertia="1.55453e-06 1.45763e-06 4.20205e-07"/>
                                     <joint name="right_finger3_joint4" class="wuji_finger" range="-0.4684 1.5745" actuatorfrcrange="-0.2018 0.2018" armature="0.0002"/>
                                     <geom name="right_finger3_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00104909 0.00020104 0.0267"/>
                                     <geom name="right_finger3_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00104909 0.00020104 0.0267"/>
@@ -328,20 +328,20 @@
                               </body>
                             </body>
                             <body name="right_finger4_link1" pos="-0.0076649 -0.013712 0.084429" quat="0.997789 0.0461019 -0.0405884 0.0254002">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132914 1.00475e-08 0.000319948" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="right_finger4_joint1" class="wuji_finger" range="-0.1554 1.5585" actuatorfrcrange="-0.6389 0.6389" armature="0.0005"/>
                               <body name="right_finger4_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 0.707107">
-                                <inertial pos="0 0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.16197e-07 0.00615758 0.0209112" quat="0.70703 0.0104245 0.0104245 0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="right_finger4_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1832 0.1832" armature="0.0002"/>
                                 <geom name="right_finger4_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <geom name="right_finger4_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <body name="right_finger4_link3" pos="0 0.00475 0.0436177" quat="0.707012 0 0 -0.707202">
-                                  <inertial pos="0 -0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112141 4.34937e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="right_finger4_joint3" class="wuji_finger" range="-0.4765 1.5487" actuatorfrcrange="-0.2249 0.2249" armature="0.0002"/>
                                   <geom name="right_finger4_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <geom name="right_finger4_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <body name="right_finger4_link4" pos="0 -0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.000529805 9.52255e-05 0.01335" mass="0.01718" diaginertia="1.3444052e-06 1.3444052e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000801413 -2.37496e-05 0.00770949" quat="0.998083 0.0137537 -0.0536109 0.0276923" mass="0.01718" diaginertia="1.58832e-06 1.49181e-06 4.20836e-07"/>
                                     <joint name="right_finger4_joint4" class="wuji_finger" range="-0.4777 1.5634" actuatorfrcrange="-0.2044 0.2044" armature="0.0002"/>
                                     <geom name="right_finger4_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00105961 0.000190451 0.0267"/>
                                     <geom name="right_finger4_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00105961 0.000190451 0.0267"/>
@@ -351,20 +351,20 @@
                               </body>
                             </body>
                             <body name="right_finger5_link1" pos="-0.00226865 -0.0340011 0.0742813" quat="0.990869 0.0993173 -0.0383255 0.0827362">
-                              <inertial pos="0.0011 0 0.002000005" mass="0.0032" diaginertia="1.2e-07 1.2e-07 1.2e-07"/>
+                              <inertial pos="-0.00132914 1.72348e-08 0.000319969" quat="0.92388 0 0.382683 0" mass="0.0032" diaginertia="1.1e-07 7e-08 5e-08"/>
                               <joint name="right_finger5_joint1" class="wuji_finger" range="-0.1626 1.5585" actuatorfrcrange="-0.6441 0.6441" armature="0.0005"/>
                               <body name="right_finger5_link2" pos="0.0022 0 0.00400001" quat="0.707107 0 0 0.707107">
-                                <inertial pos="0 0.002375 0.02180885" mass="0.033" diaginertia="5.9126822e-06 5.9126822e-06 1.2375e-06"/>
+                                <inertial pos="-4.14939e-07 0.00615759 0.0209112" quat="0.70703 0.0104245 0.0104245 0.70703" mass="0.033" diaginertia="6.34e-06 6.31472e-06 8.85281e-07"/>
                                 <joint name="right_finger5_joint2" class="wuji_finger" range="-0.37 0.37" actuatorfrcrange="-0.1798 0.1798" armature="0.0002"/>
                                 <geom name="right_finger5_link2_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <geom name="right_finger5_link2_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 0.00475 0.0436177"/>
                                 <body name="right_finger5_link3" pos="0 0.00475 0.0436177" quat="0.707012 0 0 -0.707202">
-                                  <inertial pos="0 -0.0001 0.01475" mass="0.0165" diaginertia="1.5060238e-06 1.5060238e-06 6.1875e-07"/>
+                                  <inertial pos="-0.00112141 4.37031e-06 0.0157628" quat="0.999892 0 -0.0146884 0" mass="0.0165" diaginertia="1.47088e-06 1.44e-06 4.49118e-07"/>
                                   <joint name="right_finger5_joint3" class="wuji_finger" range="-0.4768 1.549" actuatorfrcrange="-0.2384 0.2384" armature="0.0002"/>
                                   <geom name="right_finger5_link3_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <geom name="right_finger5_link3_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 0 -0.0002 0.0295"/>
                                   <body name="right_finger5_link4" pos="0 -0.0002 0.0295" quat="1 0 0 0">
-                                    <inertial pos="-0.00052232 0.000105655 0.01335" mass="0.01718" diaginertia="1.3443721e-06 1.3443721e-06 6.4425e-07"/>
+                                    <inertial pos="-0.000805572 -1.62002e-05 0.0077094" quat="0.998111 0.0131911 -0.0538918 0.0263751" mass="0.01718" diaginertia="1.58815e-06 1.49167e-06 4.20431e-07"/>
                                     <joint name="right_finger5_joint4" class="wuji_finger" range="-0.4683 1.5735" actuatorfrcrange="-0.1866 0.1866" armature="0.0002"/>
                                     <geom name="right_finger5_link4_visual" class="visual" type="capsule" size="0.0075" fromto="0 0 0 -0.00104464 0.00021131 0.0267"/>
                                     <geom name="right_finger5_link4_collision" class="collision" type="capsule" size="0.0075" fromto="0 0 0 -0.00104464 0.00021131 0.0267"/>
