@@ -87,6 +87,11 @@ class BridgeLoop:
         self.error: Exception | None = None  # first exception raised inside the loop
         self.loop: RateLoop | None = None
 
+    @property
+    def type_guard(self) -> PeerTypeGuard | None:
+        """The discovery check of the robot topics' type information (None when disabled)."""
+        return self._guard
+
     def tick(self, now: float) -> None:
         """One control step at `now` [s] (monotonic clock)."""
         self._ticks += 1

@@ -81,7 +81,7 @@ def test_bridge_drives_a_robot_played_by_unitrees_sdk(
             finally:
                 loop.stop()
             assert loop.error is None and loop.refused is None
-            assert loop._guard is not None and loop._guard.matched >= 1  # the SDK's types agree
+            assert loop.type_guard is not None and loop.type_guard.matched >= 1  # SDK types agree
     finally:
         out, _ = robot.communicate(timeout=60)
         print(out)
