@@ -6,11 +6,15 @@ Example::
     .venv/bin/python scripts/record.py --out outputs/bags/run1
     .venv/bin/python scripts/record.py --out run2 --storage sqlite3 \
         --topics /robostar/text /joint_states
+    .venv/bin/python scripts/record.py --out run3 --max-bag-duration 600
+    .venv/bin/python scripts/record.py --recover outputs/bags/run1   # after a crash
 
-The bag is closed cleanly on Ctrl-C or SIGTERM: every message received before the signal
-is in it, and metadata.yaml is written, so rosbags and `ros2 bag` read it. The recording is
-split into files of ``--split-seconds`` (1 s) and metadata.yaml is rewritten after each, so
-a recorder killed by SIGKILL, the OOM killer or a power cut loses at most the last file.
+Every publisher of a recorded topic is heard, whatever QoS it offers (the subscriptions follow
+the publishers, as rosbag2's do). The bag is one file unless ``--max-bag-duration`` /
+``--max-bag-size`` split it, and is closed cleanly on Ctrl-C or SIGTERM. A recorder killed by
+SIGKILL, the OOM killer or a power cut loses at most ``--flush-seconds`` (0.25 s): the pending
+messages go to disk as a complete MCAP chunk that often; ``--recover BAG`` (or the next read)
+turns what it left into a complete bag that rosbags, ``ros2 bag`` and MCAP readers open.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from robostar_core import topics as T
-from robostar_core.bag import BagError, BagRecorder
+from robostar_core.bag import BagError, BagRecorder, recover
 from robostar_core.rosmain import stop_on_signals
 
 
@@ -46,10 +50,33 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     ap.add_argument(
-        "--split-seconds",
+        "--max-bag-duration",
         type=float,
-        default=1.0,
-        help="start a new bag file after this long: the most a crash loses [s] (default 1)",
+        default=None,
+        metavar="S",
+        help="start a new bag file after S seconds (default: one file)",
+    )
+    ap.add_argument(
+        "--max-bag-size",
+        type=int,
+        default=None,
+        metavar="BYTES",
+        help="start a new bag file once the current one is this large (default: no limit)",
+    )
+    ap.add_argument(
+        "--flush-seconds",
+        type=float,
+        default=0.25,
+        help="write pending messages as a complete chunk and sync at least this often: the "
+        "most a crash loses [s] (default 0.25)",
+    )
+    ap.add_argument(
+        "--recover",
+        type=Path,
+        default=None,
+        metavar="BAG",
+        help="finish the bag a killed recorder left (salvage its open file, rebuild "
+        "metadata.yaml), print what it holds, and exit",
     )
     ap.add_argument(
         "--duration",
@@ -58,6 +85,18 @@ def main(argv: list[str] | None = None) -> int:
         help="stop after this many seconds (default: until a signal)",
     )
     args = ap.parse_args(argv)
+    if args.recover is not None:
+        try:
+            info = recover(args.recover)
+        except BagError as e:
+            print(f"record: {e}", file=sys.stderr)
+            return 2
+        print(
+            f"record: {args.recover}: {info['message_count']} messages in "
+            f"{len(info['relative_file_paths'])} file(s); salvaged {info['recovered']}",
+            flush=True,
+        )
+        return 0
     out = args.out or Path("outputs/bags") / time.strftime("robostar-%Y%m%d-%H%M%S")
     out.parent.mkdir(parents=True, exist_ok=True)
 
@@ -69,7 +108,13 @@ def main(argv: list[str] | None = None) -> int:
     node = Node("robostar_recorder")
     try:
         recorder = BagRecorder(
-            node, out, args.topics, storage=args.storage, split_seconds=args.split_seconds
+            node,
+            out,
+            args.topics,
+            storage=args.storage,
+            max_bag_duration_s=args.max_bag_duration,
+            max_bag_size_bytes=args.max_bag_size,
+            flush_seconds=args.flush_seconds,
         )
     except BagError as e:
         print(f"record: {e}", file=sys.stderr)

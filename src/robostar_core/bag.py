@@ -3,18 +3,34 @@
 ros2bag is not on PyPI, so the recorder is an rclpy node that subscribes to each topic in
 *raw* mode and writes the received CDR bytes unchanged (no re-serialisation) into a
 rosbag2 bag (MCAP by default, as Jazzy; sqlite3 optional). The project's own message
-definitions are registered in the bag's typestore, and each connection records the QoS it
-was offered, so `ros2 bag info/play` from a full ROS install and any rosbags reader open it.
+definitions are registered in the bag's typestore, and each connection records the QoS that
+the topic's publishers offered, so `ros2 bag info/play` from a full ROS install and any
+rosbags or MCAP reader open it.
 
-Recording is split into files of at most one second (``BagRecorder(split_seconds=1.0)``, as
-``ros2 bag record --max-bag-duration``) and ``metadata.yaml`` is rewritten after each, so a
-killed recorder loses at most the last second; :func:`reindex` rebuilds the metadata of a bag
-from its files (as ``ros2 bag reindex``).
+Every publisher is heard, as rosbag2's recorder does it: per topic the recorder watches the
+publishers that discovery reports (also those that appear later) and subscribes with QoS each
+one is compatible with: RELIABLE for reliable publishers, BEST_EFFORT for best-effort ones,
+and TRANSIENT_LOCAL besides for transient-local ones, so their retained history is recorded too.
+A publisher matched by two of these subscriptions delivers each message twice; the copies are
+recognised by the publisher's source timestamp and sequence number, and each message is written
+once.
+
+One file per run by default (``max_bag_duration_s`` / ``max_bag_size_bytes`` split it, as
+``ros2 bag record --max-bag-duration`` / ``--max-bag-size``). Crash loss is bounded all the
+same: every ``flush_seconds`` (0.25 s), and as soon as the stream pauses, the pending messages
+are written as a complete MCAP chunk (sqlite3: committed) and the file is synced to disk, so a
+recorder killed by SIGKILL or a power cut loses at most that much. :func:`recover` turns the
+file such a recorder left behind into a complete bag (every complete chunk; as ``mcap recover``)
+and :func:`read_bag` does it by itself; :func:`reindex` rebuilds ``metadata.yaml`` from the files
+(as ``ros2 bag reindex``).
 """
 
 from __future__ import annotations
 
+import collections
 import importlib
+import os
+import shutil
 import threading
 import time
 from collections.abc import Iterable, Iterator
@@ -29,9 +45,11 @@ __all__ = [
     "BagPlayer",
     "BagRecorder",
     "BagStats",
+    "kinds_for_publishers",
     "msg_class",
     "project_typestore",
     "read_bag",
+    "recover",
     "reindex",
 ]
 
@@ -170,6 +188,90 @@ def _merge_part(total: dict[str, Any] | None, part: dict[str, Any], name: str) -
     )
 
 
+def _rosbags_qos_of(profile: Any) -> Any:
+    """An rclpy QoSProfile (as discovery reports a publisher's) -> a rosbags Qos."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    def t(d: Any) -> Any:
+        ns = int(d.nanoseconds) if d is not None else 0
+        ns = min(max(ns, 0), 2**63 - 1)
+        return QosTime(sec=ns // 10**9, nsec=ns % 10**9)
+
+    return Qos(
+        history=(
+            QosHistory.KEEP_ALL
+            if profile.history == HistoryPolicy.KEEP_ALL
+            else QosHistory.KEEP_LAST
+        ),
+        depth=int(profile.depth),
+        reliability=(
+            QosReliability.RELIABLE
+            if profile.reliability == ReliabilityPolicy.RELIABLE
+            else QosReliability.BEST_EFFORT
+        ),
+        durability=(
+            QosDurability.TRANSIENT_LOCAL
+            if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+            else QosDurability.VOLATILE
+        ),
+        deadline=t(profile.deadline),
+        lifespan=t(profile.lifespan),
+        liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=t(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=False,
+    )
+
+
+@dataclass(frozen=True)
+class _SubKind:
+    """The QoS class of one recorder subscription: (reliable, transient_local)."""
+
+    reliable: bool
+    transient_local: bool
+
+    def profile(self, depth: int) -> Any:
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=max(depth, 100),  # a recorder keeps up with bursts
+            reliability=(
+                ReliabilityPolicy.RELIABLE if self.reliable else ReliabilityPolicy.BEST_EFFORT
+            ),
+            durability=(
+                DurabilityPolicy.TRANSIENT_LOCAL
+                if self.transient_local
+                else DurabilityPolicy.VOLATILE
+            ),
+        )
+
+
+def kinds_for_publishers(publishers: Iterable[tuple[bool, bool]]) -> set[_SubKind]:
+    """The subscriptions that hear every publisher of a topic, as rosbag2 adapts its QoS.
+
+    Args:
+        publishers: (reliable, transient_local) of each discovered publisher.
+
+    A VOLATILE subscription of a publisher's reliability hears it live (a reliable subscription
+    never matches a best-effort publisher); a transient-local publisher also gets a
+    TRANSIENT_LOCAL subscription, which receives what it published before the recorder came.
+    """
+    kinds = set()
+    for reliable, transient_local in publishers:
+        kinds.add(_SubKind(reliable, False))
+        if transient_local:
+            kinds.add(_SubKind(reliable, True))
+    return kinds
+
+
 class BagRecorder:
     """Subscribe to ``topics`` on ``node`` and write every message to a new bag at ``path``.
 
@@ -178,14 +280,19 @@ class BagRecorder:
         path: bag directory to create (must not exist).
         topics: topic names from :data:`robostar_core.topics.TOPICS`.
         storage: "mcap" (default, as Jazzy) or "sqlite3".
-        split_seconds: close the current file and start the next one after this long [s]
-            (as ``ros2 bag record --max-bag-duration``); ``None`` writes one file.
+        max_bag_duration_s: start a new file after this long [s] (as ``ros2 bag record
+            --max-bag-duration``); None (default): one file.
+        max_bag_size_bytes: start a new file once the current one is this large [bytes] (as
+            ``--max-bag-size``); None (default): no limit.
+        flush_seconds: write the pending messages as a complete chunk (sqlite3: commit) and
+            sync the file at least this often [s], and whenever the stream pauses: the most a
+            crash loses.
+        discovery_period_s: how often the topics' publishers are looked up [s].
 
-    Crash safety: each file is a complete, closed rosbag2 storage file, and ``metadata.yaml``
-    is rewritten (atomically) after every file, so a recorder killed with SIGKILL or by a
-    power cut loses only the file it was writing: at most ``split_seconds`` of messages. The
-    open file lives in a hidden ``.part-N`` folder until it is closed. Call :meth:`close` (or
-    use as a context manager) to finish the bag.
+    Subscriptions follow the publishers (module docstring). Closed files are listed in
+    ``metadata.yaml`` (rewritten atomically after each); the open file lives in a hidden
+    ``.part-N`` folder until it is closed, and :func:`recover` salvages it after a crash. Call
+    :meth:`close` (or use as a context manager) to finish the bag.
     """
 
     def __init__(
@@ -195,15 +302,28 @@ class BagRecorder:
         topics: Iterable[str],
         *,
         storage: str = "mcap",
-        split_seconds: float | None = 1.0,
+        max_bag_duration_s: float | None = None,
+        max_bag_size_bytes: int | None = None,
+        flush_seconds: float = 0.25,
+        discovery_period_s: float = 0.25,
     ) -> None:
         from rosbags.rosbag2 import StoragePlugin
 
         plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
         if storage not in plugins:
             raise BagError(f"unknown storage {storage!r}; choose one of {sorted(plugins)}")
-        if split_seconds is not None and not split_seconds > 0:
-            raise BagError(f"split_seconds must be > 0 or None, got {split_seconds}")
+        for label, value in (
+            ("max_bag_duration_s", max_bag_duration_s),
+            ("max_bag_size_bytes", max_bag_size_bytes),
+        ):
+            if value is not None and not value > 0:
+                raise BagError(f"{label} must be > 0 or None, got {value}")
+        for label, value in (
+            ("flush_seconds", flush_seconds),
+            ("discovery_period_s", discovery_period_s),
+        ):
+            if not value > 0:
+                raise BagError(f"{label} must be > 0, got {value}")
         self.path = Path(path)
         if self.path.exists():
             raise BagError(f"bag path {self.path} already exists")
@@ -215,34 +335,80 @@ class BagRecorder:
         self._lock = threading.Lock()
         self._plugin = plugins[storage]
         self._ext = _EXT[storage]
-        self.split_seconds = split_seconds
+        self.max_bag_duration_s = max_bag_duration_s
+        self.max_bag_size_bytes = max_bag_size_bytes
+        self.flush_seconds = float(flush_seconds)
         self._typestore = project_typestore()
         self._names = names
         self.path.mkdir(parents=True)
         self._part_index = 0
         self._metadata: dict[str, Any] | None = None
+        self._offered: dict[str, list[Any]] = {name: [] for name in names}
         self._open_part()
         self.counts = dict.fromkeys(names, 0)
-        self._subs = []
-        for name in names:
-            topic = T.TOPICS[name]
-            self._subs.append(
-                node.create_subscription(
-                    msg_class(topic.msgtype),
-                    name,
-                    lambda data, name=name: self._write(name, data),
-                    T.qos_profile(name),
-                    raw=True,
-                )
-            )
-        self._timer = (
-            node.create_timer(min(0.1, split_seconds / 4), self.maybe_split)
-            if split_seconds is not None
-            else None
-        )
+        self.duplicates = dict.fromkeys(names, 0)  # copies of one message dropped
+        self._seen: dict[str, collections.OrderedDict] = {
+            name: collections.OrderedDict() for name in names
+        }
+        self._subs: dict[str, dict[_SubKind, Any]] = {name: {} for name in names}
         self._closed = False
+        for name in names:  # before any publisher is known: reliable, volatile (the default)
+            t = T.TOPICS[name]
+            self._subscribe(name, _SubKind(t.reliable, False))
+        self._discover()
+        self._timers = [
+            node.create_timer(discovery_period_s, self._discover),
+            node.create_timer(min(0.05, self.flush_seconds / 2), self._tick),
+        ]
 
-    # --- parts --------------------------------------------------------------------------
+    # --- subscriptions ---------------------------------------------------------------
+    @property
+    def subscription_kinds(self) -> dict[str, list[tuple[bool, bool]]]:
+        """topic -> the (reliable, transient_local) of each subscription it has now."""
+        with self._lock:
+            return {
+                n: sorted((k.reliable, k.transient_local) for k in subs)
+                for n, subs in self._subs.items()
+            }
+
+    def _subscribe(self, name: str, kind: _SubKind) -> None:
+        topic = T.TOPICS[name]
+        self._subs[name][kind] = self._node.create_subscription(
+            msg_class(topic.msgtype),
+            name,
+            lambda data, info, name=name: self._write(name, data, info),
+            kind.profile(topic.depth),
+            raw=True,
+        )
+
+    def _discover(self) -> None:
+        """Subscribe as the topics' publishers need (also ones that appeared since)."""
+        from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+        own = self._node.get_name()
+        for name in self._names:
+            infos = [
+                i
+                for i in self._node.get_publishers_info_by_topic(name)
+                if i.node_name != own or i.node_namespace != self._node.get_namespace()
+            ]
+            offered = [i.qos_profile for i in infos]
+            needed = kinds_for_publishers(
+                (
+                    q.reliability == ReliabilityPolicy.RELIABLE,
+                    q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                )
+                for q in offered
+            )
+            with self._lock:
+                if self._closed:
+                    return
+                if offered:
+                    self._offered[name] = offered
+                for kind in needed - set(self._subs[name]):
+                    self._subscribe(name, kind)
+
+    # --- parts -------------------------------------------------------------------------
     @property
     def files(self) -> list[str]:
         """The closed files of the bag, in order (relative to :attr:`path`)."""
@@ -254,21 +420,43 @@ class BagRecorder:
         self._part_dir = self.path / f".part-{self._part_index}"
         self._writer = Writer(self._part_dir, version=9, storage_plugin=self._plugin)
         self._writer.open()
-        self._conns = {
-            name: self._writer.add_connection(
-                name,
-                T.TOPICS[name].msgtype,
-                typestore=self._typestore,
-                offered_qos_profiles=[_rosbags_qos(T.TOPICS[name])],
-            )
-            for name in self._names
-        }
+        self._conns: dict[str, Any] = {}  # added at a topic's first message in this file
         self._part_t0 = time.monotonic()
         self._part_count = 0
+        self._pending = 0  # messages written since the last flush
+        self._t_flush = time.monotonic()
+        self._t_last_write = 0.0
+
+    def _connection(self, name: str) -> Any:
+        conn = self._conns.get(name)
+        if conn is None:
+            offered = self._offered[name]
+            qos = (
+                [_rosbags_qos_of(q) for q in offered] if offered else [_rosbags_qos(T.TOPICS[name])]
+            )
+            conn = self._conns[name] = self._writer.add_connection(
+                name, T.TOPICS[name].msgtype, typestore=self._typestore, offered_qos_profiles=qos
+            )
+        return conn
+
+    def _flush_locked(self) -> None:
+        """The pending messages as a complete chunk (sqlite3: a commit), synced to disk."""
+        storage = self._writer.storage
+        if storage is None or not self._pending:
+            return
+        if hasattr(storage, "close_chunk"):  # MCAP
+            storage.close_chunk()
+            storage.bio.flush()
+            os.fsync(storage.bio.fileno())
+        else:  # sqlite3
+            storage.conn.commit()
+        self._pending = 0
+        self._t_flush = time.monotonic()
+
+    def _part_size(self) -> int:
+        return sum(f.stat().st_size for f in self._part_dir.glob(f"*{self._ext}"))
 
     def _close_part(self) -> None:
-        import shutil
-
         self._writer.close()
         info = _yaml().load((self._part_dir / "metadata.yaml").read_text())
         info = info["rosbag2_bagfile_information"]
@@ -279,43 +467,75 @@ class BagRecorder:
         _write_metadata(self.path, self._metadata)
         self._part_index += 1
 
+    def _tick(self) -> None:
+        """Timer: flush when due or when the stream paused; split when the file is full."""
+        with self._lock:
+            if self._closed:
+                return
+            now = time.monotonic()
+            if self._pending and (
+                now - self._t_flush >= self.flush_seconds or now - self._t_last_write >= 0.05
+            ):
+                self._flush_locked()
+            self._maybe_split_locked()
+
     def maybe_split(self) -> None:
-        """Close the current file and open the next when it is older than ``split_seconds``
-        and holds messages (called by a timer of the node, and on every write)."""
+        """Close the current file and open the next when it is older than
+        ``max_bag_duration_s`` or larger than ``max_bag_size_bytes`` and holds messages."""
         with self._lock:
             self._maybe_split_locked()
 
-    def _maybe_split_locked(self) -> None:
-        if self._closed or self.split_seconds is None or not self._part_count:
+    def _maybe_split_locked(self, *, check_size: bool = True) -> None:
+        if self._closed or not self._part_count:
             return
-        if time.monotonic() - self._part_t0 >= self.split_seconds:
+        old = (
+            self.max_bag_duration_s is not None
+            and time.monotonic() - self._part_t0 >= self.max_bag_duration_s
+        )
+        big = False
+        if check_size and self.max_bag_size_bytes is not None:
+            self._flush_locked()  # what is on disk is what counts
+            big = self._part_size() >= self.max_bag_size_bytes
+        if old or big:
             self._close_part()
             self._open_part()
 
-    def _write(self, name: str, data: bytes) -> None:
+    def _write(self, name: str, data: bytes, info: dict[str, Any] | None = None) -> None:
         t_ns = self._node.get_clock().now().nanoseconds
         with self._lock:
             if self._closed:
                 return
-            self._maybe_split_locked()
-            self._writer.write(self._conns[name], t_ns, bytes(data))
+            if info is not None and info.get("source_timestamp"):
+                key = (info["source_timestamp"], info.get("publication_sequence_number"))
+                seen = self._seen[name]
+                if key in seen:  # the same message through a second subscription
+                    self.duplicates[name] += 1
+                    return
+                seen[key] = None
+                if len(seen) > 10_000:
+                    seen.popitem(last=False)
+            self._maybe_split_locked(check_size=False)  # the size is checked by the timer
+            self._writer.write(self._connection(name), t_ns, bytes(data))
             self._part_count += 1
+            self._pending += 1
+            self._t_last_write = time.monotonic()
             self.counts[name] += 1
+            if time.monotonic() - self._t_flush >= self.flush_seconds:
+                self._flush_locked()
 
     def close(self) -> BagStats:
         """Stop recording and finish the bag. Safe to call twice."""
         with self._lock:
             if not self._closed:
                 self._closed = True
-                if self._timer is not None:
-                    self._node.destroy_timer(self._timer)
-                for s in self._subs:
-                    self._node.destroy_subscription(s)
+                for timer in self._timers:
+                    self._node.destroy_timer(timer)
+                for subs in self._subs.values():
+                    for sub in subs.values():
+                        self._node.destroy_subscription(sub)
                 if self._part_count or self._metadata is None:
                     self._close_part()
                 else:  # an empty last file adds nothing
-                    import shutil
-
                     self._writer.close()
                     shutil.rmtree(self._part_dir)
         return BagStats(dict(self.counts))
@@ -325,6 +545,83 @@ class BagRecorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def recover(path: str | Path) -> dict[str, Any]:
+    """Finish a bag whose recorder was killed: salvage the open file, rebuild the metadata.
+
+    The open file of a killed recorder (a hidden ``.part-N`` folder) has no MCAP summary and no
+    footer; its records are read in order up to the first incomplete one (the `mcap` library's
+    stream reader), and every complete chunk is written again as a complete file
+    ``<bag>_<N>.mcap`` beside the closed ones (a sqlite3 file keeps what was committed). Then
+    ``metadata.yaml`` is rebuilt (:func:`reindex`). Idempotent; returns reindex's information
+    with ``recovered`` (file -> messages salvaged).
+
+    Raises:
+        BagError: nothing readable in the bag.
+    """
+    path = Path(path)
+    if not path.is_dir():
+        raise BagError(f"{path} is not a rosbag2 bag")
+    recovered: dict[str, int] = {}
+    for part in sorted(path.glob(".part-*")):
+        index = part.name.split("-", 1)[1]
+        for f in sorted(part.iterdir()):
+            target = path / f"{path.name}_{index}{f.suffix}"
+            if f.suffix == ".mcap":
+                recovered[target.name] = _salvage_mcap(f, target)
+            elif f.suffix == ".db3":
+                f.replace(target)
+                recovered[target.name] = -1  # what sqlite committed; counted by reindex
+        shutil.rmtree(part)
+    info = reindex(path)
+    return dict(info, recovered=recovered)
+
+
+def _salvage_mcap(src: Path, dst: Path) -> int:
+    """Rewrite the complete records of a truncated MCAP file as a complete file; the count."""
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import CompressionType, Writer
+
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    messages: list[Message] = []
+    with src.open("rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False, validate_crcs=True).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    messages.append(record)
+        except (McapError, EOFError, ValueError, OSError):
+            pass  # the incomplete tail: everything before it is kept
+    tmp = dst.with_suffix(".mcap.tmp")
+    with tmp.open("wb") as out:
+        writer = Writer(out, compression=CompressionType.NONE)
+        writer.start(profile="ros2", library="robostar recover")
+        schema_ids = {
+            sid: writer.register_schema(s.name, s.encoding, s.data) for sid, s in schemas.items()
+        }
+        channel_ids = {
+            cid: writer.register_channel(
+                c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), c.metadata
+            )
+            for cid, c in channels.items()
+        }
+        kept = 0
+        for m in messages:
+            if m.channel_id in channel_ids:
+                writer.add_message(
+                    channel_ids[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence
+                )
+                kept += 1
+        writer.finish()
+    tmp.replace(dst)
+    return kept
 
 
 def reindex(path: str | Path) -> dict[str, Any]:
@@ -419,16 +716,16 @@ class BagMessage:
 def read_bag(path: str | Path, *, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
     """Yield the messages of a bag in time order, deserialised with the project typestore.
 
-    A bag without ``metadata.yaml`` (its recorder was killed before closing a file) is
-    re-indexed first (:func:`reindex`).
+    A bag whose recorder was killed (an open ``.part-N`` file, or no ``metadata.yaml``) is
+    recovered first (:func:`recover`).
     """
     from rosbags.rosbag2 import Reader
 
     path = Path(path)
-    if not (path / "metadata.yaml").is_file():
-        if not path.is_dir():
-            raise BagError(f"{path} is not a rosbag2 bag")
-        reindex(path)  # a recorder that died before its first file closed
+    if not path.is_dir():
+        raise BagError(f"{path} is not a rosbag2 bag")
+    if not (path / "metadata.yaml").is_file() or any(path.glob(".part-*")):
+        recover(path)  # a recorder that was killed: salvage its open file
     ts = project_typestore()
     wanted = set(topics) if topics is not None else None
     with Reader(path) as reader:

@@ -25,6 +25,7 @@ from typing import Any
 __all__ = [
     "DedupedInput",
     "log_event",
+    "quiet_third_party_progress",
     "run_node",
     "stop_on_signals",
     "subscribe_any_publisher",
@@ -65,8 +66,26 @@ def stop_on_signals(signals: tuple[int, ...] | None = None) -> threading.Event:
     return stop
 
 
+def quiet_third_party_progress() -> None:
+    """No progress bars of Hugging Face libraries in node output (transformers draws one per
+    model load, "Loading weights: 0%|...", into every node log that loads a backbone)."""
+    import os
+    import sys
+
+    os.environ.setdefault("HF_HUB_DISABLE_PROGRESS_BARS", "1")  # read when they are imported
+    if "transformers" in sys.modules:
+        from transformers.utils import logging as hf_logging
+
+        hf_logging.disable_progress_bar()
+    if "huggingface_hub" in sys.modules:
+        from huggingface_hub.utils import disable_progress_bars
+
+        disable_progress_bars()
+
+
 def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> None:
     """Run ``make_node()`` until a signal or shutdown; see the module docstring."""
+    quiet_third_party_progress()
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions

@@ -1,4 +1,4 @@
-"""Crash-safe recording: a SIGKILLed recorder loses at most about a second of messages."""
+"""Crash-safe recording: a SIGKILLed recorder loses at most about one flush interval (0.25 s)."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def _publish_joint_states(n: int, rate_hz: float, env_ready: callable) -> list[f
 
 
 @pytest.mark.slow
-def test_sigkill_of_the_recorder_loses_at_most_a_second(
+def test_sigkill_of_the_recorder_loses_at_most_a_flush_interval(
     tmp_path: Path, ros_env: dict[str, str]
 ) -> None:
     from robostar_core.bag import read_bag, reindex
@@ -76,14 +76,15 @@ def test_sigkill_of_the_recorder_loses_at_most_a_second(
             proc.kill()
         proc.wait(timeout=10)
     assert proc.returncode == -signal.SIGKILL
-    # read_bag works on the killed bag as it is (metadata.yaml lists every closed file)
+    # read_bag works on the killed bag as it is (it recovers the open file first)
     got = [int(m.message.position[0]) for m in read_bag(bag)]
     assert got == sorted(got) and len(set(got)) == len(got)
     lost_from = min(set(range(500)) - set(got), default=500)
     assert got == list(range(lost_from)), "recovered messages are a prefix, no holes"
     lost_window = killed_at[0] - sent[lost_from] if lost_from < 500 else 0.0
-    assert lost_window <= 1.2, f"lost the last {lost_window:.2f} s ({500 - lost_from} messages)"
-    assert len(got) >= 500 - 1.2 * 200
+    # flushed every 0.25 s (slack for a loaded machine)
+    assert lost_window <= 0.5, f"lost the last {lost_window:.2f} s ({500 - lost_from} messages)"
+    assert len(got) >= 500 - 0.5 * 200
     # rebuilding the metadata from the files alone gives the same messages
     (bag / "metadata.yaml").unlink()
     info = reindex(bag)
@@ -105,7 +106,7 @@ def test_recorder_splits_and_closes_in_process(tmp_path: Path, ros_env: dict[str
         node = Node("bag_split_test")
         for storage in ("mcap", "sqlite3"):
             path = tmp_path / storage
-            rec = BagRecorder(node, path, [T.TEXT], storage=storage, split_seconds=0.2)
+            rec = BagRecorder(node, path, [T.TEXT], storage=storage, max_bag_duration_s=0.2)
             # a fresh publisher each time: /robostar/text is TRANSIENT_LOCAL, and an old one
             # would hand the second recorder its retained sentences
             pub = node.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
@@ -131,10 +132,10 @@ def test_sigint_mid_write_or_mid_split_still_finishes_the_bag(
 ) -> None:
     """Ctrl-C lands wherever the recorder is (a write, a file rotation): the bag still closes.
 
-    The recorder rotates files every 5 ms here, so most signals arrive inside a callback;
+    The recorder rotates files every 20 ms here, so most signals arrive inside a callback;
     each run must exit 0, print its count, and leave a bag holding exactly that many
     messages, in order, with no hidden part folder left behind. (Gaps are allowed here:
-    /joint_states is BEST_EFFORT, and a recorder rotating files every 5 ms drops samples.)
+    /joint_states is BEST_EFFORT, and a recorder rotating files every 20 ms drops samples.)
     On the recorder that let rclpy raise KeyboardInterrupt inside its callbacks, the final
     close tripped over a file half-closed by the interrupted rotation (exit 1, no bag).
     """
@@ -150,8 +151,8 @@ def test_sigint_mid_write_or_mid_split_still_finishes_the_bag(
                 str(bag),
                 "--topics",
                 "/joint_states",
-                "--split-seconds",
-                "0.005",
+                "--max-bag-duration",
+                "0.02",
             ],
             env=ros_env,
             stdout=subprocess.PIPE,
@@ -173,6 +174,8 @@ def test_sigint_mid_write_or_mid_split_still_finishes_the_bag(
         wrote = re.search(r"record: wrote (\d+) messages", out)
         assert wrote, out
         got = [int(m.message.position[0]) for m in read_bag(bag)]
-        assert len(got) == int(wrote.group(1)) >= 50, (got, out)
+        # (a floor only: each rotation rewrites metadata.yaml, which costs more as the files
+        # pile up, so not all of the 500 Hz best-effort samples make it in)
+        assert len(got) == int(wrote.group(1)) >= 20, (got, out)
         assert got == sorted(set(got)), got
         assert not list(bag.glob(".part-*")), out
