@@ -7,9 +7,10 @@
     robostar evaluate ... | record ... | replay ... | launch ... | say ... | demo ...
     robostar train-tokenizer ... | train-generator ... | make-synthsign ...
 
-``generate``, ``retarget``, ``simulate`` and ``export`` run in this process on the
-libraries; the others run the script of the same name in ``scripts/`` with the remaining
-arguments (so ``robostar demo --help`` is the demo's own help).
+``generate``, ``retarget``, ``simulate`` and ``export`` are defined here; the others are the
+``main`` of a module of this package (``robostar launch`` = :mod:`robostar.launch`, ...) called
+with the remaining arguments, so ``robostar demo --help`` is the demo's own help. Nothing here
+needs the source checkout: every job works from a wheel, from any directory.
 
 Motion files exchanged between the subcommands are ``.npz`` with ``data`` (T, 133) float32
 [rad], ``fps`` and ``text`` (and, from ``generate``, the token pyramid per scale and part).
@@ -18,9 +19,9 @@ Motion files exchanged between the subcommands are ``.npz`` with ``data`` (T, 13
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
-import runpy
 import sys
 from pathlib import Path
 
@@ -28,19 +29,20 @@ import numpy as np
 
 __all__ = ["main", "read_motion", "write_motion"]
 
-ROOT = Path(__file__).resolve().parents[2]
-SCRIPTS = {
-    "evaluate": "evaluate.py",
-    "record": "record.py",
-    "replay": "replay.py",
-    "launch": "launch.py",
-    "say": "say.py",
-    "demo": "demo.py",
-    "train-tokenizer": "train_tokenizer.py",
-    "train-generator": "train_generator.py",
-    "make-synthsign": "make_synthsign.py",
-    "transcribe": "transcribe.py",
-    "ablate": "ablate.py",
+# job -> (module whose main(argv) runs it, one line for --help)
+JOBS: dict[str, tuple[str, str]] = {
+    "launch": ("robostar.launch", "start the node graph (sim or hardware bridge)"),
+    "say": ("robostar.say", "publish a sentence for the graph to sign (--wait: until signed)"),
+    "record": ("robostar.record", "record the graph's topics to a rosbag2 bag (--recover BAG)"),
+    "replay": ("robostar.replay", "play a bag back on its topics"),
+    "demo": ("robostar.demo", "speak a sentence, run the graph, write video, plots and bag"),
+    "evaluate": ("robostar.evaluate", "Table 1 metrics of generators on a split"),
+    "train-tokenizer": ("robostar.train_tokenizer", "train the part-wise FSQ tokenizer"),
+    "train-generator": ("robostar.train_generator", "train the next-scale generator"),
+    "make-synthsign": ("robostar.make_synthsign", "write the SynthSign corpus to disk"),
+    "transcribe": ("robostar.transcribe", "speech files -> text with the ASR stage"),
+    "ablate": ("robostar.ablate", "the ablation study (resumable)"),
+    "fake-g1": ("robostar_sim.fake_g1", "a loopback fake G1 behind Unitree's DDS topics"),
 }
 
 
@@ -245,20 +247,17 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     e.add_argument("--how2sign", type=Path, default=None, help="root folder of the layout")
     e.set_defaults(fn=cmd_export)
-    for job, script in SCRIPTS.items():
-        sub.add_parser(job, help=f"scripts/{script} (its own --help)", add_help=False)
+    for job, (_module, summary) in JOBS.items():
+        sub.add_parser(job, help=f"{summary} (its own --help)", add_help=False)
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] in SCRIPTS:
-        script = ROOT / "scripts" / SCRIPTS[argv[0]]
-        if not script.is_file():
-            raise SystemExit(f"robostar: {script} not found (the scripts ship with the repo)")
-        sys.argv = [str(script), *argv[1:]]
-        runpy.run_path(str(script), run_name="__main__")
-        return 0
+    if argv and argv[0] in JOBS:
+        module = importlib.import_module(JOBS[argv[0]][0])
+        sys.argv = [f"robostar {argv[0]}", *argv[1:]]  # for argparse's usage line
+        return int(module.main(argv[1:]) or 0)
     args = build_parser().parse_args(argv)
     return int(args.fn(args))
 

@@ -119,7 +119,7 @@ def plot_joint_tracking(
 
 
 def plot_eval_table(report: dict, path: str | Path) -> Path:
-    """The evaluation table (``scripts/evaluate.py --json``) as three bar panels.
+    """The evaluation table (``robostar evaluate --json``) as three bar panels.
 
     Geometry (DTW-PA-JPE / DTW-JPE, body and hand [m], lower is better), back-translation
     BLEU-1..4 (GT dashed), and dynamics (Dynamic Degree, Magnitude Ratio, Freeze-tail; GT's

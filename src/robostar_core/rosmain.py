@@ -191,13 +191,15 @@ def subscribe_any_publisher(
     callback: Callable[[Any], None],
     *,
     on_matched: Callable[[int], None] | None = None,
+    follow_publishers: bool = False,
+    discovery_period_s: float = 0.25,
 ) -> list[Any]:
     """Subscribe a user-facing input so that every ordinary publisher is heard, once.
 
     DDS matches a subscription only with publishers whose QoS it is compatible with: a
     TRANSIENT_LOCAL reader never matches a VOLATILE writer (``ros2 topic pub``, a plain
     ``create_publisher(T, topic, 10)``), and a RELIABLE reader never matches a BEST_EFFORT
-    writer. So three subscriptions are made and their deliveries de-duplicated
+    writer. So up to three subscriptions are made and their deliveries de-duplicated
     (:class:`DedupedInput`):
 
     * the topic's own profile (``topics.qos_profile``: RELIABLE, TRANSIENT_LOCAL, lifespan)
@@ -209,8 +211,16 @@ def subscribe_any_publisher(
     A VOLATILE reader never receives retained history, so only the first subscription can
     replay, and only within the lifespan.
 
-    ``on_matched(n)`` is called when the first (the topic's own profile) subscription has
-    matched one more publisher, with the number matched now (DDS discovery is done for it).
+    ``follow_publishers``: make the reliable volatile subscription at once, and each of the
+    other two only when discovery shows a publisher that needs it (transient-local,
+    best-effort; polled every ``discovery_period_s``), as rosbag2's recorder adapts. A
+    transient-local publisher's retained samples then arrive once that subscription matches. A
+    subscription a publisher is incompatible with makes that publisher log "incompatible QoS":
+    with this, a default publisher alone never sees one (only beside a transient-local or
+    best-effort publisher of the same topic, whose subscriptions it cannot match).
+
+    ``on_matched(n)`` is called when the topic's own-profile subscription has matched one more
+    publisher, with the number matched now (DDS discovery is done for it).
     """
     from rclpy.event_handler import SubscriptionEventCallbacks
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -239,10 +249,29 @@ def subscribe_any_publisher(
 
         events = SubscriptionEventCallbacks(matched=matched)
     deduped = DedupedInput(callback)
-    return [
-        node.create_subscription(msg_type, topic, deduped, own, event_callbacks=events),
-        *(
-            node.create_subscription(msg_type, topic, deduped, qos)
-            for qos in (volatile_reliable, volatile_best_effort)
-        ),
-    ]
+
+    def make(kind: str) -> Any:
+        if kind == "own":
+            return node.create_subscription(msg_type, topic, deduped, own, event_callbacks=events)
+        qos = volatile_reliable if kind == "reliable" else volatile_best_effort
+        return node.create_subscription(msg_type, topic, deduped, qos)
+
+    if not follow_publishers:
+        return [make("own"), make("reliable"), make("best_effort")]
+
+    subs = {"reliable": make("reliable")}
+    out = [subs["reliable"]]
+
+    def discover() -> None:
+        for info in node.get_publishers_info_by_topic(topic):
+            q = info.qos_profile
+            if q.reliability == ReliabilityPolicy.BEST_EFFORT and "best_effort" not in subs:
+                subs["best_effort"] = make("best_effort")
+                out.append(subs["best_effort"])
+            if q.durability == DurabilityPolicy.TRANSIENT_LOCAL and "own" not in subs:
+                subs["own"] = make("own")
+                out.append(subs["own"])
+
+    discover()
+    node.create_timer(discovery_period_s, discover)
+    return out

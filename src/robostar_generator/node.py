@@ -129,7 +129,7 @@ class GeneratorNode(Node):
         )
         self.service.start()
         # heard from any publisher QoS (say.py's TRANSIENT_LOCAL, ros2 topic pub's VOLATILE, ...)
-        subscribe_any_publisher(self, String, T.TEXT, self._on_text)
+        subscribe_any_publisher(self, String, T.TEXT, self._on_text, follow_publishers=True)
 
     def _on_text(self, msg: String) -> None:
         uid = self.service.submit(msg.data)

@@ -128,7 +128,7 @@ class RetargetNode(Node):
         subscribe_any_publisher(
             self, SignTokens, T.SIGN_TOKENS, self._on_tokens, on_matched=self._on_token_publisher
         )
-        subscribe_any_publisher(self, MotionClip, T.MOTION, self._on_motion)
+        subscribe_any_publisher(self, MotionClip, T.MOTION, self._on_motion, follow_publishers=True)
         if p["blend_from_measured"]:
             self.create_subscription(
                 JointState, T.JOINT_STATES, self._on_joint_states, T.qos_profile(T.JOINT_STATES)

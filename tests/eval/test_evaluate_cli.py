@@ -1,7 +1,8 @@
-"""scripts/evaluate.py end to end on a tiny split (the data loader is swapped for a fixture)."""
+"""robostar evaluate end to end on a tiny split (the data loader is swapped for a fixture)."""
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import numpy as np
@@ -11,12 +12,11 @@ import torch
 from robostar_core.motion.motion import Motion
 from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
 from tests.eval._motions import motion_set
-from tests.script_loader import load_script
 
 
 @pytest.fixture
 def evaluate(monkeypatch):
-    mod = load_script("evaluate")
+    mod = importlib.import_module("robostar.evaluate")
     splits = {
         s: [
             Motion(x, fps=24.0, text=f"{s} sentence {i}", name=f"{s}_{i}")

@@ -122,6 +122,37 @@ def test_generator_hears_every_publisher_kind_exactly_once(
     assert {t: counts[t] for t in expected} == dict.fromkeys(expected, 1), (counts, out[-2000:])
 
 
+def test_a_default_publisher_alone_sees_no_incompatible_qos(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """The generator makes its transient-local and best-effort subscriptions only for publishers
+    that need them: a plain default publisher is matched and heard, and DDS reports no
+    incompatible QoS to it (the generator's transient-local one used to)."""
+    from rclpy.event_handler import PublisherEventCallbacks
+    from std_msgs.msg import String
+
+    from robostar_core import topics as T
+
+    ckpt = tiny_checkpoint(tmp_path / "gen")
+    gen = _node("robostar_generator.node", ckpt, ros_env)
+    probe = EventProbe("qos_probe_default")
+    incompatible: list = []
+    try:
+        pub = probe.node.create_publisher(
+            String, T.TEXT, 10,
+            event_callbacks=PublisherEventCallbacks(incompatible_qos=incompatible.append),
+        )  # fmt: skip
+        _wait_matched(probe, pub)
+        pub.publish(String(data="hello from a plain publisher"))
+        assert probe.spin(30, until=lambda: probe.queued()["hello from a plain publisher"])
+        probe.spin(2.0)
+    finally:
+        probe.close()
+        _stop(gen)
+    assert probe.queued()["hello from a plain publisher"] == 1
+    assert incompatible == [], [(e.total_count, e.last_policy_kind) for e in incompatible]
+
+
 def test_retarget_hears_a_default_qos_motion_clip(tmp_path: Path, ros_env: dict[str, str]) -> None:
     from robostar_msgs.msg import MotionClip
 

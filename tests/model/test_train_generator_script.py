@@ -1,21 +1,21 @@
-"""scripts/train_generator.py's retrieval source: a dictionary folder for any corpus."""
+"""robostar.train_generator's retrieval source: a dictionary folder for any corpus."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 from pathlib import Path
 
 import numpy as np
 
 from robostar_core.motion import Motion
 from robostar_generator.data.dictionary import write_dictionary
-from tests.script_loader import load_script
 
 from ._helpers import tiny_sign_generator
 
 
 def _script():
-    return load_script("train_generator")
+    return importlib.import_module("robostar.train_generator")
 
 
 def _args(**kw) -> argparse.Namespace:

@@ -1,16 +1,15 @@
-"""scripts/launch.py: -p NODE.PARAM=VALUE reaches the node's command line as -p PARAM:=VALUE."""
+"""robostar.launch: -p NODE.PARAM=VALUE reaches the node's command line as -p PARAM:=VALUE."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 
 import pytest
 
-from tests.script_loader import load_script
-
 
 def _hardware_argv(*params: str) -> list[str]:
-    launch = load_script("launch")
+    launch = importlib.import_module("robostar.launch")
     args = argparse.Namespace(
         controller="hardware", input="text", param=list(params), robot_domain=1,
         fake_robot=False, respawn=False, max_respawns=0, record=None, storage="mcap",
