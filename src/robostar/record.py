@@ -11,7 +11,7 @@ Example::
 Every publisher of a recorded topic is heard, whatever QoS it offers (the subscriptions follow
 the publishers, as rosbag2's do). The bag is one file unless ``--max-bag-duration`` /
 ``--max-bag-size`` split it, and is closed cleanly on Ctrl-C or SIGTERM. A recorder killed by
-SIGKILL, the OOM killer or a power cut loses at most ``--flush-seconds`` (0.25 s): the pending
+SIGKILL, the OOM killer or a power cut loses at most ``--flush-seconds`` (0.1 s): the pending
 messages go to disk as a complete MCAP chunk that often; ``--recover BAG`` (or the next read)
 turns what it left into a complete bag that rosbags, ``ros2 bag`` and MCAP readers open.
 """
@@ -65,9 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--flush-seconds",
         type=float,
-        default=0.25,
+        default=0.1,
         help="write pending messages as a complete chunk and sync at least this often: the "
-        "most a crash loses [s] (default 0.25)",
+        "most a crash loses [s] (default 0.1)",
     )
     ap.add_argument(
         "--recover",

@@ -17,7 +17,7 @@ once.
 
 One file per run by default (``max_bag_duration_s`` / ``max_bag_size_bytes`` split it, as
 ``ros2 bag record --max-bag-duration`` / ``--max-bag-size``). Crash loss is bounded all the
-same: every ``flush_seconds`` (0.25 s), and as soon as the stream pauses, the pending messages
+same: every ``flush_seconds`` (0.1 s), and as soon as the stream pauses, the pending messages
 are written as a complete MCAP chunk (sqlite3: committed) and the file is synced to disk, so a
 recorder killed by SIGKILL or a power cut loses at most that much. :func:`recover` turns the
 file such a recorder left behind into a complete bag (every complete chunk; as ``mcap recover``)
@@ -133,6 +133,7 @@ class BagStats:
 
 
 _EXT = {"mcap": ".mcap", "sqlite3": ".db3"}
+_PAUSE_S = 0.02  # [s] a stream quiet this long has its pending messages flushed at once
 
 
 def _yaml() -> Any:
@@ -304,7 +305,7 @@ class BagRecorder:
         storage: str = "mcap",
         max_bag_duration_s: float | None = None,
         max_bag_size_bytes: int | None = None,
-        flush_seconds: float = 0.25,
+        flush_seconds: float = 0.1,
         discovery_period_s: float = 0.25,
     ) -> None:
         from rosbags.rosbag2 import StoragePlugin
@@ -358,7 +359,7 @@ class BagRecorder:
         self._discover()
         self._timers = [
             node.create_timer(discovery_period_s, self._discover),
-            node.create_timer(min(0.05, self.flush_seconds / 2), self._tick),
+            node.create_timer(min(0.02, self.flush_seconds / 2), self._tick),
         ]
 
     # --- subscriptions ---------------------------------------------------------------
@@ -474,7 +475,7 @@ class BagRecorder:
                 return
             now = time.monotonic()
             if self._pending and (
-                now - self._t_flush >= self.flush_seconds or now - self._t_last_write >= 0.05
+                now - self._t_flush >= self.flush_seconds or now - self._t_last_write >= _PAUSE_S
             ):
                 self._flush_locked()
             self._maybe_split_locked()

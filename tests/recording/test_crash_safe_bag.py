@@ -1,4 +1,4 @@
-"""Crash-safe recording: a SIGKILLed recorder loses at most about one flush interval (0.25 s)."""
+"""Crash-safe recording: a SIGKILLed recorder loses at most about one flush interval (0.1 s)."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ def test_sigkill_of_the_recorder_loses_at_most_a_flush_interval(
     lost_from = min(set(range(500)) - set(got), default=500)
     assert got == list(range(lost_from)), "recovered messages are a prefix, no holes"
     lost_window = killed_at[0] - sent[lost_from] if lost_from < 500 else 0.0
-    # flushed every 0.25 s (slack for a loaded machine)
+    # flushed every 0.1 s (slack for a loaded machine)
     assert lost_window <= 0.5, f"lost the last {lost_window:.2f} s ({500 - lost_from} messages)"
     assert len(got) >= 500 - 0.5 * 200
     # rebuilding the metadata from the files alone gives the same messages
