@@ -101,3 +101,14 @@ def test_bench_generator_times_a_git_revision_against_the_model() -> None:
         capture_output=True, text=True, timeout=300, cwd=ROOT,
     )  # fmt: skip
     assert bad.returncode != 0 and "not a revision" in bad.stderr
+
+
+@pytest.mark.slow
+def test_bench_recorder_reports_what_a_sigkill_lost() -> None:
+    report = _run("bench_recorder.py", "--trials", "1", "--messages", "100", "--kill-at", "60")
+    after, mid = report["trials"]
+    assert after["mode"] == "after" and mid["mode"] == "mid"
+    assert after["sent"] == 100 and mid["sent"] == 60
+    for trial in (after, mid):
+        assert trial["prefix"] and trial["files"] == 1 and 0 <= trial["kept"] <= trial["sent"]
+    assert after["kept"] >= 95  # killed 0.1 s after the last message: flushed by then
