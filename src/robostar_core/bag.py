@@ -27,7 +27,6 @@ and :func:`read_bag` does it by itself; :func:`reindex` rebuilds ``metadata.yaml
 
 from __future__ import annotations
 
-import collections
 import importlib
 import os
 import shutil
@@ -347,9 +346,12 @@ class BagRecorder:
         self._offered: dict[str, list[Any]] = {name: [] for name in names}
         self._open_part()
         self.counts = dict.fromkeys(names, 0)
-        self.duplicates = dict.fromkeys(names, 0)  # copies of one message dropped
-        self._seen: dict[str, collections.OrderedDict] = {
-            name: collections.OrderedDict() for name in names
+        from robostar_core.rosmain import DedupedInput  # the inputs' de-duplication
+
+        # one per topic, shared by its subscriptions: a message is written once
+        self._inputs = {
+            name: DedupedInput(lambda data, name=name: self._write(name, data), remember=10_000)
+            for name in names
         }
         self._subs: dict[str, dict[_SubKind, Any]] = {name: {} for name in names}
         self._closed = False
@@ -363,21 +365,12 @@ class BagRecorder:
         ]
 
     # --- subscriptions ---------------------------------------------------------------
-    @property
-    def subscription_kinds(self) -> dict[str, list[tuple[bool, bool]]]:
-        """topic -> the (reliable, transient_local) of each subscription it has now."""
-        with self._lock:
-            return {
-                n: sorted((k.reliable, k.transient_local) for k in subs)
-                for n, subs in self._subs.items()
-            }
-
     def _subscribe(self, name: str, kind: _SubKind) -> None:
         topic = T.TOPICS[name]
         self._subs[name][kind] = self._node.create_subscription(
             msg_class(topic.msgtype),
             name,
-            lambda data, info, name=name: self._write(name, data, info),
+            self._inputs[name],
             kind.profile(topic.depth),
             raw=True,
         )
@@ -501,20 +494,11 @@ class BagRecorder:
             self._close_part()
             self._open_part()
 
-    def _write(self, name: str, data: bytes, info: dict[str, Any] | None = None) -> None:
+    def _write(self, name: str, data: bytes) -> None:
         t_ns = self._node.get_clock().now().nanoseconds
         with self._lock:
             if self._closed:
                 return
-            if info is not None and info.get("source_timestamp"):
-                key = (info["source_timestamp"], info.get("publication_sequence_number"))
-                seen = self._seen[name]
-                if key in seen:  # the same message through a second subscription
-                    self.duplicates[name] += 1
-                    return
-                seen[key] = None
-                if len(seen) > 10_000:
-                    seen.popitem(last=False)
             self._maybe_split_locked(check_size=False)  # the size is checked by the timer
             self._writer.write(self._connection(name), t_ns, bytes(data))
             self._part_count += 1

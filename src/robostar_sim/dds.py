@@ -79,10 +79,10 @@ class _DomainEntry:
 
 
 _DOMAINS: dict[int, _DomainEntry] = {}  # configured domains of this process
-_DOMAINS_LOCK = threading.Lock()
 # Creating topics and endpoints of one domain from two threads at once crashes Cyclone's Python
 # binding (0.10.2: a segfault in Topic creation; 11: a DDSException), e.g. a robot thread and the
-# bridge starting together: every entity of this module is created and deleted under this lock.
+# bridge starting together: every entity of this module is created and deleted, and _DOMAINS
+# changed, under this lock.
 _ENTITY_LOCK = threading.RLock()
 
 _READER_QOS = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))
@@ -155,7 +155,7 @@ class DdsParticipant:
         self.domain_id = int(domain_id)
         self._configured = False
         config = _config_xml(network_interface, peers)
-        with _ENTITY_LOCK, _DOMAINS_LOCK:
+        with _ENTITY_LOCK:
             if config:  # one configured Domain per id and process; it must outlive participants
                 known = _DOMAINS.get(self.domain_id)
                 if known is None:
@@ -225,8 +225,7 @@ class DdsParticipant:
         # then drop their handles on their own (cyclonedds keeps a registry of live entities)
         with _ENTITY_LOCK:
             participant.__del__()
-            with _DOMAINS_LOCK:
-                self._release_domain()
+            self._release_domain()
 
     def _release_domain(self) -> None:
         if not self._configured:
