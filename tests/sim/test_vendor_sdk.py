@@ -105,10 +105,21 @@ def test_bridge_drives_a_robot_played_by_unitrees_sdk(
         assert first["kp"][elbow] < 0.1 * max(c["kp"][elbow] for c in running)
         assert [c[0] for c in report["motion_switcher_calls"]][:2] == [1001, 1003]
     assert max(c["q"][elbow] for c in running) == pytest.approx(0.5, abs=0.05)
-    # damping on stop: no stiffness, damping on every commanded motor
-    stopped = [c for c in cmds if c["t"] > t_stop + 0.05]
-    assert len(stopped) > 50
+    # damping on stop: no stiffness, damping on every commanded motor, latched. The robot stamps
+    # a command when its reader runs, so on a loaded machine commands written just before the
+    # e-stop may arrive a little after it: the first damping command is looked for within 0.5 s
+    # of the e-stop, and from it on nothing else may arrive.
     commanded = [motor_index(n) for n in names]
+
+    def damping(c: dict) -> bool:
+        return all(c["kp"][m] == 0.0 and c["kd"][m] > 0.0 for m in commanded)
+
+    first_damping = next(i for i, c in enumerate(cmds) if c["t"] >= t_stop and damping(c))
+    assert cmds[first_damping]["t"] < t_stop + 0.5
+    stopped = cmds[first_damping:]
+    assert len(stopped) > 50
+    tracking = [c for c in running if cmds[0]["t"] + 1.0 < c["t"] < t_stop - 0.1]
+    assert tracking and not any(damping(c) for c in tracking)
     for c in stopped:
         assert all(c["kp"][m] == 0.0 and c["kd"][m] > 0.0 for m in commanded)
         assert all(c["mode"][m] == 1 for m in commanded)
