@@ -8,7 +8,7 @@ Functional core (no ROS, no torch for the default backend):
 - ``pocketsphinx_backend``: ``PocketsphinxRecognizer`` (generic or domain-adapted LM);
 - ``granite``: ``GraniteSpeechRecognizer`` (transformers; torch imported lazily);
 - ``lm`` / ``lexicon`` / ``adapted``: the Kneser-Ney LM, pronunciations, the cached model;
-- ``fallback``: optional generic-LM fallback chosen by confidence;
+- ``choice``: both LMs on every utterance, the better transcript chosen by a calibrated model;
 - ``stream``: endpointing + streaming recognition (the node's core); ``sources``: inputs.
 
 ``node`` is the thin rclpy shell (``python -m robostar_asr.node``).
@@ -16,9 +16,9 @@ Functional core (no ROS, no torch for the default backend):
 
 from robostar_asr.audio import SAMPLE_RATE, as_float_mono, load_audio, resample
 from robostar_asr.backends import build_recognizer
+from robostar_asr.choice import ChoiceModel, ChoosingRecognizer
 from robostar_asr.endpoint import Endpointer, EndpointerConfig, Utterance, segment
 from robostar_asr.exceptions import AsrError
-from robostar_asr.fallback import FallbackRecognizer
 from robostar_asr.granite import GraniteSpeechRecognizer
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.recognizer import Recognizer, StreamingRecognizer, Timing, Transcript
@@ -29,7 +29,8 @@ __all__ = [
     "AsrError",
     "Endpointer",
     "EndpointerConfig",
-    "FallbackRecognizer",
+    "ChoiceModel",
+    "ChoosingRecognizer",
     "GraniteSpeechRecognizer",
     "PocketsphinxRecognizer",
     "Recognizer",

@@ -15,19 +15,19 @@ def _pocketsphinx(
     lm: str,
     dict_path: str,
     domain: str,
-    fallback: bool,
     generic_lm: str = "",
     lm_weight: float = 0.5,
+    choice_model: str = "",
     **_: Any,
 ) -> Any:
     from robostar_asr.adapted import default_adapted_model, mixed_adapted_model
+    from robostar_asr.choice import ChoiceModel, ChoosingRecognizer
     from robostar_asr.domain import DomainText
-    from robostar_asr.fallback import FallbackRecognizer
     from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 
     if lm == "generic":
         return PocketsphinxRecognizer.generic()
-    if lm in ("adapted", "mixed"):
+    if lm in ("auto", "adapted", "mixed"):
         if not domain:
             raise RecognizerError(
                 f"lm {lm!r} needs a domain text file (parameter 'domain'; scripts/launch.py "
@@ -42,9 +42,11 @@ def _pocketsphinx(
         else:
             model = default_adapted_model(text)
         rec = PocketsphinxRecognizer.adapted(model)
-    else:
-        rec = PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
-    return FallbackRecognizer(rec, PocketsphinxRecognizer.generic()) if fallback else rec
+        if lm == "auto":
+            choice = ChoiceModel.load(choice_model) if choice_model else ChoiceModel.default()
+            return ChoosingRecognizer(rec, PocketsphinxRecognizer.generic(), choice)
+        return rec
+    return PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
 
 
 def _granite(*, checkpoint: str, device: str, **_: Any) -> Any:
@@ -59,20 +61,22 @@ BACKENDS: dict[str, Callable[..., Any]] = {"pocketsphinx": _pocketsphinx, "grani
 def build_recognizer(
     backend: str,
     *,
-    lm: str = "adapted",
+    lm: str = "auto",
     dict_path: str = "",
     domain: str = "",
     generic_lm: str = "",
     lm_weight: float = 0.5,
     checkpoint: str = "",
     device: str = "cpu",
-    fallback: bool = False,
+    choice_model: str = "",
 ) -> Any:
     """A recogniser for ``backend`` ("pocketsphinx" or "granite").
 
     Args:
-        lm: pocketsphinx LM: "adapted" (built from ``domain``, cached; closed vocabulary),
-            "mixed" (the same interpolated with ``generic_lm``), "generic", or an ARPA/bin path.
+        lm: pocketsphinx LM: "auto" (both the adapted and the generic LM on every utterance,
+            the better transcript chosen by ``choice.ChoiceModel``), "adapted" (built from
+            ``domain``, cached; closed vocabulary), "mixed" (the same interpolated with
+            ``generic_lm``), "generic", or an ARPA/bin path.
         dict_path: pronunciation dictionary to go with an LM path ("" = CMUdict).
         domain: domain text file (:class:`~robostar_asr.domain.DomainText`) for "adapted"
             and "mixed".
@@ -80,8 +84,7 @@ def build_recognizer(
             (``adapted.mixed_adapted_model``; ``lm_weight`` on the domain, in (0, 1)).
         checkpoint: Granite Speech checkpoint directory.
         device: torch device for Granite.
-        fallback: pocketsphinx with a domain LM also decodes with the generic LM when
-            unsure and keeps the more confident transcript (``fallback.FallbackRecognizer``).
+        choice_model: for "auto": a ``ChoiceModel`` JSON file ("" = the shipped one).
     """
     try:
         make = BACKENDS[backend]
@@ -97,5 +100,5 @@ def build_recognizer(
         lm_weight=lm_weight,
         checkpoint=checkpoint,
         device=device,
-        fallback=fallback,
+        choice_model=choice_model,
     )

@@ -13,6 +13,7 @@ not thread-safe: one utterance at a time per instance.
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -39,6 +40,7 @@ __all__ = ["DECODER_DEFAULTS", "PocketsphinxRecognizer"]
 DECODER_DEFAULTS: dict[str, Any] = {"topn": 16, "fwdflat": False}
 
 _FRAME_RATE = 100.0  # pocketsphinx feature frames per second [1/s]
+_TINY = 1e-300  # floor of an acoustic density before its log
 _FILLERS = {"<s>", "</s>", "<sil>", "[NOISE]", "<unk>"}
 
 
@@ -122,8 +124,11 @@ class PocketsphinxRecognizer:
         self._active = False
         hyp = self._decoder.hyp()
         words: list[WordSegment] = []
+        log_ascore = 0.0
         if hyp is not None:
             for seg in self._decoder.seg():
+                # the binding gives the density itself; a very long segment can underflow
+                log_ascore += math.log(max(seg.ascore, _TINY))
                 if seg.word in _FILLERS or seg.word.startswith("["):
                     continue
                 word = seg.word.split("(")[0]  # pronunciation variants: word(2)
@@ -140,7 +145,9 @@ class PocketsphinxRecognizer:
         text = " ".join(w.word for w in words)
         conf = float(np.mean([w.confidence for w in words])) if words else None
         timing = Timing(self._n_samples / SAMPLE_RATE, self._decode_s, finish_s)
-        return Transcript(text, conf, timing, tuple(words))
+        n_frames = self._n_samples / SAMPLE_RATE * _FRAME_RATE
+        acoustic = log_ascore / n_frames if hyp is not None and n_frames >= 1 else None
+        return Transcript(text, conf, timing, tuple(words), acoustic_score=acoustic)
 
     # --- whole utterance ----------------------------------------------------------------
     def transcribe(self, audio: np.ndarray) -> Transcript:

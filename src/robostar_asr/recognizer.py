@@ -66,6 +66,10 @@ class Transcript:
     timing: Timing
     words: tuple[WordSegment, ...] = field(default=())
     source: str = ""  # which model produced it, where a recogniser combines several
+    # log of the backend's acoustic score (density) of the best path per 10 ms frame, if
+    # it has one (pocketsphinx; ``choice`` compares it between language models)
+    acoustic_score: float | None = None
+    explanation: str = ""  # why this transcript, where a recogniser chose among several
 
 
 def check_audio(audio: np.ndarray) -> np.ndarray:
