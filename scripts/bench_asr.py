@@ -30,13 +30,14 @@ from tqdm import tqdm
 
 from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model
 from robostar_asr.audio import load_audio
+from robostar_asr.choice import ChoosingRecognizer
 from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
 from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
-# Everyday sentences outside the SynthSign grammar, for the open-speech fallback rows.
+# Everyday sentences outside the SynthSign grammar, for the open-speech rows.
 OPEN_SENTENCES = [
     "i would like to visit my grandmother",
     "we played football in the park",
@@ -55,9 +56,9 @@ def _read_lines(path: Path) -> list[str]:
     return [ln.strip() for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip()]
 
 
-def evaluate(name: str, rec: PocketsphinxRecognizer, clips: list, refs: list[str], *,
+def evaluate(name: str, rec, clips: list, refs: list[str], *,
              stream: bool) -> dict:  # fmt: skip
-    hyps, decode_s, audio_s = [], 0.0, 0.0
+    hyps, sources, decode_s, audio_s = [], [], 0.0, 0.0
     for audio in tqdm(clips, desc=name, leave=False):
         if stream:
             rec.start()
@@ -67,16 +68,22 @@ def evaluate(name: str, rec: PocketsphinxRecognizer, clips: list, refs: list[str
         else:
             t = rec.transcribe(audio)
         hyps.append(t.text)
+        sources.append(t.source)
         decode_s += t.timing.decode_s
         audio_s += t.timing.audio_s
     wer = jiwer.wer([normalize(r) for r in refs], [h if h else "<empty>" for h in hyps])
-    return {"wer": round(wer, 4), "rtf": round(decode_s / audio_s, 4), "examples": [
+    exact = float(np.mean([normalize(r) == h for r, h in zip(refs, hyps, strict=True)]))
+    row = {"wer": round(wer, 4), "exact_sentence_rate": round(exact, 4),
+           "rtf": round(decode_s / audio_s, 4)}  # fmt: skip
+    if isinstance(rec, ChoosingRecognizer):
+        row["chose_generic"] = sum(s == "generic" for s in sources)
+    return row | {"examples": [
         {"ref": normalize(r), "hyp": h} for r, h in list(zip(refs, hyps, strict=True))[:3]
     ]}  # fmt: skip
 
 
-def node_latency(model, clips: list, *, chunk_s: float = 0.1, fallback: bool = False) -> dict:
-    """Stream clips (1.5 s gaps) to a real ASR node in real time; time text arrivals."""
+def node_latency(model, clips: list, *, chunk_s: float = 0.1, domain: Path | None = None) -> dict:
+    """... with ``domain``: the node's default lm=auto on that domain text, else the adapted LM."""
     import os
     import random
     import re
@@ -95,10 +102,10 @@ def node_latency(model, clips: list, *, chunk_s: float = 0.1, fallback: bool = F
     rng = np.random.default_rng(0)
     gap = (1e-3 * rng.standard_normal(round(1.5 * 16000))).astype(np.float32)
     pcm = float_to_int16(np.concatenate([gap, *[np.concatenate([c, gap]) for c in clips]]))
+    lm = (["-p", "lm:=auto", "-p", f"domain:={domain}"] if domain else
+          ["-p", f"lm:={model.lm_path}", "-p", f"dict:={model.dict_path}"])  # fmt: skip
     proc = subprocess.Popen(
-        [sys.executable, "-m", "robostar_asr.node", "--ros-args", "-p", "source:=topic",
-         "-p", f"lm:={model.lm_path}", "-p", f"dict:={model.dict_path}",
-         "-p", f"fallback:={'true' if fallback else 'false'}"],
+        [sys.executable, "-m", "robostar_asr.node", "--ros-args", "-p", "source:=topic", *lm],
         env=dict(os.environ), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     rclpy.init()
@@ -200,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--open",
         action="store_true",
-        help="also rows on everyday open-domain sentences (generic/adapted/fallback)",
+        help="also rows on everyday open-domain sentences (generic/adapted/auto)",
     )
     p.add_argument(
         "--open-domain",
@@ -217,12 +224,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lm-weight", type=float, default=0.5, help="domain weight of 'mixed'")
     p.add_argument("--no-stream", action="store_true", help="skip the streamed-decoding rows")
     p.add_argument("--latency", action="store_true", help="also measure stream latency")
-    p.add_argument(
-        "--fallback",
-        action="store_true",
-        help="also the adapted + generic-fallback recogniser streamed (WER row, and latency "
-        "rows with --latency / --node-latency)",
-    )
     p.add_argument("--node-latency", action="store_true", help="latency through the ROS node")
     p.add_argument("--long-stream", action="store_true", help="hour-long endpointer memory")
     p.add_argument("--workdir", type=Path, help="keep WAVs and the LM here (default: temp)")
@@ -264,22 +265,20 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_stream:
             rows["generic_streamed"] = evaluate("generic-s", generic, clips, test, stream=True)
             rows["adapted_streamed"] = evaluate("adapted-s", adapted, clips, test, stream=True)
-        from robostar_asr.fallback import FallbackRecognizer
-
-        both = FallbackRecognizer(adapted, generic)
-        if args.fallback and not args.no_stream:
-            rows["fallback_streamed"] = evaluate("fallback-s", both, clips, test, stream=True)
+        # the default recogniser: both LMs, the better transcript chosen per utterance
+        auto = ChoosingRecognizer(
+            PocketsphinxRecognizer.adapted(model), PocketsphinxRecognizer.generic()
+        )
+        rows["auto"] = evaluate("auto", auto, clips, test, stream=False)
+        if not args.no_stream:
+            rows["auto_streamed"] = evaluate("auto-s", auto, clips, test, stream=True)
         if args.open:
             oclips = [load_audio(espeak_wav(s, work / f"open_{i:02d}.wav", voice=args.voice,
                                             words_per_minute=args.wpm))
                       for i, s in enumerate(OPEN_SENTENCES)]  # fmt: skip
-            rows["open_generic"] = evaluate("o-generic", generic, oclips, OPEN_SENTENCES,
-                                            stream=False)  # fmt: skip
-            rows["open_adapted"] = evaluate("o-adapted", adapted, oclips, OPEN_SENTENCES,
-                                            stream=False)  # fmt: skip
-            rows["open_fallback"] = evaluate("o-fallback", both, oclips, OPEN_SENTENCES,
-                                             stream=False)  # fmt: skip
-            rows["test_fallback"] = evaluate("fallback", both, clips, test, stream=False)
+            for name, rec in (("generic", generic), ("adapted", adapted), ("auto", auto)):
+                rows[f"open_{name}"] = evaluate(f"o-{name}", rec, oclips, OPEN_SENTENCES,
+                                                stream=False)  # fmt: skip
         mixed = None
         if args.generic_lm is not None:
             from robostar_asr.adapted import mixed_adapted_model
@@ -298,12 +297,12 @@ def main(argv: list[str] | None = None) -> int:
                           for i, s in enumerate(sents)]  # fmt: skip
                 # fresh decoders for every set: pocketsphinx's running cepstral mean carries
                 # over between utterances, so what was decoded before would change the result
-                fresh_adapted = PocketsphinxRecognizer.adapted(model)
-                fresh_generic = PocketsphinxRecognizer.generic()
                 recs = {
                     "generic": PocketsphinxRecognizer.generic(),
                     "adapted": PocketsphinxRecognizer.adapted(model),
-                    "fallback": FallbackRecognizer(fresh_adapted, fresh_generic),
+                    "auto": ChoosingRecognizer(
+                        PocketsphinxRecognizer.adapted(model), PocketsphinxRecognizer.generic()
+                    ),
                 }
                 if mixed is not None:
                     recs["mixed"] = PocketsphinxRecognizer.adapted(mixed_model)
@@ -335,13 +334,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.latency:
             from robostar_asr.stream import measure_latency
 
-            out["latency"] = measure_latency(adapted, clips[:5], work=work)
-            if args.fallback:
-                out["latency_fallback"] = measure_latency(both, clips[:5], work=work)
+            out["latency_adapted"] = measure_latency(adapted, clips[:5], work=work)
+            out["latency_auto"] = measure_latency(auto, clips[:5], work=work)
         if args.node_latency:
-            out["node_latency"] = node_latency(model, clips[:5])
-            if args.fallback:
-                out["node_latency_fallback"] = node_latency(model, clips[:5], fallback=True)
+            out["node_latency_adapted"] = node_latency(model, clips[:5])
+            from robostar_asr.domain import DomainText
+
+            domain = DomainText(tuple(train), tuple(extra)).save(work / "domain.json")
+            out["node_latency_auto"] = node_latency(model, clips[:5], domain=domain)
         if args.long_stream:
             out["long_stream"] = long_stream_memory(1.0)
     print(json.dumps(out, indent=1))

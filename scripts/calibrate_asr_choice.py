@@ -66,11 +66,17 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     model = synthsign_adapted_model()
-    sets = {"synthsign_val": held_out("val", args.n_val), "open_domain_val": open_domain_set()["val"]}
+    sets = {
+        "synthsign_val": held_out("val", args.n_val),
+        "open_domain_val": open_domain_set()["val"],
+    }
     feats, ea, eg, n_words, per_set = [], [], [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, sentences in sets.items():
-            adapted, generic = PocketsphinxRecognizer.adapted(model), PocketsphinxRecognizer.generic()
+            adapted, generic = (
+                PocketsphinxRecognizer.adapted(model),
+                PocketsphinxRecognizer.generic(),
+            )
             start = len(feats)
             for i, s in enumerate(tqdm(sentences, desc=name)):
                 audio = load_audio(espeak_wav(s, Path(tmp) / f"{i}.wav", words_per_minute=WPM))
@@ -102,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
             "chose_generic": int(pick[sl].sum()),
             "utterances": int(sl.stop - sl.start),
         }
-    chooser = type(chooser)(**{**chooser.__dict__, "provenance": {**provenance, "validation": report}})
+    chooser = type(chooser)(
+        **{**chooser.__dict__, "provenance": {**provenance, "validation": report}}
+    )
     chooser.save(args.out)
     print(json.dumps({"out": str(args.out), "model": chooser.to_json()}, indent=1))
     return 0

@@ -65,7 +65,7 @@ def build_specs(args: argparse.Namespace, config: dict[str, Any]) -> list[Proces
     for key in wanted:
         node_cfg = {**NODES[key], **config.get("nodes", {}).get(key, {})}
         params = {**node_cfg.get("params", {}), **overrides.get(key, {})}
-        if key == "asr" and params.get("lm", "adapted") in ("adapted", "mixed"):
+        if key == "asr" and params.get("lm", "auto") in ("auto", "adapted", "mixed"):
             # the speech stage knows no corpus: hand it SynthSign's domain text (cached file)
             from robostar.domain import synthsign_domain_file
 

@@ -1,6 +1,6 @@
 """Transcribe an audio file without ROS: endpoint it into utterances, print one per line.
 
-    robostar transcribe speech.wav [--lm adapted|generic|PATH.arpa --dict D]
+    robostar transcribe speech.wav [--lm auto|adapted|generic|PATH.arpa --dict D]
     robostar transcribe speech.flac --whole        # one utterance, no VAD
     robostar transcribe speech.wav --backend granite --checkpoint DIR
 
@@ -27,17 +27,17 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("file", type=Path, help="WAV/FLAC/... file (any rate, any channels)")
     p.add_argument("--backend", choices=("pocketsphinx", "granite"), default="pocketsphinx")
-    p.add_argument("--lm", default="adapted", help="adapted | generic | ARPA path")
+    p.add_argument(
+        "--lm",
+        default="auto",
+        help="auto (both LMs, the better transcript chosen per utterance) | adapted | generic "
+        "| ARPA path",
+    )
     p.add_argument("--dict", default="", help="pronunciation dictionary for an ARPA --lm")
     p.add_argument(
         "--domain",
         default="",
-        help="domain text for --lm adapted (default: SynthSign's, see robostar.domain)",
-    )
-    p.add_argument(
-        "--fallback",
-        action="store_true",
-        help="also decode with the generic LM when unsure; keep the more confident transcript",
+        help="domain text for --lm auto / adapted (default: SynthSign's, see robostar.domain)",
     )
     p.add_argument("--checkpoint", default="", help="Granite Speech checkpoint directory")
     p.add_argument("--device", default="cpu", help="torch device for Granite")
@@ -50,13 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         audio = load_audio(args.file)
         domain = args.domain
-        if args.lm == "adapted" and not domain:
+        if args.lm in ("auto", "adapted") and not domain:
             from robostar.domain import synthsign_domain_file
 
             domain = str(synthsign_domain_file())
         rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict, domain=domain,
-                               checkpoint=args.checkpoint, device=args.device,
-                               fallback=args.fallback)  # fmt: skip
+                               checkpoint=args.checkpoint, device=args.device)  # fmt: skip
         if args.whole:
             spans = [(0.0, audio.size / 16000, audio)]
         else:
@@ -66,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
             t = rec.transcribe(clip)
             if args.json:
                 row = {"start_s": round(start, 3), "end_s": round(end, 3), "text": t.text,
-                       "confidence": t.confidence, "rtf": round(t.timing.rtf, 4)}  # fmt: skip
+                       "confidence": t.confidence, "rtf": round(t.timing.rtf, 4),
+                       "model": t.source, "why": t.explanation}  # fmt: skip
                 print(json.dumps(row))
             else:
                 print(f"{start:.2f}-{end:.2f}\t{t.text}")

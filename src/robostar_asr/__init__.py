@@ -27,10 +27,10 @@ from robostar_asr.stream import StreamResult, StreamTranscriber
 __all__ = [
     "SAMPLE_RATE",
     "AsrError",
-    "Endpointer",
-    "EndpointerConfig",
     "ChoiceModel",
     "ChoosingRecognizer",
+    "Endpointer",
+    "EndpointerConfig",
     "GraniteSpeechRecognizer",
     "PocketsphinxRecognizer",
     "Recognizer",

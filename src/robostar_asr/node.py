@@ -21,15 +21,16 @@ is refused):
     realtime (bool): pace source=file in real time (else as fast as decoding allows).
     chunk_s (float): chunk length read from a file or microphone [s].
     backend (str): "pocketsphinx" or "granite".
-    lm (str): pocketsphinx LM: "adapted" (built from ``domain``, cached), "generic", or an
-        ARPA path.
+    lm (str): pocketsphinx LM: "auto" (default: every utterance decoded with both the adapted
+        and the generic LM, the transcript a calibrated model expects to be better is kept,
+        ``robostar_asr.choice``), "adapted" (built from ``domain``, cached), "generic",
+        "mixed", or an ARPA path. "adapted" / "generic" force one model.
     dict (str): pronunciation dictionary for an ARPA path given in ``lm``.
     domain (str): domain text file for lm=adapted / mixed (``robostar_asr.domain``; the
         launcher passes SynthSign's, written by ``robostar.domain``).
     generic_lm (str), lm_weight (float): lm=mixed interpolates the domain LM (weight
         ``lm_weight``) with this generic ARPA LM (``robostar_asr.mix``), open vocabulary.
-    fallback (bool): with a domain LM, also decode with the generic LM when unsure and keep
-        the more confident transcript (open speech; about twice the CPU).
+    choice_model (str): for lm=auto, a ``ChoiceModel`` JSON ("" = the shipped one).
     restore_punctuation (bool): publish "Where is the library?" rather than the recogniser's
         "where is the library" (casing, *I*, the domain's names, final punctuation;
         ``robostar_asr.punctuate``); the words are never changed.
@@ -80,12 +81,12 @@ class AsrNode(Node):
             "realtime": Param(True, "pace a file in real time"),
             "chunk_s": Param(0.1, "file/mic chunk length [s]", positive=True),
             "backend": Param("pocketsphinx", "pocketsphinx | granite", choices=tuple(BACKENDS)),
-            "lm": Param("adapted", "adapted | mixed | generic | ARPA path"),
+            "lm": Param("auto", "auto | adapted | generic | mixed | ARPA path"),
             "dict": Param("", "dictionary for an ARPA lm path"),
             "domain": Param("", "domain text file for lm=adapted / mixed"),
             "generic_lm": Param("", "generic ARPA LM interpolated in for lm=mixed"),
             "lm_weight": Param(0.5, "weight of the domain LM for lm=mixed", min=0.01, max=0.99),
-            "fallback": Param(False, "also try the generic LM when unsure (open speech)"),
+            "choice_model": Param("", "lm=auto: chooser JSON ('' = shipped)"),
             "restore_punctuation": Param(
                 True, "publish the transcript with casing and final punctuation restored"
             ),
@@ -113,7 +114,7 @@ class AsrNode(Node):
             lm_weight=float(p["lm_weight"]),
             checkpoint=p["checkpoint"],
             device=p["device"],
-            fallback=bool(p["fallback"]),
+            choice_model=p["choice_model"],
         )
         self.get_logger().info(
             f"{p['backend']} recogniser ready in {time.perf_counter() - t0:.2f} s "
@@ -206,6 +207,8 @@ class AsrNode(Node):
             )
             if r.transcript.source:
                 detail += f" model={r.transcript.source}"
+            if r.transcript.explanation:
+                detail += f" {r.transcript.explanation}"
             self.get_logger().info(f"text {text!r} ({detail})")
             self._event(PipelineEvent.FINISHED, text, detail)
 

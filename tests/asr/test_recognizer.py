@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import jiwer
 import numpy as np
 import pytest
 
 from robostar_asr.exceptions import AudioFormatError, CheckpointError, RecognizerError
-from robostar_asr.fallback import FallbackRecognizer
 from robostar_asr.pocketsphinx_backend import DECODER_DEFAULTS, PocketsphinxRecognizer
 from robostar_asr.recognizer import (
     BufferedStream,
     Recognizer,
     StreamingRecognizer,
-    Timing,
     Transcript,
 )
 from robostar_asr.text import normalize
@@ -52,6 +52,9 @@ def test_transcript_fields(adapted, test_clips) -> None:
     assert 0 < t.timing.rtf < 2.0
     assert [w.word for w in t.words] == t.text.split()
     assert all(0 <= w.start_s < w.end_s <= t.timing.audio_s + 0.02 for w in t.words)
+    # the best path's log acoustic density per 10 ms frame (the chooser compares it)
+    assert t.acoustic_score is not None and math.isfinite(t.acoustic_score)
+    assert adapted.transcribe(np.zeros(0, np.float32)).acoustic_score is None
 
 
 def test_streaming_matches_the_protocols_and_transcribes(adapted, test_clips) -> None:
@@ -65,48 +68,6 @@ def test_streaming_matches_the_protocols_and_transcribes(adapted, test_clips) ->
         wer_stream.append(jiwer.wer(normalize(text), t.text or "<empty>"))
         assert t.timing.finish_s < t.timing.decode_s
     assert np.mean(wer_stream) < 0.5
-
-
-class _Fixed:
-    """A recogniser double returning a fixed transcript, counting its calls."""
-
-    def __init__(self, text: str, confidence: float) -> None:
-        self.text, self.confidence, self.calls, self.fed = text, confidence, 0, 0
-
-    def _t(self) -> Transcript:
-        self.calls += 1
-        return Transcript(self.text, self.confidence, Timing(1.0, 0.1, 0.01))
-
-    def transcribe(self, audio):
-        return self._t()
-
-    def start(self):
-        pass
-
-    def feed(self, audio):
-        self.fed += audio.size
-
-    def finish(self):
-        return self._t()
-
-
-def test_fallback_choice_by_confidence() -> None:
-    audio = np.zeros(1600, np.float32)
-    primary, generic = _Fixed("my brother finds an apple", 0.9), _Fixed("other words", 0.95)
-    both = FallbackRecognizer(primary, generic, threshold=0.6, margin=0.1)
-    t = both.transcribe(audio)
-    assert (t.text, t.source, generic.calls) == (primary.text, "primary", 0)  # confident
-    primary.confidence = 0.3
-    t = both.transcribe(audio)
-    assert (t.text, t.source, generic.calls) == ("other words", "fallback", 1)
-    assert np.isclose(t.timing.decode_s, 0.2)  # both decodes counted
-    generic.confidence = 0.35  # not more confident by the margin: keep the domain transcript
-    assert both.transcribe(audio).source == "primary"
-    both.start()
-    both.feed(audio)
-    assert primary.fed == generic.fed == audio.size  # streaming drives both
-    assert both.finish().text == primary.text
-    assert both.n_fallback == 1
 
 
 def test_silence_noise_and_empty_input(adapted) -> None:
