@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from robostar_asr.adapted import AdaptedModelConfig, build_adapted_model
 from robostar_asr.audio import load_audio
-from robostar_asr.choice import ChoosingRecognizer
+from robostar_asr.choice import ChoiceModel, ChoosingRecognizer
 from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.text import normalize
@@ -82,7 +82,8 @@ def evaluate(name: str, rec, clips: list, refs: list[str], *,
     ]}  # fmt: skip
 
 
-def node_latency(model, clips: list, *, chunk_s: float = 0.1, domain: Path | None = None) -> dict:
+def node_latency(model, clips: list, *, chunk_s: float = 0.1, domain: Path | None = None,
+                 hmm: str = "", choice_model: str = "") -> dict:  # fmt: skip
     """... with ``domain``: the node's default lm=auto on that domain text, else the adapted LM."""
     import os
     import random
@@ -104,6 +105,8 @@ def node_latency(model, clips: list, *, chunk_s: float = 0.1, domain: Path | Non
     pcm = float_to_int16(np.concatenate([gap, *[np.concatenate([c, gap]) for c in clips]]))
     lm = (["-p", "lm:=auto", "-p", f"domain:={domain}"] if domain else
           ["-p", f"lm:={model.lm_path}", "-p", f"dict:={model.dict_path}"])  # fmt: skip
+    lm += ["-p", f"hmm:={hmm}"] if hmm else []
+    lm += ["-p", f"choice_model:={choice_model}"] if choice_model else []
     proc = subprocess.Popen(
         [sys.executable, "-m", "robostar_asr.node", "--ros-args", "-p", "source:=topic", *lm],
         env=dict(os.environ), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -227,6 +230,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--node-latency", action="store_true", help="latency through the ROS node")
     p.add_argument("--long-stream", action="store_true", help="hour-long endpointer memory")
     p.add_argument("--workdir", type=Path, help="keep WAVs and the LM here (default: temp)")
+    p.add_argument(
+        "--hmm",
+        default="",
+        help="acoustic model directory for every recogniser ('espeak': the one adapted to "
+        "espeak-ng's voice, robostar adapt-asr --espeak; default: the wheel's en-us)",
+    )
+    p.add_argument("--choice-model", default="", help="the chooser's JSON ('' = shipped)")
     args = p.parse_args(argv)
 
     extra: list[str] = []
@@ -243,6 +253,17 @@ def main(argv: list[str] | None = None) -> int:
         print("no held-out test sentences", file=sys.stderr)
         return 1
 
+    hmm = args.hmm
+    if hmm == "espeak":
+        from robostar.adapt_asr import espeak_speaker_model
+
+        hmm = str(espeak_speaker_model())
+    am = {"hmm_path": hmm} if hmm else {}
+    choice = (
+        ChoiceModel.load(args.choice_model)
+        if args.choice_model
+        else ChoiceModel.for_acoustic_model(hmm or None)
+    )
     with tempfile.TemporaryDirectory() as tmp:
         work = args.workdir or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -256,8 +277,8 @@ def main(argv: list[str] | None = None) -> int:
                 s, work / f"test_{i:03d}.wav", voice=args.voice, words_per_minute=args.wpm
             )
             clips.append(load_audio(wav))
-        generic = PocketsphinxRecognizer.generic()
-        adapted = PocketsphinxRecognizer.adapted(model)
+        generic = PocketsphinxRecognizer.generic(**am)
+        adapted = PocketsphinxRecognizer.adapted(model, **am)
         rows = {
             "generic": evaluate("generic", generic, clips, test, stream=False),
             "adapted": evaluate("adapted", adapted, clips, test, stream=False),
@@ -267,7 +288,9 @@ def main(argv: list[str] | None = None) -> int:
             rows["adapted_streamed"] = evaluate("adapted-s", adapted, clips, test, stream=True)
         # the default recogniser: both LMs, the better transcript chosen per utterance
         auto = ChoosingRecognizer(
-            PocketsphinxRecognizer.adapted(model), PocketsphinxRecognizer.generic()
+            PocketsphinxRecognizer.adapted(model, **am),
+            PocketsphinxRecognizer.generic(**am),
+            choice,
         )
         rows["auto"] = evaluate("auto", auto, clips, test, stream=False)
         if not args.no_stream:
@@ -288,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
                 DomainText(tuple(train), tuple(extra)), args.generic_lm, weight=args.lm_weight,
                 config=cfg, root=work / "cache",
             )  # fmt: skip
-            mixed = PocketsphinxRecognizer.adapted(mixed_model)
+            mixed = PocketsphinxRecognizer.adapted(mixed_model, **am)
             rows["mixed"] = evaluate("mixed", mixed, clips, test, stream=False)
         if args.open_domain:
             for half, sents in open_domain_set().items():
@@ -298,20 +321,23 @@ def main(argv: list[str] | None = None) -> int:
                 # fresh decoders for every set: pocketsphinx's running cepstral mean carries
                 # over between utterances, so what was decoded before would change the result
                 recs = {
-                    "generic": PocketsphinxRecognizer.generic(),
-                    "adapted": PocketsphinxRecognizer.adapted(model),
+                    "generic": PocketsphinxRecognizer.generic(**am),
+                    "adapted": PocketsphinxRecognizer.adapted(model, **am),
                     "auto": ChoosingRecognizer(
-                        PocketsphinxRecognizer.adapted(model), PocketsphinxRecognizer.generic()
+                        PocketsphinxRecognizer.adapted(model, **am),
+                        PocketsphinxRecognizer.generic(**am),
+                        choice,
                     ),
                 }
                 if mixed is not None:
-                    recs["mixed"] = PocketsphinxRecognizer.adapted(mixed_model)
+                    recs["mixed"] = PocketsphinxRecognizer.adapted(mixed_model, **am)
                 for name, rec in recs.items():
                     rows[f"open_domain_{half}_{name}"] = evaluate(
                         f"od-{half}-{name}", rec, oclips, sents, stream=False
                     )
         out = {
             "espeak": {"voice": args.voice, "words_per_minute": args.wpm},
+            "acoustic_model": hmm or "en-us (wheel)",
             "lm_text": "train"
             if args.train or args.no_augment
             else f"train+seeds{DEFAULT_AUGMENT_SEEDS[0]}-{DEFAULT_AUGMENT_SEEDS[-1]}",
@@ -337,11 +363,13 @@ def main(argv: list[str] | None = None) -> int:
             out["latency_adapted"] = measure_latency(adapted, clips[:5], work=work)
             out["latency_auto"] = measure_latency(auto, clips[:5], work=work)
         if args.node_latency:
-            out["node_latency_adapted"] = node_latency(model, clips[:5])
+            out["node_latency_adapted"] = node_latency(model, clips[:5], hmm=hmm)
             from robostar_asr.domain import DomainText
 
             domain = DomainText(tuple(train), tuple(extra)).save(work / "domain.json")
-            out["node_latency_auto"] = node_latency(model, clips[:5], domain=domain)
+            out["node_latency_auto"] = node_latency(
+                model, clips[:5], domain=domain, hmm=hmm, choice_model=args.choice_model
+            )
         if args.long_stream:
             out["long_stream"] = long_stream_memory(1.0)
     print(json.dumps(out, indent=1))

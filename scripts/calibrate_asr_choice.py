@@ -63,8 +63,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=SHIPPED, help="model JSON to write")
     p.add_argument("--n-val", type=int, default=60, help="SynthSign VAL sentences")
     p.add_argument("--l2", type=float, default=1e-2, help="weight regularisation")
+    p.add_argument(
+        "--hmm",
+        default="",
+        help="acoustic model directory ('espeak': robostar adapt-asr --espeak; default: the "
+        "wheel's en-us); the chooser is fitted for that model",
+    )
     args = p.parse_args(argv)
 
+    hmm = args.hmm
+    if hmm == "espeak":
+        from robostar.adapt_asr import espeak_speaker_model
+
+        hmm = str(espeak_speaker_model())
+    am = {"hmm_path": hmm} if hmm else {}
     model = synthsign_adapted_model()
     sets = {
         "synthsign_val": held_out("val", args.n_val),
@@ -74,8 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for name, sentences in sets.items():
             adapted, generic = (
-                PocketsphinxRecognizer.adapted(model),
-                PocketsphinxRecognizer.generic(),
+                PocketsphinxRecognizer.adapted(model, **am),
+                PocketsphinxRecognizer.generic(**am),
             )
             start = len(feats)
             for i, s in enumerate(tqdm(sentences, desc=name)):
@@ -92,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         "data": {k: len(v) for k, v in sets.items()},
         "speech": f"espeak-ng en-us {WPM} words/min, streamed in 0.1 s chunks",
         "adapted_lm": str(model.lm_path.parent.name),
+        "acoustic_model": Path(hmm).name if hmm else "en-us (wheel)",
         "l2": args.l2,
     }
     chooser = fit_choice_model(feats, ea, eg, l2=args.l2, provenance=provenance)

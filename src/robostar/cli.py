@@ -41,6 +41,7 @@ JOBS: dict[str, tuple[str, str]] = {
     "train-generator": ("robostar.train_generator", "train the next-scale generator"),
     "make-synthsign": ("robostar.make_synthsign", "write the SynthSign corpus to disk"),
     "transcribe": ("robostar.transcribe", "speech files -> text with the ASR stage"),
+    "adapt-asr": ("robostar.adapt_asr", "adapt the ASR's acoustic model to a speaker"),
     "ablate": ("robostar.ablate", "the ablation study (resumable)"),
     "fake-g1": ("robostar_sim.fake_g1", "a loopback fake G1 behind Unitree's DDS topics"),
 }

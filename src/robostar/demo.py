@@ -5,7 +5,8 @@ What it does (the README's main command, ``make demo``):
 1. speaks a sentence with espeak-ng (default: a held-out SynthSign test sentence), or takes
    ``--text`` and skips speech;
 2. starts the real node graph (robostar.launch: ASR, generator, retarget, MuJoCo sim,
-   recorder) and streams the audio on /robostar/audio;
+   recorder) and streams the audio on /robostar/audio; the recogniser uses the acoustic
+   model adapted to espeak-ng's voice (``robostar adapt-asr --espeak``, built once, cached);
 3. waits until the robot has signed the sentence and settled, stops the graph;
 4. reads the bag and writes: a video of the robot beside the generated human skeleton (and
    the ground truth for corpus sentences), the token pyramid and reference-vs-measured joint
@@ -360,6 +361,10 @@ def main(argv: list[str] | None = None) -> int:
     env["ROS_DOMAIN_ID"] = env.get("ROS_DOMAIN_ID") or str(random.randint(100, 199))
     bag = out / "bag"
     launch = ["--record", str(bag), "--input", "speech" if wav else "text"]
+    if wav is not None:  # the demo's speaker is espeak-ng: the recogniser adapted to its voice
+        from robostar.adapt_asr import espeak_speaker_model
+
+        launch += ["-p", f"asr.hmm={espeak_speaker_model()}"]
     if args.checkpoint:
         launch += [
             "-p",

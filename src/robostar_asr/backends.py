@@ -18,6 +18,7 @@ def _pocketsphinx(
     generic_lm: str = "",
     lm_weight: float = 0.5,
     choice_model: str = "",
+    hmm: str = "",
     **_: Any,
 ) -> Any:
     from robostar_asr.adapted import default_adapted_model, mixed_adapted_model
@@ -25,8 +26,9 @@ def _pocketsphinx(
     from robostar_asr.domain import DomainText
     from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 
+    am = {"hmm_path": hmm} if hmm else {}
     if lm == "generic":
-        return PocketsphinxRecognizer.generic()
+        return PocketsphinxRecognizer.generic(**am)
     if lm in ("auto", "adapted", "mixed"):
         if not domain:
             raise RecognizerError(
@@ -41,12 +43,16 @@ def _pocketsphinx(
             model = mixed_adapted_model(text, generic_lm, weight=lm_weight)
         else:
             model = default_adapted_model(text)
-        rec = PocketsphinxRecognizer.adapted(model)
+        rec = PocketsphinxRecognizer.adapted(model, **am)
         if lm == "auto":
-            choice = ChoiceModel.load(choice_model) if choice_model else ChoiceModel.default()
-            return ChoosingRecognizer(rec, PocketsphinxRecognizer.generic(), choice)
+            choice = (
+                ChoiceModel.load(choice_model)
+                if choice_model
+                else ChoiceModel.for_acoustic_model(hmm or None)
+            )
+            return ChoosingRecognizer(rec, PocketsphinxRecognizer.generic(**am), choice)
         return rec
-    return PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None)
+    return PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None, **am)
 
 
 def _granite(*, checkpoint: str, device: str, **_: Any) -> Any:
@@ -69,6 +75,7 @@ def build_recognizer(
     checkpoint: str = "",
     device: str = "cpu",
     choice_model: str = "",
+    hmm: str = "",
 ) -> Any:
     """A recogniser for ``backend`` ("pocketsphinx" or "granite").
 
@@ -84,7 +91,10 @@ def build_recognizer(
             (``adapted.mixed_adapted_model``; ``lm_weight`` on the domain, in (0, 1)).
         checkpoint: Granite Speech checkpoint directory.
         device: torch device for Granite.
-        choice_model: for "auto": a ``ChoiceModel`` JSON file ("" = the shipped one).
+        choice_model: for "auto": a ``ChoiceModel`` JSON file ("" = the one fitted for the
+            acoustic model: ``<hmm>/choice_model.json`` if it has one, else the shipped one).
+        hmm: pocketsphinx acoustic model directory ("" = the wheel's en-us), e.g. one adapted
+            to the speaker by ``acoustic.adapt_acoustic_model``.
     """
     try:
         make = BACKENDS[backend]
@@ -101,4 +111,5 @@ def build_recognizer(
         checkpoint=checkpoint,
         device=device,
         choice_model=choice_model,
+        hmm=hmm,
     )

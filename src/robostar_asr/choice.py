@@ -135,9 +135,18 @@ class ChoiceModel:
 
     @classmethod
     def default(cls) -> ChoiceModel:
-        """The shipped model (``robostar_asr/choice_model.json``)."""
+        """The shipped model (``robostar_asr/choice_model.json``), fitted for the wheel's
+        en-us acoustic model."""
         with resources.as_file(resources.files("robostar_asr") / _DEFAULT_FILE) as p:
             return cls.load(p)
+
+    @classmethod
+    def for_acoustic_model(cls, hmm: str | Path | None) -> ChoiceModel:
+        """The chooser fitted for an acoustic model: ``<hmm>/choice_model.json`` where the
+        model directory has one (an adapted model can carry its own), else ``default()``."""
+        if hmm and (Path(hmm) / _DEFAULT_FILE).is_file():
+            return cls.load(Path(hmm) / _DEFAULT_FILE)
+        return cls.default()
 
 
 def fit_choice_model(
@@ -189,7 +198,8 @@ class ChoosingRecognizer:
     Args:
         adapted: the domain-LM recogniser (``PocketsphinxRecognizer.adapted``).
         generic: the generic-LM recogniser (``PocketsphinxRecognizer.generic``).
-        model: the chooser; None = the shipped ``ChoiceModel.default()``.
+        model: the chooser; None = the shipped ``ChoiceModel.default()``. Its weights are
+            fitted for one acoustic model (``ChoiceModel.for_acoustic_model``).
 
     Both recognisers must report an acoustic score (pocketsphinx does). Not thread-safe.
     """

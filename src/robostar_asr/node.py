@@ -31,6 +31,8 @@ is refused):
     generic_lm (str), lm_weight (float): lm=mixed interpolates the domain LM (weight
         ``lm_weight``) with this generic ARPA LM (``robostar_asr.mix``), open vocabulary.
     choice_model (str): for lm=auto, a ``ChoiceModel`` JSON ("" = the shipped one).
+    hmm (str): pocketsphinx acoustic model directory ("" = the wheel's en-us), e.g. one
+        adapted to the speaker (``robostar adapt-asr``).
     restore_punctuation (bool): publish "Where is the library?" rather than the recogniser's
         "where is the library" (casing, *I*, the domain's names, final punctuation;
         ``robostar_asr.punctuate``); the words are never changed.
@@ -87,6 +89,7 @@ class AsrNode(Node):
             "generic_lm": Param("", "generic ARPA LM interpolated in for lm=mixed"),
             "lm_weight": Param(0.5, "weight of the domain LM for lm=mixed", min=0.01, max=0.99),
             "choice_model": Param("", "lm=auto: chooser JSON ('' = shipped)"),
+            "hmm": Param("", "acoustic model dir ('' = the wheel's en-us)"),
             "restore_punctuation": Param(
                 True, "publish the transcript with casing and final punctuation restored"
             ),
@@ -115,10 +118,11 @@ class AsrNode(Node):
             checkpoint=p["checkpoint"],
             device=p["device"],
             choice_model=p["choice_model"],
+            hmm=p["hmm"],
         )
         self.get_logger().info(
             f"{p['backend']} recogniser ready in {time.perf_counter() - t0:.2f} s "
-            f"(lm={p['lm']}, source={self.source})"
+            f"(lm={p['lm']}, hmm={p['hmm'] or 'en-us'}, source={self.source})"
         )
         ep_cfg = EndpointerConfig(
             hangover_s=float(p["hangover_s"]),

@@ -50,7 +50,9 @@ class PocketsphinxRecognizer:
     Args:
         lm_path: ARPA or binary n-gram LM; None = the wheel's generic ``en-us.lm.bin``.
         dict_path: pronunciation dictionary; None = the wheel's ``cmudict-en-us.dict``.
-        hmm_path: acoustic model directory; None = the wheel's en-us model.
+        hmm_path: acoustic model directory; None = the wheel's en-us model. A directory
+            written by ``acoustic.adapt_acoustic_model`` (MAP, or MLLR with its
+            ``mllr_matrix``) adapts the recogniser to one speaker.
         options: further pocketsphinx config values (e.g. ``{"beam": 1e-60}``), applied over
             :data:`DECODER_DEFAULTS`.
     """
@@ -71,6 +73,8 @@ class PocketsphinxRecognizer:
                 if not Path(path).exists():
                     raise CheckpointError(f"pocketsphinx {key} file {str(path)!r} does not exist")
                 kwargs[key] = str(path)
+        if hmm_path is not None and (Path(hmm_path) / "mllr_matrix").is_file():
+            kwargs["mllr"] = str(Path(hmm_path) / "mllr_matrix")  # acoustic.adapt_acoustic_model
         kwargs.update(DECODER_DEFAULTS)
         kwargs.update(options or {})
         try:
