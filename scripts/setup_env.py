@@ -5,7 +5,9 @@ Steps, each skipped when its inputs did not change since the last successful run
 
 1. system packages (Debian): espeak-ng + sox (test speech), libosmesa6 (headless MuJoCo
    rendering), ffmpeg (video), cyclonedds-dev (the Cyclone DDS 0.10.2 C library the hardware
-   bridge links against); installed with apt-get when running as root, else reported;
+   bridge links against), sphinxtrain + sphinxbase-utils + pocketsphinx (speaker adaptation
+   of the recogniser's acoustic model); installed with apt-get when running as root, else
+   reported;
 2. ``.venv`` (Python 3.11: the ROS 2 Jazzy wheels are cp311-only);
 3. Cyclone DDS' Python binding at the version Unitree's SDK pins (0.10.2), built from its
    source distribution against that C library (no CPython 3.11 wheel of it exists);
@@ -48,6 +50,10 @@ SYSTEM_PACKAGES = {  # executable or file that proves presence -> Debian package
     "ffmpeg": "ffmpeg",
     "/usr/lib/x86_64-linux-gnu/libOSMesa.so.8": "libosmesa6",
     "/usr/include/dds/dds.h": "cyclonedds-dev",
+    # speaker adaptation of the recogniser's acoustic model (robostar_asr.acoustic)
+    "/usr/lib/sphinxtrain/bw": "sphinxtrain",
+    "sphinx_fe": "sphinxbase-utils",
+    "pocketsphinx_mdef_convert": "pocketsphinx",
 }
 
 # The Cyclone DDS version of Unitree's stack: the PyPI SDK `unitree_sdk2` 1.0.1 requires
