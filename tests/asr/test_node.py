@@ -100,9 +100,13 @@ def test_node_publishes_one_message_per_utterance_and_drops_bad_chunks(
     assert all("endpoint_to_text_s=" in e.detail for e in finished)
 
 
-def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, test_clips,
-                                        tmp_path: Path) -> None:  # fmt: skip
+def test_node_transcribes_a_file_source_choosing_the_lm_per_utterance(
+    ros_env: dict[str, str], corpus, test_clips, tmp_path: Path
+) -> None:
+    """The default lm=auto: both LMs on every utterance, the choice logged with both texts."""
     import soundfile as sf
+
+    from robostar_asr.domain import DomainText
     from rclpy.node import Node
     from std_msgs.msg import String
 
@@ -120,8 +124,7 @@ def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, 
         "source:=file",
         f"file:={wav}",
         "realtime:=true",
-        f"lm:={adapted_model.lm_path}",
-        f"dict:={adapted_model.dict_path}",
+        f"domain:={DomainText(tuple(corpus[0]), ()).save(tmp_path / 'domain.json')}",
     )
     try:
         deadline = time.monotonic() + 40
@@ -135,6 +138,10 @@ def test_node_transcribes_a_file_source(ros_env: dict[str, str], adapted_model, 
         rclpy.try_shutdown()
         log = _stop(proc)
     assert len(got) == len(texts), f"got {got!r} for {texts!r}\n{log}"
+    assert "lm=auto" in log
+    choices = [ln for ln in log.splitlines() if "model=" in ln and "p_generic=" in ln]
+    assert len(choices) == len(texts), log
+    assert all("adapted '" in ln and "generic '" in ln for ln in choices)
 
 
 def test_node_refuses_runtime_parameter_changes(ros_env: dict[str, str], adapted_model) -> None:
