@@ -105,11 +105,10 @@ def test_node_transcribes_a_file_source_choosing_the_lm_per_utterance(
 ) -> None:
     """The default lm=auto: both LMs on every utterance, the choice logged with both texts."""
     import soundfile as sf
-
-    from robostar_asr.domain import DomainText
     from rclpy.node import Node
     from std_msgs.msg import String
 
+    from robostar_asr.domain import DomainText
     from robostar_core import topics as T
 
     stream, texts = _stream(test_clips, 2)
