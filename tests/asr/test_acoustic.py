@@ -79,7 +79,7 @@ def test_sendump_expands_to_the_weights_pocketsphinx_decodes_with(tmp_path, test
 def test_unusable_input_is_a_named_error(tmp_path, monkeypatch) -> None:
     wav = tmp_path / "a.wav"
     if not missing_tools():
-        with pytest.raises(AdaptationError, match="no pronunciation.*zzyzzx"):
+        with pytest.raises(AdaptationError, match=r"no pronunciation.*zzyzzx"):
             adapt_acoustic_model([(wav, "hello zzyzzx")], tmp_path / "out")
         with pytest.raises(AdaptationError, match="no transcribed speech"):
             adapt_acoustic_model([(wav, "  ")], tmp_path / "out")
@@ -87,7 +87,7 @@ def test_unusable_input_is_a_named_error(tmp_path, monkeypatch) -> None:
             adapt_acoustic_model([(wav, "hello")], tmp_path / "out", method="vtln")
     monkeypatch.setattr(acoustic, "SPHINXTRAIN", tmp_path / "nowhere")
     monkeypatch.setattr(acoustic.shutil, "which", lambda name: None)
-    with pytest.raises(BackendUnavailableError, match="apt-get install .*sphinxtrain"):
+    with pytest.raises(BackendUnavailableError, match=r"apt-get install .*sphinxtrain"):
         adapt_acoustic_model([(wav, "hello")], tmp_path / "out")
 
 
