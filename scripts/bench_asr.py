@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
-"""ASR benchmark: WER and real-time factor, generic vs adapted LM, on espeak-ng speech.
+"""ASR benchmark: WER, exact-sentence rate and real-time factor on espeak-ng speech.
 
 Sentences: held-out SynthSign TEST sentences (the adapted LM is built from SynthSign TRAIN),
 or text files given with --train/--test. Each test sentence is spoken by espeak-ng (16 kHz
-mono via sox) and transcribed by pocketsphinx with the wheel's generic LM and with the
-adapted LM (whole utterance and streamed in 0.1 s chunks). Prints one JSON object.
+mono via sox) and transcribed by pocketsphinx with the wheel's generic LM, with the adapted
+LM, and with both and the per-utterance choice between them (``auto``, the default; whole
+utterance and streamed in 0.1 s chunks). The acoustic model is the one adapted to espeak-ng's
+voice (``--hmm espeak``, adapted on SynthSign TRAIN sentences only) unless ``--hmm en-us``.
+Prints one JSON object.
 
     .venv/bin/python scripts/bench_asr.py --n 50 [--train FILE --test FILE] [--latency]
 
@@ -232,9 +235,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workdir", type=Path, help="keep WAVs and the LM here (default: temp)")
     p.add_argument(
         "--hmm",
-        default="",
-        help="acoustic model directory for every recogniser ('espeak': the one adapted to "
-        "espeak-ng's voice, robostar adapt-asr --espeak; default: the wheel's en-us)",
+        default="espeak",
+        help="acoustic model directory for every recogniser: 'espeak' (default: the one "
+        "adapted to espeak-ng's voice, the voice of this benchmark and of the demo; robostar "
+        "adapt-asr --espeak), 'en-us' (the wheel's model), or a directory",
     )
     p.add_argument("--choice-model", default="", help="the chooser's JSON ('' = shipped)")
     args = p.parse_args(argv)
@@ -253,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         print("no held-out test sentences", file=sys.stderr)
         return 1
 
-    hmm = args.hmm
+    hmm = "" if args.hmm == "en-us" else args.hmm
     if hmm == "espeak":
         from robostar.adapt_asr import espeak_speaker_model
 

@@ -56,7 +56,7 @@ def _dictionary_for(texts: Sequence[str], out: Path) -> Path:
 
 
 def espeak_speaker_model(
-    *, n_sentences: int = 300, method: str = "map", root: str | Path | None = None
+    *, n_sentences: int = 1000, method: str = "map", root: str | Path | None = None
 ) -> Path:
     """The acoustic model adapted to espeak-ng en-us, built on first use and cached.
 
@@ -151,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     src.add_argument("--espeak", action="store_true", help="espeak-ng's voice (cached)")
     ap.add_argument("--out", type=Path, help="model directory (--recordings; required)")
     ap.add_argument("--method", choices=METHODS, default="map", help="map (default) or mllr")
-    ap.add_argument("--n-sentences", type=int, default=300, help="--espeak: sentences")
+    ap.add_argument("--n-sentences", type=int, default=1000, help="--espeak: sentences")
     args = ap.parse_args(argv)
     try:
         if args.espeak:

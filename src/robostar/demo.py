@@ -385,6 +385,8 @@ def main(argv: list[str] | None = None) -> int:
         graph.stop()
     summary = analyse(bag, out, gt=gt, render=not args.no_render)
     summary["wall_time_s"] = round(time.monotonic() - t_start, 1)
+    if wav is not None:
+        summary["spoken_text"] = sentence
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))
     print(f"demo: everything is in {out}")

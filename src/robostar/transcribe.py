@@ -39,6 +39,12 @@ def main(argv: list[str] | None = None) -> int:
         default="",
         help="domain text for --lm auto / adapted (default: SynthSign's, see robostar.domain)",
     )
+    p.add_argument(
+        "--hmm",
+        default="",
+        help="acoustic model directory ('espeak': adapted to espeak-ng's voice, see "
+        "robostar adapt-asr; default: the wheel's en-us)",
+    )
     p.add_argument("--checkpoint", default="", help="Granite Speech checkpoint directory")
     p.add_argument("--device", default="cpu", help="torch device for Granite")
     p.add_argument("--whole", action="store_true", help="transcribe the file as one utterance")
@@ -54,8 +60,14 @@ def main(argv: list[str] | None = None) -> int:
             from robostar.domain import synthsign_domain_file
 
             domain = str(synthsign_domain_file())
+        hmm = args.hmm
+        if hmm == "espeak":
+            from robostar.adapt_asr import espeak_speaker_model
+
+            hmm = str(espeak_speaker_model())
         rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict, domain=domain,
-                               checkpoint=args.checkpoint, device=args.device)  # fmt: skip
+                               checkpoint=args.checkpoint, device=args.device,
+                               hmm=hmm)  # fmt: skip
         if args.whole:
             spans = [(0.0, audio.size / 16000, audio)]
         else:

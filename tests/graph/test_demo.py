@@ -39,7 +39,11 @@ def test_demo_writes_every_artefact_readably(tmp_path: Path, ros_env: dict[str, 
     )
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["recognised_text"].strip()
+    # the demo's own sentence ("Why is the father cool?", espeak-ng) is heard exactly: the
+    # recogniser decodes with the acoustic model adapted to espeak-ng's voice
+    from robostar_asr.text import normalize
+
+    assert normalize(summary["recognised_text"]) == normalize(summary["spoken_text"]), summary
     assert list(summary["tokens_per_scale"]) == ["d=8", "d=4", "d=2", "d=1"]
     assert summary["latency"]["text_to_first_motion_s"] is not None
     files = {k: Path(v) for k, v in summary["files"].items()}
