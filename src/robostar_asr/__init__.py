@@ -9,6 +9,7 @@ Functional core (no ROS, no torch for the default backend):
 - ``granite``: ``GraniteSpeechRecognizer`` (transformers; torch imported lazily);
 - ``lm`` / ``lexicon`` / ``adapted``: the Kneser-Ney LM, pronunciations, the cached model;
 - ``choice``: both LMs on every utterance, the better transcript chosen by a calibrated model;
+- ``acoustic``: speaker adaptation of the acoustic model (MAP / MLLR, sphinxtrain);
 - ``stream``: endpointing + streaming recognition (the node's core); ``sources``: inputs.
 
 ``node`` is the thin rclpy shell (``python -m robostar_asr.node``).
