@@ -259,9 +259,9 @@ def main(argv: list[str] | None = None) -> int:
 
     hmm = "" if args.hmm == "en-us" else args.hmm
     if hmm == "espeak":
-        from robostar.adapt_asr import espeak_speaker_model
+        from robostar.adapt_asr import espeak_speaker_model_or_none
 
-        hmm = str(espeak_speaker_model())
+        hmm = str(espeak_speaker_model_or_none() or "")
     am = {"hmm_path": hmm} if hmm else {}
     choice = (
         ChoiceModel.load(args.choice_model)

@@ -4,7 +4,7 @@ Validation only: the first ``--n-val`` held-out SynthSign VAL sentences and the 
 half of the project's open-domain set (``robostar_asr/eval_sets/open_domain.txt``), spoken
 by espeak-ng en-us at 130 words/min, streamed in 0.1 s chunks through fresh adapted and
 generic pocketsphinx decoders per set (as the node decodes). The test halves are never read.
-Writes the model JSON (default: the shipped ``src/robostar_asr/choice_model.json``) and
+Writes the model JSON (default: the shipped file of that acoustic model, see --out) and
 prints the validation WERs of adapted / generic / chosen / oracle as JSON.
 
     .venv/bin/python scripts/calibrate_asr_choice.py [--out FILE] [--n-val 60]
@@ -28,11 +28,14 @@ from robostar_asr.audio import load_audio
 from robostar_asr.choice import choice_features, fit_choice_model
 from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
+from robostar_asr.recognizer import Transcript
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
 from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
-SHIPPED = Path(__file__).resolve().parents[1] / "src" / "robostar_asr" / "choice_model.json"
+SRC = Path(__file__).resolve().parents[1] / "src"
+SHIPPED = SRC / "robostar_asr" / "choice_model.json"  # fitted for the wheel's acoustic model
+SHIPPED_ESPEAK = SRC / "robostar" / "asr_choice_espeak.json"  # for robostar adapt-asr --espeak
 WPM = 130
 CHUNK = 1600  # 0.1 s at 16 kHz
 
@@ -46,7 +49,7 @@ def held_out(split: str, n: int) -> list[str]:
     ]
 
 
-def streamed(rec: PocketsphinxRecognizer, audio: np.ndarray):
+def streamed(rec: PocketsphinxRecognizer, audio: np.ndarray) -> Transcript:
     rec.start()
     for i in range(0, audio.size, CHUNK):
         rec.feed(audio[i : i + CHUNK])
@@ -60,7 +63,13 @@ def word_errors(ref: str, hyp: str) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("--out", type=Path, default=SHIPPED, help="model JSON to write")
+    p.add_argument(
+        "--out",
+        type=Path,
+        help="model JSON to write (default: the shipped file of the acoustic model: "
+        "src/robostar_asr/choice_model.json for the wheel's, src/robostar/asr_choice_espeak.json "
+        "for --hmm espeak, DIR/choice_model.json for --hmm DIR)",
+    )
     p.add_argument("--n-val", type=int, default=60, help="SynthSign VAL sentences")
     p.add_argument("--l2", type=float, default=1e-2, help="weight regularisation")
     p.add_argument(
@@ -72,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     hmm = args.hmm
+    out = args.out or (SHIPPED_ESPEAK if hmm == "espeak" else Path(hmm) / "choice_model.json"
+                       if hmm else SHIPPED)  # fmt: skip
     if hmm == "espeak":
         from robostar.adapt_asr import espeak_speaker_model
 
@@ -124,8 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     chooser = type(chooser)(
         **{**chooser.__dict__, "provenance": {**provenance, "validation": report}}
     )
-    chooser.save(args.out)
-    print(json.dumps({"out": str(args.out), "model": chooser.to_json()}, indent=1))
+    chooser.save(out)
+    print(json.dumps({"out": str(out), "model": chooser.to_json()}, indent=1))
     return 0
 
 

@@ -20,6 +20,9 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import logging
+import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -34,19 +37,22 @@ from robostar_asr.exceptions import AsrError
 from robostar_asr.lexicon import build_dictionary, write_dictionary
 from robostar_asr.text import normalize
 
-__all__ = ["ESPEAK_RATES", "espeak_speaker_model", "main"]
+__all__ = ["ESPEAK_RATES", "espeak_speaker_model", "espeak_speaker_model_or_none", "main"]
 
 ESPEAK_RATES = (130, 160)  # words/min: the benchmark's rate and espeak-ng's (the demo's)
 _FORMAT = 1
+log = logging.getLogger(__name__)
 _CHOOSER = "asr_choice_espeak.json"  # the chooser fitted for the default espeak-ng model
 
 
 def _espeak_version() -> str:
+    """espeak-ng's version number (the rest of its --version line names the install path)."""
     try:
         out = subprocess.run(["espeak-ng", "--version"], capture_output=True, text=True)
-        return out.stdout.strip()
     except OSError:
         return "missing"
+    m = re.search(r"\d+(\.\d+)+", out.stdout)
+    return m.group(0) if m else out.stdout.strip()
 
 
 def _dictionary_for(texts: Sequence[str], out: Path) -> Path:
@@ -86,6 +92,18 @@ def espeak_speaker_model(
     return out
 
 
+def espeak_speaker_model_or_none() -> Path | None:
+    """``espeak_speaker_model()``, or None (with a warning) where the adaptation tools are
+    missing: the caller then decodes with the wheel's acoustic model."""
+    from robostar_asr.exceptions import BackendUnavailableError
+
+    try:
+        return espeak_speaker_model()
+    except BackendUnavailableError as exc:
+        log.warning("no espeak-ng acoustic model (%s): using the wheel's en-us model", exc)
+        return None
+
+
 def _install_chooser(model_dir: Path) -> None:
     """Put the shipped chooser fitted for this very model (same recipe name) beside it; a
     model of another recipe keeps the default chooser (refit with
@@ -98,11 +116,19 @@ def _install_chooser(model_dir: Path) -> None:
     with resources.as_file(resources.files("robostar") / _CHOOSER) as p:
         chooser = ChoiceModel.load(p)
     target = model_dir / "choice_model.json"
-    if chooser.provenance.get("acoustic_model") == model_dir.name:
-        if not target.is_file():
-            chooser.save(target)
-    else:
+    if chooser.provenance.get("acoustic_model") != model_dir.name:
+        log.warning(
+            "the shipped chooser was fitted for %s, not %s: lm=auto uses the default chooser "
+            "(refit: scripts/calibrate_asr_choice.py --hmm espeak)",
+            chooser.provenance.get("acoustic_model"),
+            model_dir.name,
+        )
         target.unlink(missing_ok=True)
+        return
+    if not target.is_file() or ChoiceModel.load(target) != chooser:
+        tmp = target.with_suffix(f".tmp{os.getpid()}")
+        chooser.save(tmp)
+        os.replace(tmp, target)  # a reader sees the old file or the new one, never half
 
 
 def _build_espeak_model(out: Path, *, n_sentences: int, method: str) -> None:

@@ -362,9 +362,12 @@ def main(argv: list[str] | None = None) -> int:
     bag = out / "bag"
     launch = ["--record", str(bag), "--input", "speech" if wav else "text"]
     if wav is not None:  # the demo's speaker is espeak-ng: the recogniser adapted to its voice
-        from robostar.adapt_asr import espeak_speaker_model
+        from robostar.adapt_asr import espeak_speaker_model_or_none
 
-        launch += ["-p", f"asr.hmm={espeak_speaker_model()}"]
+        if (hmm := espeak_speaker_model_or_none()) is not None:
+            launch += ["-p", f"asr.hmm={hmm}"]
+        else:
+            print("demo: no espeak-ng acoustic model (make setup installs sphinxtrain)")
     if args.checkpoint:
         launch += [
             "-p",

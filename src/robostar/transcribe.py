@@ -62,9 +62,9 @@ def main(argv: list[str] | None = None) -> int:
             domain = str(synthsign_domain_file())
         hmm = args.hmm
         if hmm == "espeak":
-            from robostar.adapt_asr import espeak_speaker_model
+            from robostar.adapt_asr import espeak_speaker_model_or_none
 
-            hmm = str(espeak_speaker_model())
+            hmm = str(espeak_speaker_model_or_none() or "")
         rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict, domain=domain,
                                checkpoint=args.checkpoint, device=args.device,
                                hmm=hmm)  # fmt: skip

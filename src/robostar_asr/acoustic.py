@@ -27,12 +27,14 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import os
 import shutil
 import struct
 import subprocess
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,6 +65,10 @@ _TOOLS = {  # tool -> Debian package
 }
 _BYTE_ORDER = 0x11223344
 _MODEL_FILES = ("means", "variances", "mixture_weights", "transition_matrices")
+# what an adapted model directory adds beside the model: not inherited by a model adapted from it
+_NOT_MODEL = shutil.ignore_patterns(
+    "choice_model.json", "mllr_matrix", "adaptation.json", "adapt.log", "mdef.txt"
+)
 
 
 class AdaptationError(AsrError, ValueError):
@@ -204,7 +210,7 @@ def adapt_acoustic_model(
     dictionary: str | Path | None = None,
     base: str | Path | None = None,
     method: str = "map",
-    provenance: dict | None = None,
+    provenance: Mapping[str, Any] | None = None,
 ) -> Path:
     """Adapt ``base`` (default: the wheel's en-us model) to the speaker of ``utterances``.
 
@@ -217,16 +223,12 @@ def adapt_acoustic_model(
             written as ``mllr_matrix`` beside an unchanged copy of the base model).
         provenance: what the speech is (written into ``adaptation.json``).
 
-    Returns the model directory. Raises ``BackendUnavailableError`` naming the Debian
-    packages when the tools are missing, ``AdaptationError`` for unusable input.
+    Returns the model directory, moved into place only when complete. Raises
+    ``AdaptationError`` for unusable input (checked first), ``BackendUnavailableError``
+    naming the Debian packages when the tools are missing.
     """
     if method not in METHODS:
         raise AdaptationError(f"unknown adaptation method {method!r}; valid: {METHODS}")
-    if missing := missing_tools():
-        pkgs = " ".join(sorted(set(missing.values())))
-        raise BackendUnavailableError(
-            f"acoustic adaptation needs {', '.join(missing)} (apt-get install {pkgs})"
-        )
     base = Path(base) if base else wheel_acoustic_model()
     if not (base / "mdef").is_file() or not (base / "feat.params").is_file():
         raise CheckpointError(f"{str(base)!r} is not a pocketsphinx acoustic model directory")
@@ -240,6 +242,11 @@ def adapt_acoustic_model(
         raise AdaptationError(
             f"{len(unknown)} transcript words have no pronunciation in the dictionary: "
             f"{unknown[:10]} (pass a dictionary with them, e.g. lexicon.build_dictionary)"
+        )
+    if missing := missing_tools():
+        pkgs = " ".join(sorted(set(missing.values())))
+        raise BackendUnavailableError(
+            f"acoustic adaptation needs {', '.join(missing)} (apt-get install {pkgs})"
         )
     out = Path(out)
     with tempfile.TemporaryDirectory() as tmp_s:
@@ -259,7 +266,7 @@ def adapt_acoustic_model(
                 trans.write(f"<s> {text} </s> (u{i:05d})\n")
         (tmp / "adapt.fileids").write_text("\n".join(ids) + "\n")
         hmm = tmp / "hmm"
-        shutil.copytree(base, hmm)
+        shutil.copytree(base, hmm, ignore=_NOT_MODEL)
         if not (hmm / "mixture_weights").is_file():
             write_s3_array(hmm / "mixture_weights", read_sendump(base / "sendump"))
         _run([_tool("pocketsphinx_mdef_convert") or "", "-text", str(base / "mdef"),
@@ -286,7 +293,7 @@ def adapt_acoustic_model(
               "-cepdir", str(tmp / "wav"), "-cepext", "mfc", "-accumdir", str(accum),
               "-timing", "no"], log)  # fmt: skip
         result = tmp / "result"
-        shutil.copytree(base, result)
+        shutil.copytree(base, result, ignore=_NOT_MODEL)
         if method == "map":
             (result / "sendump").unlink(missing_ok=True)  # the adapted weights replace it
             _run([_tool("map_adapt") or "", "-moddeffn", str(hmm / "mdef.txt"),
@@ -308,11 +315,28 @@ def adapt_acoustic_model(
         }
         (result / "adaptation.json").write_text(json.dumps(info, indent=1) + "\n")
         shutil.copy(log, result / "adapt.log")
-        if out.exists():
-            shutil.rmtree(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copytree(result, out)
+        _install(result, out)
     return out
+
+
+def _install(result: Path, out: Path) -> None:
+    """Move a finished model into place atomically: copied beside ``out``, then renamed, so a
+    reader never sees a half-written model (one with ``adaptation.json`` but not ``means``)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        shutil.copytree(result, staging, dirs_exist_ok=True)
+        if out.exists():  # replacing an older model: move it aside first
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, old / "model")
+            shutil.rmtree(old, ignore_errors=True)
+        try:
+            os.replace(staging, out)
+        except OSError:  # another builder installed it meanwhile: keep theirs if complete
+            if not (out / "adaptation.json").is_file():
+                raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def _flag(model_file: str) -> str:

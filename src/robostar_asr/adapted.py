@@ -50,8 +50,8 @@ class AdaptedModelConfig:
 
     order: int = 3  # n-gram order
     # unigram mass of the generic open vocabulary; 0 = closed vocabulary (the default: open
-    # speech goes to the generic LM through FallbackRecognizer; 0.05 raised the in-domain WER
-    # from 0.26 to 0.28-0.29 on SynthSign val speech)
+    # speech goes to the generic LM through the per-utterance choice, ``choice``; 0.05 raised
+    # the in-domain WER from 0.26 to 0.28-0.29 on SynthSign val speech)
     open_weight: float = 0.0
     open_vocab_size: int = 20000  # most probable generic words kept for open speech
     voice: str = "en-us"  # espeak-ng voice for pronunciations of words missing in CMUdict

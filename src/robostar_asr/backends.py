@@ -6,6 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 from robostar_asr.exceptions import RecognizerError
+from robostar_asr.recognizer import Recognizer
 
 __all__ = ["BACKENDS", "build_recognizer"]
 
@@ -76,7 +77,7 @@ def build_recognizer(
     device: str = "cpu",
     choice_model: str = "",
     hmm: str = "",
-) -> Any:
+) -> Recognizer:
     """A recogniser for ``backend`` ("pocketsphinx" or "granite").
 
     Args:

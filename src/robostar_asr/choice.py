@@ -28,12 +28,18 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from robostar_asr.exceptions import CheckpointError
-from robostar_asr.recognizer import Timing, Transcript, check_audio
+from robostar_asr.recognizer import (
+    Recognizer,
+    StreamingRecognizer,
+    Timing,
+    Transcript,
+    check_audio,
+)
 
 __all__ = [
     "FEATURES",
@@ -160,9 +166,10 @@ def fit_choice_model(
     """Fit a ``ChoiceModel`` by Newton's method on a cost-weighted logistic loss.
 
     Label: the generic transcript had fewer word errors; weight: the difference in word
-    errors (utterances where both are equally good carry no weight), so the fit minimises
-    the expected number of word errors of the chosen transcripts. Features are standardised
-    on the data; ``l2`` regularises the weights (not the bias).
+    errors (utterances where both are equally good carry a negligible 1e-3), so the fit
+    minimises the expected number of word errors of the chosen transcripts. Features are
+    standardised on the data; ``l2`` regularises the weights, 1e-6 the bias. Raises
+    ``ValueError`` when no utterance favours one of the two (nothing to learn a choice from).
     """
     x = np.array([[f[k] for k in FEATURES] for f in features], dtype=float)
     ea, eg = np.asarray(adapted_errors, float), np.asarray(generic_errors, float)
@@ -172,8 +179,13 @@ def fit_choice_model(
     scale[scale < 1e-9] = 1.0
     z = np.c_[(x - mean) / scale, np.ones(len(x))]
     y = (eg < ea).astype(float)
+    if not (eg < ea).any() or not (ea < eg).any():
+        raise ValueError(
+            "fit_choice_model: every utterance favours one model (or none): add speech on "
+            "which each of the two is better"
+        )
     w = np.abs(ea - eg) + 1e-3
-    reg = np.diag([l2] * len(FEATURES) + [0.0]) + 1e-9 * np.eye(z.shape[1])
+    reg = np.diag([l2] * len(FEATURES) + [1e-6])
     beta = np.zeros(z.shape[1])
     for _ in range(100):
         p = 1.0 / (1.0 + np.exp(-np.clip(z @ beta, -50, 50)))
@@ -192,6 +204,10 @@ def fit_choice_model(
     )
 
 
+class DecodingRecognizer(Recognizer, StreamingRecognizer, Protocol):
+    """A recogniser both whole-utterance and streaming (``PocketsphinxRecognizer`` is one)."""
+
+
 class ChoosingRecognizer:
     """``Recognizer`` + ``StreamingRecognizer`` over an adapted and a generic recogniser.
 
@@ -204,7 +220,12 @@ class ChoosingRecognizer:
     Both recognisers must report an acoustic score (pocketsphinx does). Not thread-safe.
     """
 
-    def __init__(self, adapted: Any, generic: Any, model: ChoiceModel | None = None) -> None:
+    def __init__(
+        self,
+        adapted: DecodingRecognizer,
+        generic: DecodingRecognizer,
+        model: ChoiceModel | None = None,
+    ) -> None:
         self.adapted = adapted
         self.generic = generic
         self.model = model or ChoiceModel.default()
@@ -242,6 +263,8 @@ class ChoosingRecognizer:
         self.generic.feed(audio)
 
     def finish(self) -> Transcript:
-        a = self.adapted.finish()
-        g = self.generic.finish()  # always finished: the decoder must leave its utterance
+        try:
+            a = self.adapted.finish()
+        finally:
+            g = self.generic.finish()  # always finished: the decoder must leave its utterance
         return self._choose(a, g)

@@ -26,11 +26,12 @@ is refused):
         ``robostar_asr.choice``), "adapted" (built from ``domain``, cached), "generic",
         "mixed", or an ARPA path. "adapted" / "generic" force one model.
     dict (str): pronunciation dictionary for an ARPA path given in ``lm``.
-    domain (str): domain text file for lm=adapted / mixed (``robostar_asr.domain``; the
+    domain (str): domain text file for lm=auto / adapted / mixed (``robostar_asr.domain``; the
         launcher passes SynthSign's, written by ``robostar.domain``).
     generic_lm (str), lm_weight (float): lm=mixed interpolates the domain LM (weight
         ``lm_weight``) with this generic ARPA LM (``robostar_asr.mix``), open vocabulary.
-    choice_model (str): for lm=auto, a ``ChoiceModel`` JSON ("" = the shipped one).
+    choice_model (str): for lm=auto, a ``ChoiceModel`` JSON ("" = the one fitted for the
+        acoustic model: ``<hmm>/choice_model.json`` where it has one, else the shipped one).
     hmm (str): pocketsphinx acoustic model directory ("" = the wheel's en-us), e.g. one
         adapted to the speaker (``robostar adapt-asr``).
     restore_punctuation (bool): publish "Where is the library?" rather than the recogniser's
@@ -85,10 +86,10 @@ class AsrNode(Node):
             "backend": Param("pocketsphinx", "pocketsphinx | granite", choices=tuple(BACKENDS)),
             "lm": Param("auto", "auto | adapted | generic | mixed | ARPA path"),
             "dict": Param("", "dictionary for an ARPA lm path"),
-            "domain": Param("", "domain text file for lm=adapted / mixed"),
+            "domain": Param("", "domain text file for lm=auto / adapted / mixed"),
             "generic_lm": Param("", "generic ARPA LM interpolated in for lm=mixed"),
             "lm_weight": Param(0.5, "weight of the domain LM for lm=mixed", min=0.01, max=0.99),
-            "choice_model": Param("", "lm=auto: chooser JSON ('' = shipped)"),
+            "choice_model": Param("", "lm=auto: chooser JSON ('' = the acoustic model's)"),
             "hmm": Param("", "acoustic model dir ('' = the wheel's en-us)"),
             "restore_punctuation": Param(
                 True, "publish the transcript with casing and final punctuation restored"

@@ -77,14 +77,14 @@ def test_sendump_expands_to_the_weights_pocketsphinx_decodes_with(tmp_path, test
 
 
 def test_unusable_input_is_a_named_error(tmp_path, monkeypatch) -> None:
-    wav = tmp_path / "a.wav"
-    if not missing_tools():
-        with pytest.raises(AdaptationError, match=r"no pronunciation.*zzyzzx"):
-            adapt_acoustic_model([(wav, "hello zzyzzx")], tmp_path / "out")
-        with pytest.raises(AdaptationError, match="no transcribed speech"):
-            adapt_acoustic_model([(wav, "  ")], tmp_path / "out")
-        with pytest.raises(AdaptationError, match="method"):
-            adapt_acoustic_model([(wav, "hello")], tmp_path / "out", method="vtln")
+    wav = tmp_path / "a.wav"  # input is checked before the tools and before any audio
+    with pytest.raises(AdaptationError, match=r"no pronunciation.*zzyzzx"):
+        adapt_acoustic_model([(wav, "hello zzyzzx")], tmp_path / "out")
+    with pytest.raises(AdaptationError, match="no transcribed speech"):
+        adapt_acoustic_model([(wav, "  ")], tmp_path / "out")
+    with pytest.raises(AdaptationError, match="method"):
+        adapt_acoustic_model([(wav, "hello")], tmp_path / "out", method="vtln")
+    assert not (tmp_path / "out").exists()  # nothing half-written
     monkeypatch.setattr(acoustic, "SPHINXTRAIN", tmp_path / "nowhere")
     monkeypatch.setattr(acoustic.shutil, "which", lambda name: None)
     with pytest.raises(BackendUnavailableError, match=r"apt-get install .*sphinxtrain"):

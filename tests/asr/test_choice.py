@@ -98,14 +98,23 @@ def test_fit_learns_the_rule_behind_the_errors_and_ignores_ties() -> None:
         return feats, ea, eg
 
     feats, ea, eg = sample(300)
-    # ties (equal errors) carry no weight: a block of them with the opposite rule changes nothing
-    tie_feats = [{**f, "acoustic_gain": -abs(f["acoustic_gain"]) - 1} for f in feats[:100]]
-    model = fit_choice_model(feats + tie_feats, ea + [1.0] * 100, eg + [1.0] * 100)
+    model = fit_choice_model(feats, ea, eg)
     test_feats, test_ea, test_eg = sample(200)
     chosen = [model.p_generic(f) > 0.5 for f in test_feats]
     right = [c == (g < a) for c, a, g in zip(chosen, test_ea, test_eg, strict=True)]
     assert np.mean(right) > 0.95
     assert model.weights[FEATURES.index("acoustic_gain")] < 0  # lower gain -> generic
+    # ties (equal errors) carry almost no weight: 300 of them, all at low gain (where the rule
+    # says generic), move the probabilities by little; weighted like a one-error difference
+    # towards adapted they would flip the choice there
+    tie_feats = [{**f, "acoustic_gain": -abs(f["acoustic_gain"]) - 1} for f in feats]
+    with_ties = fit_choice_model(feats + tie_feats, ea + [1.0] * 300, eg + [1.0] * 300)
+    as_losses = fit_choice_model(feats + tie_feats, ea + [0.0] * 300, eg + [1.0] * 300)
+    probe = [{**f, "acoustic_gain": -1.5} for f in test_feats]
+    assert max(abs(with_ties.p_generic(f) - model.p_generic(f)) for f in probe) < 0.05
+    assert np.mean([as_losses.p_generic(f) > 0.5 for f in probe]) < 0.5
+    with pytest.raises(ValueError, match="favours one model"):
+        fit_choice_model(feats, [0.0] * 300, [1.0] * 300)
 
 
 def test_model_files_round_trip_and_bad_files_are_named(tmp_path) -> None:
@@ -126,12 +135,31 @@ def test_model_files_round_trip_and_bad_files_are_named(tmp_path) -> None:
         ChoiceModel.load(tmp_path / "missing.json")
 
 
-def test_shipped_model_was_fitted_on_validation_data_only() -> None:
-    m = ChoiceModel.default()
+@pytest.mark.parametrize("which", ["wheel", "espeak"])
+def test_shipped_choosers_prefer_the_model_the_evidence_favours(which: str) -> None:
+    from importlib import resources
+
+    if which == "wheel":
+        m = ChoiceModel.default()
+    else:
+        with resources.as_file(resources.files("robostar") / "asr_choice_espeak.json") as p:
+            m = ChoiceModel.load(p)
+        assert m.provenance["acoustic_model"].startswith("am-espeak-")
     assert m.features == FEATURES
-    assert set(m.provenance["data"]) == {"synthsign_val", "open_domain_val"}
-    for row in m.provenance["validation"].values():  # and it helped where it was fitted
-        assert row["chosen_wer"] <= max(row["adapted_wer"], row["generic_wer"])
+    assert set(m.provenance["data"]) == {"synthsign_val", "open_domain_val"}  # validation only
+    # a sure domain transcript beside an unsure generic one stays; an unsure one beside a sure
+    # generic transcript goes (equal acoustic scores: the gain's weight differs in sign
+    # between the two acoustic models)
+    sure = {"adapted_confidence": 0.95, "generic_confidence": 0.4, "acoustic_gain": 0.0}
+    unsure = {"adapted_confidence": 0.2, "generic_confidence": 0.95, "acoustic_gain": 0.0}
+    assert m.p_generic(sure) < 0.5 < m.p_generic(unsure)
+    # and on its own validation data it did better than the worse of the two everywhere and
+    # better than either alone over both sets together
+    rows = m.provenance["validation"].values()
+    assert all(r["chosen_wer"] < max(r["adapted_wer"], r["generic_wer"]) for r in rows)
+    total = {k: sum(r[k] * r["utterances"] for r in rows) for k in
+             ("chosen_wer", "adapted_wer", "generic_wer")}  # fmt: skip
+    assert total["chosen_wer"] < min(total["adapted_wer"], total["generic_wer"])
 
 
 # Everyday sentences far outside the tests' template domain (and SynthSign's), all from

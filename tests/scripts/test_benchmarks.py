@@ -43,13 +43,14 @@ def test_bench_asr_reports_wer_for_both_lms(tmp_path: Path) -> None:
 
     if not espeak_available():
         pytest.skip("espeak-ng and sox are not installed (the setup step installs them)")
-    report = _run("bench_asr.py", "--n", "2", "--workdir", str(tmp_path))
+    # the wheel's acoustic model: the espeak-ng one is covered by tests/asr/test_speaker_model
+    report = _run("bench_asr.py", "--n", "2", "--hmm", "en-us", "--workdir", str(tmp_path))
     rows = report["results"]
     assert set(rows) >= {"generic", "adapted", "generic_streamed", "adapted_streamed", "auto",
                          "auto_streamed"}  # fmt: skip
     for row in rows.values():
         assert row["wer"] >= 0.0 and row["rtf"] > 0 and 0 <= row["exact_sentence_rate"] <= 1
-    assert 0 <= rows["auto"]["chose_generic"] <= 2
+    assert report["acoustic_model"] == "en-us (wheel)"
     assert report["n_test"] == 2 and report["lm_text"] == "train+seeds1-12"
     assert report["wer_ratio_streamed"] == pytest.approx(
         rows["adapted_streamed"]["wer"] / max(rows["generic_streamed"]["wer"], 1e-9), abs=1e-3
