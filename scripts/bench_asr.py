@@ -257,17 +257,11 @@ def main(argv: list[str] | None = None) -> int:
         print("no held-out test sentences", file=sys.stderr)
         return 1
 
-    hmm = "" if args.hmm == "en-us" else args.hmm
-    if hmm == "espeak":
-        from robostar.adapt_asr import espeak_speaker_model_or_none
+    from robostar.adapt_asr import resolve_acoustic_model
 
-        hmm = str(espeak_speaker_model_or_none() or "")
+    hmm = resolve_acoustic_model(args.hmm)
     am = {"hmm_path": hmm} if hmm else {}
-    choice = (
-        ChoiceModel.load(args.choice_model)
-        if args.choice_model
-        else ChoiceModel.for_acoustic_model(hmm or None)
-    )
+    choice = ChoiceModel.resolve(args.choice_model, hmm)
     with tempfile.TemporaryDirectory() as tmp:
         work = args.workdir or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)

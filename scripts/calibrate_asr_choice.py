@@ -80,13 +80,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = p.parse_args(argv)
 
-    hmm = args.hmm
-    out = args.out or (SHIPPED_ESPEAK if hmm == "espeak" else Path(hmm) / "choice_model.json"
-                       if hmm else SHIPPED)  # fmt: skip
-    if hmm == "espeak":
-        from robostar.adapt_asr import espeak_speaker_model
+    from robostar.adapt_asr import resolve_acoustic_model
 
-        hmm = str(espeak_speaker_model())
+    hmm = resolve_acoustic_model(args.hmm, required=True)  # never fit one model for another
+    shipped = SHIPPED_ESPEAK if args.hmm == "espeak" else SHIPPED
+    out = args.out or (Path(hmm) / "choice_model.json" if hmm and args.hmm != "espeak" else shipped)
     am = {"hmm_path": hmm} if hmm else {}
     model = synthsign_adapted_model()
     sets = {

@@ -37,7 +37,13 @@ from robostar_asr.exceptions import AsrError
 from robostar_asr.lexicon import build_dictionary, write_dictionary
 from robostar_asr.text import normalize
 
-__all__ = ["ESPEAK_RATES", "espeak_speaker_model", "espeak_speaker_model_or_none", "main"]
+__all__ = [
+    "ESPEAK_RATES",
+    "espeak_speaker_model",
+    "espeak_speaker_model_or_none",
+    "main",
+    "resolve_acoustic_model",
+]
 
 ESPEAK_RATES = (130, 160)  # words/min: the benchmark's rate and espeak-ng's (the demo's)
 _FORMAT = 1
@@ -102,6 +108,20 @@ def espeak_speaker_model_or_none() -> Path | None:
     except BackendUnavailableError as exc:
         log.warning("no espeak-ng acoustic model (%s): using the wheel's en-us model", exc)
         return None
+
+
+def resolve_acoustic_model(name: str, *, required: bool = False) -> str:
+    """A ``--hmm`` value -> the acoustic model directory for ``hmm_path`` ("" = the wheel's).
+
+    "" or "en-us": the wheel's model; "espeak": ``espeak_speaker_model()`` (with
+    ``required=False`` the wheel's model, with a warning, where the adaptation tools are
+    missing); anything else: a model directory, returned as given.
+    """
+    if name in ("", "en-us"):
+        return ""
+    if name == "espeak":
+        return str(espeak_speaker_model() if required else espeak_speaker_model_or_none() or "")
+    return name
 
 
 def _install_chooser(model_dir: Path) -> None:

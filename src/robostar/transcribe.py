@@ -60,11 +60,9 @@ def main(argv: list[str] | None = None) -> int:
             from robostar.domain import synthsign_domain_file
 
             domain = str(synthsign_domain_file())
-        hmm = args.hmm
-        if hmm == "espeak":
-            from robostar.adapt_asr import espeak_speaker_model_or_none
+        from robostar.adapt_asr import resolve_acoustic_model
 
-            hmm = str(espeak_speaker_model_or_none() or "")
+        hmm = resolve_acoustic_model(args.hmm)
         rec = build_recognizer(args.backend, lm=args.lm, dict_path=args.dict, domain=domain,
                                checkpoint=args.checkpoint, device=args.device,
                                hmm=hmm)  # fmt: skip

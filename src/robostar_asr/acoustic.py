@@ -40,7 +40,7 @@ import numpy as np
 
 from robostar_asr.audio import SAMPLE_RATE, float_to_int16, load_audio
 from robostar_asr.exceptions import AsrError, BackendUnavailableError, CheckpointError
-from robostar_asr.lexicon import load_dictionary
+from robostar_asr.lexicon import cmudict_path, load_dictionary
 from robostar_asr.text import normalize
 
 __all__ = [
@@ -288,7 +288,7 @@ def adapt_acoustic_model(
               "-ts2cbfn", ts2cb, "-feat", params.get("-feat", "1s_c_d_dd").strip(),
               *(["-svspec", params["-svspec"].strip()] if "-svspec" in params else []),
               "-cmn", "current", "-agc", "none",
-              "-dictfn", str(dict_path or _cmudict()), "-fdictfn", str(hmm / "noisedict"),
+              "-dictfn", str(dict_path or cmudict_path()), "-fdictfn", str(hmm / "noisedict"),
               "-ctlfn", str(tmp / "adapt.fileids"), "-lsnfn", str(tmp / "adapt.transcription"),
               "-cepdir", str(tmp / "wav"), "-cepext", "mfc", "-accumdir", str(accum),
               "-timing", "no"], log)  # fmt: skip
@@ -342,9 +342,3 @@ def _install(result: Path, out: Path) -> None:
 def _flag(model_file: str) -> str:
     return {"means": "mean", "variances": "var", "mixture_weights": "mixw",
             "transition_matrices": "tmat"}[model_file]  # fmt: skip
-
-
-def _cmudict() -> Path:
-    from robostar_asr.lexicon import cmudict_path
-
-    return cmudict_path()

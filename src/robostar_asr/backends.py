@@ -46,11 +46,7 @@ def _pocketsphinx(
             model = default_adapted_model(text)
         rec = PocketsphinxRecognizer.adapted(model, **am)
         if lm == "auto":
-            choice = (
-                ChoiceModel.load(choice_model)
-                if choice_model
-                else ChoiceModel.for_acoustic_model(hmm or None)
-            )
+            choice = ChoiceModel.resolve(choice_model, hmm)
             return ChoosingRecognizer(rec, PocketsphinxRecognizer.generic(**am), choice)
         return rec
     return PocketsphinxRecognizer(lm_path=lm, dict_path=dict_path or None, **am)

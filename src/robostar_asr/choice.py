@@ -154,6 +154,12 @@ class ChoiceModel:
             return cls.load(Path(hmm) / _DEFAULT_FILE)
         return cls.default()
 
+    @classmethod
+    def resolve(cls, path: str | Path = "", hmm: str | Path | None = None) -> ChoiceModel:
+        """The chooser a ``choice_model`` parameter names: that file, or ("") the one fitted
+        for the acoustic model ``hmm`` (``for_acoustic_model``)."""
+        return cls.load(path) if path else cls.for_acoustic_model(hmm or None)
+
 
 def fit_choice_model(
     features: Sequence[Mapping[str, float]],
