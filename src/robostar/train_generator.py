@@ -54,6 +54,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="SynthSign: add the sentences of these other corpus seeds to training (same signs, "
         "new sentences and signers; the base corpus' held-out sentences excluded)",
     )  # fmt: skip
+    d.add_argument(
+        "--augment-word-lists", type=int, default=0, metavar="N",
+        help="SynthSign: add N word lists to training (2-8 signable words in random order, "
+        "rendered word by word: sentences the grammar never produces; the out-of-grammar "
+        "evaluation set excluded)",
+    )  # fmt: skip
+    d.add_argument("--word-list-seed", type=int, default=0, help="seed of the word-list draw")
     d.add_argument("--test-split", default="test", help="split scored at the end ('' = none)")
     m = p.add_argument_group("model")
     m.add_argument("--backbone", choices=("minilm", "scratch", "hf"), default="minilm")
@@ -202,6 +209,10 @@ def load_split(args, split: str, tokenizer, divisors):
         extra, _ = augmentation_motions(base, args.augment_seeds, cache_dir=args.cache_dir)
         motions = list(motions) + extra
         tag = "_aug" + "-".join(map(str, args.augment_seeds))
+    if split == "train" and args.augment_word_lists and args.source == "synthsign":
+        extra = training_word_lists(args)
+        motions = list(motions) + extra
+        tag += f"_words{args.augment_word_lists}s{args.word_list_seed}"
     cache = args.out / f"tokens_{split}_{'-'.join(map(str, divisors))}_{len(motions)}{tag}.pt"
     if cache.is_file():
         return load_examples(cache), motions
@@ -209,6 +220,20 @@ def load_split(args, split: str, tokenizer, divisors):
     if dist_utils.is_main():
         save_examples(examples, cache)
     return examples, motions
+
+
+def training_word_lists(args) -> list:
+    """The ``--augment-word-lists`` motions (the out-of-grammar evaluation set excluded)."""
+    from robostar_generator.data.synth import SynthSign
+    from robostar_generator.data.synth.word_lists import word_list_motions
+    from robostar_generator.eval.out_of_grammar import load_set
+
+    kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
+    base = SynthSign.cached(args.cache_dir, args.seed_corpus, **kw)
+    held = [s["text"] for s in load_set()["sentences"]]
+    return word_list_motions(
+        base, args.augment_word_lists, seed=args.word_list_seed, exclude=held, progress=True
+    )
 
 
 def build_retriever(args, tokenizer):
@@ -324,6 +349,17 @@ def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
 
         generator.provenance["augment_fingerprints"] = {
             f"synthsign{k}": SynthSign(k).fingerprint() for k in args.augment_seeds
+        }
+    if args.augment_word_lists and args.source == "synthsign":
+        from robostar_generator.data.synth import SynthSign
+        from robostar_generator.data.synth.word_lists import word_lists_fingerprint
+
+        kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
+        base = SynthSign.cached(args.cache_dir, args.seed_corpus, **kw)
+        generator.provenance["word_lists"] = {
+            "n": args.augment_word_lists,
+            "seed": args.word_list_seed,
+            "fingerprint": word_lists_fingerprint(training_word_lists(args), base),
         }
     tc = GeneratorTrainConfig(
         out_dir=str(args.out),

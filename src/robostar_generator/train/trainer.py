@@ -254,8 +254,9 @@ class Trainer:
         totals["lr_factor"] = factor
         self.optimizer.step()
         self.optimizer.zero_grad(set_to_none=True)
-        totals["p_sc"] = net.corruption.p_sc(self.step)
-        totals["p_gcc"] = net.corruption.p_gcc(self.step)
+        ramp_step = self.step + self.config.schedule_offset  # the step the ramps saw
+        totals["p_sc"] = net.corruption.p_sc(ramp_step)
+        totals["p_gcc"] = net.corruption.p_gcc(ramp_step)
         return totals
 
     def _evaluate(self) -> bool:

@@ -1,0 +1,229 @@
+"""Word recall: is every dictionary word of the sentence signed somewhere in the motion?
+
+DTW-JPE and the text-dependence columns score a motion as a whole; a motion can be close to
+its reference and still leave a word out. Word recall asks, for each word of the sentence that
+the sign dictionary knows, whether its sign occurs in the generated motion:
+
+1. the word's **query** is its dictionary sign: the lexicon baseline's clip (the medoid of its
+   instances, rest trimmed; :class:`~robostar_generator.baselines.lexicon.LexiconConcatenation`);
+2. query and motion become per-frame joints (:class:`~robostar_generator.eval.geometry.
+   MetricJoints`: the 12 metric body points translated to the root, each hand's 21 keypoints
+   translated to its wrist), and the frame cost ``c(i, j)`` is the mean point distance of the
+   body plus that of each hand [m];
+3. the query is searched in the motion by **subsequence DTW** (:func:`subsequence_dtw`: the
+   query is matched whole, the motion's matched span starts and ends anywhere; steps (1, 0),
+   (0, 1), (1, 1)); its cost is the accumulated cost divided by the query's length [m per
+   query frame];
+4. the same search is run for ``n_distractors`` (20) other dictionary signs, drawn at random
+   (seeded per sentence and word) among the words that are not in the sentence; the word
+   counts as **signed** when at most ``tolerance`` (1) of them match better than its own sign.
+
+Recall is signed words / dictionary words, over the split; a word repeated in a sentence
+counts once. The ground truth's own score is the metric's ceiling on that data (a corpus
+grammar may modify signs: SynthSign's test split scores about 0.96), so reports print it
+beside every model. Chance level is about (tolerance + 1) / (n_distractors + 1) = 0.1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robostar_core.motion.fk import BuiltinSkeleton, Skeleton
+from robostar_generator.eval.exceptions import InvalidInputError, MismatchError
+from robostar_generator.eval.geometry import MetricJoints
+
+__all__ = [
+    "WordRecall",
+    "WordRecallScores",
+    "frame_features",
+    "frame_costs",
+    "subsequence_dtw",
+]
+
+
+def subsequence_dtw(costs: np.ndarray, lengths: Sequence[int] | None = None) -> np.ndarray:
+    """Cheapest subsequence-DTW match of each query, accumulated cost along the path.
+
+    Args:
+        costs: (B, N, M) frame costs of B queries (rows, padded to N) against one series of M
+            frames (columns); finite where ``i < lengths[b]``.
+        lengths: query lengths (default N for all).
+
+    Returns:
+        (B,) the minimum over start and end columns of the accumulated cost of a monotonic
+        path that covers every query row (in the unit of ``costs``, not normalised).
+
+    Each row is solved in closed form: with ``t_j = c_ij + min(D_(i-1, j), D_(i-1, j-1))`` and
+    the row's prefix sums ``S_j``, ``D_ij = S_j + min_(k<=j) (t_k - S_k)`` (horizontal steps
+    add the costs they pass), so the loop runs over query rows only.
+    """
+    costs = np.asarray(costs, dtype=np.float64)
+    if costs.ndim != 3 or 0 in costs.shape:
+        raise InvalidInputError(f"costs must be (B, N, M) and non-empty, got {costs.shape}")
+    B, N, M = costs.shape
+    lengths = np.full(B, N) if lengths is None else np.asarray(lengths, dtype=int)
+    if lengths.shape != (B,) or lengths.min() < 1 or lengths.max() > N:
+        raise InvalidInputError(f"lengths must be {B} values in 1..{N}, got {lengths}")
+    out = np.empty(B)
+    D = costs[:, 0].copy()  # free start: any column
+    done = lengths == 1
+    out[done] = D[done].min(axis=1)
+    for i in range(1, N):
+        c = costs[:, i]
+        diag = np.concatenate([np.full((B, 1), np.inf), D[:, :-1]], axis=1)
+        t = c + np.minimum(D, diag)
+        S = np.cumsum(c, axis=1)
+        D = S + np.minimum.accumulate(t - S, axis=1)
+        done = lengths == i + 1
+        if np.any(done):
+            out[done] = D[done].min(axis=1)
+    return out
+
+
+def frame_features(joints: MetricJoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(T, 12, 3) body points minus the root, (T, 21, 3) left and right hand minus the wrist."""
+    body = joints.body - joints.root[:, None]
+    lh = joints.left_hand - joints.left_hand[:, :1]
+    rh = joints.right_hand - joints.right_hand[:, :1]
+    return body, lh, rh
+
+
+def frame_costs(
+    query: tuple[np.ndarray, ...], series: tuple[np.ndarray, ...]
+) -> np.ndarray:
+    """(N, M) frame cost between query frame i and series frame j [m]: the mean point distance
+    of each part (body, left hand, right hand; :func:`frame_features`), summed."""
+    total = None
+    for q, s in zip(query, series, strict=True):
+        d = np.linalg.norm(q[:, None] - s[None], axis=-1).mean(axis=-1)
+        total = d if total is None else total + d
+    assert total is not None
+    return total
+
+
+@dataclass(frozen=True)
+class WordRecallScores:
+    """Word recall of a set of motions.
+
+    Attributes:
+        recall: signed words / dictionary words (NaN when no sentence has one).
+        n_words: dictionary words scored.
+        per_sentence: (signed, total) per sentence.
+        missed: (sentence index, dictionary key) of every word not found.
+        ranks: distractors that matched better than the word's own sign, per scored word.
+    """
+
+    recall: float
+    n_words: int
+    per_sentence: list[tuple[int, int]] = field(default_factory=list)
+    missed: list[tuple[int, str]] = field(default_factory=list)
+    ranks: list[int] = field(default_factory=list)
+
+    def summary(self) -> dict[str, float]:
+        """``{"word_recall": ...}`` (the Table 1 key)."""
+        return {"word_recall": self.recall}
+
+
+class WordRecall:
+    """Scores word recall against a sign dictionary (see the module docstring).
+
+    Args:
+        signs: dictionary key -> the query sign, (T, 133) at the motions' frame rate.
+        words_of: sentence -> the dictionary keys of its words (e.g. the lexicon baseline's
+            ``plan(text).signed``); keys not in ``signs`` are an error.
+        n_distractors: other signs each word is compared with.
+        tolerance: distractors allowed to match better than the word's own sign.
+        seed: seed of the distractor draw (per sentence index and word).
+        skeleton: FK backend (default :class:`BuiltinSkeleton`).
+    """
+
+    def __init__(
+        self,
+        signs: Mapping[str, np.ndarray],
+        words_of: Callable[[str], Sequence[str]],
+        *,
+        n_distractors: int = 20,
+        tolerance: int = 1,
+        seed: int = 0,
+        skeleton: Skeleton | None = None,
+    ) -> None:
+        if len(signs) < 2:
+            raise InvalidInputError("word recall needs a dictionary of at least 2 signs")
+        if n_distractors < 1 or tolerance < 0:
+            raise InvalidInputError(
+                f"need n_distractors >= 1 and tolerance >= 0, got {n_distractors}, {tolerance}"
+            )
+        self.keys = sorted(signs)
+        self.words_of = words_of
+        self.n_distractors = int(n_distractors)
+        self.tolerance = int(tolerance)
+        self.seed = int(seed)
+        self.skeleton = skeleton or BuiltinSkeleton()
+        self._features = {
+            k: frame_features(MetricJoints.from_motion(np.asarray(signs[k]), self.skeleton))
+            for k in self.keys
+        }
+
+    @classmethod
+    def from_lexicon(cls, lexicon, **kwargs) -> WordRecall:
+        """Queries and word lookup of a lexicon baseline (``signs`` and ``plan``)."""
+        return cls(lexicon.signs, lambda text: lexicon.plan(text).signed, **kwargs)
+
+    def sentence_words(self, text: str) -> list[str]:
+        """The distinct dictionary keys of ``text``, in order of first occurrence."""
+        keys = list(dict.fromkeys(self.words_of(text)))
+        unknown = [k for k in keys if k not in self._features]
+        if unknown:
+            raise MismatchError(f"words {unknown} of {text!r} are not in the sign dictionary")
+        return keys
+
+    def _distractors(self, index: int, position: int, exclude: set[str]) -> list[str]:
+        pool = [k for k in self.keys if k not in exclude]
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, index, position]))
+        n = min(self.n_distractors, len(pool))
+        return [pool[i] for i in rng.choice(len(pool), size=n, replace=False)]
+
+    def word_ranks(self, motion: np.ndarray, text: str, index: int = 0) -> dict[str, int]:
+        """For each dictionary word of ``text``: how many distractors match ``motion`` better
+        than its own sign (0 = its own sign is the best match)."""
+        words = self.sentence_words(text)
+        if not words:
+            return {}
+        series = frame_features(MetricJoints.from_motion(np.asarray(motion), self.skeleton))
+        queries: list[str] = []
+        for p, w in enumerate(words):
+            queries += [w, *self._distractors(index, p, set(words))]
+        n_max = max(len(self._features[q][0]) for q in queries)
+        costs = np.full((len(queries), n_max, len(series[0])), np.inf)
+        lengths = []
+        for b, q in enumerate(queries):
+            c = frame_costs(self._features[q], series)
+            costs[b, : len(c)] = c
+            lengths.append(len(c))
+        per_frame = subsequence_dtw(costs, lengths) / np.asarray(lengths)
+        out: dict[str, int] = {}
+        start = 0
+        for w in words:
+            stop = start + 1 + min(self.n_distractors, len(self.keys) - len(words))
+            own, others = per_frame[start], per_frame[start + 1 : stop]
+            out[w] = int(np.sum(others < own))
+            start = stop
+        return out
+
+    def score(self, motions: Sequence[np.ndarray], texts: Sequence[str]) -> WordRecallScores:
+        """Word recall of ``motions`` (T_i, 133), each the rendering of ``texts[i]``."""
+        if len(motions) != len(texts):
+            raise MismatchError(f"{len(motions)} motions for {len(texts)} sentences")
+        per_sentence, missed, ranks = [], [], []
+        for i, (m, t) in enumerate(zip(motions, texts, strict=True)):
+            r = self.word_ranks(m, t, i)
+            signed = [w for w, k in r.items() if k <= self.tolerance]
+            per_sentence.append((len(signed), len(r)))
+            missed += [(i, w) for w, k in r.items() if k > self.tolerance]
+            ranks += list(r.values())
+        n = sum(t for _, t in per_sentence)
+        recall = sum(s for s, _ in per_sentence) / n if n else float("nan")
+        return WordRecallScores(float(recall), n, per_sentence, missed, ranks)
