@@ -59,7 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--synth", action="store_true", help="SynthSign (embedded corpus)")
     src.add_argument("--how2sign", type=Path, metavar="ROOT", help="How2Sign SMPL-X root")
-    p.add_argument("--split", default="test", help="split to score (default test)")
+    p.add_argument(
+        "--split", default="test",
+        help="split to score (default test); SynthSign also 'out_of_grammar': the shipped "
+        "out-of-grammar set, referenced by its word-by-word corpus rendering",
+    )  # fmt: skip
     p.add_argument("--stats-split", default="train", help="split for the z-normalisation stats")
     p.add_argument("--data-seed", type=int, default=0, help="SynthSign seed")
     p.add_argument("--method", type=_name_path, action="append", default=[], metavar="NAME=PATH")
@@ -103,6 +107,16 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     p.add_argument("--temperature", type=float, default=0.0, help="with --guidance (0 = argmax)")
     p.add_argument("--top-k", type=int, default=0, help="with --guidance (0 = all codes)")
+    p.add_argument(
+        "--no-word-recall", action="store_true",
+        help="leave out the word-recall column (default: on, with the lexicon baseline's "
+        "dictionary signs: SynthSign's, or --dictionary's)",
+    )  # fmt: skip
+    p.add_argument(
+        "--fingerspell", action="store_true",
+        help="checkpoint methods run as the product does: words the dictionary lacks are "
+        "left out of the model's text and fingerspelled in (default: the whole sentence)",
+    )  # fmt: skip
     p.add_argument("--workers", type=int, default=1, help="processes for the geometric metrics")
     p.add_argument("--json", type=Path, default=Path("outputs/eval/results.json"))
     p.add_argument("--markdown", type=Path, help="also write the table to this file")
@@ -114,10 +128,43 @@ def _load_split(args: argparse.Namespace, split: str):
     if args.synth:
         from robostar_generator.data.synth import SynthSign
 
-        return SynthSign.cached(args.synth_cache, args.data_seed, progress=True).split(split)
+        corpus = SynthSign.cached(args.synth_cache, args.data_seed, progress=True)
+        if split == "out_of_grammar":
+            return out_of_grammar_references(corpus)
+        return corpus.split(split)
+    if split == "out_of_grammar":
+        raise SystemExit("evaluate: the out-of-grammar set is SynthSign's (--synth)")
     from robostar_generator.data import how2sign
 
     return how2sign.load_split(args.how2sign, split, on_error="skip")
+
+
+def out_of_grammar_references(corpus) -> list:
+    """The out-of-grammar set's sentences with their reference motion: the corpus renderer's
+    word-by-word rendering of each sentence's gloss (canonical signer, names fingerspelled)."""
+    from robostar_core.motion import Motion
+    from robostar_generator.eval.out_of_grammar import load_set
+
+    data = load_set()
+    return [
+        Motion(
+            corpus.render_gloss(s["gloss"], rng=np.random.default_rng(i)),
+            fps=corpus.fps,
+            text=s["text"],
+            name=f"oog_{s['category']}_{i:03d}",
+        )
+        for i, s in enumerate(data["sentences"])
+    ]
+
+
+def word_recall_metric(args: argparse.Namespace):
+    """The word-recall scorer on the lexicon baseline's dictionary signs, or ``None`` (no
+    dictionary: How2Sign without --dictionary)."""
+    if args.no_word_recall or (not args.synth and args.dictionary is None):
+        return None
+    from robostar_generator.eval.word_recall import WordRecall
+
+    return WordRecall.from_lexicon(_lexicon(args))
 
 
 def _tokenizer_recon(path: Path, gt, device: str) -> list[np.ndarray]:
@@ -176,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     suite = EvalSuite(
         gt, stats_motions=stats, skeleton=skeleton, backtranslator=bt,
         cache_dir=args.cache_dir, drop_constant_dims=args.drop_constant_dims,
-        workers=args.workers, progress=True,
+        workers=args.workers, progress=True, word_recall=word_recall_metric(args),
     )  # fmt: skip
     from robostar_generator.model import Sampling
 
@@ -212,8 +259,9 @@ def main(argv: list[str] | None = None) -> int:
                 if name in per_method:
                     row_sampling = Sampling(args.temperature, args.top_k, per_method[name], seed=0)
                 preds = generate_predictions(
-                    path, suite.texts, device=args.device, progress=True, sampling=row_sampling
-                )
+                    path, suite.texts, device=args.device, progress=True, sampling=row_sampling,
+                    fingerspell=args.fingerspell,
+                )  # fmt: skip
             else:
                 preds = load_predictions(path, suite.names)
         rows[name], details[name] = suite.score(preds)

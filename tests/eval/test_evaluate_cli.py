@@ -25,6 +25,13 @@ def evaluate(monkeypatch):
         for s, seed in (("train", 40), ("test", 41))
     }
     monkeypatch.setattr(mod, "_load_split", lambda args, split: splits[split])
+    from robostar_generator.eval.word_recall import WordRecall
+
+    test = splits["test"]
+    signs = {"ALPHA": test[0].data[4:16], "BETA": test[1].data[4:16]}
+    words = {test[0].text: ["ALPHA"], test[1].text: ["BETA"]}
+    recall = WordRecall(signs, lambda text: words.get(text, []), tolerance=0)
+    monkeypatch.setattr(mod, "word_recall_metric", lambda args: recall)
     return mod, splits
 
 
@@ -54,6 +61,9 @@ def test_cli_prints_table_and_writes_json(evaluate, tmp_path, capsys) -> None:
     assert res["methods"]["Still"]["freeze_tail"] == 1.0
     assert res["methods"]["Still"]["dynamic_degree"] == 0.0
     assert res["gt"]["magnitude_ratio"] == pytest.approx(1.0)
+    assert res["gt"]["word_recall"] == 1.0  # each sign is cut from its own sentence
+    assert 0.0 <= res["methods"]["Still"]["word_recall"] <= 1.0
+    assert "Words ↑" in table
     assert len(res["details"]["Recon"]["geometry_per_sequence"]["pa/body"]) == 4
     assert (tmp_path / "t.md").read_text().strip() == table.strip()
 
@@ -79,8 +89,11 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
     ckpt = tiny_generator_checkpoint(tmp_path / "gen")
     seen = {}
 
-    def fake_generate(path, texts, *, device, progress, sampling):
+    spelled = []
+
+    def fake_generate(path, texts, *, device, progress, sampling, fingerspell):
         seen[len(seen)] = sampling
+        spelled.append(fingerspell)
         return [np.zeros((24, 133), np.float32) for _ in texts]
 
     monkeypatch.setattr(mod, "generate_predictions", fake_generate)
@@ -88,5 +101,8 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
             "--cache-dir", str(tmp_path / "cache"), "--json", str(tmp_path / "r.json")]  # fmt: skip
     assert mod.main([*args, "--method-guidance", "B=2.5"]) == 0
     assert seen[0] is None and seen[1].guidance == 2.5 and seen[1].temperature == 0.0
+    assert spelled == [False, False]  # the model reads the whole sentence unless asked
+    assert mod.main([*args, "--fingerspell"]) == 0
+    assert spelled[2:] == [True, True]
     with pytest.raises(SystemExit, match="unknown methods"):
         mod.main([*args, "--method-guidance", "C=2"])

@@ -32,14 +32,15 @@ HEADERS = {
     "norm_rmse": "Norm. RMSE",
     "compression_ratio": "Compression",
     "length_ratio": "Length ratio",
+    "word_recall": "Word recall",
 }
 TABLE_COLUMNS = {
-    "main": (*GEOMETRY, *DYNAMICS, *BLEU, "length_ratio"),
+    "main": (*GEOMETRY, *DYNAMICS, *BLEU, "word_recall", "length_ratio"),
     "scale": GEOMETRY,
     "quantizer": ("norm_mae", "norm_rmse", "compression_ratio", *GEOMETRY),
     "sc_gcc": (*GEOMETRY, *DYNAMICS, *BLEU),
     "backbone": GEOMETRY,
-    "retrieval": GEOMETRY,
+    "retrieval": (*GEOMETRY, "word_recall"),
 }
 # (better variant, worse variant, what the paper reports) per paired comparison.
 CLAIMS = {

@@ -269,6 +269,7 @@ class Study:
         self._examples: dict[tuple[str, int, tuple[int, ...]], list] = {}
         self._dyn_ref = None
         self._bt = None
+        self._word_recall: Any = False  # False: not built yet; None: no dictionary
 
     # --- shared pieces -----------------------------------------------------------------
     def dynamics_reference(self):
@@ -288,6 +289,23 @@ class Study:
 
             self._bt = BackTranslator.load(self.config.back_translator)
         return self._bt
+
+    def word_recall(self, motions: Sequence[np.ndarray]) -> dict[str, float]:
+        """Word recall of test motions against the corpus dictionary's signs
+        (:mod:`robostar_generator.eval.word_recall`; {} without a dictionary)."""
+        if self._word_recall is False:
+            self._word_recall = None
+            if self.corpus.dictionary:
+                from robostar_generator.baselines.lexicon import LexiconConcatenation
+                from robostar_generator.eval.word_recall import WordRecall
+
+                lexicon = LexiconConcatenation(self.corpus.dictionary, fingerspell=False)
+                n = min(20, len(lexicon.signs) - 1)
+                self._word_recall = WordRecall.from_lexicon(lexicon, n_distractors=max(1, n))
+        if self._word_recall is None:
+            return {}
+        texts = [m.text for m in self.corpus.test]
+        return self._word_recall.score(list(motions), texts).summary()
 
     def bleu(self, motions: Sequence[np.ndarray], *, resample: bool) -> dict[str, float]:
         """Corpus BLEU-1..4 of back-translated test motions ({} without a back-translator)."""
@@ -523,7 +541,7 @@ class Study:
             [MetricJoints.from_motion(g) for g in gts],
         ).summary()
         dyn = dynamics_scores(preds, self.dynamics_reference())
-        metrics = geo | dyn.summary() | self.bleu(preds, resample=True)
+        metrics = geo | dyn.summary() | self.bleu(preds, resample=True) | self.word_recall(preds)
         metrics["length_ratio"] = float(
             np.mean([len(p) / len(g) for p, g in zip(preds, gts, strict=True)])
         )
@@ -549,7 +567,7 @@ class Study:
                     "variant": "gt",
                     "seed": 0,
                     "type": "gt",
-                    "metrics": dyn.summary() | bleu | {"length_ratio": 1.0},
+                    "metrics": dyn.summary() | bleu | self.word_recall(gts) | {"length_ratio": 1.0},
                     "per_sequence": {
                         "dynamic_degree": dyn.per_sequence_degree.tolist(),
                         "magnitude": dyn.per_sequence_magnitude.tolist(),

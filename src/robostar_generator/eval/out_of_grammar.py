@@ -87,13 +87,14 @@ def draw_set(corpus) -> dict:
         while made < n:
             gloss = draw(k_min, k_max)
             if category == "repeated":
-                gloss.insert(int(rng.integers(0, len(gloss) + 1)), gloss[int(rng.integers(0, len(gloss)))])
+                at = int(rng.integers(0, len(gloss) + 1))
+                gloss.insert(at, gloss[int(rng.integers(0, len(gloss)))])
             if category == "with_name":
                 name = _NAMES[made % len(_NAMES)]
                 at = int(rng.integers(0, len(gloss) + 1))
-                text = word_list_text(gloss[:at] + ["\0"] + gloss[at:]).replace("\0", name)
+                text = word_list_text([*gloss[:at], "\0", *gloss[at:]]).replace("\0", name)
                 text = text[:1].upper() + text[1:]
-                made += add(category, gloss[:at] + [f"fs-{name.lower()}"] + gloss[at:], text)
+                made += add(category, [*gloss[:at], f"fs-{name.lower()}", *gloss[at:]], text)
                 continue
             made += add(category, gloss)
     return {

@@ -3,8 +3,9 @@
 Columns: DTW-PA-JPE body/hand, DTW-JPE body/hand (lower is better; GT shows "--"),
 back-translation BLEU-1..4 (higher is better), Dynamic Degree (closest to 0.8), Magnitude
 Ratio (closest to 1), Freeze-tail (lower), text dependence (own-sentence top-1, higher; own/other
-cost ratio, lower; :mod:`robostar_generator.eval.text_dependence`), then any embodiment metrics
-present. Among the
+cost ratio, lower; :mod:`robostar_generator.eval.text_dependence`), word recall (higher;
+:mod:`robostar_generator.eval.word_recall`; GT's value is the metric's ceiling), then any
+embodiment metrics present. Among the
 method rows (GT excluded) the best value of a column is **bold** and the second best
 <u>underlined</u>, as in the paper.
 """
@@ -48,6 +49,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("freeze_tail", "Freeze-tail ↓", "min", 0.0, 3),
     Column("own_top1", "Own top-1 ↑", "max", digits=2),
     Column("own_other_ratio", "Own/other ↓", "min", digits=2),
+    Column("word_recall", "Words ↑", "max", digits=3),
 )
 
 

@@ -96,16 +96,37 @@ def generate_predictions(
     device: str = "cpu",
     progress: bool = False,
     sampling: Any = None,
+    fingerspell: bool = False,
 ) -> list[np.ndarray]:
     """Motions for ``texts`` from a :class:`SignGenerator` checkpoint (lengths predicted;
-    ``sampling``: a :class:`~robostar_generator.model.Sampling`, ``None`` = the checkpoint's)."""
+    ``sampling``: a :class:`~robostar_generator.model.Sampling`, ``None`` = the checkpoint's).
+
+    ``fingerspell``: as the product does (:mod:`robostar_generator.spelling`): words the sign
+    dictionary lacks are left out of the model's text and fingerspelled into the motion; off,
+    the model reads the whole sentence (as it was trained).
+    """
     from robostar_generator.model.sign_generator import SignGenerator
+    from robostar_generator.spelling import plan_spelling, splice_plan
+    from robostar_generator.token_stream import known_word_test
 
     gen = SignGenerator.load(checkpoint, device=device)
+    known = known_word_test(gen) if fingerspell else None
     out: list[np.ndarray] = []
     for s in tqdm(range(0, len(texts), batch_size), desc="generate", disable=not progress):
         batch = list(texts[s : s + batch_size])
-        out += [g.motion.data for g in gen.generate(batch, sampling=sampling)]
+        plans = [plan_spelling(t, known) if known is not None else None for t in batch]
+        inputs = [
+            p.model_input(t) if p is not None else (t, None)
+            for p, t in zip(plans, batch, strict=True)
+        ]
+        gens = gen.generate(
+            [t for t, _ in inputs], lengths=[n for _, n in inputs], sampling=sampling
+        )
+        for p, g in zip(plans, gens, strict=True):
+            data = g.motion.data
+            if p is not None and p.words:
+                data, _ = splice_plan(data, p, fps=g.motion.fps)
+            out.append(data)
     return out
 
 
@@ -125,6 +146,8 @@ class EvalSuite:
         workers: processes for the geometric metrics.
         progress: tqdm bars.
         block: references per prediction of the text-dependence columns (20).
+        word_recall: a :class:`~robostar_generator.eval.word_recall.WordRecall` (the split's
+            sign dictionary) for the word-recall column, or ``None``.
     """
 
     def __init__(
@@ -139,6 +162,7 @@ class EvalSuite:
         workers: int = 1,
         progress: bool = False,
         block: int = 20,
+        word_recall=None,
     ) -> None:
         if len(gt) == 0:
             raise InvalidInputError("the reference split is empty")
@@ -150,6 +174,7 @@ class EvalSuite:
         self.workers = workers
         self.drop_constant_dims = drop_constant_dims
         self.block = block
+        self.word_recall = word_recall
         self.names = [m.name or f"seq_{i:05d}" for i, m in enumerate(self.gt)]
         self.texts = [m.text for m in self.gt]
         self._key = _digest(type(self.skeleton).__name__, *[m.data for m in self.gt])
@@ -206,6 +231,8 @@ class EvalSuite:
     def gt_row(self) -> dict[str, float]:
         """Dynamics of GT against itself and the GT back-translation BLEU (reference row)."""
         row = dynamics_scores([m.data for m in self.gt], self.reference).summary()
+        if self.word_recall is not None:  # the metric's ceiling on this split
+            row |= self.word_recall.score([m.data for m in self.gt], self.texts).summary()
         if self.backtranslator is not None:
             bt_sha = getattr(self.backtranslator, "sha256", None)  # only loaded ones are cached
             path = self._cache(f"gt_bleu_{self._key}_{bt_sha[:16]}.json") if bt_sha else None
@@ -241,6 +268,10 @@ class EvalSuite:
             "geometry_per_sequence": {k: v.tolist() for k, v in geo.per_sequence.items()},
             "seconds": geo.seconds,
         }
+        if self.word_recall is not None:
+            words = self.word_recall.score(preds, self.texts)
+            row |= words.summary()
+            details["words_missed"] = [[self.names[i], w] for i, w in words.missed]
         if self.backtranslator is not None:
             bleu, hyps = self.backtranslator.bleu(
                 preds, self.texts, lengths=[m.n_frames for m in self.gt], progress=self.progress

@@ -38,8 +38,8 @@ from robostar_generator.eval.geometry import MetricJoints
 __all__ = [
     "WordRecall",
     "WordRecallScores",
-    "frame_features",
     "frame_costs",
+    "frame_features",
     "subsequence_dtw",
 ]
 
@@ -63,7 +63,7 @@ def subsequence_dtw(costs: np.ndarray, lengths: Sequence[int] | None = None) -> 
     costs = np.asarray(costs, dtype=np.float64)
     if costs.ndim != 3 or 0 in costs.shape:
         raise InvalidInputError(f"costs must be (B, N, M) and non-empty, got {costs.shape}")
-    B, N, M = costs.shape
+    B, N = costs.shape[:2]
     lengths = np.full(B, N) if lengths is None else np.asarray(lengths, dtype=int)
     if lengths.shape != (B,) or lengths.min() < 1 or lengths.max() > N:
         raise InvalidInputError(f"lengths must be {B} values in 1..{N}, got {lengths}")
@@ -72,7 +72,7 @@ def subsequence_dtw(costs: np.ndarray, lengths: Sequence[int] | None = None) -> 
     done = lengths == 1
     out[done] = D[done].min(axis=1)
     for i in range(1, N):
-        c = costs[:, i]
+        c = np.where(np.isfinite(costs[:, i]), costs[:, i], 0.0)  # rows past a query's end
         diag = np.concatenate([np.full((B, 1), np.inf), D[:, :-1]], axis=1)
         t = c + np.minimum(D, diag)
         S = np.cumsum(c, axis=1)
@@ -91,14 +91,22 @@ def frame_features(joints: MetricJoints) -> tuple[np.ndarray, np.ndarray, np.nda
     return body, lh, rh
 
 
-def frame_costs(
-    query: tuple[np.ndarray, ...], series: tuple[np.ndarray, ...]
-) -> np.ndarray:
+def frame_costs(query: tuple[np.ndarray, ...], series: tuple[np.ndarray, ...]) -> np.ndarray:
     """(N, M) frame cost between query frame i and series frame j [m]: the mean point distance
-    of each part (body, left hand, right hand; :func:`frame_features`), summed."""
+    of each part (body, left hand, right hand; :func:`frame_features`), summed.
+
+    Distances come from one batched matrix product per part (``|a|^2 + |b|^2 - 2 a.b`` per
+    point, clipped at 0 before the square root), in float64."""
     total = None
     for q, s in zip(query, series, strict=True):
-        d = np.linalg.norm(q[:, None] - s[None], axis=-1).mean(axis=-1)
+        a = np.ascontiguousarray(np.swapaxes(q, 0, 1), dtype=np.float64)  # (K, N, 3)
+        b = np.ascontiguousarray(np.swapaxes(s, 0, 1), dtype=np.float64)  # (K, M, 3)
+        sq = (
+            (a * a).sum(-1)[:, :, None]
+            + (b * b).sum(-1)[:, None, :]
+            - 2.0 * a @ b.transpose(0, 2, 1)
+        )
+        d = np.sqrt(np.maximum(sq, 0.0)).mean(axis=0)
         total = d if total is None else total + d
     assert total is not None
     return total
@@ -196,13 +204,14 @@ class WordRecall:
         queries: list[str] = []
         for p, w in enumerate(words):
             queries += [w, *self._distractors(index, p, set(words))]
-        n_max = max(len(self._features[q][0]) for q in queries)
-        costs = np.full((len(queries), n_max, len(series[0])), np.inf)
-        lengths = []
-        for b, q in enumerate(queries):
-            c = frame_costs(self._features[q], series)
-            costs[b, : len(c)] = c
-            lengths.append(len(c))
+        lengths = [len(self._features[q][0]) for q in queries]
+        stacked = tuple(
+            np.concatenate([self._features[q][p] for q in queries]) for p in range(len(series))
+        )
+        flat = frame_costs(stacked, series)  # (sum of lengths, M)
+        costs = np.full((len(queries), max(lengths), len(series[0])), np.inf)
+        for b, (lo, n) in enumerate(zip(np.cumsum([0, *lengths[:-1]]), lengths, strict=True)):
+            costs[b, :n] = flat[lo : lo + n]
         per_frame = subsequence_dtw(costs, lengths) / np.asarray(lengths)
         out: dict[str, int] = {}
         start = 0
