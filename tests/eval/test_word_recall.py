@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robostar_core.motion.sign_search import SignSearchError, subsequence_dtw
 from robostar_generator.baselines.lexicon import LexiconConcatenation
 from robostar_generator.data.synth import SynthSign
-from robostar_generator.eval.exceptions import InvalidInputError, MismatchError
-from robostar_generator.eval.word_recall import WordRecall, subsequence_dtw
+from robostar_generator.eval.exceptions import MismatchError
+from robostar_generator.eval.word_recall import WordRecall
 
 
 def _brute_force(c: np.ndarray) -> float:
@@ -40,7 +41,7 @@ def test_subsequence_dtw_matches_the_textbook_recurrence(seed: int) -> None:
         c = rng.random((n, m)) * rng.choice([0.1, 1.0, 10.0])
         costs[b, :n] = c
         want.append(_brute_force(c))
-    np.testing.assert_allclose(subsequence_dtw(costs, lengths), want, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(subsequence_dtw(costs, lengths)[0], want, rtol=1e-9, atol=1e-12)
 
 
 def test_a_query_found_inside_a_longer_series_costs_nothing() -> None:
@@ -48,16 +49,17 @@ def test_a_query_found_inside_a_longer_series_costs_nothing() -> None:
     series = rng.normal(size=(40, 2))
     query = series[12:20]
     c = np.linalg.norm(query[:, None] - series[None], axis=-1)
-    assert subsequence_dtw(c[None])[0] == pytest.approx(0.0, abs=1e-12)
+    cost, end = subsequence_dtw(c[None])
+    assert cost[0] == pytest.approx(0.0, abs=1e-12) and end[0] == 19
     other = rng.normal(size=(8, 2)) + 5.0
     c2 = np.linalg.norm(other[:, None] - series[None], axis=-1)
-    assert subsequence_dtw(c2[None])[0] > 1.0
+    assert subsequence_dtw(c2[None])[0][0] > 1.0
 
 
 def test_bad_cost_arrays_are_refused() -> None:
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(SignSearchError):
         subsequence_dtw(np.zeros((3, 4)))
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(SignSearchError):
         subsequence_dtw(np.zeros((2, 3, 4)), [1, 5])
 
 

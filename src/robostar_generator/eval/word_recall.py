@@ -6,14 +6,14 @@ the sign dictionary knows, whether its sign occurs in the generated motion:
 
 1. the word's **query** is its dictionary sign: the lexicon baseline's clip (the medoid of its
    instances, rest trimmed; :class:`~robostar_generator.baselines.lexicon.LexiconConcatenation`);
-2. query and motion become per-frame joints (:class:`~robostar_generator.eval.geometry.
-   MetricJoints`: the 12 metric body points translated to the root, each hand's 21 keypoints
-   translated to its wrist), and the frame cost ``c(i, j)`` is the mean point distance of the
-   body plus that of each hand [m];
-3. the query is searched in the motion by **subsequence DTW** (:func:`subsequence_dtw`: the
-   query is matched whole, the motion's matched span starts and ends anywhere; steps (1, 0),
-   (0, 1), (1, 1)); its cost is the accumulated cost divided by the query's length [m per
-   query frame];
+2. query and motion become per-frame joint features (the 12 metric body points translated to
+   the root, each hand's 21 keypoints translated to its wrist), and the frame cost
+   ``c(i, j)`` is the mean point distance of the body plus that of each hand [m];
+3. the query is searched in the motion by **subsequence DTW** (the query is matched whole, the
+   motion's matched span starts and ends anywhere; steps (1, 0), (0, 1), (1, 1)); its cost is
+   the accumulated cost divided by the query's length [m per query frame]. Features, cost and
+   search are :mod:`robostar_core.motion.sign_search`'s, shared with the product's sign check
+   (:mod:`robostar_generator.sign_check`);
 4. the same search is run for ``n_distractors`` (20) other dictionary signs, drawn at random
    (seeded per sentence and word) among the words that are not in the sentence; the word
    counts as **signed** when at most ``tolerance`` (1) of them match better than its own sign.
@@ -32,84 +32,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robostar_core.motion.fk import BuiltinSkeleton, Skeleton
+from robostar_core.motion.sign_search import search, sign_features
 from robostar_generator.eval.exceptions import InvalidInputError, MismatchError
-from robostar_generator.eval.geometry import MetricJoints
 
-__all__ = [
-    "WordRecall",
-    "WordRecallScores",
-    "frame_costs",
-    "frame_features",
-    "subsequence_dtw",
-]
-
-
-def subsequence_dtw(costs: np.ndarray, lengths: Sequence[int] | None = None) -> np.ndarray:
-    """Cheapest subsequence-DTW match of each query, accumulated cost along the path.
-
-    Args:
-        costs: (B, N, M) frame costs of B queries (rows, padded to N) against one series of M
-            frames (columns); finite where ``i < lengths[b]``.
-        lengths: query lengths (default N for all).
-
-    Returns:
-        (B,) the minimum over start and end columns of the accumulated cost of a monotonic
-        path that covers every query row (in the unit of ``costs``, not normalised).
-
-    Each row is solved in closed form: with ``t_j = c_ij + min(D_(i-1, j), D_(i-1, j-1))`` and
-    the row's prefix sums ``S_j``, ``D_ij = S_j + min_(k<=j) (t_k - S_k)`` (horizontal steps
-    add the costs they pass), so the loop runs over query rows only.
-    """
-    costs = np.asarray(costs, dtype=np.float64)
-    if costs.ndim != 3 or 0 in costs.shape:
-        raise InvalidInputError(f"costs must be (B, N, M) and non-empty, got {costs.shape}")
-    B, N = costs.shape[:2]
-    lengths = np.full(B, N) if lengths is None else np.asarray(lengths, dtype=int)
-    if lengths.shape != (B,) or lengths.min() < 1 or lengths.max() > N:
-        raise InvalidInputError(f"lengths must be {B} values in 1..{N}, got {lengths}")
-    out = np.empty(B)
-    D = costs[:, 0].copy()  # free start: any column
-    done = lengths == 1
-    out[done] = D[done].min(axis=1)
-    for i in range(1, N):
-        c = np.where(np.isfinite(costs[:, i]), costs[:, i], 0.0)  # rows past a query's end
-        diag = np.concatenate([np.full((B, 1), np.inf), D[:, :-1]], axis=1)
-        t = c + np.minimum(D, diag)
-        S = np.cumsum(c, axis=1)
-        D = S + np.minimum.accumulate(t - S, axis=1)
-        done = lengths == i + 1
-        if np.any(done):
-            out[done] = D[done].min(axis=1)
-    return out
-
-
-def frame_features(joints: MetricJoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(T, 12, 3) body points minus the root, (T, 21, 3) left and right hand minus the wrist."""
-    body = joints.body - joints.root[:, None]
-    lh = joints.left_hand - joints.left_hand[:, :1]
-    rh = joints.right_hand - joints.right_hand[:, :1]
-    return body, lh, rh
-
-
-def frame_costs(query: tuple[np.ndarray, ...], series: tuple[np.ndarray, ...]) -> np.ndarray:
-    """(N, M) frame cost between query frame i and series frame j [m]: the mean point distance
-    of each part (body, left hand, right hand; :func:`frame_features`), summed.
-
-    Distances come from one batched matrix product per part (``|a|^2 + |b|^2 - 2 a.b`` per
-    point, clipped at 0 before the square root), in float64."""
-    total = None
-    for q, s in zip(query, series, strict=True):
-        a = np.ascontiguousarray(np.swapaxes(q, 0, 1), dtype=np.float64)  # (K, N, 3)
-        b = np.ascontiguousarray(np.swapaxes(s, 0, 1), dtype=np.float64)  # (K, M, 3)
-        sq = (
-            (a * a).sum(-1)[:, :, None]
-            + (b * b).sum(-1)[:, None, :]
-            - 2.0 * a @ b.transpose(0, 2, 1)
-        )
-        d = np.sqrt(np.maximum(sq, 0.0)).mean(axis=0)
-        total = d if total is None else total + d
-    assert total is not None
-    return total
+__all__ = ["WordRecall", "WordRecallScores"]
 
 
 @dataclass(frozen=True)
@@ -170,10 +96,7 @@ class WordRecall:
         self.tolerance = int(tolerance)
         self.seed = int(seed)
         self.skeleton = skeleton or BuiltinSkeleton()
-        self._features = {
-            k: frame_features(MetricJoints.from_motion(np.asarray(signs[k]), self.skeleton))
-            for k in self.keys
-        }
+        self._features = {k: sign_features(signs[k], self.skeleton) for k in self.keys}
 
     @classmethod
     def from_lexicon(cls, lexicon, **kwargs) -> WordRecall:
@@ -200,19 +123,11 @@ class WordRecall:
         words = self.sentence_words(text)
         if not words:
             return {}
-        series = frame_features(MetricJoints.from_motion(np.asarray(motion), self.skeleton))
+        series = sign_features(motion, self.skeleton)
         queries: list[str] = []
         for p, w in enumerate(words):
             queries += [w, *self._distractors(index, p, set(words))]
-        lengths = [len(self._features[q][0]) for q in queries]
-        stacked = tuple(
-            np.concatenate([self._features[q][p] for q in queries]) for p in range(len(series))
-        )
-        flat = frame_costs(stacked, series)  # (sum of lengths, M)
-        costs = np.full((len(queries), max(lengths), len(series[0])), np.inf)
-        for b, (lo, n) in enumerate(zip(np.cumsum([0, *lengths[:-1]]), lengths, strict=True)):
-            costs[b, :n] = flat[lo : lo + n]
-        per_frame = subsequence_dtw(costs, lengths) / np.asarray(lengths)
+        per_frame, _ = search([self._features[q] for q in queries], series)
         out: dict[str, int] = {}
         start = 0
         for w in words:
