@@ -1,8 +1,8 @@
 """Searching a sign in a longer motion: subsequence DTW over per-frame joint features.
 
-Used by the generator's sign check (does the generated motion sign every dictionary word of
-the sentence? :mod:`robostar_generator.sign_check`) and by the word-recall metric
-(:mod:`robostar_generator.eval.word_recall`).
+Used by the word-recall metric (does a generated motion sign every dictionary word of its
+sentence? :mod:`robostar_generator.eval.word_recall`); it lives in the core motion library so
+that product code can search signs with the same definition.
 
 * **Features** (:func:`sign_features`): per frame, the 12 metric body points (neck, shoulders,
   elbows, wrists, ears, eyes, nose) translated to the root (pelvis), and each hand's 21

@@ -12,8 +12,7 @@ the sign dictionary knows, whether its sign occurs in the generated motion:
 3. the query is searched in the motion by **subsequence DTW** (the query is matched whole, the
    motion's matched span starts and ends anywhere; steps (1, 0), (0, 1), (1, 1)); its cost is
    the accumulated cost divided by the query's length [m per query frame]. Features, cost and
-   search are :mod:`robostar_core.motion.sign_search`'s, shared with the product's sign check
-   (:mod:`robostar_generator.sign_check`);
+   search are :mod:`robostar_core.motion.sign_search`'s;
 4. the same search is run for ``n_distractors`` (20) other dictionary signs, drawn at random
    (seeded per sentence and word) among the words that are not in the sentence; the word
    counts as **signed** when at most ``tolerance`` (1) of them match better than its own sign.
