@@ -76,6 +76,9 @@ def test_every_variant_and_tokenizer_has_a_row(done) -> None:
             assert 0.0 <= row["metrics"]["bleu4"] <= row["metrics"]["bleu1"] <= 100.0
     gt = rows["gt/seed0"]["metrics"]
     assert 0.7 <= gt["dynamic_degree"] <= 0.9 and gt["magnitude_ratio"] == pytest.approx(1.0)
+    assert gt["word_recall"] == 1.0  # the test sentences are made of the dictionary's words
+    for v in VARIANTS:  # the column of the ablation report, for every generated row
+        assert 0.0 <= rows[f"{v.name}/seed0"]["metrics"]["word_recall"] <= 1.0
     assert rows["tokenizer_vq/seed0"]["metrics"]["compression_ratio"] == pytest.approx(
         rows["tokenizer_fsq/seed0"]["metrics"]["compression_ratio"]
     )
