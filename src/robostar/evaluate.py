@@ -158,13 +158,15 @@ def out_of_grammar_references(corpus) -> list:
 
 
 def word_recall_metric(args: argparse.Namespace):
-    """The word-recall scorer on the lexicon baseline's dictionary signs, or ``None`` (no
+    """The word-recall scorers on the lexicon baseline's dictionary signs, in both feature
+    spaces (joint rotations: the Words column; FK joints: Words (joints)), or ``None`` (no
     dictionary: How2Sign without --dictionary)."""
     if args.no_word_recall or (not args.synth and args.dictionary is None):
         return None
     from robostar_generator.eval.word_recall import WordRecall
 
-    return WordRecall.from_lexicon(_lexicon(args))
+    lexicon = _lexicon(args)
+    return [WordRecall.from_lexicon(lexicon, space=s) for s in ("rotations", "joints")]
 
 
 def _tokenizer_recon(path: Path, gt, device: str) -> list[np.ndarray]:

@@ -63,15 +63,15 @@ def test_bad_cost_arrays_are_refused() -> None:
         subsequence_dtw(np.zeros((2, 3, 4)), [1, 5])
 
 
-@pytest.fixture(scope="module")
-def corpus_and_recall() -> tuple[SynthSign, WordRecall, list[str]]:
+@pytest.fixture(scope="module", params=["rotations", "joints"])
+def corpus_and_recall(request) -> tuple[SynthSign, WordRecall, list[str]]:
     corpus = SynthSign(0, n_sentences=40, n_oov=0, instances_per_word=2)
     words = [w for w in corpus.lexicon if w in {"apple", "cat", "book", "school", "run",
              "happy", "mother", "water", "house", "dog", "car", "tree", "red", "eat",
              "teacher", "bread", "chair", "fish", "milk", "friend", "home", "sleep",
              "write", "blue", "big"}]  # fmt: skip
     lex = LexiconConcatenation(corpus.dictionary(words), fps=corpus.fps)
-    return corpus, WordRecall.from_lexicon(lex, n_distractors=10), words
+    return corpus, WordRecall.from_lexicon(lex, n_distractors=20, space=request.param), words
 
 
 def test_rendered_sentences_sign_their_words_and_a_left_out_word_is_missed(

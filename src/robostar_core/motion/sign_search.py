@@ -4,11 +4,17 @@ Used by the word-recall metric (does a generated motion sign every dictionary wo
 sentence? :mod:`robostar_generator.eval.word_recall`); it lives in the core motion library so
 that product code can search signs with the same definition.
 
-* **Features** (:func:`sign_features`): per frame, the 12 metric body points (neck, shoulders,
-  elbows, wrists, ears, eyes, nose) translated to the root (pelvis), and each hand's 21
-  keypoints translated to its wrist [m]: where the hands are, and their shape.
-* **Frame cost** (:func:`frame_costs`): the mean point distance of the body plus that of each
-  hand [m].
+* **Features** (:func:`sign_features`), per frame and in three parts (body, left hand, right
+  hand), in one of two spaces:
+
+  - ``"rotations"`` (default): the 133-D format's own joint rotations (axis-angle) of the 10
+    upper-body joints and the 15 joints of each hand [rad]; independent of the signer's body
+    proportions, so two signers' renderings of one sign stay close;
+  - ``"joints"``: forward kinematics: the 12 metric body points (neck, shoulders, elbows,
+    wrists, ears, eyes, nose) translated to the root (pelvis), and each hand's 21 keypoints
+    translated to its wrist [m]: where the hands are, and their shape.
+* **Frame cost** (:func:`frame_costs`): the mean distance over the body's points plus that over
+  each hand's (in the features' unit: rad or m).
 * **Subsequence DTW** (:func:`subsequence_dtw`): the query (a sign, rows) is matched whole; its
   matched span of the series (columns) starts and ends anywhere; steps (1, 0), (0, 1), (1, 1).
 """
@@ -19,10 +25,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from robostar_core.motion import layout
 from robostar_core.motion.errors import MotionError
 from robostar_core.motion.fk import BuiltinSkeleton, Skeleton
 
 __all__ = [
+    "SPACES",
     "SignFeatures",
     "SignSearchError",
     "frame_costs",
@@ -31,17 +39,34 @@ __all__ = [
     "subsequence_dtw",
 ]
 
-SignFeatures = tuple[np.ndarray, np.ndarray, np.ndarray]
-"""(T, 12, 3) body points minus the root, (T, 21, 3) left and right hand minus the wrist [m]."""
+SignFeatures = tuple[np.ndarray, ...]
+"""Body, left hand, right hand: (T, K_p, 3) each (rotations [rad] or points [m])."""
 
 
 class SignSearchError(MotionError, ValueError):
     """Cost arrays or features of the wrong shape."""
 
 
-def sign_features(data: np.ndarray, skeleton: Skeleton | None = None) -> SignFeatures:
-    """The per-frame features of a (T, 133) motion (see the module docstring)."""
-    fk = (skeleton or BuiltinSkeleton()).forward(np.asarray(data))
+SPACES = ("rotations", "joints")
+
+
+def sign_features(
+    data: np.ndarray, skeleton: Skeleton | None = None, *, space: str = "rotations"
+) -> SignFeatures:
+    """The per-frame features of a (T, 133) motion in ``space`` (see the module docstring;
+    ``skeleton``: the FK backend of ``"joints"``, default :class:`BuiltinSkeleton`)."""
+    x = np.asarray(data, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != layout.DIM or len(x) == 0:
+        raise SignSearchError(f"a motion must be (T>0, {layout.DIM}), got {x.shape}")
+    if space == "rotations":
+        T = len(x)
+        return tuple(
+            x[:, s].reshape(T, -1, 3)
+            for s in (layout.BODY_JOINTS, layout.LEFT_HAND, layout.RIGHT_HAND)
+        )
+    if space != "joints":
+        raise SignSearchError(f"unknown feature space {space!r}; expected one of {SPACES}")
+    fk = (skeleton or BuiltinSkeleton()).forward(x)
     body = fk.metric_body() - fk.joint("pelvis")[:, None]
     lh, rh = fk.hand_keypoints("left"), fk.hand_keypoints("right")
     return body, lh - lh[:, :1], rh - rh[:, :1]

@@ -50,6 +50,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("own_top1", "Own top-1 ↑", "max", digits=2),
     Column("own_other_ratio", "Own/other ↓", "min", digits=2),
     Column("word_recall", "Words ↑", "max", digits=3),
+    Column("word_recall_joints", "Words (joints) ↑", "max", digits=3),
 )
 
 

@@ -146,8 +146,9 @@ class EvalSuite:
         workers: processes for the geometric metrics.
         progress: tqdm bars.
         block: references per prediction of the text-dependence columns (20).
-        word_recall: a :class:`~robostar_generator.eval.word_recall.WordRecall` (the split's
-            sign dictionary) for the word-recall column, or ``None``.
+        word_recall: :class:`~robostar_generator.eval.word_recall.WordRecall` scorers (the
+            split's sign dictionary; one, several feature spaces, or ``None``) for the
+            word-recall columns.
     """
 
     def __init__(
@@ -174,7 +175,11 @@ class EvalSuite:
         self.workers = workers
         self.drop_constant_dims = drop_constant_dims
         self.block = block
-        self.word_recall = word_recall
+        if word_recall is None:
+            word_recall = []
+        self.word_recall = (
+            list(word_recall) if isinstance(word_recall, list | tuple) else [word_recall]
+        )
         self.names = [m.name or f"seq_{i:05d}" for i, m in enumerate(self.gt)]
         self.texts = [m.text for m in self.gt]
         self._key = _digest(type(self.skeleton).__name__, *[m.data for m in self.gt])
@@ -231,8 +236,8 @@ class EvalSuite:
     def gt_row(self) -> dict[str, float]:
         """Dynamics of GT against itself and the GT back-translation BLEU (reference row)."""
         row = dynamics_scores([m.data for m in self.gt], self.reference).summary()
-        if self.word_recall is not None:  # the metric's ceiling on this split
-            row |= self.word_recall.score([m.data for m in self.gt], self.texts).summary()
+        for scorer in self.word_recall:  # the metric's ceiling on this split
+            row |= scorer.score([m.data for m in self.gt], self.texts).summary()
         if self.backtranslator is not None:
             bt_sha = getattr(self.backtranslator, "sha256", None)  # only loaded ones are cached
             path = self._cache(f"gt_bleu_{self._key}_{bt_sha[:16]}.json") if bt_sha else None
@@ -268,10 +273,10 @@ class EvalSuite:
             "geometry_per_sequence": {k: v.tolist() for k, v in geo.per_sequence.items()},
             "seconds": geo.seconds,
         }
-        if self.word_recall is not None:
-            words = self.word_recall.score(preds, self.texts)
+        for scorer in self.word_recall:
+            words = scorer.score(preds, self.texts)
             row |= words.summary()
-            details["words_missed"] = [[self.names[i], w] for i, w in words.missed]
+            details[f"words_missed_{words.space}"] = [[self.names[i], w] for i, w in words.missed]
         if self.backtranslator is not None:
             bleu, hyps = self.backtranslator.bleu(
                 preds, self.texts, lengths=[m.n_frames for m in self.gt], progress=self.progress

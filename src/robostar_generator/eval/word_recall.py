@@ -6,9 +6,11 @@ the sign dictionary knows, whether its sign occurs in the generated motion:
 
 1. the word's **query** is its dictionary sign: the lexicon baseline's clip (the medoid of its
    instances, rest trimmed; :class:`~robostar_generator.baselines.lexicon.LexiconConcatenation`);
-2. query and motion become per-frame joint features (the 12 metric body points translated to
-   the root, each hand's 21 keypoints translated to its wrist), and the frame cost
-   ``c(i, j)`` is the mean point distance of the body plus that of each hand [m];
+2. query and motion become per-frame features of body, left and right hand: by default the
+   format's own joint rotations (axis-angle of the 10 upper-body joints and 15 per hand [rad],
+   independent of the signer's proportions); ``space="joints"``: forward-kinematics points
+   (12 body points at the root, 21 keypoints per hand at its wrist [m]). The frame cost
+   ``c(i, j)`` is the mean distance over the body's points plus that over each hand's;
 3. the query is searched in the motion by **subsequence DTW** (the query is matched whole, the
    motion's matched span starts and ends anywhere; steps (1, 0), (0, 1), (1, 1)); its cost is
    the accumulated cost divided by the query's length [m per query frame]. Features, cost and
@@ -55,9 +57,12 @@ class WordRecallScores:
     missed: list[tuple[int, str]] = field(default_factory=list)
     ranks: list[int] = field(default_factory=list)
 
+    space: str = "rotations"
+
     def summary(self) -> dict[str, float]:
-        """``{"word_recall": ...}`` (the Table 1 key)."""
-        return {"word_recall": self.recall}
+        """``{"word_recall": ...}`` (the Table 1 key; ``word_recall_joints`` in that space)."""
+        key = "word_recall" if self.space == "rotations" else f"word_recall_{self.space}"
+        return {key: self.recall}
 
 
 class WordRecall:
@@ -70,7 +75,9 @@ class WordRecall:
         n_distractors: other signs each word is compared with.
         tolerance: distractors allowed to match better than the word's own sign.
         seed: seed of the distractor draw (per sentence index and word).
-        skeleton: FK backend (default :class:`BuiltinSkeleton`).
+        space: feature space, ``"rotations"`` or ``"joints"``
+            (:func:`robostar_core.motion.sign_search.sign_features`).
+        skeleton: FK backend of ``"joints"`` (default :class:`BuiltinSkeleton`).
     """
 
     def __init__(
@@ -81,6 +88,7 @@ class WordRecall:
         n_distractors: int = 20,
         tolerance: int = 1,
         seed: int = 0,
+        space: str = "rotations",
         skeleton: Skeleton | None = None,
     ) -> None:
         if len(signs) < 2:
@@ -95,7 +103,11 @@ class WordRecall:
         self.tolerance = int(tolerance)
         self.seed = int(seed)
         self.skeleton = skeleton or BuiltinSkeleton()
-        self._features = {k: sign_features(signs[k], self.skeleton) for k in self.keys}
+        self.space = space
+        self._features = {k: self._of(signs[k]) for k in self.keys}
+
+    def _of(self, data: np.ndarray):
+        return sign_features(data, self.skeleton, space=self.space)
 
     @classmethod
     def from_lexicon(cls, lexicon, **kwargs) -> WordRecall:
@@ -122,7 +134,7 @@ class WordRecall:
         words = self.sentence_words(text)
         if not words:
             return {}
-        series = sign_features(motion, self.skeleton)
+        series = self._of(motion)
         queries: list[str] = []
         for p, w in enumerate(words):
             queries += [w, *self._distractors(index, p, set(words))]
@@ -149,4 +161,4 @@ class WordRecall:
             ranks += list(r.values())
         n = sum(t for _, t in per_sentence)
         recall = sum(s for s, _ in per_sentence) / n if n else float("nan")
-        return WordRecallScores(float(recall), n, per_sentence, missed, ranks)
+        return WordRecallScores(float(recall), n, per_sentence, missed, ranks, self.space)
