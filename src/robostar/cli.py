@@ -84,6 +84,11 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
     gen = SignGenerator.load(args.checkpoint or default_checkpoint(), device=args.device)
     known = None if args.no_fingerspell else known_word_test(gen)  # the dictionary, cues or not
+    check = None
+    if not args.no_sign_check and getattr(gen, "retriever", None) is not None:
+        from robostar_generator.sign_check import SignCheck
+
+        check = SignCheck(gen.tokenizer, gen.retriever)
     if args.no_retrieval:
         gen.retriever = None
     if args.greedy:
@@ -95,14 +100,20 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if plan is not None:
         model_text, length = plan.model_input(args.text, args.length)
     [g] = gen.generate([model_text], lengths=None if length is None else [length])
-    data, spelled = g.motion.data, []
+    data, spelled, scales, put_in = g.motion.data, [], g.scales, []
+    if check is not None:  # every dictionary word signed (as the generator node does)
+        amended, inserts = check.amend(g.scales[-1], model_text)
+        if inserts:
+            scales = check.pyramid(amended, tuple(g.divisors))
+            data = check.decode(amended)
+            put_in = [{"word": i.key, "at_token": i.token, "tokens": i.tokens} for i in inserts]
     if plan is not None and plan.words:
         data, placed = splice_plan(data, plan, fps=g.motion.fps)
         spelled = [
             {"word": w.word, "letters": "".join(w.symbols), "frames": [s, s + len(w.data)]}
             for w, s in placed
         ]
-    extra = {f"tokens_{m}_{p}": g.scales[m][p] for m in range(len(g.scales)) for p in g.scales[m]}
+    extra = {f"tokens_{m}_{p}": scales[m][p] for m in range(len(scales)) for p in scales[m]}
     out = write_motion(
         args.out, data, g.motion.fps, args.text, divisors=np.array(g.divisors), **extra
     )
@@ -113,8 +124,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
                 "model_text": g.text,
                 "frames": len(data),
                 "fingerspelled": spelled,
+                "signs_put_in": put_in,
                 "fps": g.motion.fps,
-                "scale_lengths": [len(s["body"]) for s in g.scales],
+                "scale_lengths": [len(s["body"]) for s in scales],
                 "retrieved": g.retrieved,
                 "sampling": dataclasses.asdict(gen.sampling),
                 "out": str(out),
@@ -214,6 +226,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--length", type=int, default=None, help="finest-scale length L_M [tokens]")
     g.add_argument("--device", default="cpu")
     g.add_argument("--no-retrieval", action="store_true")
+    g.add_argument(
+        "--no-sign-check",
+        action="store_true",
+        help="keep the model's motion as generated: no sign put in for a word it leaves out",
+    )
     g.add_argument(
         "--no-fingerspell", action="store_true",
         help="do not fingerspell words the sign dictionary lacks (names, numbers)",

@@ -113,9 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
         "dictionary signs: SynthSign's, or --dictionary's)",
     )  # fmt: skip
     p.add_argument(
-        "--fingerspell", action="store_true",
-        help="checkpoint methods run as the product does: words the dictionary lacks are "
-        "left out of the model's text and fingerspelled in (default: the whole sentence)",
+        "--product", action="store_true",
+        help="checkpoint methods run as the product does (the generator node's token stream: "
+        "words the dictionary lacks fingerspelled, the sign check on); default: the model "
+        "reads the whole sentence",
     )  # fmt: skip
     p.add_argument("--workers", type=int, default=1, help="processes for the geometric metrics")
     p.add_argument("--json", type=Path, default=Path("outputs/eval/results.json"))
@@ -262,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
                     row_sampling = Sampling(args.temperature, args.top_k, per_method[name], seed=0)
                 preds = generate_predictions(
                     path, suite.texts, device=args.device, progress=True, sampling=row_sampling,
-                    fingerspell=args.fingerspell,
+                    product=args.product,
                 )  # fmt: skip
             else:
                 preds = load_predictions(path, suite.names)

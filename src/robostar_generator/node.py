@@ -14,6 +14,13 @@ Parameters (declared read-only with descriptions and constraints, see ``PARAMETE
         left out of the model's text and sent with their predicted frames in SignTokens'
         ``spelled_words`` / ``spelled_at_frames`` (``robostar_generator.spelling``); needs a
         checkpoint with a sign dictionary (``retrieval.json``).
+    sign_check (bool): every dictionary word of the sentence is signed: a word the generated
+        motion leaves out gets its dictionary sign put in (``robostar_generator.sign_check``);
+        needs a checkpoint with a sign dictionary.
+    sign_check_hold_tokens (int): finest tokens streamed before the check decides (the rest
+        goes out with the complete pyramid).
+    sign_check_distractors (int), sign_check_tolerance (int): a word counts as signed when at
+        most ``tolerance`` of ``distractors`` other dictionary signs match the motion better.
     queue_size (int): sentences allowed to wait (see the service's queue policy).
     max_chars (int): longer sentences are truncated at a word boundary.
     stream (bool): publish the finest scale in chunks while it is generated (every chunk
@@ -41,6 +48,7 @@ from robostar_core.interfaces import UtteranceTokens, pyramid_msg
 from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
 from robostar_generator.service import GeneratorService
+from robostar_generator.sign_check import Insertion
 from robostar_generator.token_stream import (
     known_word_test,
     model_id,
@@ -64,6 +72,10 @@ PARAMETERS: dict[str, Param] = {
     "max_length": Param(0, "cap on L_M [tokens], 0 = none", min=0),
     "retrieval": Param(True, "dictionary sign cues"),
     "fingerspell": Param(True, "fingerspell words the dictionary lacks"),
+    "sign_check": Param(True, "put in the signs of words the motion leaves out"),
+    "sign_check_hold_tokens": Param(8, "finest tokens streamed before the check", min=0),
+    "sign_check_distractors": Param(30, "other signs each word is compared with", min=1),
+    "sign_check_tolerance": Param(1, "distractors allowed to match better", min=0),
     "queue_size": Param(8, "sentences allowed to wait", min=1),
     "max_chars": Param(1000, "truncate longer text [characters]", min=1),
     "stream": Param(True, "stream finest-scale chunks"),
@@ -89,6 +101,20 @@ class GeneratorNode(Node):
         self.known = known_word_test(self.generator) if p["fingerspell"] else None
         if p["fingerspell"] and self.known is None:
             self.get_logger().warning(f"{ckpt} has no sign dictionary: fingerspelling is off")
+        self.check = None
+        if p["sign_check"]:
+            if getattr(self.generator, "retriever", None) is None:
+                self.get_logger().warning(f"{ckpt} has no sign dictionary: the sign check is off")
+            else:
+                from robostar_generator.sign_check import SignCheck
+
+                self.check = SignCheck(
+                    self.generator.tokenizer,
+                    self.generator.retriever,
+                    hold_tokens=int(p["sign_check_hold_tokens"]),
+                    n_distractors=int(p["sign_check_distractors"]),
+                    tolerance=int(p["sign_check_tolerance"]),
+                )
         if not p["retrieval"]:
             self.generator.retriever = None  # prompts carry no dictionary cues
         self.generator.sampling = override_sampling(
@@ -108,6 +134,13 @@ class GeneratorNode(Node):
         )
         self._pub_events = self.create_publisher(PipelineEvent, T.EVENTS, T.qos_profile(T.EVENTS))
 
+        def report(inserts: list[Insertion]) -> None:
+            if inserts:
+                self.get_logger().info(
+                    "sign check: put in "
+                    + ", ".join(f"{i.key} ({i.tokens} tokens at {i.token})" for i in inserts)
+                )
+
         def stream(text: str) -> Iterator[UtteranceTokens]:
             return token_stream(
                 self.generator,
@@ -117,6 +150,8 @@ class GeneratorNode(Node):
                 stream=bool(p["stream"]),
                 model=self.model_id,
                 known=self.known,
+                check=self.check,
+                on_check=report,
             )
 
         self.service = GeneratorService(

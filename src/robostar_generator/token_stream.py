@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from robostar_core.interfaces import UtteranceTokens
+from robostar_generator.sign_check import Insertion, SignCheck
 from robostar_generator.spelling import plan_spelling, spell_frames
 
 __all__ = ["known_word_test", "model_id", "override_sampling", "token_stream"]
@@ -71,6 +72,8 @@ def token_stream(
     stream: bool = True,
     model: str = "",
     known: Callable[[str], bool] | None = None,
+    check: SignCheck | None = None,
+    on_check: Callable[[list[Insertion]], None] | None = None,
 ) -> Iterator[UtteranceTokens]:
     """Generate one sentence as a stream of UtteranceTokens (the last one complete).
 
@@ -83,6 +86,12 @@ def token_stream(
     ``known`` (a word -> "the sign dictionary has it" test) turns fingerspelling on: the words
     it rejects are left out of the model's text and every chunk carries them with their
     predicted frames (:mod:`robostar_generator.spelling`); the retarget stage splices them in.
+
+    ``check`` (a :class:`~robostar_generator.sign_check.SignCheck`) makes every dictionary word
+    signed: chunks go out while at most ``check.hold_tokens`` finest tokens are available, the
+    rest waits for the complete pyramid, whose missing words' signs are put in before it goes
+    out as one complete message (its finest scale then longer than the earlier chunks said;
+    their tokens are its prefix). ``on_check`` is called with the insertions made.
     """
     cfg = generator.config
     plan = plan_spelling(text, known) if known is not None else None
@@ -104,20 +113,36 @@ def token_stream(
     lens = tuple(max(1, math.ceil(L / d)) for d in cfg.divisors)
     parts = ("body", "left_hand", "right_hand")
     finest: dict[str, list[np.ndarray]] = {p: [] for p in parts}
+    published = 0
     for chunk in itertools.chain([first], chunks):
         for p in parts:
             finest[p].append(chunk.tokens[p])
         n = sum(len(t) for t in finest["body"])
+        if check is not None and n < L and n > check.hold_tokens:
+            continue  # held back until the sign check has the whole sentence
         coarse = {p: [c[p] for c in chunk.coarse] for p in parts}  # prefixes while streaming
+        tokens = {p: np.concatenate(coarse[p] + finest[p]).astype(np.int64) for p in parts}
+        scale_lengths, available = lens, (*(len(c) for c in coarse["body"]), n)
+        if check is not None and n == L:
+            whole = {p: np.concatenate(finest[p]) for p in parts}
+            amended, inserts = check.amend(whole, text, earliest=published)
+            if on_check is not None:
+                on_check(inserts)
+            if inserts:
+                scales = check.pyramid(amended, tuple(cfg.divisors))
+                tokens = {p: np.concatenate([s[p] for s in scales]) for p in parts}
+                scale_lengths = available = tuple(len(s["body"]) for s in scales)
+                n = scale_lengths[-1]
+        published = n
         yield UtteranceTokens(
             divisors=tuple(cfg.divisors),
-            scale_lengths=lens,
-            tokens={p: np.concatenate(coarse[p] + finest[p]).astype(np.int64) for p in parts},
+            scale_lengths=scale_lengths,
+            tokens=tokens,
             vocab_sizes=dict(cfg.vocab_sizes),
             motion_fps=float(cfg.fps),
             frames_per_token=fpt,
             finest_available=n,
             model_id=model,
-            scale_available=(*(len(c) for c in coarse["body"]), n),
+            scale_available=available,
             spelled=spelled,
         )

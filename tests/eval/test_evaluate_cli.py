@@ -91,9 +91,9 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
 
     spelled = []
 
-    def fake_generate(path, texts, *, device, progress, sampling, fingerspell):
+    def fake_generate(path, texts, *, device, progress, sampling, product):
         seen[len(seen)] = sampling
-        spelled.append(fingerspell)
+        spelled.append(product)
         return [np.zeros((24, 133), np.float32) for _ in texts]
 
     monkeypatch.setattr(mod, "generate_predictions", fake_generate)
@@ -102,7 +102,7 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
     assert mod.main([*args, "--method-guidance", "B=2.5"]) == 0
     assert seen[0] is None and seen[1].guidance == 2.5 and seen[1].temperature == 0.0
     assert spelled == [False, False]  # the model reads the whole sentence unless asked
-    assert mod.main([*args, "--fingerspell"]) == 0
+    assert mod.main([*args, "--product"]) == 0
     assert spelled[2:] == [True, True]
     with pytest.raises(SystemExit, match="unknown methods"):
         mod.main([*args, "--method-guidance", "C=2"])

@@ -96,38 +96,54 @@ def generate_predictions(
     device: str = "cpu",
     progress: bool = False,
     sampling: Any = None,
-    fingerspell: bool = False,
+    product: bool = False,
 ) -> list[np.ndarray]:
     """Motions for ``texts`` from a :class:`SignGenerator` checkpoint (lengths predicted;
     ``sampling``: a :class:`~robostar_generator.model.Sampling`, ``None`` = the checkpoint's).
 
-    ``fingerspell``: as the product does (:mod:`robostar_generator.spelling`): words the sign
-    dictionary lacks are left out of the model's text and fingerspelled into the motion; off,
-    the model reads the whole sentence (as it was trained).
+    ``product``: each sentence goes the product's way, :func:`~robostar_generator.token_stream.
+    token_stream` with the nodes' defaults (words the sign dictionary lacks left out of the
+    model's text and fingerspelled in, the sign check putting in the signs of words the motion
+    leaves out), decoded from its complete pyramid; off, the model reads the whole sentence
+    (as it was trained), in batches.
     """
     from robostar_generator.model.sign_generator import SignGenerator
-    from robostar_generator.spelling import plan_spelling, splice_plan
-    from robostar_generator.token_stream import known_word_test
 
     gen = SignGenerator.load(checkpoint, device=device)
-    known = known_word_test(gen) if fingerspell else None
+    if sampling is not None:
+        gen.sampling = sampling
+    if product:
+        return [
+            product_motion(gen, t)
+            for t in tqdm(texts, desc="generate (product)", disable=not progress)
+        ]
     out: list[np.ndarray] = []
     for s in tqdm(range(0, len(texts), batch_size), desc="generate", disable=not progress):
         batch = list(texts[s : s + batch_size])
-        plans = [plan_spelling(t, known) if known is not None else None for t in batch]
-        inputs = [
-            p.model_input(t) if p is not None else (t, None)
-            for p, t in zip(plans, batch, strict=True)
-        ]
-        gens = gen.generate(
-            [t for t, _ in inputs], lengths=[n for _, n in inputs], sampling=sampling
-        )
-        for p, g in zip(plans, gens, strict=True):
-            data = g.motion.data
-            if p is not None and p.words:
-                data, _ = splice_plan(data, p, fps=g.motion.fps)
-            out.append(data)
+        out += [g.motion.data for g in gen.generate(batch)]
     return out
+
+
+def product_motion(generator: Any, text: str, *, check: Any = "default") -> np.ndarray:
+    """(T, 133) motion of ``text`` as the nodes make it: the generator node's token stream
+    (fingerspelling plan and sign check at their defaults; ``check=None``: no sign check),
+    decoded whole, the spelled words spliced in as the retarget node does."""
+    import torch
+
+    from robostar_core.motion.fingerspelling import insert
+    from robostar_generator.sign_check import SignCheck
+    from robostar_generator.token_stream import known_word_test, token_stream
+
+    retriever = getattr(generator, "retriever", None)
+    if isinstance(check, str):
+        check = SignCheck(generator.tokenizer, retriever) if retriever is not None else None
+    *_, last = token_stream(generator, text, known=known_word_test(generator), check=check)
+    finest = {p: torch.as_tensor(t, dtype=torch.long)[None] for p, t in last.finest().items()}
+    with torch.no_grad():
+        data = generator.tokenizer.decode(finest, [last.finest_length])[0].cpu().numpy()
+    if last.spelled:
+        data, _ = insert(data, last.spelled, fps=last.motion_fps)
+    return data
 
 
 class EvalSuite:
