@@ -113,10 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
         "dictionary signs: SynthSign's, or --dictionary's)",
     )  # fmt: skip
     p.add_argument(
-        "--product", action="store_true",
-        help="checkpoint methods run as the product does (the generator node's token stream: "
-        "words the dictionary lacks fingerspelled, the sign check on); default: the model "
-        "reads the whole sentence",
+        "--product", nargs="*", metavar="NAME", default=None,
+        help="these checkpoint methods (none named: all) run as the product does (the "
+        "generator node's token stream: words the dictionary lacks fingerspelled, the sign "
+        "check on); default: the model reads the whole sentence",
     )  # fmt: skip
     p.add_argument("--workers", type=int, default=1, help="processes for the geometric metrics")
     p.add_argument("--json", type=Path, default=Path("outputs/eval/results.json"))
@@ -234,9 +234,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.guidance is not None:
         sampling = Sampling(args.temperature, args.top_k, args.guidance, seed=0)
     per_method = dict(args.method_guidance)
-    unknown = set(per_method) - {n for n, _ in args.method}
+    unknown = (set(per_method) | set(args.product or ())) - {n for n, _ in args.method}
     if unknown:
-        raise SystemExit(f"evaluate: --method-guidance for unknown methods {sorted(unknown)}")
+        raise SystemExit(
+            f"evaluate: --method-guidance/--product for unknown methods {sorted(unknown)}"
+        )
     rows: dict[str, dict[str, float]] = {}
     details: dict[str, dict] = {}
     sources = [(n, p, "recon") for n, p in args.tokenizer_recon]
@@ -263,7 +265,8 @@ def main(argv: list[str] | None = None) -> int:
                     row_sampling = Sampling(args.temperature, args.top_k, per_method[name], seed=0)
                 preds = generate_predictions(
                     path, suite.texts, device=args.device, progress=True, sampling=row_sampling,
-                    product=args.product,
+                    product=args.product is not None
+                    and (not args.product or name in args.product),
                 )  # fmt: skip
             else:
                 preds = load_predictions(path, suite.names)

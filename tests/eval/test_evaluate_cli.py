@@ -103,6 +103,8 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
     assert seen[0] is None and seen[1].guidance == 2.5 and seen[1].temperature == 0.0
     assert spelled == [False, False]  # the model reads the whole sentence unless asked
     assert mod.main([*args, "--product"]) == 0
-    assert spelled[2:] == [True, True]
+    assert spelled[2:] == [True, True]  # all methods
+    assert mod.main([*args, "--product", "B"]) == 0
+    assert spelled[4:] == [False, True]  # the named one
     with pytest.raises(SystemExit, match="unknown methods"):
         mod.main([*args, "--method-guidance", "C=2"])

@@ -113,6 +113,22 @@ def test_streamed_chunks_are_decoded_incrementally_and_in_order() -> None:
     assert decoded[0].data.shape == (32, 133)
 
 
+def test_a_complete_message_longer_than_its_chunks_announced_plays_whole() -> None:
+    """The sign check may lengthen the finest scale after the chunks sent: the tokens sent stay
+    the prefix and the complete message's tokens are all played."""
+    events, decoded = [], []
+    svc = make(events, decoded)
+    first = [3, 1, 4, 1, 5, 9]
+    amended = [3, 1, 4, 1, 7, 7, 7, 5, 9]  # three tokens put in after the 4 sent
+    svc.submit_tokens(next(chunks("u1", first, [4])))
+    svc.submit_tokens(next(chunks("u1", amended, [len(amended)])))
+    out = run_until(svc, len(amended) * FPT)
+    svc.stop()
+    assert [round(f.positions[0] * 100) for f in out] == [t for t in amended for _ in range(FPT)]
+    assert out[-1].last and [e[0] for e in events] == [1, 2]
+    assert decoded[0].data.shape == (len(amended) * FPT, 133)
+
+
 def test_duplicate_or_stale_chunks_are_ignored() -> None:
     events, decoded = [], []
     svc = make(events, decoded)

@@ -12,7 +12,10 @@
 # and `complete` is false. With wavefront decoding (finest tokens start before the coarser
 # scales are finished) the coarser scales are prefixes too and `scale_available` says how
 # many tokens of each are present. The last message of an utterance has complete = true,
-# finest_available = finest_length and every scale in full.
+# finest_available = finest_length and every scale in full. Its finest scale may be longer than
+# the earlier messages' finest_length: the generator's sign check put the signs of words the
+# motion left out after the tokens already sent (those stay its prefix; the coarser scales are
+# rebuilt from the new finest scale), so a receiver takes the complete message's lengths.
 
 std_msgs/Header header        # stamp: when this message was produced [ROS time]; frame_id unused
 string utterance_id           # id of the sentence, unique per generator run (e.g. "gen-0007")

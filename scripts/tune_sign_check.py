@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Choose the sign check's distractors and tolerance on validation data (never on test).
+
+For each (distractors, tolerance) of the grid, every sentence of the SynthSign validation split
+and of a validation draw of word lists (random word orders, seed 99, the out-of-grammar test
+set excluded) goes through the generator node's token stream with the check, and the complete
+motion is scored by word recall (joint rotations; :mod:`robostar_generator.eval.word_recall`,
+its own distractor draw). Also counted: signs put in for words the model had already signed
+by that metric (a word then signed twice). Prints one JSON row per setting.
+
+Example:
+    .venv/bin/python scripts/tune_sign_check.py --n 40 --distractors 12 20 30 --tolerance 0 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--checkpoint", type=Path, help="generator checkpoint (default: embedded)")
+    p.add_argument("--n", type=int, default=40, help="sentences of each validation set")
+    p.add_argument("--distractors", type=int, nargs="+", default=[12, 20, 30])
+    p.add_argument("--tolerance", type=int, nargs="+", default=[0, 1])
+    p.add_argument("--synth-cache", type=Path, default=Path("outputs/cache/synthsign"))
+    p.add_argument("--threads", type=int, default=1)
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+
+    from robostar_generator.assets import default_generator
+    from robostar_generator.baselines.lexicon import LexiconConcatenation
+    from robostar_generator.data.synth import SynthSign
+    from robostar_generator.data.synth.word_lists import word_lists
+    from robostar_generator.eval.out_of_grammar import load_set
+    from robostar_generator.eval.suite import product_motion
+    from robostar_generator.eval.word_recall import WordRecall
+    from robostar_generator.model import SignGenerator
+    from robostar_generator.sign_check import SignCheck
+
+    corpus = SynthSign.cached(args.synth_cache, 0)
+    recall = WordRecall.from_lexicon(LexiconConcatenation.from_synthsign(corpus))
+    held = [s["text"] for s in load_set()["sentences"]]
+    sets = {
+        "val": corpus.sentences("val")[: args.n],
+        "val_word_lists": [w.text for w in word_lists(corpus, args.n, seed=99, exclude=held)],
+    }
+    gen = SignGenerator.load(args.checkpoint or default_generator())
+    plain = {k: [product_motion(gen, t, check=None) for t in v] for k, v in sets.items()}
+    base = {k: recall.score(plain[k], v) for k, v in sets.items()}
+    print(json.dumps({"check": None} | {k: round(s.recall, 4) for k, s in base.items()}))
+    for n in args.distractors:
+        for tol in args.tolerance:
+            check = SignCheck(gen.tokenizer, gen.retriever, n_distractors=n, tolerance=tol)
+            row: dict = {"distractors": n, "tolerance": tol}
+            for k, texts in sets.items():
+                signed_before = {
+                    (i, w) for i, t in enumerate(texts) for w in recall.sentence_words(t)
+                } - set(base[k].missed)
+                twice = 0
+                motions = []
+                for i, t in enumerate(texts):
+                    inserted: list = []
+                    motions.append(product_motion(gen, t, check=_Recording(check, inserted)))
+                    twice += sum((i, x.key) in signed_before for x in inserted)
+                row[k] = round(recall.score(motions, texts).recall, 4)
+                row[f"{k}_signed_twice"] = twice
+            print(json.dumps(row), flush=True)
+    return 0
+
+
+class _Recording:
+    """A sign check that also records its insertions (for the signed-twice count)."""
+
+    def __init__(self, check, sink: list) -> None:
+        self._check, self._sink = check, sink
+        self.hold_tokens = check.hold_tokens
+
+    def amend(self, finest, text, *, earliest=0):
+        out, inserts = self._check.amend(finest, text, earliest=earliest)
+        self._sink.extend(inserts)
+        return out, inserts
+
+    def pyramid(self, finest, divisors):
+        return self._check.pyramid(finest, divisors)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
