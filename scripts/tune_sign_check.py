@@ -5,8 +5,9 @@ For each (distractors, tolerance) of the grid, every sentence of the SynthSign v
 and of a validation draw of word lists (random word orders, seed 99, the out-of-grammar test
 set excluded) goes through the generator node's token stream with the check, and the complete
 motion is scored by word recall (joint rotations; :mod:`robostar_generator.eval.word_recall`,
-its own distractor draw). Also counted: signs put in for words the model had already signed
-by that metric (a word then signed twice). Prints one JSON row per setting.
+its own distractor draw) and, on the val split, by DTW-JPE against its ground truth (what a
+sign put in costs where the model had it right). Also counted: signs put in for words the model
+had already signed by that metric (a word then signed twice). Prints one JSON row per setting.
 
 Example:
     .venv/bin/python scripts/tune_sign_check.py --n 40 --distractors 12 20 30 --tolerance 0 1
@@ -38,13 +39,22 @@ def main(argv: list[str] | None = None) -> int:
     from robostar_generator.data.synth import SynthSign
     from robostar_generator.data.synth.word_lists import word_lists
     from robostar_generator.eval.out_of_grammar import load_set
-    from robostar_generator.eval.suite import product_motion
+    from robostar_generator.eval.suite import EvalSuite, product_motion
     from robostar_generator.eval.word_recall import WordRecall
     from robostar_generator.model import SignGenerator
     from robostar_generator.sign_check import SignCheck
 
     corpus = SynthSign.cached(args.synth_cache, 0)
     recall = WordRecall.from_lexicon(LexiconConcatenation.from_synthsign(corpus))
+    suite = EvalSuite(corpus.split("val")[: args.n], drop_constant_dims=True)
+
+    def jpe(motions) -> dict:
+        row, _ = suite.score(motions)
+        return {
+            "val_jpe_body": round(row["jpe_body"], 3),
+            "val_jpe_hand": round(row["jpe_hand"], 3),
+        }
+
     held = [s["text"] for s in load_set()["sentences"]]
     sets = {
         "val": corpus.sentences("val")[: args.n],
@@ -53,7 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     gen = SignGenerator.load(args.checkpoint or default_generator())
     plain = {k: [product_motion(gen, t, check=None) for t in v] for k, v in sets.items()}
     base = {k: recall.score(plain[k], v) for k, v in sets.items()}
-    print(json.dumps({"check": None} | {k: round(s.recall, 4) for k, s in base.items()}))
+    print(
+        json.dumps(
+            {"check": None} | {k: round(s.recall, 4) for k, s in base.items()} | jpe(plain["val"])
+        )
+    )
     for n in args.distractors:
         for tol in args.tolerance:
             check = SignCheck(gen.tokenizer, gen.retriever, n_distractors=n, tolerance=tol)
@@ -70,6 +84,8 @@ def main(argv: list[str] | None = None) -> int:
                     twice += sum((i, x.key) in signed_before for x in inserted)
                 row[k] = round(recall.score(motions, texts).recall, 4)
                 row[f"{k}_signed_twice"] = twice
+                if k == "val":
+                    row |= jpe(motions)
             print(json.dumps(row), flush=True)
     return 0
 

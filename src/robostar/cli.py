@@ -85,7 +85,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     gen = SignGenerator.load(args.checkpoint or default_checkpoint(), device=args.device)
     known = None if args.no_fingerspell else known_word_test(gen)  # the dictionary, cues or not
     check = None
-    if not args.no_sign_check and getattr(gen, "retriever", None) is not None:
+    if args.sign_check and getattr(gen, "retriever", None) is not None:
         from robostar_generator.sign_check import SignCheck
 
         check = SignCheck(gen.tokenizer, gen.retriever)
@@ -227,9 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--device", default="cpu")
     g.add_argument("--no-retrieval", action="store_true")
     g.add_argument(
-        "--no-sign-check",
+        "--sign-check",
         action="store_true",
-        help="keep the model's motion as generated: no sign put in for a word it leaves out",
+        help="put in the dictionary sign of a word the motion leaves out (off by default: "
+        "it costs accuracy on ordinary sentences, see docs/model_card.md)",
     )
     g.add_argument(
         "--no-fingerspell", action="store_true",

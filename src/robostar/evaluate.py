@@ -10,10 +10,21 @@ name>.npz`` predictions (array ``motion`` or ``data``, (T, 133)) or one ``.npz``
 array per sequence name. ``--tokenizer-recon
 NAME=TOK.pt`` adds the tokenizer's reconstruction of the GT as a method row.
 
+Word recall (``robostar_generator.eval.word_recall``: the share of a sentence's dictionary
+words whose sign is found in the motion, against distractor signs; "Words" over joint
+rotations, "Words (joints)" over FK joints) is a column whenever the sign dictionary is known
+(SynthSign; ``--no-word-recall`` to skip). ``--split out_of_grammar`` scores the shipped
+out-of-grammar set (random word orders, long lists, repeats, names; references rendered by
+SynthSign). A checkpoint method named in ``--product`` runs as the generator node does
+(unknown words fingerspelled in), one named in ``--sign-check`` with the sign check on too.
+
 Examples:
     robostar evaluate --synth --split test --backtranslator outputs/bt/best \\
         --tokenizer-recon "FSQ recon=outputs/tok/best.pt" --method "Ours=outputs/gen/best"
     robostar evaluate --how2sign /data/how2sign --split test --method PT=preds/pt/
+    robostar evaluate --synth --split out_of_grammar --drop-constant-dims \\
+        --method "model=D" --method "node=D" --product node --method "checked=D" \\
+        --sign-check checked
 
 Embodiment metrics (retargeting / simulation) join the table with ``--embodiment
 NAME=metrics.json``: a JSON object of numbers, or of ``{"mean": m, "std": s}`` entries as
@@ -115,8 +126,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--product", nargs="*", metavar="NAME", default=None,
         help="these checkpoint methods (none named: all) run as the product does (the "
-        "generator node's token stream: words the dictionary lacks fingerspelled, the sign "
-        "check on); default: the model reads the whole sentence",
+        "generator node's token stream: words the dictionary lacks fingerspelled in); "
+        "default: the model reads the whole sentence",
+    )  # fmt: skip
+    p.add_argument(
+        "--sign-check", nargs="*", metavar="NAME", default=None,
+        help="these checkpoint methods (none named: all) run as the product does with the "
+        "sign check on (generator sign_check:=true)",
     )  # fmt: skip
     p.add_argument("--workers", type=int, default=1, help="processes for the geometric metrics")
     p.add_argument("--json", type=Path, default=Path("outputs/eval/results.json"))
@@ -196,6 +212,11 @@ def _lexicon(args: argparse.Namespace):
     return LexiconConcatenation.from_synthsign(SynthSign.cached(args.synth_cache, args.data_seed))
 
 
+def _named(names: list[str] | None, name: str) -> bool:
+    """A per-method switch: absent (None) = off, given with no names = all, else the named."""
+    return names is not None and (not names or name in names)
+
+
 def embodiment_metrics(obj: dict) -> dict[str, float]:
     """Numbers of an embodiment JSON: flat ``{key: number}`` or ``{key: {"mean": m, ...}}``
     (as ``robostar_retarget.metrics.table6_rows`` writes); counts and other values are dropped.
@@ -234,10 +255,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.guidance is not None:
         sampling = Sampling(args.temperature, args.top_k, args.guidance, seed=0)
     per_method = dict(args.method_guidance)
-    unknown = (set(per_method) | set(args.product or ())) - {n for n, _ in args.method}
+    named = set(per_method) | set(args.product or ()) | set(args.sign_check or ())
+    unknown = named - {n for n, _ in args.method}
     if unknown:
         raise SystemExit(
-            f"evaluate: --method-guidance/--product for unknown methods {sorted(unknown)}"
+            f"evaluate: --method-guidance, --product or --sign-check for unknown methods "
+            f"{sorted(unknown)}"
         )
     rows: dict[str, dict[str, float]] = {}
     details: dict[str, dict] = {}
@@ -265,8 +288,7 @@ def main(argv: list[str] | None = None) -> int:
                     row_sampling = Sampling(args.temperature, args.top_k, per_method[name], seed=0)
                 preds = generate_predictions(
                     path, suite.texts, device=args.device, progress=True, sampling=row_sampling,
-                    product=args.product is not None
-                    and (not args.product or name in args.product),
+                    product=_named(args.product, name), sign_check=_named(args.sign_check, name),
                 )  # fmt: skip
             else:
                 preds = load_predictions(path, suite.names)

@@ -16,7 +16,8 @@ Parameters (declared read-only with descriptions and constraints, see ``PARAMETE
         checkpoint with a sign dictionary (``retrieval.json``).
     sign_check (bool): every dictionary word of the sentence is signed: a word the generated
         motion leaves out gets its dictionary sign put in (``robostar_generator.sign_check``);
-        needs a checkpoint with a sign dictionary.
+        needs a checkpoint with a sign dictionary. Off by default: it costs DTW-JPE on
+        in-grammar sentences and signs some words twice (``docs/model_card.md``).
     sign_check_hold_tokens (int): finest tokens streamed before the check decides (the rest
         goes out with the complete pyramid).
     sign_check_distractors (int), sign_check_tolerance (int): a word counts as signed when at
@@ -72,7 +73,7 @@ PARAMETERS: dict[str, Param] = {
     "max_length": Param(0, "cap on L_M [tokens], 0 = none", min=0),
     "retrieval": Param(True, "dictionary sign cues"),
     "fingerspell": Param(True, "fingerspell words the dictionary lacks"),
-    "sign_check": Param(True, "put in the signs of words the motion leaves out"),
+    "sign_check": Param(False, "put in the signs of words the motion leaves out"),
     "sign_check_hold_tokens": Param(8, "finest tokens streamed before the check", min=0),
     "sign_check_distractors": Param(30, "other signs each word is compared with", min=1),
     "sign_check_tolerance": Param(1, "distractors allowed to match better", min=0),

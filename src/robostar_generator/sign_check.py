@@ -94,7 +94,7 @@ class SignCheck:
         tokenizer: Any,
         retriever: Any,
         *,
-        n_distractors: int = 12,
+        n_distractors: int = 30,
         tolerance: int = 1,
         hold_tokens: int = 8,
         rest_tokens: int = 2,

@@ -91,9 +91,9 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
 
     spelled = []
 
-    def fake_generate(path, texts, *, device, progress, sampling, product):
+    def fake_generate(path, texts, *, device, progress, sampling, product, sign_check):
         seen[len(seen)] = sampling
-        spelled.append(product)
+        spelled.append((product, sign_check))
         return [np.zeros((24, 133), np.float32) for _ in texts]
 
     monkeypatch.setattr(mod, "generate_predictions", fake_generate)
@@ -101,10 +101,11 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
             "--cache-dir", str(tmp_path / "cache"), "--json", str(tmp_path / "r.json")]  # fmt: skip
     assert mod.main([*args, "--method-guidance", "B=2.5"]) == 0
     assert seen[0] is None and seen[1].guidance == 2.5 and seen[1].temperature == 0.0
-    assert spelled == [False, False]  # the model reads the whole sentence unless asked
+    off = (False, False)
+    assert spelled == [off, off]  # the model reads the whole sentence unless asked
     assert mod.main([*args, "--product"]) == 0
-    assert spelled[2:] == [True, True]  # all methods
-    assert mod.main([*args, "--product", "B"]) == 0
-    assert spelled[4:] == [False, True]  # the named one
+    assert spelled[2:] == [(True, False), (True, False)]  # all methods
+    assert mod.main([*args, "--product", "B", "--sign-check", "A"]) == 0
+    assert spelled[4:] == [(False, True), (True, False)]  # the named ones
     with pytest.raises(SystemExit, match="unknown methods"):
         mod.main([*args, "--method-guidance", "C=2"])

@@ -97,24 +97,30 @@ def generate_predictions(
     progress: bool = False,
     sampling: Any = None,
     product: bool = False,
+    sign_check: bool = False,
 ) -> list[np.ndarray]:
     """Motions for ``texts`` from a :class:`SignGenerator` checkpoint (lengths predicted;
     ``sampling``: a :class:`~robostar_generator.model.Sampling`, ``None`` = the checkpoint's).
 
     ``product``: each sentence goes the product's way, :func:`~robostar_generator.token_stream.
-    token_stream` with the nodes' defaults (words the sign dictionary lacks left out of the
-    model's text and fingerspelled in, the sign check putting in the signs of words the motion
-    leaves out), decoded from its complete pyramid; off, the model reads the whole sentence
-    (as it was trained), in batches.
+    token_stream` as the generator node runs it (words the sign dictionary lacks left out of the
+    model's text and fingerspelled in; with ``sign_check``, the sign check putting in the signs
+    of words the motion leaves out), decoded from its complete pyramid; off, the model reads
+    the whole sentence (as it was trained), in batches.
     """
     from robostar_generator.model.sign_generator import SignGenerator
 
     gen = SignGenerator.load(checkpoint, device=device)
     if sampling is not None:
         gen.sampling = sampling
-    if product:
+    if product or sign_check:
+        check = None
+        if sign_check and getattr(gen, "retriever", None) is not None:
+            from robostar_generator.sign_check import SignCheck
+
+            check = SignCheck(gen.tokenizer, gen.retriever)
         return [
-            product_motion(gen, t)
+            product_motion(gen, t, check=check)
             for t in tqdm(texts, desc="generate (product)", disable=not progress)
         ]
     out: list[np.ndarray] = []
@@ -124,19 +130,16 @@ def generate_predictions(
     return out
 
 
-def product_motion(generator: Any, text: str, *, check: Any = "default") -> np.ndarray:
+def product_motion(generator: Any, text: str, *, check: Any = None) -> np.ndarray:
     """(T, 133) motion of ``text`` as the nodes make it: the generator node's token stream
-    (fingerspelling plan and sign check at their defaults; ``check=None``: no sign check),
-    decoded whole, the spelled words spliced in as the retarget node does."""
+    (its fingerspelling plan; ``check``: a :class:`~robostar_generator.sign_check.SignCheck`,
+    ``None`` = off, the node's default), decoded whole, the spelled words spliced in as the
+    retarget node does."""
     import torch
 
     from robostar_core.motion.fingerspelling import insert
-    from robostar_generator.sign_check import SignCheck
     from robostar_generator.token_stream import known_word_test, token_stream
 
-    retriever = getattr(generator, "retriever", None)
-    if isinstance(check, str):
-        check = SignCheck(generator.tokenizer, retriever) if retriever is not None else None
     *_, last = token_stream(generator, text, known=known_word_test(generator), check=check)
     finest = {p: torch.as_tensor(t, dtype=torch.long)[None] for p, t in last.finest().items()}
     with torch.no_grad():
