@@ -38,7 +38,7 @@ from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
-from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
+from robostar_data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
 # Everyday sentences outside the SynthSign grammar, for the open-speech rows.
 OPEN_SENTENCES = [

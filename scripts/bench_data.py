@@ -27,9 +27,9 @@ import time
 import numpy as np
 
 from robostar_core.motion.fk import BuiltinSkeleton
-from robostar_generator.data.how2sign import load_split, write_split
-from robostar_generator.data.synth import SPLITS, SynthSign
-from robostar_generator.data.synth.fingerspelling import default_alphabet
+from robostar_data.how2sign import load_split, write_split
+from robostar_data.synth import SPLITS, SynthSign
+from robostar_data.synth.fingerspelling import default_alphabet
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,8 +22,8 @@ from tqdm.auto import tqdm
 
 from robostar_core.motion import layout
 from robostar_core.motion.fk import BuiltinSkeleton
-from robostar_generator.eval.dynamics import dynamics_scores, fit_reference, zscore_stats
-from robostar_generator.eval.geometry import MetricJoints, geometry_scores
+from robostar_eval.dynamics import dynamics_scores, fit_reference, zscore_stats
+from robostar_eval.geometry import MetricJoints, geometry_scores
 
 
 def _motion(rng: np.random.Generator, T: int) -> np.ndarray:

@@ -52,7 +52,7 @@ def main() -> int:
     import numpy as np
     from tqdm import tqdm
 
-    from robostar_generator.data.synth.corpus import SynthSign
+    from robostar_data.synth.corpus import SynthSign
     from robostar_retarget import ArmIKConfig, RetargetConfig, Retargeter, load_robot
     from robostar_retarget.fingerspelling import check_letters, default_letter_poses
     from robostar_retarget.metrics import table6_rows

@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args(argv)
 
-    from robostar_generator.data.synth import SynthSign
+    from robostar_data.synth import SynthSign
     from robostar_retarget.retargeter import Retargeter
     from robostar_sim.model import build_sim_model, default_model_path
 

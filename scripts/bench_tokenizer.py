@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from robostar_core.motion import fk
-from robostar_generator.tokenizer.datasets import SOURCES, DataSpec, arrays, load_motions
+from robostar_data.datasets import SOURCES, DataSpec, arrays, load_motions
 from robostar_generator.tokenizer.metrics import evaluate_reconstruction, reconstruct
 from robostar_generator.tokenizer.model import MotionTokenizer, sha256_file
 from robostar_generator.tokenizer.streaming import StreamingDecoder

@@ -31,7 +31,7 @@ from robostar_asr.pocketsphinx_backend import PocketsphinxRecognizer
 from robostar_asr.recognizer import Transcript
 from robostar_asr.text import normalize
 from robostar_asr.tts import espeak_wav
-from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
+from robostar_data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 SHIPPED = SRC / "robostar_asr" / "choice_model.json"  # fitted for the wheel's acoustic model

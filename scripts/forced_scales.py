@@ -27,11 +27,11 @@ from pathlib import Path
 import torch
 from tqdm.auto import tqdm
 
-from robostar_generator.eval.suite import EvalSuite
+from robostar_data.datasets import DataSpec, load_motions
+from robostar_eval.suite import EvalSuite
 from robostar_generator.model import SignGenerator
 from robostar_generator.model.config import PARTS
-from robostar_generator.tokenizer.datasets import DataSpec, load_motions
-from robostar_generator.train import tokenize_motions
+from robostar_training import tokenize_motions
 
 KEYS = ("jpe_body", "jpe_hand", "dynamic_degree", "magnitude_ratio")
 

@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
             data, fps = np.asarray(z["data"], dtype=np.float32), float(z["fps"])
         text = args.motion.stem
     else:
-        from robostar_generator.data.synth import SynthSign
+        from robostar_data.synth import SynthSign
 
         motion = SynthSign(seed=0).split("test")[args.synth_index]
         data, fps, text = motion.data, motion.fps, motion.text

@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from robostar_generator.tokenizer.datasets import SOURCES, DataSpec, arrays, load_motions
+from robostar_data.datasets import SOURCES, DataSpec, arrays, load_motions
 from robostar_generator.tokenizer.model import MotionTokenizer, sha256_file
 from robostar_generator.tokenizer.pyramid import DEFAULT_DIVISORS
 from robostar_generator.tokenizer.token_files import tokenize_motions, write_token_file

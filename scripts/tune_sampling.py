@@ -27,7 +27,7 @@ from pathlib import Path
 import torch
 
 from robostar_generator.model import Sampling, SignGenerator
-from robostar_generator.train import tune_guidance
+from robostar_training import tune_guidance
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,11 +69,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     fingerprint = None
     if args.how2sign is not None:
-        from robostar_generator.data import how2sign
+        from robostar_data import how2sign
 
         motions = how2sign.load_split(args.how2sign, args.split, on_error="skip")
     else:
-        from robostar_generator.data.synth import SynthSign
+        from robostar_data.synth import SynthSign
 
         corpus = SynthSign.cached(
             args.synth_cache, args.data_seed, progress=True, n_sentences=args.corpus_sentences

@@ -4,7 +4,7 @@
 For each (distractors, tolerance) of the grid, every sentence of the SynthSign validation split
 and of a validation draw of word lists (random word orders, seed 99, the out-of-grammar test
 set excluded) goes through the generator node's token stream with the check, and the complete
-motion is scored by word recall (joint rotations; :mod:`robostar_generator.eval.word_recall`,
+motion is scored by word recall (joint rotations; :mod:`robostar_eval.word_recall`,
 its own distractor draw) and, on the val split, by DTW-JPE against its ground truth (what a
 sign put in costs where the model had it right). Also counted: signs put in for words the model
 had already signed by that metric (a word then signed twice). Prints one JSON row per setting.
@@ -34,13 +34,13 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
 
+    from robostar_baselines.lexicon import LexiconConcatenation
+    from robostar_data.synth import SynthSign
+    from robostar_data.synth.word_lists import word_lists
+    from robostar_eval.out_of_grammar import load_set
+    from robostar_eval.suite import EvalSuite, product_motion
+    from robostar_eval.word_recall import WordRecall
     from robostar_generator.assets import default_generator
-    from robostar_generator.baselines.lexicon import LexiconConcatenation
-    from robostar_generator.data.synth import SynthSign
-    from robostar_generator.data.synth.word_lists import word_lists
-    from robostar_generator.eval.out_of_grammar import load_set
-    from robostar_generator.eval.suite import EvalSuite, product_motion
-    from robostar_generator.eval.word_recall import WordRecall
     from robostar_generator.model import SignGenerator
     from robostar_generator.sign_check import SignCheck
 

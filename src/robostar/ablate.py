@@ -11,7 +11,7 @@ Examples:
     # only some variants
     robostar ablate --variants ours single_scale progressive
 
-The study, its variants and the report live in :mod:`robostar_generator.baselines`.
+The study, its variants and the report live in :mod:`robostar_baselines`.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from robostar_generator.baselines import (
+from robostar_baselines import (
     VARIANTS,
     Study,
     StudyConfig,

@@ -77,7 +77,7 @@ def espeak_speaker_model(
     directory also gets the chooser fitted for it (``choice_model.json``, see
     ``robostar_asr.choice``) when the shipped one was fitted for this recipe.
     """
-    from robostar_generator.data.synth import lm_text
+    from robostar_data.synth import lm_text
 
     key = hashlib.sha256(
         json.dumps(
@@ -153,7 +153,7 @@ def _install_chooser(model_dir: Path) -> None:
 
 def _build_espeak_model(out: Path, *, n_sentences: int, method: str) -> None:
     from robostar_asr.tts import espeak_wav
-    from robostar_generator.data.synth import lm_text
+    from robostar_data.synth import lm_text
 
     sentences = list(dict.fromkeys(lm_text.lm_sentences("train", seed=0, augment_seeds=())[0]))
     sentences = sentences[:n_sentences]

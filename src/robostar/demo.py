@@ -348,7 +348,7 @@ def main(argv: list[str] | None = None) -> int:
     text = args.text
     if text is None:
         from robostar_asr.tts import espeak_wav
-        from robostar_generator.data.synth import SynthSign
+        from robostar_data.synth import SynthSign
 
         corpus = SynthSign(seed=0)
         sentence = args.sentence or corpus.sentences("test")[0]

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from robostar_asr.adapted import AdaptedModel, AdaptedModelConfig, cache_dir, default_adapted_model
 from robostar_asr.domain import DomainText
-from robostar_generator.data.synth import lm_text
+from robostar_data.synth import lm_text
 
 __all__ = ["synthsign_adapted_model", "synthsign_domain", "synthsign_domain_file"]
 
@@ -28,7 +28,7 @@ def synthsign_domain(
     *, seed: int = 0, augment_seeds: Sequence[int] = lm_text.DEFAULT_AUGMENT_SEEDS
 ) -> DomainText:
     """SynthSign's LM text and vocabulary (generated: about 5 s for the default seeds)."""
-    from robostar_generator.data.synth import SynthSign
+    from robostar_data.synth import SynthSign
 
     sentences, words = lm_text.lm_sentences("train", seed=seed, augment_seeds=augment_seeds)
     provenance = {
@@ -36,7 +36,7 @@ def synthsign_domain(
         "data_fingerprint": SynthSign(seed=seed).fingerprint(),
         "augment_seeds": list(augment_seeds),
     }
-    from robostar_generator.data.synth import lexicon
+    from robostar_data.synth import lexicon
 
     return DomainText(tuple(sentences), tuple(words), provenance, tuple(lexicon.NAMES))
 

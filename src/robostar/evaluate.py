@@ -2,7 +2,7 @@
 """Score methods on a split and print the paper's Table 1 (Markdown) + write JSON.
 
 ``--lexicon NAME`` adds the zero-training lexicon-concatenation baseline
-(``robostar_generator.baselines.lexicon``: dictionary signs in English order, rest trimmed,
+(``robostar_baselines.lexicon``: dictionary signs in English order, rest trimmed,
 minimum-jerk transitions, fingerspelling for words the dictionary lacks). Each
 ``--method NAME=PATH`` is a generator checkpoint (a directory with ``generator.json``,
 loadable with ``SignGenerator.load``; lengths predicted), a folder of ``<sequence
@@ -10,7 +10,7 @@ name>.npz`` predictions (array ``motion`` or ``data``, (T, 133)) or one ``.npz``
 array per sequence name. ``--tokenizer-recon
 NAME=TOK.pt`` adds the tokenizer's reconstruction of the GT as a method row.
 
-Word recall (``robostar_generator.eval.word_recall``: the share of a sentence's dictionary
+Word recall (``robostar_eval.word_recall``: the share of a sentence's dictionary
 words whose sign is found in the motion, against distractor signs; "Words" over joint
 rotations, "Words (joints)" over FK joints) is a column whenever the sign dictionary is known
 (SynthSign; ``--no-word-recall`` to skip). ``--split out_of_grammar`` scores the shipped
@@ -44,8 +44,8 @@ import torch
 from tqdm.auto import tqdm
 
 from robostar_core.motion import layout
-from robostar_generator.eval.report import COLUMNS, Column, markdown_table
-from robostar_generator.eval.suite import EvalSuite, generate_predictions, load_predictions
+from robostar_eval.report import COLUMNS, Column, markdown_table
+from robostar_eval.suite import EvalSuite, generate_predictions, load_predictions
 
 
 def _name_path(s: str) -> tuple[str, Path]:
@@ -143,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _load_split(args: argparse.Namespace, split: str):
     if args.synth:
-        from robostar_generator.data.synth import SynthSign
+        from robostar_data.synth import SynthSign
 
         corpus = SynthSign.cached(args.synth_cache, args.data_seed, progress=True)
         if split == "out_of_grammar":
@@ -151,7 +151,7 @@ def _load_split(args: argparse.Namespace, split: str):
         return corpus.split(split)
     if split == "out_of_grammar":
         raise SystemExit("evaluate: the out-of-grammar set is SynthSign's (--synth)")
-    from robostar_generator.data import how2sign
+    from robostar_data import how2sign
 
     return how2sign.load_split(args.how2sign, split, on_error="skip")
 
@@ -160,7 +160,7 @@ def out_of_grammar_references(corpus) -> list:
     """The out-of-grammar set's sentences with their reference motion: the corpus renderer's
     word-by-word rendering of each sentence's gloss (canonical signer, names fingerspelled)."""
     from robostar_core.motion import Motion
-    from robostar_generator.eval.out_of_grammar import load_set
+    from robostar_eval.out_of_grammar import load_set
 
     data = load_set()
     return [
@@ -180,7 +180,7 @@ def word_recall_metric(args: argparse.Namespace):
     dictionary: How2Sign without --dictionary)."""
     if args.no_word_recall or (not args.synth and args.dictionary is None):
         return None
-    from robostar_generator.eval.word_recall import WordRecall
+    from robostar_eval.word_recall import WordRecall
 
     lexicon = _lexicon(args)
     return [WordRecall.from_lexicon(lexicon, space=s) for s in ("rotations", "joints")]
@@ -199,15 +199,15 @@ def _tokenizer_recon(path: Path, gt, device: str) -> list[np.ndarray]:
 
 def _lexicon(args: argparse.Namespace):
     """The lexicon-concatenation baseline on the corpus' dictionary (never its grammar)."""
-    from robostar_generator.baselines.lexicon import LexiconConcatenation
+    from robostar_baselines.lexicon import LexiconConcatenation
 
     if args.dictionary is not None:
-        from robostar_generator.data.dictionary import load_dictionary
+        from robostar_data.dictionary import load_dictionary
 
         return LexiconConcatenation(load_dictionary(args.dictionary))
     if not args.synth:
         raise SystemExit("evaluate: --lexicon on How2Sign needs --dictionary DIR")
-    from robostar_generator.data.synth import SynthSign
+    from robostar_data.synth import SynthSign
 
     return LexiconConcatenation.from_synthsign(SynthSign.cached(args.synth_cache, args.data_seed))
 
@@ -241,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
         skeleton = SmplxSkeleton(args.smplx_model)
     bt = None
     if args.backtranslator:
-        from robostar_generator.eval.backtranslate import BackTranslator
+        from robostar_eval.backtranslate import BackTranslator
 
         bt = BackTranslator.load(args.backtranslator, device=args.device)
     suite = EvalSuite(
@@ -276,8 +276,8 @@ def main(argv: list[str] | None = None) -> int:
                 lexicon = _lexicon(args)
                 preds = [lexicon.generate(t).data for t in tqdm(suite.texts, desc=name)]
             elif kind == "lexicon_renderer":
-                from robostar_generator.baselines.lexicon import synthsign_renderer_lookup
-                from robostar_generator.data.synth import SynthSign
+                from robostar_baselines.lexicon import synthsign_renderer_lookup
+                from robostar_data.synth import SynthSign
 
                 corpus = SynthSign.cached(args.synth_cache, args.data_seed)
                 render = synthsign_renderer_lookup(corpus)

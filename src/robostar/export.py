@@ -277,7 +277,7 @@ def read_smplx_npz(path: str | Path) -> Motion:
 
 def write_smplx_pkl(motion: Motion, root: str | Path, *, split: str = "test") -> Path:
     """SOKE's How2Sign layout for one clip (per-frame pickles + CSV); returns the CSV path."""
-    from robostar_generator.data.how2sign import write_split
+    from robostar_data.how2sign import write_split
 
     name = motion.name or "robostar_clip"
     clip = Motion(motion.data, fps=motion.fps, text=motion.text, name=name)

@@ -3,7 +3,7 @@
 Writes, under ``--out``:
 
 * ``{split}/poses/{NAME}/{NAME}_{i}_3D.pkl`` + ``{split}/re_aligned/...csv`` for the splits
-  train, val, test, oov (read back with ``robostar_generator.data.how2sign.load_split``);
+  train, val, test, oov (read back with ``robostar_data.how2sign.load_split``);
 * ``dictionary/{word}/{k}.npz``: the isolated-sign dictionary (with ``--dictionary``);
 * ``synthsign_{seed}.npz``: all splits in one fast cache (with ``--npz``);
 * ``corpus.json``: sentences, glosses, the lexicon with each word's sign parameters,
@@ -21,10 +21,10 @@ import sys
 import time
 from pathlib import Path
 
-from robostar_generator.data.cache import save_motions
-from robostar_generator.data.dictionary import write_dictionary
-from robostar_generator.data.how2sign import write_split
-from robostar_generator.data.synth import SPLITS, SynthSign
+from robostar_data.cache import save_motions
+from robostar_data.dictionary import write_dictionary
+from robostar_data.how2sign import write_split
+from robostar_data.synth import SPLITS, SynthSign
 
 
 def build_parser() -> argparse.ArgumentParser:

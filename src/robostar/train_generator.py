@@ -25,10 +25,9 @@ from pathlib import Path
 
 import torch
 
-from robostar_generator import distributed as dist_utils
 from robostar_generator.model import BackboneConfig, GeneratorConfig, SignGenerator
 from robostar_generator.model.retrieval import build_from_motions
-from robostar_generator.train import (
+from robostar_training import (
     GeneratorTrainConfig,
     Trainer,
     load_examples,
@@ -36,6 +35,7 @@ from robostar_generator.train import (
     tokenize_motions,
     validate,
 )
+from robostar_training import distributed as dist_utils
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -193,7 +193,7 @@ def model_config(args: argparse.Namespace, vocab_sizes: dict[str, int], fps: flo
 
 def load_split(args, split: str, tokenizer, divisors):
     """Tokenised examples of a split (cached under OUT/tokens_<split>.pt) and raw motions."""
-    from robostar_generator.tokenizer.datasets import DataSpec, load_motions
+    from robostar_data.datasets import DataSpec, load_motions
 
     spec = DataSpec(args.source, args.root, args.seed_corpus, args.n_sentences, args.cache_dir)
     motions = load_motions(spec, split, fps=tokenizer.config.fps, progress=True)
@@ -201,8 +201,8 @@ def load_split(args, split: str, tokenizer, divisors):
         motions = motions[: args.max_train]
     tag = ""
     if split == "train" and args.augment_seeds and args.source == "synthsign":
-        from robostar_generator.data.synth import SynthSign
-        from robostar_generator.data.synth.augment import augmentation_motions
+        from robostar_data.synth import SynthSign
+        from robostar_data.synth.augment import augmentation_motions
 
         kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
         base = SynthSign(args.seed_corpus, **kw)
@@ -224,9 +224,9 @@ def load_split(args, split: str, tokenizer, divisors):
 
 def training_word_lists(args) -> list:
     """The ``--augment-word-lists`` motions (the out-of-grammar evaluation set excluded)."""
-    from robostar_generator.data.synth import SynthSign
-    from robostar_generator.data.synth.word_lists import word_list_motions
-    from robostar_generator.eval.out_of_grammar import load_set
+    from robostar_data.synth import SynthSign
+    from robostar_data.synth.word_lists import word_list_motions
+    from robostar_eval.out_of_grammar import load_set
 
     kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
     base = SynthSign.cached(args.cache_dir, args.seed_corpus, **kw)
@@ -242,14 +242,14 @@ def build_retriever(args, tokenizer):
     if args.no_retrieval:
         return None
     if args.dictionary is not None:
-        from robostar_generator.data.dictionary import load_dictionary
+        from robostar_data.dictionary import load_dictionary
 
         skipped: list[tuple[str, str]] = []
         entries = load_dictionary(args.dictionary, on_error="skip", skipped=skipped)
         for path, why in skipped:
             print(f"dictionary: skipped {path}: {why}", file=sys.stderr)
     elif args.source == "synthsign":
-        from robostar_generator.data.synth import SynthSign
+        from robostar_data.synth import SynthSign
 
         kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
         entries = SynthSign.cached(args.cache_dir, args.seed_corpus, **kw).dictionary()
@@ -332,9 +332,9 @@ def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
     torch.manual_seed(args.seed)
     generator = SignGenerator.build(cfg, tokenizer, build_retriever(args, tokenizer))
     init = warm_start(generator, args.init_from) if args.init_from else None
-    from robostar_generator.provenance import run_record
-    from robostar_generator.tokenizer.datasets import DataSpec, data_fingerprint
+    from robostar_data.datasets import DataSpec, data_fingerprint
     from robostar_generator.tokenizer.model import sha256_file
+    from robostar_training.provenance import run_record
 
     spec = DataSpec(args.source, args.root, args.seed_corpus, args.n_sentences, args.cache_dir)
     generator.provenance = {
@@ -345,14 +345,14 @@ def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
     if init is not None:
         generator.provenance["init_from"] = init
     if args.augment_seeds and args.source == "synthsign":
-        from robostar_generator.data.synth import SynthSign
+        from robostar_data.synth import SynthSign
 
         generator.provenance["augment_fingerprints"] = {
             f"synthsign{k}": SynthSign(k).fingerprint() for k in args.augment_seeds
         }
     if args.augment_word_lists and args.source == "synthsign":
-        from robostar_generator.data.synth import SynthSign
-        from robostar_generator.data.synth.word_lists import word_lists_fingerprint
+        from robostar_data.synth import SynthSign
+        from robostar_data.synth.word_lists import word_lists_fingerprint
 
         kw = {} if args.n_sentences is None else {"n_sentences": args.n_sentences}
         base = SynthSign.cached(args.cache_dir, args.seed_corpus, **kw)

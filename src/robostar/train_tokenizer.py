@@ -19,17 +19,17 @@ import json
 import sys
 from pathlib import Path
 
-from robostar_generator import distributed
-from robostar_generator.provenance import run_record
-from robostar_generator.tokenizer.config import TokenizerConfig
-from robostar_generator.tokenizer.datasets import (
+from robostar_data.datasets import (
     SOURCES,
     DataSpec,
     arrays,
     data_fingerprint,
     load_motions,
 )
-from robostar_generator.tokenizer.train import TokenizerTrainConfig, train_tokenizer
+from robostar_generator.tokenizer.config import TokenizerConfig
+from robostar_training import distributed
+from robostar_training.provenance import run_record
+from robostar_training.tokenizer import TokenizerTrainConfig, train_tokenizer
 
 
 def _optional_path(value: str) -> Path | None:

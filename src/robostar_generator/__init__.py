@@ -1,12 +1,15 @@
-"""robostar_generator: text -> multi-scale part-wise FSQ sign tokens -> 133-D SMPL-X motion.
+"""robostar_generator: text -> multi-scale part-wise FSQ sign tokens, what the product runs.
 
-Sub-packages (each importable on its own; torch is imported only where a model needs it):
+- ``node.py`` (the ROS shell), ``service.py`` (one sentence at a time, newest wins),
+  ``token_stream.py`` (a sentence as a stream of token pyramids), ``spelling.py`` (which
+  words are fingerspelled, and when), ``sign_check.py`` (every dictionary word signed,
+  opt-in), ``assets.py`` (the embedded default);
+- ``model/``: the next-scale autoregressive generator (inference and its network);
+- ``tokenizer/``: the part-wise FSQ tokenizer (encode / decode, the token pyramid, streaming
+  decode).
 
-- ``motion``: the one motion format (133-D SMPL-X layout, ``Motion``, normalisation, FK);
-- ``data``: How2Sign / dictionary loaders and the embedded SynthSign corpus;
-- ``tokenizer``: part-wise FSQ (and VQ-VAE) tokenizers and the token pyramid;
-- ``model``: the next-scale autoregressive generator;
-- ``eval``: geometric, dynamics and back-translation metrics.
+Training, data, evaluation and baselines live beside it (``robostar_training``,
+``robostar_data``, ``robostar_eval``, ``robostar_baselines``); nothing here imports them.
 """
 
 __all__: list[str] = []

@@ -95,7 +95,7 @@ class DataDriftError(RuntimeError):
 def check_data(manifest: dict, current: str) -> None:
     """Raise :class:`DataDriftError` unless the manifest's training-data fingerprint is
     ``current`` (the fingerprint of the corpus the code renders today,
-    :meth:`robostar_generator.data.synth.SynthSign.fingerprint`)."""
+    :meth:`robostar_data.synth.SynthSign.fingerprint`)."""
     recorded = (manifest.get("data") or {}).get("fingerprint")
     if recorded != current:
         raise DataDriftError(

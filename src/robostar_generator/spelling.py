@@ -3,8 +3,8 @@
 A word is fingerspelled when the sign dictionary does not know it (exact form, then the lemma
 fallback of :mod:`robostar_generator.model.retrieval`), whatever its case (names and
 lower-case words alike) and numbers included, unless it is an English function word that has
-no sign of its own (:data:`robostar_generator.baselines.lexicon.FUNCTION_WORDS`: it is
-dropped, as the lexicon baseline drops it).
+no sign of its own (:data:`FUNCTION_WORDS`: it is
+dropped, as the lexicon baseline drops it too).
 
 The learned generator signs the sentence *without* the spelled words (it never saw most of
 them, and a name's few word pieces only blur its prompt; when no known word is left it runs
@@ -24,10 +24,19 @@ import numpy as np
 
 from robostar_core.interfaces import MAX_SPELLED_WORDS, spelled_word_fits
 from robostar_core.motion.fingerspelling import Fingerspeller, SpelledWord, insert, spellable
-from robostar_generator.baselines.lexicon import FUNCTION_WORDS
 from robostar_generator.model.retrieval import normalise_word
 
-__all__ = ["SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
+__all__ = ["FUNCTION_WORDS", "SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
+
+FUNCTION_WORDS = frozenset(
+    {
+        "A", "AN", "THE", "IS", "ARE", "AM", "WAS", "WERE", "BE", "BEEN", "BEING",
+        "DO", "DOES", "DID", "WILL", "WOULD", "SHALL", "SHOULD", "CAN", "COULD", "MAY",
+        "TO", "AT", "ON", "IN", "OF", "FOR", "BY", "WITH", "FROM", "INTO", "ONTO",
+        "AND", "OR", "BUT", "THAT", "THIS", "IT", "ITS",
+    }
+)  # fmt: skip
+"""Upper-case English function words that are dropped when the dictionary has no sign."""
 
 REST_MARGIN_S = 0.3
 """Rest the generated motion holds at its start and end [s] (SynthSign's renders: 7 frames)."""

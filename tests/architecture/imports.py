@@ -2,10 +2,17 @@
 
 Allowed arrows (docs/architecture.md draws them):
 
-- ``robostar_core`` imports no stage and never torch;
-- ``robostar_asr``, ``robostar_generator`` and ``robostar_sim`` import only the core;
+- ``robostar_core`` imports no other package and never torch;
+- ``robostar_asr``, ``robostar_generator`` (what the product runs: node, service, token
+  stream, spelling plan, sign check, assets, the model and the tokenizer) and ``robostar_sim``
+  import only the core; so does ``robostar_data`` (motion datasets, the sign dictionary,
+  SynthSign);
 - ``robostar_retarget`` imports the core and, from the generator, only what decoding tokens
   needs (the tokenizer and the embedded-asset lookup);
+- the research packages stack: ``robostar_eval`` (metrics, back-translator, word recall) on
+  the generator and the data, ``robostar_training`` (every training loop, schedules,
+  checkpoints, distributed, provenance) on those and the evaluation, ``robostar_baselines``
+  (baselines and the ablation study) on all of them; none of them is imported by a stage;
 - the app ``robostar`` may import everything;
 - ``robostar_msgs`` (the ROS interface package) may be imported by anyone.
 
@@ -23,6 +30,13 @@ from pathlib import Path
 STAGES = ("robostar_asr", "robostar_generator", "robostar_retarget", "robostar_sim")
 CORE = "robostar_core"
 APP = "robostar"
+DATA, EVAL, TRAINING, BASELINES = (
+    "robostar_data",
+    "robostar_eval",
+    "robostar_training",
+    "robostar_baselines",
+)
+RESEARCH = (DATA, EVAL, TRAINING, BASELINES)
 ALLOWED: dict[str, tuple[str, ...]] = {
     CORE: (),
     "robostar_asr": (CORE,),
@@ -33,7 +47,11 @@ ALLOWED: dict[str, tuple[str, ...]] = {
         "robostar_generator.tokenizer",
         "robostar_generator.assets",
     ),
-    APP: (CORE, *STAGES),
+    DATA: (CORE,),
+    EVAL: (CORE, "robostar_generator", DATA),
+    TRAINING: (CORE, "robostar_generator", DATA, EVAL),
+    BASELINES: (CORE, "robostar_generator", DATA, EVAL, TRAINING),
+    APP: (CORE, *STAGES, *RESEARCH),
 }
 ANYONE = ("robostar_msgs",)
 

@@ -31,11 +31,19 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
         ("robostar_sim/model.py", "def f():\n    import robostar_generator\n", "may not import"),
         ("robostar_core/bag.py", "from robostar_sim import sim\n", "may not import"),
         ("robostar_core/motion/fk.py", "def f():\n    import torch\n", "never imports torch"),
-        ("robostar_asr/lm.py", "from robostar_generator.data import synth\n", "may not import"),
+        ("robostar_asr/lm.py", "from robostar_data import synth\n", "may not import"),
         ("robostar_generator/cli.py", "from robostar import cli\n", "may not import"),
         ("robostar_retarget/x.py", "from robostar_generator.model import Y\n", "may not import"),
         ("robostar_retarget/service.py", "import rclpy\n", "rclpy at module level"),
         ("robostar_core/topics.py", "try:\n    import rclpy\nexcept OSError:\n    x = 1\n", "rcl"),
+        # the product never imports research code; research packages stack one way
+        ("robostar_generator/spelling.py", "from robostar_baselines.lexicon import W\n", "may"),
+        ("robostar_generator/model/r.py", "def f():\n    import robostar_data\n", "may not"),
+        ("robostar_retarget/stream.py", "from robostar_eval import dtw\n", "may not import"),
+        ("robostar_sim/sim.py", "from robostar_training import log\n", "may not import"),
+        ("robostar_data/synth/corpus.py", "from robostar_generator import model\n", "may not"),
+        ("robostar_eval/suite.py", "from robostar_training.log import CurveLog\n", "may not"),
+        ("robostar_training/trainer.py", "from robostar_baselines import study\n", "may not"),
     ],
 )
 def test_each_forbidden_import_is_reported(tmp_path: Path, rel: str, text: str, rule: str) -> None:
@@ -51,5 +59,9 @@ def test_allowed_imports_pass(tmp_path: Path) -> None:
         "robostar_core/rosmain.py": "def run():\n    import rclpy\n",
         "robostar/cli.py": "import rclpy\nfrom robostar_sim import sim\nimport torch\n",
         "robostar_generator/model.py": "import torch\nfrom robostar_core.motion import layout\n",
+        "robostar_eval/suite.py": "from robostar_generator import service\nimport robostar_data\n",
+        "robostar_training/a.py": "from robostar_eval import dtw\nfrom robostar_data import x\n",
+        "robostar_baselines/s.py": "from robostar_training import log\nimport robostar_eval\n",
+        "robostar/evaluate.py": "from robostar_baselines import study\n",
     }
     assert check_tree(_tree(tmp_path, files)) == []

@@ -155,7 +155,7 @@ def test_lm_cli_writes_the_model(tmp_path: Path) -> None:
 
 def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
     from robostar_asr.text import words
-    from robostar_generator.data.synth.lm_text import lm_sentences
+    from robostar_data.synth.lm_text import lm_sentences
 
     train, vocab = lm_sentences("train")
     test, _ = lm_sentences("test")
@@ -169,7 +169,7 @@ def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
 def test_synthsign_domain_file_is_cached_by_its_recipe(tmp_path: Path, monkeypatch) -> None:
     """The app's SynthSign domain file is written once; a cached start generates no text."""
     from robostar import domain
-    from robostar_generator.data.synth import lm_text
+    from robostar_data.synth import lm_text
 
     calls = []
 

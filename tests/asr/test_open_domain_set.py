@@ -8,7 +8,7 @@ from robostar_asr.text import normalize
 
 
 def test_halves_are_disjoint_and_outside_the_corpus() -> None:
-    from robostar_generator.data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
+    from robostar_data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 
     halves = {k: [normalize(s) for s in v] for k, v in open_domain_set().items()}
     assert len(halves["val"]) == len(halves["test"]) == 26

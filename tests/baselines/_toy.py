@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from robostar_baselines import Corpus
 from robostar_core.motion import Motion
-from robostar_generator.baselines import Corpus
 from robostar_generator.model import BackboneConfig
 
 WORDS = ("hello", "thank", "you", "good", "morning", "friend")

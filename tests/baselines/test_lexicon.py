@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robostar_baselines.errors import BaselineInputError
+from robostar_baselines.lexicon import LexiconConcatenation, medoid, min_jerk
 from robostar_core.motion import Motion
-from robostar_generator.baselines.errors import BaselineInputError
-from robostar_generator.baselines.lexicon import LexiconConcatenation, medoid, min_jerk
-from robostar_generator.data.dictionary import trim_rest
+from robostar_core.motion.transition import trim_rest
 
 
 def _clip(level: float, *, rest: int = 5, ramp: int = 4, hold: int = 6) -> np.ndarray:
@@ -105,9 +105,9 @@ def test_empty_dictionary_is_refused() -> None:
 
 def test_on_synthsign_it_beats_a_static_pose_and_reads_the_text() -> None:
     """Behaviour on real corpus data: closer to each sentence than rest, and to its own."""
-    from robostar_generator.data.synth import SynthSign
-    from robostar_generator.eval.geometry import MetricJoints, geometry_scores
-    from robostar_generator.eval.text_dependence import text_dependence
+    from robostar_data.synth import SynthSign
+    from robostar_eval.geometry import MetricJoints, geometry_scores
+    from robostar_eval.text_dependence import text_dependence
 
     corpus = SynthSign(0, n_sentences=200, n_oov=0)
     gt = corpus.split("val")[:8]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from robostar_generator.baselines import (
+from robostar_baselines import (
     BaselineConfigError,
     BaselineInputError,
     BaselineTrainConfig,

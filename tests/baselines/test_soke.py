@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from robostar_generator.baselines import (
+from robostar_baselines import (
     BaselineCheckpointError,
     BaselineConfigError,
     BaselineInputError,
@@ -21,7 +21,7 @@ from robostar_generator.baselines import (
 )
 from robostar_generator.model.exceptions import EmptyTextError
 from robostar_generator.model.retrieval import SEPARATOR, build_from_motions
-from robostar_generator.train import tokenize_motions
+from robostar_training import tokenize_motions
 
 from ._toy import tiny_backbone, tiny_tokenizer, toy_corpus, toy_motions
 

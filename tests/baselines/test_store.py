@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from robostar_generator.baselines import ResultsStore, StoreError, fingerprint, result_key
+from robostar_baselines import ResultsStore, StoreError, fingerprint, result_key
 
 
 def test_done_is_per_fingerprint(tmp_path) -> None:

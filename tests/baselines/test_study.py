@@ -7,8 +7,7 @@ import json
 import pytest
 import torch
 
-from robostar_generator.assets import DEFAULT_DIR
-from robostar_generator.baselines import (
+from robostar_baselines import (
     TABLES,
     VARIANTS,
     BaselineConfigError,
@@ -21,7 +20,8 @@ from robostar_generator.baselines import (
     load_generator,
     write_report,
 )
-from robostar_generator.baselines.report import FIGURES
+from robostar_baselines.report import FIGURES
+from robostar_generator.assets import DEFAULT_DIR
 from robostar_generator.model.retrieval import SEPARATOR
 
 from ._toy import toy_corpus

@@ -1,6 +1,6 @@
 import pytest
 
-from robostar_generator.data.synth import SynthSign
+from robostar_data.synth import SynthSign
 
 
 @pytest.fixture(scope="session")

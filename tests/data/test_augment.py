@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from robostar_generator.data.synth import SynthSign, gloss_string
-from robostar_generator.data.synth.augment import augmentation_motions, held_out_keys
+from robostar_data.synth import SynthSign, gloss_string
+from robostar_data.synth.augment import augmentation_motions, held_out_keys
 
 
 def test_other_seeds_add_sentences_but_none_held_out() -> None:

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
+from robostar_data.synth import SynthSign
+from robostar_data.synth import render as render_module
 from robostar_generator.assets import DEFAULT_DIR, DataDriftError, check_data, verify
-from robostar_generator.data.synth import SynthSign
-from robostar_generator.data.synth import render as render_module
 
 
 @pytest.fixture(scope="module")

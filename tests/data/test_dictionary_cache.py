@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from robostar_core.motion import Motion
-from robostar_generator.data import CorruptFileError, MissingFileError
-from robostar_generator.data.cache import load_motions, save_motions
-from robostar_generator.data.dictionary import load_dictionary, normalize_word, write_dictionary
+from robostar_data import CorruptFileError, MissingFileError
+from robostar_data.cache import load_motions, save_motions
+from robostar_data.dictionary import load_dictionary, normalize_word, write_dictionary
 
 
 def _m(n, seed, **kw):

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from robostar_core.motion import Motion
-from robostar_generator.data.fingerprint import how2sign_fingerprint, motions_fingerprint
-from robostar_generator.data.synth import SynthSign
-from robostar_generator.data.synth import render as render_module
+from robostar_data.fingerprint import how2sign_fingerprint, motions_fingerprint
+from robostar_data.synth import SynthSign
+from robostar_data.synth import render as render_module
 
 
 @pytest.fixture(scope="module")

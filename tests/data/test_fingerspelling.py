@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from robostar_core.motion.rotation import axis_angle_to_matrix
-from robostar_generator.data import FingerspellingError
-from robostar_generator.data.synth import fingerspelling as fs
+from robostar_data import FingerspellingError
+from robostar_data.synth import fingerspelling as fs
 
 
 def test_alphabet_covers_a_to_z_and_fits_well():

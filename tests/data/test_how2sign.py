@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from robostar_core.motion import Motion
-from robostar_generator.data import (
+from robostar_data import (
     CorruptFileError,
     MissingAnnotationError,
     MissingFileError,
     UnknownSplitError,
 )
-from robostar_generator.data.how2sign import (
+from robostar_data.how2sign import (
     LoadReport,
     default_csv_path,
     load_split,
@@ -188,7 +188,7 @@ def test_writer_round_trip(tmp_path):
 
 
 def test_cached_loading(tmp_path):
-    from robostar_generator.data.how2sign import load_split_cached
+    from robostar_data.how2sign import load_split_cached
 
     _write_release(tmp_path / "h2s", "val", [("c1", "x y", 5, 24, 0.2), ("c2", "z", 7, 30, 0.3)])
     cache = tmp_path / "val.npz"

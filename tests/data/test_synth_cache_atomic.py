@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from robostar_generator.data.synth import SynthSign
+from robostar_data.synth import SynthSign
 
 
 def test_damaged_cache_is_rebuilt_not_fatal(tmp_path: Path) -> None:

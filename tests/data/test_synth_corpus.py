@@ -3,11 +3,11 @@ import pytest
 
 from robostar_core.motion import layout
 from robostar_core.motion.fk import BuiltinSkeleton
-from robostar_generator.data import CorpusConfigError, UnknownSplitError, UnknownWordError
-from robostar_generator.data.synth import HANDSHAPES, SPLITS, Signer, SynthSign
-from robostar_generator.data.synth import lexicon as lx
-from robostar_generator.data.synth.corpus import MIN_SIGN_DISTANCE
-from robostar_generator.data.synth.grammar import Grammar, gloss_string
+from robostar_data import CorpusConfigError, UnknownSplitError, UnknownWordError
+from robostar_data.synth import HANDSHAPES, SPLITS, Signer, SynthSign
+from robostar_data.synth import lexicon as lx
+from robostar_data.synth.corpus import MIN_SIGN_DISTANCE
+from robostar_data.synth.grammar import Grammar, gloss_string
 
 FUNCTION_WORDS = {
     "the",
@@ -219,7 +219,7 @@ def test_fingerspelling_palm_faces_forward_fingers_up(small_corpus):
 
 
 def test_shipped_inventory_matches_a_fresh_computation():
-    from robostar_generator.data.synth.corpus import distinct_inventory, sign_inventory
+    from robostar_data.synth.corpus import distinct_inventory, sign_inventory
 
     words = lx.all_words()
     assert sign_inventory(words, seed=0, fps=24.0) == distinct_inventory(words, seed=0, fps=24.0)
@@ -248,7 +248,7 @@ def test_two_handed_signs_keep_hands_on_their_side(small_corpus):
 
 
 def test_soft_limit_is_identity_inside_and_bounded_outside():
-    from robostar_generator.data.synth.render import soft_limit
+    from robostar_data.synth.render import soft_limit
 
     x = np.linspace(-5, 5, 1001)
     y = soft_limit(x, knee=1.2, limit=1.7)
@@ -258,7 +258,7 @@ def test_soft_limit_is_identity_inside_and_bounded_outside():
 
 
 def test_template_anchor_words_are_never_held_out(small_corpus):
-    from robostar_generator.data.synth.corpus import _TEMPLATE_WORDS
+    from robostar_data.synth.corpus import _TEMPLATE_WORDS
 
     assert not set(small_corpus.oov_words) & _TEMPLATE_WORDS
     assert {"have", "go", "like"} <= _TEMPLATE_WORDS

@@ -8,15 +8,15 @@ import collections
 import numpy as np
 import pytest
 
-from robostar_generator.baselines.lexicon import LexiconConcatenation
-from robostar_generator.data.synth import SynthSign
-from robostar_generator.data.synth.word_lists import (
+from robostar_baselines.lexicon import LexiconConcatenation
+from robostar_data.synth import SynthSign
+from robostar_data.synth.word_lists import (
     signable_words,
     word_list_motions,
     word_lists,
     word_lists_fingerprint,
 )
-from robostar_generator.eval.out_of_grammar import CATEGORIES, draw_set, load_set
+from robostar_eval.out_of_grammar import CATEGORIES, draw_set, load_set
 
 
 @pytest.fixture(scope="module")

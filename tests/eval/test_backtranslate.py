@@ -6,18 +6,14 @@ import numpy as np
 import pytest
 import torch
 
-from robostar_generator.eval.backtranslate import (
-    BackTranslator,
-    BTTrainConfig,
-    collate_features,
-    train_backtranslator,
-)
-from robostar_generator.eval.backtranslator import BackTranslatorConfig
-from robostar_generator.eval.bleu import corpus_bleu, resample_to_length
-from robostar_generator.eval.bt_features import chunk_statistics, extract_features
-from robostar_generator.eval.exceptions import CheckpointError, InvalidInputError, MismatchError
-from robostar_generator.eval.text import build_word_tokenizer, content_vocabulary, content_words
+from robostar_eval.backtranslate import BackTranslator, collate_features
+from robostar_eval.backtranslator import BackTranslatorConfig
+from robostar_eval.bleu import corpus_bleu, resample_to_length
+from robostar_eval.bt_features import chunk_statistics, extract_features
+from robostar_eval.exceptions import CheckpointError, InvalidInputError, MismatchError
+from robostar_eval.text import build_word_tokenizer, content_vocabulary, content_words
 from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
+from robostar_training.backtranslator import BTTrainConfig, train_backtranslator
 
 SENTENCES = (
     "the boy reads a book",
@@ -117,7 +113,7 @@ def test_text_side() -> None:
 
 
 def test_the_curve_has_one_row_per_epoch(trained) -> None:
-    from robostar_generator.train.log import CurveLog
+    from robostar_training.log import CurveLog
 
     res, out = trained
     rows = CurveLog.read(out / "log.jsonl")
@@ -172,7 +168,7 @@ def test_load_rejects_a_missing_checkpoint(tmp_path) -> None:
 def test_pretrained_backbone_from_a_local_directory(tmp_path, tokenizer) -> None:
     from transformers import ByT5Tokenizer, T5Config, T5ForConditionalGeneration
 
-    from robostar_generator.eval.backtranslator import HybridFSQT5
+    from robostar_eval.backtranslator import HybridFSQT5
 
     torch.manual_seed(0)
     t5c = T5Config(
@@ -194,7 +190,7 @@ def test_pretrained_backbone_from_a_local_directory(tmp_path, tokenizer) -> None
 
 
 def test_a_killed_run_resumes_to_the_same_history(tokenizer, tmp_path, monkeypatch) -> None:
-    from robostar_generator.eval import backtranslate as bt_mod
+    from robostar_training import backtranslator as bt_mod
 
     cfg = BackTranslatorConfig(
         d_model=32, d_ff=64, d_kv=8, num_heads=4, num_layers=1, code_dim=8, max_new_tokens=8

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robostar_generator.eval.dtw import dtw_cost, dtw_costs, dtw_path
-from robostar_generator.eval.exceptions import InvalidInputError
+from robostar_eval.dtw import dtw_cost, dtw_costs, dtw_path
+from robostar_eval.exceptions import InvalidInputError
 
 
 def _brute_force(cost: np.ndarray) -> float:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robostar_generator.eval.dynamics import (
+from robostar_eval.dynamics import (
     dynamics_scores,
     fit_reference,
     moving_average,
@@ -13,7 +13,7 @@ from robostar_generator.eval.dynamics import (
     transition_magnitudes,
     zscore_stats,
 )
-from robostar_generator.eval.exceptions import InvalidInputError, SequenceTooShortError
+from robostar_eval.exceptions import InvalidInputError, SequenceTooShortError
 from tests.eval._motions import motion_set
 
 

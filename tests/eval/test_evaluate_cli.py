@@ -25,7 +25,7 @@ def evaluate(monkeypatch):
         for s, seed in (("train", 40), ("test", 41))
     }
     monkeypatch.setattr(mod, "_load_split", lambda args, split: splits[split])
-    from robostar_generator.eval.word_recall import WordRecall
+    from robostar_eval.word_recall import WordRecall
 
     test = splits["test"]
     signs = {"ALPHA": test[0].data[4:16], "BETA": test[1].data[4:16]}

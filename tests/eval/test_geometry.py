@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from robostar_core.motion.fk import BuiltinSkeleton
-from robostar_generator.eval.exceptions import InvalidInputError, MismatchError
-from robostar_generator.eval.geometry import (
+from robostar_eval.exceptions import InvalidInputError, MismatchError
+from robostar_eval.geometry import (
     MetricJoints,
     geometry_scores,
     jpe_cost_matrix,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robostar_generator.eval.exceptions import InvalidInputError
-from robostar_generator.eval.procrustes import fit_similarity, pairwise_pa_errors
+from robostar_eval.exceptions import InvalidInputError
+from robostar_eval.procrustes import fit_similarity, pairwise_pa_errors
 
 
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from robostar_core.motion.motion import Motion
-from robostar_generator.eval.exceptions import CheckpointError, InvalidInputError, MismatchError
-from robostar_generator.eval.report import Column, markdown_table
-from robostar_generator.eval.suite import EvalSuite, load_predictions
+from robostar_eval.exceptions import CheckpointError, InvalidInputError, MismatchError
+from robostar_eval.report import Column, markdown_table
+from robostar_eval.suite import EvalSuite, load_predictions
 from tests.eval._motions import motion_set
 
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robostar_baselines.lexicon import LexiconConcatenation
 from robostar_core.motion.sign_search import SignSearchError, subsequence_dtw
-from robostar_generator.baselines.lexicon import LexiconConcatenation
-from robostar_generator.data.synth import SynthSign
-from robostar_generator.eval.exceptions import MismatchError
-from robostar_generator.eval.word_recall import WordRecall
+from robostar_data.synth import SynthSign
+from robostar_eval.exceptions import MismatchError
+from robostar_eval.word_recall import WordRecall
 
 
 def _brute_force(c: np.ndarray) -> float:

@@ -17,7 +17,7 @@ from robostar.export import (
 )
 from robostar_core.motion import Motion
 from robostar_core.motion.fk import BuiltinSkeleton
-from robostar_generator.data.how2sign import load_split
+from robostar_data.how2sign import load_split
 
 
 def motion() -> Motion:
@@ -87,7 +87,7 @@ def test_spoken_to_signed_concatenates_ours_with_its_own_letters(tmp_path: Path)
     from pose_format import Pose
     from spoken_to_signed.gloss_to_pose.concatenate import concatenate_poses
 
-    from robostar_generator.data.synth import SynthSign
+    from robostar_data.synth import SynthSign
 
     clip = SynthSign(0, n_sentences=60, n_oov=0).split("val")[0]  # real signing: hands raised
     path = write_pose(clip, tmp_path / "s.pose")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
-from robostar_generator.provenance import run_record
+from robostar_training.provenance import run_record
 
 
 def test_run_record_quotes_the_command_relative_to_the_working_directory(

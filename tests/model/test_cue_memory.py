@@ -12,7 +12,7 @@ import torch
 from robostar_generator.model import SignGenerator, SignRetriever
 from robostar_generator.model.config import PARTS
 from robostar_generator.model.cue_memory import make_cues
-from robostar_generator.train.dataset import TokenizedExample, collate
+from robostar_training.dataset import TokenizedExample, collate
 
 from ._helpers import random_pyramid, tiny_sign_generator
 

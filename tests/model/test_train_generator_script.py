@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from robostar_core.motion import Motion
-from robostar_generator.data.dictionary import write_dictionary
+from robostar_data.dictionary import write_dictionary
 
 from ._helpers import tiny_sign_generator
 

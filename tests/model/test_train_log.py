@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from robostar_generator.train.log import CurveLog
-from robostar_generator.train.schedule import lr_factor
+from robostar_training.log import CurveLog
+from robostar_training.schedule import lr_factor
 
 
 def test_curve_log_appends_resumes_and_skips_a_torn_last_line(tmp_path: Path) -> None:
@@ -41,7 +41,7 @@ def test_schedule_warms_up_then_decays_to_the_floor() -> None:
 
 
 def test_resume_state_is_atomic_and_a_bad_file_is_a_named_error(tmp_path: Path) -> None:
-    from robostar_generator.train.checkpoint import ResumeError, load_state, save_state
+    from robostar_training.checkpoint import ResumeError, load_state, save_state
 
     path = tmp_path / "r" / "resume.pt"
     assert load_state(path) is None  # nothing to resume

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from robostar_generator.model import SignGenerator
-from robostar_generator.train import (
+from robostar_training import (
     GeneratorTrainConfig,
     Trainer,
     TrainError,
@@ -46,7 +46,7 @@ def _config(tmp_path: Path, **kw) -> GeneratorTrainConfig:
 
 @pytest.fixture(scope="module")
 def synthsign_data():
-    from robostar_generator.data.synth import SynthSign
+    from robostar_data.synth import SynthSign
 
     # held-out sentences must reuse training words, so a tiny corpus has no validation split
     corpus = SynthSign(0, n_sentences=200, n_oov=2, val_fraction=0.1, test_fraction=0.02)

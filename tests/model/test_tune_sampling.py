@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from robostar_generator.model import Sampling, SignGenerator
-from robostar_generator.train import generation_scores, tune_guidance
+from robostar_training import generation_scores, tune_guidance
 
 from ._helpers import tiny_sign_generator
 

@@ -107,7 +107,7 @@ def test_select_branches_hand_computed():
 
 
 def test_sequence_solution_switches_branches_less_than_per_frame_minimum(rt):
-    from robostar_generator.data.synth.corpus import SynthSign
+    from robostar_data.synth.corpus import SynthSign
 
     motion = SynthSign(seed=0, n_sentences=60, n_oov=2).split("val")[0]
     kp = rt.targets(motion.data).hand[:, 1]

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robostar_generator.tokenizer.datasets import DataSpec, UnknownSourceError, load_motions
+from robostar_data.datasets import DataSpec, UnknownSourceError, load_motions
 
 
 def _snapshot(path: Path) -> None:

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from robostar_generator import distributed as D
+from robostar_training import distributed as D
 
 from ._ddp_utils import run_processes
 

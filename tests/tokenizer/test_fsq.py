@@ -26,7 +26,7 @@ def test_paper_codebook_sizes() -> None:
 def test_one_source_for_the_codebook_sizes() -> None:
     """The configs' defaults and a default tokenizer agree with the FSQ levels of the layout."""
     from robostar_core.motion import layout
-    from robostar_generator.eval.backtranslator import BackTranslatorConfig
+    from robostar_eval.backtranslator import BackTranslatorConfig
     from robostar_generator.model.config import GeneratorConfig
     from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
 

@@ -15,13 +15,13 @@ from robostar_generator.tokenizer import (
 )
 from robostar_generator.tokenizer.config import TokenizerConfig
 from robostar_generator.tokenizer.metrics import codebook_stats, evaluate_reconstruction
-from robostar_generator.tokenizer.train import (
+from robostar_training.log import CurveLog
+from robostar_training.tokenizer import (
     TokenizerTrainConfig,
     batches_for_epoch,
     collate,
     train_tokenizer,
 )
-from robostar_generator.train.log import CurveLog
 
 from ._ddp_utils import run_processes
 from .conftest import TINY, pad_batch, procedural_motions
@@ -119,7 +119,7 @@ def test_codebook_stats() -> None:
 
 
 def _ddp_worker(rank: int, out_dir: str) -> None:
-    from robostar_generator import distributed
+    from robostar_training import distributed
 
     for quantizer in ("fsq", "vq"):
         torch.manual_seed(0)

@@ -39,6 +39,7 @@ RIGHT_HAND: Final = slice(75, 120)
 JAW: Final = slice(120, 123)
 EXPRESSION: Final = slice(123, 133)
 FACE: Final = slice(120, 133)  # jaw + expression
+MANUAL: Final = slice(0, 120)  # body joints and both hands: what signs with the hands
 
 # SMPL-X joint indices (0-54 skeleton) of the 10 body joints stored in dims 0:30.
 BODY_JOINT_SMPLX_IDS: Final = (12, 13, 14, 15, 16, 17, 18, 19, 20, 21)

@@ -1,7 +1,7 @@
 """Searching a sign in a longer motion: subsequence DTW over per-frame joint features.
 
 Used by the word-recall metric (does a generated motion sign every dictionary word of its
-sentence? :mod:`robostar_generator.eval.word_recall`); it lives in the core motion library so
+sentence? :mod:`robostar_eval.word_recall`); it lives in the core motion library so
 that product code can search signs with the same definition.
 
 * **Features** (:func:`sign_features`), per frame and in three parts (body, left hand, right

@@ -14,12 +14,19 @@ from __future__ import annotations
 import numpy as np
 
 from robostar_core.motion.fk import BuiltinSkeleton
+from robostar_core.motion.layout import MANUAL
 
-__all__ = ["MAX_SECONDS", "max_frames", "min_jerk", "transition", "transition_length"]
+__all__ = [
+    "MAX_SECONDS",
+    "max_frames",
+    "min_jerk",
+    "transition",
+    "transition_length",
+    "trim_rest",
+]
 
 MAX_SECONDS = 1.0
 """Longest transition with ``max_speed`` [s]."""
-_MANUAL = slice(0, 120)  # body joints and both hands of the 133-D layout (no face)
 _PEAK = 1.875  # peak / mean speed of the minimum-jerk profile
 
 
@@ -54,7 +61,7 @@ def transition_length(
     dist = float(np.linalg.norm(w[1] - w[0], axis=-1).max())
     n = int(np.clip(round(fps * (0.1 + 0.6 * dist)), 3, 12))
     if max_speed is not None:
-        delta = float(np.abs(np.asarray(b, float)[_MANUAL] - np.asarray(a, float)[_MANUAL]).max())
+        delta = float(np.abs(np.asarray(b, float)[MANUAL] - np.asarray(a, float)[MANUAL]).max())
         n = max(n, min(max_frames(fps), int(np.ceil(_PEAK * delta * fps / max_speed)) - 1))
     return n
 
@@ -72,3 +79,26 @@ def transition(
     n = transition_length(a, b, fps=fps, skeleton=skeleton, max_speed=max_speed)
     u = min_jerk(np.arange(1, n + 1) / (n + 1))[:, None]
     return ((1 - u) * np.asarray(a, np.float32) + u * np.asarray(b, np.float32)).astype(np.float32)
+
+
+def trim_rest(data: np.ndarray, *, active_fraction: float = 0.5) -> np.ndarray:
+    """Cut the leading and trailing rest of an isolated-sign clip.
+
+    A dictionary clip starts and ends at rest. Frames before the first and after the last
+    frame whose distance from the clip's rest pose (its first frame, in the :data:`MANUAL`
+    dimensions [rad]) reaches ``active_fraction`` of the clip's largest distance are cut.
+
+    Args:
+        data: (T, 133) clip [rad], starting at rest.
+        active_fraction: share of the clip's largest distance from rest that marks a frame
+            as part of the sign.
+
+    Returns:
+        (T', 133), T' >= 1, a contiguous slice of ``data``.
+    """
+    x = np.asarray(data, dtype=np.float32)
+    dist = np.linalg.norm(x[:, MANUAL] - x[:1, MANUAL], axis=1)  # (T,)
+    if dist.max() <= 1e-6:
+        return x[: max(1, len(x))]
+    active = np.flatnonzero(dist >= active_fraction * dist.max())
+    return x[active[0] : active[-1] + 1]

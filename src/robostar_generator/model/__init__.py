@@ -2,7 +2,7 @@
 
 - :class:`SignGenerator` (``sign_generator.py``): ``load`` / ``save``, ``generate`` ->
   :class:`Generation`, ``generate_stream`` -> :class:`TokenChunk`;
-- :class:`NextScaleGenerator` (``generator.py``): the network and its losses;
+- :class:`NextScaleGenerator` (``next_scale.py``): the network and its losses;
 - ``backbone.py`` (language backbones), ``decoder.py``, ``cross_scale.py``, ``length.py``,
   ``losses.py``, ``corruption.py`` (SC / GCC), ``retrieval.py`` (appendix A.2),
   ``cue_memory.py`` (retrieval cues as decoder memory), ``sampling.py`` (argmax, temperature,

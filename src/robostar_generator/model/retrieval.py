@@ -285,11 +285,11 @@ def build_from_motions(
         dictionary: word -> ``Motion`` instances (``.data`` (T, 133) [rad]).
         tokenizer: the generator's :class:`~robostar_generator.tokenizer.MotionTokenizer`.
         trim_fraction: cut each prototype's leading and trailing rest before encoding it
-            (:func:`robostar_generator.data.dictionary.trim_rest` with this threshold), so its
+            (:func:`robostar_core.motion.transition.trim_rest` with this threshold), so its
             10 codes describe the sign rather than the approach from rest (an extension;
             ``None`` encodes the whole clip, as the paper).
     """
-    from robostar_generator.data.dictionary import trim_rest
+    from robostar_core.motion.transition import trim_rest
 
     def encode(motion) -> dict[str, np.ndarray]:
         data = (
