@@ -45,7 +45,8 @@ from robostar_core.motion.fingerspelling import (
 from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_core.motion.layout import MANUAL
 from robostar_core.motion.transition import min_jerk, transition, trim_rest
-from robostar_generator.model.retrieval import lemma_candidates, normalise_word
+from robostar_core.text import normalize_word
+from robostar_generator.model.retrieval import lemma_candidates
 from robostar_generator.spelling import FUNCTION_WORDS
 
 __all__ = [
@@ -142,7 +143,7 @@ class LexiconConcatenation:
             if not arrays:
                 continue
             text = getattr(instances[0], "text", "") or word
-            key = normalise_word(text) or normalise_word(word)
+            key = normalize_word(text) or normalize_word(word)
             if not key or key in self.signs:
                 continue
             best = arrays[medoid(arrays)]
@@ -160,7 +161,7 @@ class LexiconConcatenation:
     # --- planning ---------------------------------------------------------------------------
     def lookup(self, word: str) -> str | None:
         """Dictionary key of one written word (exact form, then lemma fallback) or ``None``."""
-        w = normalise_word(word)
+        w = normalize_word(word)
         if not w:
             return None
         if w in self.signs:
@@ -171,7 +172,7 @@ class LexiconConcatenation:
         """The per-word actions for ``text`` (sentence order)."""
         items = []
         for word in text.split():
-            w = normalise_word(word)
+            w = normalize_word(word)
             if not w:
                 continue
             key = self.lookup(word)
@@ -196,7 +197,7 @@ class LexiconConcatenation:
             if action.startswith("sign:"):
                 out.append(self.signs[action[5:]])
             elif action == "spell" and self.spell is not None:
-                spelled = np.asarray(self.spell(normalise_word(word)), dtype=np.float32)
+                spelled = np.asarray(self.spell(normalize_word(word)), dtype=np.float32)
                 out.append(trim_rest(spelled, active_fraction=SPELLED_ACTIVE_FRACTION))
         return out
 
@@ -240,7 +241,7 @@ def synthsign_renderer_lookup(corpus) -> Callable[[str], Motion]:
     lex = LexiconConcatenation(corpus.dictionary(), fps=corpus.fps)
     entry: dict[str, str] = {}
     for word in corpus.lexicon:
-        entry.setdefault(normalise_word(lx.surface(word)), word)
+        entry.setdefault(normalize_word(lx.surface(word)), word)
 
     def generate(text: str) -> Motion:
         gloss = [entry[k] for k in lex.plan(text).signed]

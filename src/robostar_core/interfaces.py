@@ -18,6 +18,7 @@ import numpy as np
 from robostar_core.motion import layout
 from robostar_core.motion.errors import FingerspellingError
 from robostar_core.motion.fingerspelling.alphabet import spelling
+from robostar_core.pyramid import PyramidError, scale_lengths
 
 __all__ = [
     "InvalidMessageError",
@@ -138,10 +139,14 @@ class UtteranceTokens:
         L = self.scale_lengths[-1]
         if L < 1:
             raise InvalidMessageError(f"finest_length must be >= 1, got {L}")
-        for d, n in zip(self.divisors, self.scale_lengths, strict=True):
-            if d < 1 or n != max(1, math.ceil(L / d)):
+        try:
+            want = scale_lengths(L, self.divisors)
+        except PyramidError as exc:
+            raise InvalidMessageError(f"scale_divisors: {exc}") from None
+        for d, n, w in zip(self.divisors, self.scale_lengths, want, strict=True):
+            if n != w:
                 raise InvalidMessageError(
-                    f"scale length {n} for divisor {d} != max(1, ceil({L}/{d}))"
+                    f"scale length {n} for divisor {d} != max(1, ceil({L}/{d})) = {w}"
                 )
         if not 0 <= self.finest_available <= L:
             raise InvalidMessageError(f"finest_available {self.finest_available} not in [0, {L}]")

@@ -5,8 +5,8 @@ On disk a dictionary is a folder with one sub-folder per word and one ``.npz`` p
     {root}/{word}/{clip}.npz      keys: data (T, 133) float32, fps (scalar) [frames/s]
 
 Words are the folder names (as given; the paper upper-cases words for matching, which
-:func:`normalize_word` does). Bad clips raise a named error naming the file, or are
-skipped and reported with ``on_error="skip"``.
+:func:`robostar_core.text.normalize_word` does). Bad clips raise a named error naming the
+file, or are skipped and reported with ``on_error="skip"``.
 """
 
 from __future__ import annotations
@@ -22,11 +22,6 @@ from robostar_core.motion import Motion, MotionError
 from robostar_data.errors import CorruptFileError, DataError, MissingFileError
 
 _WORD_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_'\-]*$")
-
-
-def normalize_word(word: str) -> str:
-    """Upper-case alphanumeric form of a word (the paper's lexical matching key)."""
-    return re.sub(r"[^A-Za-z0-9]", "", word).upper()
 
 
 def write_dictionary(root: str | Path, entries: Mapping[str, Sequence[Motion]]) -> Path:

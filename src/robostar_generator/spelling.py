@@ -24,7 +24,7 @@ import numpy as np
 
 from robostar_core.interfaces import MAX_SPELLED_WORDS, spelled_word_fits
 from robostar_core.motion.fingerspelling import Fingerspeller, SpelledWord, insert, spellable
-from robostar_generator.model.retrieval import normalise_word
+from robostar_core.text import normalize_word
 
 __all__ = ["FUNCTION_WORDS", "SpellingPlan", "plan_spelling", "spell_frames", "splice_plan"]
 
@@ -83,7 +83,7 @@ def plan_spelling(
     spelled: list[tuple[str, int]] = []  # (word, signed words before it)
     signed = 0
     for word in str(text).split():
-        w = normalise_word(word)
+        w = normalize_word(word)
         if not w or known(word) or w in function_words:
             kept.append(word)
             signed += 1 if w and w not in function_words else 0

@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import math
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from robostar_core import pyramid
 from robostar_core.interfaces import UtteranceTokens
 from robostar_generator.sign_check import Insertion, SignCheck
 from robostar_generator.spelling import plan_spelling, spell_frames
@@ -110,7 +110,7 @@ def token_stream(
     L = first.length
     fpt = int(generator.tokenizer.factor)
     spelled = spell_frames(plan, L * fpt, fps=float(cfg.fps)) if plan is not None else ()
-    lens = tuple(max(1, math.ceil(L / d)) for d in cfg.divisors)
+    lens = tuple(pyramid.scale_lengths(L, cfg.divisors))
     parts = ("body", "left_hand", "right_hand")
     finest: dict[str, list[np.ndarray]] = {p: [] for p in parts}
     published = 0

@@ -167,7 +167,7 @@ def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
 
 
 def test_synthsign_domain_file_is_cached_by_its_recipe(tmp_path: Path, monkeypatch) -> None:
-    """The app's SynthSign domain file is written once; a cached start generates no text."""
+    """The app's SynthSign domain file is written once; a cached start builds no domain."""
     from robostar import domain
     from robostar_data.synth import lm_text
 
@@ -200,3 +200,19 @@ def test_the_adapted_lm_without_a_domain_is_a_clear_error() -> None:
 
     with pytest.raises(RecognizerError, match="domain text"):
         build_recognizer("pocketsphinx", lm="adapted", domain="")
+
+
+def test_the_recipe_name_follows_the_text_not_the_code() -> None:
+    """The cache name of SynthSign's LM text is a hash of the text itself: equal for equal
+    text (whatever module produced it), different for other seeds."""
+    import hashlib
+    import json
+
+    from robostar_data.synth import lm_text
+
+    sentences, words = lm_text.lm_sentences("train", seed=0, augment_seeds=())
+    want = hashlib.sha256(json.dumps([sentences, words], ensure_ascii=False).encode())
+    assert lm_text.recipe_digest(seed=0, augment_seeds=()) == "synthsign-" + want.hexdigest()[:16]
+    assert lm_text.recipe_digest(seed=1, augment_seeds=()) != lm_text.recipe_digest(
+        seed=0, augment_seeds=()
+    )

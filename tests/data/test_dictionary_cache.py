@@ -4,7 +4,7 @@ import pytest
 from robostar_core.motion import Motion
 from robostar_data import CorruptFileError, MissingFileError
 from robostar_data.cache import load_motions, save_motions
-from robostar_data.dictionary import load_dictionary, normalize_word, write_dictionary
+from robostar_data.dictionary import load_dictionary, write_dictionary
 
 
 def _m(n, seed, **kw):
@@ -31,10 +31,6 @@ def test_dictionary_bad_clip(tmp_path):
     assert len(d["apple"]) == 1 and "001.npz" in skipped[0][0]
     with pytest.raises(MissingFileError):
         load_dictionary(tmp_path / "nope")
-
-
-def test_normalize_word():
-    assert normalize_word("don't") == "DONT" and normalize_word("Sign-Language") == "SIGNLANGUAGE"
 
 
 def test_motion_cache_round_trip(tmp_path):

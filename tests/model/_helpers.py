@@ -8,8 +8,8 @@ from robostar_generator.model import (
     BackboneConfig,
     GeneratorConfig,
     NextScaleGenerator,
+    batch_scale_lengths,
     build_backbone,
-    scale_lengths,
 )
 from robostar_generator.model.config import PARTS
 
@@ -47,7 +47,7 @@ def random_pyramid(
             p: torch.randint(cfg.vocab_sizes[p], (len(lengths), int(L.max())), generator=g)
             for p in PARTS
         }
-        for L in scale_lengths(lengths, cfg.divisors)
+        for L in batch_scale_lengths(lengths, cfg.divisors)
     ]
 
 

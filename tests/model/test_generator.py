@@ -5,14 +5,14 @@ from __future__ import annotations
 import pytest
 import torch
 
-from robostar_generator.model import LengthRangeError, TokenRangeError, scale_lengths
+from robostar_generator.model import LengthRangeError, TokenRangeError, batch_scale_lengths
 from robostar_generator.model.config import PARTS
 
 from ._helpers import random_pyramid, tiny_network
 
 
 def test_scale_lengths_follow_the_paper() -> None:
-    got = scale_lengths(torch.tensor([13, 8, 1, 100]), (8, 4, 2, 1))
+    got = batch_scale_lengths(torch.tensor([13, 8, 1, 100]), (8, 4, 2, 1))
     assert [g.tolist() for g in got] == [
         [2, 1, 1, 13],
         [4, 2, 1, 25],
@@ -66,7 +66,7 @@ def test_padding_never_influences_valid_logits() -> None:
     pyr = random_pyramid(net.config, L)
     base = _logits(net, enc, pyr, L)
     pyr2 = [{p: v.clone() for p, v in s.items()} for s in pyr]
-    lens = scale_lengths(L, net.config.divisors)
+    lens = batch_scale_lengths(L, net.config.divisors)
     for s, n in zip(pyr2, lens, strict=True):
         for p in PARTS:
             s[p][1, int(n[1]) :] = 0
@@ -94,7 +94,7 @@ def test_batched_decoding_equals_one_by_one_and_is_deterministic() -> None:
     texts, L = ["one two", "three", "four five six"], torch.tensor([9, 3, 13])
     batch = net.decode(net.backbone.encode(texts), L)
     again = net.decode(net.backbone.encode(texts), L)
-    lens = scale_lengths(L, net.config.divisors)
+    lens = batch_scale_lengths(L, net.config.divisors)
     for b in range(3):
         single = net.decode(net.backbone.encode([texts[b]]), L[b : b + 1])
         for m, n in enumerate(lens):
@@ -224,7 +224,7 @@ def test_a_teacher_forced_prefix_is_kept_and_conditions_the_finer_scales() -> No
     forced_src = random_pyramid(net.config, L, seed=3)
     for k in (1, 2, 3):
         out = net.decode(enc, L, prefix=forced_src[:k])
-        lens = scale_lengths(L, net.config.divisors)
+        lens = batch_scale_lengths(L, net.config.divisors)
         for m in range(k):
             for p in PARTS:
                 for b in range(2):

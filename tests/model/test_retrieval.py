@@ -7,19 +7,11 @@ import pytest
 
 from robostar_generator.model import SignRetriever, TokenRangeError
 from robostar_generator.model.config import PARTS
-from robostar_generator.model.retrieval import lemma_candidates, normalise_word, resample_codes
+from robostar_generator.model.retrieval import lemma_candidates, resample_codes
 
 
 def _protos(*words: str) -> dict[str, dict[str, np.ndarray]]:
     return {w: {p: np.arange(i, i + 5) for p in PARTS} for i, w in enumerate(words)}
-
-
-def test_normalisation_is_uppercase_alphanumeric() -> None:
-    assert normalise_word("don't,") == "DONT"
-    assert normalise_word("Hello!") == "HELLO"
-    assert normalise_word("Köln") == "KLN"  # non-ASCII letters are not [A-Z0-9]
-    assert normalise_word("2024") == "2024"
-    assert normalise_word("...") == ""
 
 
 def test_lemma_candidates() -> None:

@@ -3,6 +3,7 @@ from __future__ import annotations
 import pytest
 import torch
 
+from robostar_core.pyramid import PyramidError
 from robostar_generator.tokenizer import (
     BODY_LEVELS,
     FSQ,
@@ -27,12 +28,12 @@ def test_scale_lengths_paper_rule() -> None:
 
 @pytest.mark.parametrize("divisors", [(), (4, 8, 1), (8, 4, 2), (2, 2, 1), (0, 1)])
 def test_bad_divisors(divisors: tuple) -> None:
-    with pytest.raises(ShapeError, match="divisors"):
+    with pytest.raises(PyramidError, match="divisors"):
         scale_lengths(10, divisors)
 
 
 def test_scale_lengths_empty_raises() -> None:
-    with pytest.raises(EmptyBatchError, match="0"):
+    with pytest.raises(PyramidError, match="0"):
         scale_lengths(0)
 
 

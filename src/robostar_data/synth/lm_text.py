@@ -2,8 +2,9 @@
 
 :func:`lm_sentences` gives the sentences of a split (training sentences augmented with the
 same grammar's sentences of other seeds, every held-out sentence excluded) and the corpus
-vocabulary; :func:`recipe_digest` names that text without generating it (what determines it:
-the seeds and this package's source), so a caller can cache it.
+vocabulary; :func:`recipe_digest` names that text by its content (a hash of the sentences
+and words), so a caller can cache what it builds from it: the name changes exactly when the
+text does, not when code around it moves.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ import hashlib
 import json
 import re
 from collections.abc import Sequence
-from pathlib import Path
 
 from robostar_data.synth import lexicon as lx
 from robostar_data.synth.corpus import SynthSign
@@ -65,11 +65,8 @@ def lm_sentences(
 
 
 def recipe_digest(*, seed: int = 0, augment_seeds: Sequence[int] = DEFAULT_AUGMENT_SEEDS) -> str:
-    """A name for ``lm_sentences("train", seed, augment_seeds)`` without generating it: the
-    seeds, numpy's version and the source of this package (which determine the sentences)."""
-    import numpy as np
-
-    h = hashlib.sha256(json.dumps([seed, list(augment_seeds), np.__version__]).encode())
-    for path in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(b"\0" + path.name.encode() + b"\0" + path.read_bytes())
+    """A name for ``lm_sentences("train", seed, augment_seeds)``: ``"synthsign-"`` and the
+    head of a sha256 over its sentences and words (generating them takes well under a second)."""
+    sentences, words = lm_sentences("train", seed=seed, augment_seeds=augment_seeds)
+    h = hashlib.sha256(json.dumps([sentences, words], ensure_ascii=False).encode())
     return "synthsign-" + h.hexdigest()[:16]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robostar_core.motion import Motion
-from robostar_data.dictionary import normalize_word as normalise_word
+from robostar_core.text import normalize_word
 from robostar_data.fingerprint import frames_digest
 from robostar_data.synth import lexicon as lx
 from robostar_data.synth.corpus import SynthSign
@@ -63,15 +63,15 @@ def signable_words(corpus: SynthSign) -> list[str]:
     ``fall``; an entry whose written form another entry shares is left out)."""
     owners: dict[str, list[str]] = {}
     for w in corpus.lexicon:
-        owners.setdefault(normalise_word(lx.surface(w)), []).append(w)
+        owners.setdefault(normalize_word(lx.surface(w)), []).append(w)
     held = set(corpus.oov_words)
     return [
         w
         for w in corpus.lexicon
         if w not in held
         and " " not in lx.surface(w)
-        and normalise_word(lx.surface(w))
-        and owners[normalise_word(lx.surface(w))] == [w]
+        and normalize_word(lx.surface(w))
+        and owners[normalize_word(lx.surface(w))] == [w]
     ]
 
 

@@ -30,7 +30,11 @@ from robostar_generator.model.exceptions import (
     LengthRangeError,
     TokenRangeError,
 )
-from robostar_generator.model.next_scale import LossOutput, NextScaleGenerator, scale_lengths
+from robostar_generator.model.next_scale import (
+    LossOutput,
+    NextScaleGenerator,
+    batch_scale_lengths,
+)
 from robostar_generator.model.retrieval import RetrievedSign, SignRetriever, build_from_motions
 from robostar_generator.model.sampling import Sampling
 from robostar_generator.model.sign_generator import Generation, SignGenerator, TokenChunk
@@ -63,8 +67,8 @@ __all__ = [
     "TokenRangeError",
     "align",
     "alignment_indices",
+    "batch_scale_lengths",
     "build_backbone",
     "build_from_motions",
-    "scale_lengths",
     "schedule",
 ]

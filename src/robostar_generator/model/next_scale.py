@@ -20,6 +20,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from robostar_core.pyramid import scale_lengths
 from robostar_generator.model.backbone import EncodedText, LanguageBackbone
 from robostar_generator.model.config import PARTS, GeneratorConfig
 from robostar_generator.model.corruption import ContextCorruption
@@ -38,9 +39,14 @@ from robostar_generator.model.sampling import Sampling, choose
 Tokens = dict[str, torch.Tensor]  # {part: (B, L)} long
 
 
-def scale_lengths(L_M: torch.Tensor, divisors: tuple[int, ...]) -> list[torch.Tensor]:
-    """L_m = max(1, ceil(L_M / d_m)) per scale, each (B,)."""
-    return [torch.clamp(-torch.div(-L_M, d, rounding_mode="floor"), min=1) for d in divisors]
+def batch_scale_lengths(L_M: torch.Tensor, divisors: tuple[int, ...]) -> list[torch.Tensor]:
+    """:func:`robostar_core.pyramid.scale_lengths` of each sentence of a batch: one (B,) long
+    tensor per scale, coarse -> fine, on ``L_M``'s device."""
+    per = [scale_lengths(int(n), divisors) for n in L_M.reshape(-1).tolist()]  # (B, M)
+    return [
+        torch.tensor([p[m] for p in per], dtype=torch.long, device=L_M.device)
+        for m in range(len(divisors))
+    ]
 
 
 @dataclass
@@ -219,7 +225,7 @@ class NextScaleGenerator(nn.Module):
             )
         check_lengths(lengths, self.config.max_tokens)
         for m, (tok, L) in enumerate(
-            zip(scales, scale_lengths(lengths, self.config.divisors), strict=True)
+            zip(scales, batch_scale_lengths(lengths, self.config.divisors), strict=True)
         ):
             for p in PARTS:
                 t = tok[p]
@@ -305,7 +311,7 @@ class NextScaleGenerator(nn.Module):
         """
         self.check_tokens(scales, lengths)
         cfg = self.config
-        lens = scale_lengths(lengths, cfg.divisors)
+        lens = batch_scale_lengths(lengths, cfg.divisors)
         contexts: list[torch.Tensor] = []
         for m in range(cfg.num_scales):
             width = int(lens[m].max())
@@ -404,7 +410,7 @@ class NextScaleGenerator(nn.Module):
         n_real = len(lengths)
         forced = self._check_prefix(prefix, lengths)
         text, lengths, gen = self._guided(text, lengths, sampling, uncond)
-        lens = scale_lengths(lengths, self.config.divisors)
+        lens = batch_scale_lengths(lengths, self.config.divisors)
         contexts: list[torch.Tensor] = []
         memory_kv = self.decoder.memory_kv(text.hidden, text.mask) if use_cache else None
         for m in range(self.config.num_scales):
@@ -453,7 +459,7 @@ class NextScaleGenerator(nn.Module):
         if scales:  # shapes and ids checked as for training
             full = scales + [
                 {p: torch.zeros(len(lengths), int(L.max()), dtype=torch.long) for p in PARTS}
-                for L in scale_lengths(lengths, self.config.divisors)[len(scales) :]
+                for L in batch_scale_lengths(lengths, self.config.divisors)[len(scales) :]
             ]
             self.check_tokens(full, lengths)
         return scales
@@ -483,7 +489,7 @@ class NextScaleGenerator(nn.Module):
         n_real = len(lengths)
         text, lengths, gen = self._guided(text, lengths, sampling, uncond)
         M = self.config.num_scales
-        lens = scale_lengths(lengths, self.config.divisors)
+        lens = batch_scale_lengths(lengths, self.config.divisors)
         widths = [int(L.max()) for L in lens]
         B = len(lengths)
         dev = lengths.device
@@ -533,7 +539,8 @@ class NextScaleGenerator(nn.Module):
         prefix: Sequence[Tokens] = (),
     ) -> list[Tokens]:
         """All scales, coarse to fine, {part: (B, L_m_pad)} each (see :meth:`iter_decode`)."""
-        lens = scale_lengths(lengths, self.config.divisors)
+        check_lengths(lengths, self.config.max_tokens)
+        lens = batch_scale_lengths(lengths, self.config.divisors)
         out = [
             {p: torch.zeros(len(lengths), int(L.max()), dtype=torch.long) for p in PARTS}
             for L in lens

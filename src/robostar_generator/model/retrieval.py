@@ -24,17 +24,16 @@ letter (``"SPELL Q U I N N"``), at most ``max_spelled`` per sentence, after the 
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from robostar_core.text import normalize_word
 from robostar_generator.model.config import PARTS
 from robostar_generator.model.exceptions import TokenRangeError
 
-_NON_ALNUM = re.compile(r"[^A-Z0-9]")
 # (suffix, replacement) tried in order for the lemma fallback; uppercase forms.
 SUFFIX_RULES: tuple[tuple[str, str], ...] = (
     ("IES", "Y"),
@@ -77,11 +76,6 @@ FUNCTION_WORDS = frozenset(
         "THOSE",
     }
 )
-
-
-def normalise_word(word: str) -> str:
-    """Uppercase alphanumeric form of a word (non-ASCII letters and punctuation dropped)."""
-    return _NON_ALNUM.sub("", word.upper())
 
 
 def lemma_candidates(word: str) -> list[str]:
@@ -150,7 +144,7 @@ class SignRetriever:
         self.tokens_per_part = int(tokens_per_part)
         self.prototypes: dict[str, dict[str, np.ndarray]] = {}
         for word, parts in prototypes.items():
-            key = normalise_word(word)
+            key = normalize_word(word)
             missing = [p for p in PARTS if p not in parts]
             if missing or not key:
                 raise TokenRangeError(f"prototype {word!r} lacks parts {missing} or is empty")
@@ -162,7 +156,7 @@ class SignRetriever:
 
     def lookup(self, word: str) -> str | None:
         """Dictionary key for one raw word (exact form, then lemma fallback) or ``None``."""
-        w = normalise_word(word)
+        w = normalize_word(word)
         if not w:
             return None
         if w in self.prototypes:
@@ -186,7 +180,7 @@ class SignRetriever:
             return []
         out: list[str] = []
         for i, word in enumerate(text.split()):
-            w = normalise_word(word)
+            w = normalize_word(word)
             core = word.strip(".,;:!?\"'()")
             if not w.isalpha() or not core[:1].isupper() or self.lookup(word) is not None:
                 continue

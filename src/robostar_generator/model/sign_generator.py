@@ -36,7 +36,7 @@ from robostar_generator.model.exceptions import (
     GeneratorConfigError,
     LengthRangeError,
 )
-from robostar_generator.model.next_scale import NextScaleGenerator, scale_lengths
+from robostar_generator.model.next_scale import NextScaleGenerator, batch_scale_lengths
 from robostar_generator.model.retrieval import SignRetriever
 from robostar_generator.model.sampling import Sampling
 
@@ -285,7 +285,7 @@ class SignGenerator:
             uncond=self._uncond(sampling),
             prefix=prefix,
         )
-        per_scale = scale_lengths(L.cpu(), self.config.divisors)
+        per_scale = batch_scale_lengths(L.cpu(), self.config.divisors)
         out = []
         for b, text in enumerate(texts):
             tok = [
@@ -336,7 +336,7 @@ class SignGenerator:
         [text] = clean_texts([text])
         enc, L, _, _ = self._encode([text], self._lengths([length], 1))
         L_M, finest = int(L[0]), self.config.num_scales - 1
-        lens = [int(n[0]) for n in scale_lengths(L.cpu(), self.config.divisors)]
+        lens = [int(n[0]) for n in batch_scale_lengths(L.cpu(), self.config.divisors)]
         coarse: list[dict[str, list[int]]] = [{p: [] for p in PARTS} for _ in range(finest)]
         buf: dict[str, list[int]] = {p: [] for p in PARTS}
         start = 0

@@ -18,12 +18,13 @@ valid length and padded to the batch maximum at every scale with ``pad_id`` (see
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import torch
+
+from robostar_core.pyramid import DEFAULT_DIVISORS, check_divisors, scale_lengths
 
 from .exceptions import EmptyBatchError, ShapeError
 
@@ -37,8 +38,6 @@ __all__ = [
     "scale_lengths",
 ]
 
-DEFAULT_DIVISORS: tuple[int, ...] = (8, 4, 2, 1)
-
 
 class Quantizer(Protocol):
     """What the pyramid needs from a part quantizer (FSQ or the VQ codebook)."""
@@ -48,33 +47,6 @@ class Quantizer(Protocol):
     def indices_to_codes(self, indices: torch.Tensor) -> torch.Tensor: ...
 
     def nearest_indices(self, vectors: torch.Tensor) -> torch.Tensor: ...
-
-
-def _check_divisors(divisors: Sequence[int]) -> tuple[int, ...]:
-    divs = tuple(divisors)
-    ok = (
-        len(divs) > 0
-        and all(isinstance(d, int) and not isinstance(d, bool) and d >= 1 for d in divs)
-        and all(a > b for a, b in itertools.pairwise(divs))
-        and divs[-1] == 1
-    )
-    if not ok:
-        raise ShapeError(
-            f"divisors must be strictly decreasing positive ints ending in 1, got {divs!r}"
-        )
-    return divs
-
-
-def scale_lengths(L_M: int, divisors: Sequence[int] = DEFAULT_DIVISORS) -> list[int]:
-    """Scale lengths ``L_m = max(1, ceil(L_M / d_m))``, coarsest first.
-
-    Raises:
-        EmptyBatchError: ``L_M < 1`` (an empty sequence has no pyramid).
-    """
-    divs = _check_divisors(divisors)
-    if int(L_M) < 1:
-        raise EmptyBatchError(f"finest length L_M must be >= 1, got {L_M}")
-    return [max(1, -(-int(L_M) // d)) for d in divs]
 
 
 def pool_intervals(L: int, L_m: int) -> list[tuple[int, int]]:
@@ -142,7 +114,7 @@ def build_pyramid(
         EmptyBatchError: a length is < 1 (or the batch is empty).
         TokenIndexError: a valid id lies outside its part's vocabulary.
     """
-    divs = _check_divisors(divisors)
+    divs = check_divisors(divisors)
     parts = list(tokens)
     missing = [p for p in parts if p not in quantizers]
     if not parts or missing:
