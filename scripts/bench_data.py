@@ -29,7 +29,7 @@ import numpy as np
 from robostar_core.motion.fk import BuiltinSkeleton
 from robostar_data.how2sign import load_split, write_split
 from robostar_data.synth import SPLITS, SynthSign
-from robostar_data.synth.fingerspelling import default_alphabet
+from robostar_data.synth.alphabet_fit import default_alphabet
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -176,7 +176,7 @@ def main() -> int:
     }
 
     if not args.no_robot:
-        from robostar_retarget.fingerspelling import check_spelled_word, nearest_letters
+        from robostar_retarget.letter_check import check_spelled_word, nearest_letters
         from robostar_retarget.retargeter import Retargeter
 
         rt = Retargeter()

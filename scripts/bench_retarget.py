@@ -54,7 +54,7 @@ def main() -> int:
 
     from robostar_data.synth.corpus import SynthSign
     from robostar_retarget import ArmIKConfig, RetargetConfig, Retargeter, load_robot
-    from robostar_retarget.fingerspelling import check_letters, default_letter_poses
+    from robostar_retarget.letter_check import check_letters, default_letter_poses
     from robostar_retarget.metrics import table6_rows
 
     model, spec = load_robot(args.robot)

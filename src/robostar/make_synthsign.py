@@ -21,9 +21,9 @@ import sys
 import time
 from pathlib import Path
 
-from robostar_data.cache import save_motions
 from robostar_data.dictionary import write_dictionary
 from robostar_data.how2sign import write_split
+from robostar_data.motion_file import write_motion_file
 from robostar_data.synth import SPLITS, SynthSign
 
 
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         for s in SPLITS:
             write_split(args.out, s, motions[s], progress=True)
     if args.npz:
-        save_motions(
+        write_motion_file(
             args.out / f"synthsign_{args.seed}.npz", [m for s in SPLITS for m in motions[s]]
         )
     if args.dictionary:

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from robostar_core import topics as T
+from robostar_core.errors import RobostarCoreError
 
 __all__ = [
     "BagError",
@@ -57,7 +58,7 @@ MSG_DIRS = (
 )
 
 
-class BagError(RuntimeError):
+class BagError(RobostarCoreError, RuntimeError):
     """A bag could not be written or read; the message says which file and why."""
 
 

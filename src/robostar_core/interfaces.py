@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from robostar_core.errors import RobostarCoreError
 from robostar_core.motion import layout
 from robostar_core.motion.errors import FingerspellingError
 from robostar_core.motion.fingerspelling.alphabet import spelling
@@ -57,7 +58,7 @@ def spelled_word_fits(word: str) -> bool:
         return False
 
 
-class InvalidMessageError(ValueError):
+class InvalidMessageError(RobostarCoreError, ValueError):
     """A received message is malformed; the message names the field and the problem."""
 
 

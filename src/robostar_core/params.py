@@ -14,10 +14,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from robostar_core.errors import RobostarCoreError
+
 __all__ = ["Param", "ParameterError", "declare_parameters"]
 
 
-class ParameterError(ValueError):
+class ParameterError(RobostarCoreError, ValueError):
     """A parameter value outside its declared constraints."""
 
 

@@ -11,13 +11,15 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 
+from robostar_core.errors import RobostarCoreError
+
 __all__ = ["DEFAULT_DIVISORS", "PyramidError", "check_divisors", "scale_lengths"]
 
 DEFAULT_DIVISORS: tuple[int, ...] = (8, 4, 2, 1)
 """The paper's four scales (appendix A.1)."""
 
 
-class PyramidError(ValueError):
+class PyramidError(RobostarCoreError, ValueError):
     """Divisors that do not make a pyramid, or a finest length below 1; names the value."""
 
 

@@ -34,6 +34,8 @@ from typing import Final
 
 import numpy as np
 
+from robostar_core.errors import UnknownJointError
+
 __all__ = [
     "EMBEDDED_MJCF",
     "EMBEDDED_SCENE",
@@ -47,20 +49,6 @@ EMBEDDED_MJCF: Final = Path(__file__).resolve().parent / "assets" / "g1_wuji" / 
 """The G1 (rev 1.0) upper body on a stand with two Wuji-style 20-DoF hands (kinematics)."""
 EMBEDDED_SCENE: Final = EMBEDDED_MJCF.with_name("scene.xml")
 """The same robot with motors, floor and lights: what the simulator loads."""
-
-
-class UnknownJointError(KeyError):
-    """A joint name that is neither a G1 nor a Wuji-hand joint."""
-
-    def __init__(self, name: str) -> None:
-        super().__init__(name)
-        self.name = name
-
-    def __str__(self) -> str:
-        return (
-            f"unknown joint {self.name!r}: expected a G1 joint (e.g. 'left_elbow_joint') or a "
-            "Wuji hand joint ('{side}_finger{1-5}_joint{1-4}')"
-        )
 
 
 @dataclass(frozen=True)
@@ -121,7 +109,11 @@ def joint_limit(name: str) -> JointLimit:
     m = _G1_NAME.match(name)
     if m and m.group(1) in _G1:
         return _G1[m.group(1)]
-    raise UnknownJointError(name)
+    raise UnknownJointError(
+        name,
+        hint="expected a G1 joint (e.g. 'left_elbow_joint') or a Wuji hand joint "
+        "('{side}_finger{1-5}_joint{1-4}')",
+    )
 
 
 def limit_vector(names: list[str] | tuple[str, ...], column: str) -> np.ndarray:

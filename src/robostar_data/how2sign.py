@@ -380,11 +380,11 @@ def load_split_cached(
     Loads ``cache_path`` if it exists, else loads the split (``kwargs`` as for
     :func:`load_split`) and writes the cache. Delete the file after changing options.
     """
-    from robostar_data.cache import load_motions, save_motions
+    from robostar_data.motion_file import read_motion_file, write_motion_file
 
     cache_path = Path(cache_path)
     if cache_path.is_file():
-        return load_motions(cache_path)
+        return read_motion_file(cache_path)
     motions = load_split(root, split, **kwargs)  # type: ignore[arg-type]
-    save_motions(cache_path, motions)
+    write_motion_file(cache_path, motions)
     return motions

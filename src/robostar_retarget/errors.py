@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from robostar_core.errors import UnknownJointError as UnknownJointError  # the one class
+
 
 class RetargetError(Exception):
     """Base class of every error raised by the retargeting package."""
@@ -21,10 +23,3 @@ class UnknownSolverError(RetargetError, ValueError):
 
 class ConfigError(RetargetError, ValueError):
     """A retargeting configuration value is out of range."""
-
-
-class UnknownJointError(RetargetError, KeyError):
-    """A joint name is not part of the robot spec or trajectory."""
-
-    def __str__(self) -> str:  # KeyError would quote the whole message
-        return str(self.args[0]) if self.args else ""

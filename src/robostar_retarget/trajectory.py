@@ -113,6 +113,4 @@ class JointTrajectory:
         try:
             return self.positions[:, self.names.index(name)]
         except ValueError:
-            raise UnknownJointError(
-                f"unknown joint {name!r}; known: {', '.join(self.names)}"
-            ) from None
+            raise UnknownJointError(name, self.names) from None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from robostar_core.errors import UnknownJointError
+
 __all__ = [
     "BridgeError",
     "ConfigError",
@@ -16,18 +18,6 @@ __all__ = [
 
 class RobostarSimError(Exception):
     """Base class of every error raised by robostar_sim."""
-
-
-class UnknownJointError(RobostarSimError, KeyError):
-    """A joint name is not part of the robot model."""
-
-    def __init__(self, name: str, valid: list[str] | tuple[str, ...]) -> None:
-        preview = ", ".join(list(valid)[:8]) + (", ..." if len(valid) > 8 else "")
-        super().__init__(f"unknown joint {name!r}; the model has {len(valid)} joints: {preview}")
-        self.name = name
-
-    def __str__(self) -> str:  # KeyError would add quotes around the whole message
-        return str(self.args[0])
 
 
 class UnknownFrameError(RobostarSimError, ValueError):

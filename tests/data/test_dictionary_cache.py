@@ -3,8 +3,8 @@ import pytest
 
 from robostar_core.motion import Motion
 from robostar_data import CorruptFileError, MissingFileError
-from robostar_data.cache import load_motions, save_motions
 from robostar_data.dictionary import load_dictionary, write_dictionary
+from robostar_data.motion_file import read_motion_file, write_motion_file
 
 
 def _m(n, seed, **kw):
@@ -35,8 +35,8 @@ def test_dictionary_bad_clip(tmp_path):
 
 def test_motion_cache_round_trip(tmp_path):
     ms = [_m(5, 0, text="a b", name="x"), _m(3, 1, fps=30, text="c", name="y")]
-    back = load_motions(save_motions(tmp_path / "c.npz", ms))
+    back = read_motion_file(write_motion_file(tmp_path / "c.npz", ms))
     assert back == ms
     (tmp_path / "bad.npz").write_bytes(b"junk")
     with pytest.raises(CorruptFileError, match=r"bad\.npz"):
-        load_motions(tmp_path / "bad.npz")
+        read_motion_file(tmp_path / "bad.npz")

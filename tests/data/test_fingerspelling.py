@@ -3,7 +3,7 @@ import pytest
 
 from robostar_core.motion.rotation import axis_angle_to_matrix
 from robostar_data import FingerspellingError
-from robostar_data.synth import fingerspelling as fs
+from robostar_data.synth import alphabet_fit as fs
 
 
 def test_alphabet_covers_a_to_z_and_fits_well():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from robostar_core.motion.fingerspelling import LETTERS, default_alphabet, insert
-from robostar_retarget.fingerspelling import check_spelled_word, nearest_letters
+from robostar_retarget.letter_check import check_spelled_word, nearest_letters
 from robostar_retarget.retargeter import Retargeter
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from robostar_retarget import Retargeter, load_robot
-from robostar_retarget.fingerspelling import check_letters, letter_motion
+from robostar_retarget.letter_check import check_letters, letter_motion
 from robostar_retarget.metrics import bound_fraction, table6_rows, violation_fraction
 from robostar_retarget.trajectory import JointTrajectory, RetargetReport
 

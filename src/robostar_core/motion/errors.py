@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from robostar_core.errors import RobostarCoreError, UnknownJointError  # noqa: F401 (one class)
 
-class MotionError(Exception):
+
+class MotionError(RobostarCoreError):
     """Base class of every error raised by the motion package."""
 
 
@@ -21,13 +23,6 @@ class InvalidFpsError(MotionError, ValueError):
 
 class EmptyMotionError(MotionError, ValueError):
     """A motion or a list of motions has no frames."""
-
-
-class UnknownJointError(MotionError, KeyError):
-    """A joint or landmark name is not part of the skeleton."""
-
-    def __str__(self) -> str:  # KeyError would quote the whole message
-        return str(self.args[0]) if self.args else ""
 
 
 class NormalizerError(MotionError, ValueError):

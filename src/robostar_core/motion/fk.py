@@ -131,7 +131,7 @@ def hand_keypoint_names(side: Side) -> tuple[str, ...]:
 
 def _check_side(side: str) -> None:
     if side not in ("left", "right"):
-        raise UnknownJointError(f"side must be 'left' or 'right', got {side!r}")
+        raise UnknownJointError(f"{side}_wrist", ("left_wrist", "right_wrist"))
 
 
 @dataclass(eq=False)
@@ -156,9 +156,7 @@ class FKResult:
         try:
             return self._index[name]
         except KeyError:
-            raise UnknownJointError(
-                f"unknown joint {name!r}; available: {', '.join(self.names)}"
-            ) from None
+            raise UnknownJointError(name, self.names) from None
 
     def joint(self, name: str) -> np.ndarray:
         """(T, 3) position of one joint or landmark [m]."""

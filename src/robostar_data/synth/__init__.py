@@ -15,8 +15,8 @@ glosses), :mod:`render` (timelines, transitions, signer variation, IK), :mod:`fi
 (A-Z from real landmarks), :mod:`corpus` (splits, cache, statistics), :mod:`build_assets`.
 """
 
+from robostar_data.synth.alphabet_fit import FingerspellingAlphabet, default_alphabet
 from robostar_data.synth.corpus import SPLITS, SynthSign
-from robostar_data.synth.fingerspelling import FingerspellingAlphabet, default_alphabet
 from robostar_data.synth.grammar import Sentence, gloss_string
 from robostar_data.synth.phonology import HANDSHAPES, Sign
 from robostar_data.synth.render import Signer

@@ -16,8 +16,8 @@ import argparse
 import json
 from pathlib import Path
 
+from robostar_data.synth.alphabet_fit import SHIPPED_ALPHABET, fit_alphabet
 from robostar_data.synth.corpus import SHIPPED_INVENTORY, write_shipped_inventory
-from robostar_data.synth.fingerspelling import SHIPPED_ALPHABET, fit_alphabet
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -38,7 +38,7 @@ from robostar_data.errors import (
 from robostar_data.synth import grammar as grammar_module
 from robostar_data.synth import lexicon as lx
 from robostar_data.synth import phonology as ph
-from robostar_data.synth.fingerspelling import FingerspellingAlphabet, default_alphabet
+from robostar_data.synth.alphabet_fit import FingerspellingAlphabet, default_alphabet
 from robostar_data.synth.grammar import Grammar, Sentence, gloss_string
 from robostar_data.synth.inventory import FIXED_SIGNS, build_inventory, draw_distinct
 from robostar_data.synth.render import (

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from robostar_generator.errors import CheckpointError as CheckpointError  # the one class
+from robostar_generator.errors import RobostarGeneratorError
 
-class GeneratorError(Exception):
+
+class GeneratorError(RobostarGeneratorError):
     """Base class of every error raised by :mod:`robostar_generator.model`."""
 
 
@@ -25,7 +28,3 @@ class LengthRangeError(GeneratorError, ValueError):
 
 class BackboneError(GeneratorError, ValueError):
     """An unknown backbone kind, a missing checkpoint directory or an unsupported family."""
-
-
-class CheckpointError(GeneratorError, OSError):
-    """A generator checkpoint directory that is missing files or does not match the code."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from robostar_generator.errors import CheckpointError, RobostarGeneratorError
+
 __all__ = [
     "CheckpointError",
     "EmptyBatchError",
@@ -14,7 +16,7 @@ __all__ = [
 ]
 
 
-class TokenizerError(Exception):
+class TokenizerError(RobostarGeneratorError):
     """Base class of every error raised by ``robostar_generator.tokenizer``."""
 
 
@@ -40,7 +42,3 @@ class TokenIndexError(TokenizerError, IndexError):
 
 class OffGridCodeError(TokenizerError, ValueError):
     """A code vector passed to ``codes_to_indices`` is not on the FSQ grid."""
-
-
-class CheckpointError(TokenizerError, RuntimeError):
-    """A tokenizer checkpoint is missing, corrupt, or of an unknown format."""

@@ -5,7 +5,7 @@ One concept per module: ``alphabet`` (the letter handshapes, :func:`spelling`), 
 :class:`StreamSplicer`) and ``reading`` (:func:`read_letters`). The alphabet holds one
 right-hand pose per letter A-Z, fitted to the MediaPipe hand landmarks of the ASL
 fingerspelling lexicon of sign.mt's ``spoken-to-signed`` package
-(``robostar_data.synth.fingerspelling`` fits and rewrites it).
+(``robostar_data.synth.alphabet_fit`` fits and rewrites it).
 
 :class:`Fingerspeller` spells at 4 letters per second beside the right shoulder, palm
 forward, J and Z with their movement, doubled letters slid, digits by handshape or by name

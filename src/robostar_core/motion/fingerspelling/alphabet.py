@@ -3,7 +3,7 @@
 The alphabet (:class:`FingerspellingAlphabet`, shipped as ``robostar_core/assets/
 fingerspelling_ase.npz``) holds one right-hand pose per letter A-Z, fitted to the MediaPipe
 hand landmarks of the ASL fingerspelling lexicon of sign.mt's ``spoken-to-signed`` package
-(``robostar_data.synth.fingerspelling`` fits and rewrites it). :func:`spelling`
+(``robostar_data.synth.alphabet_fit`` fits and rewrites it). :func:`spelling`
 turns a word into handshape symbols: letters A-Z; the digits 0, 2, 6 and 9 use the letter of
 the same ASL handshape (0 = O, 2 = V, 6 = W, 9 = F, see Lifeprint's "ASL numbers" pages); the
 other digits, whose handshapes the alphabet data lacks, are spelled by name (3 -> T-H-R-E-E);

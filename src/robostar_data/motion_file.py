@@ -11,7 +11,7 @@ from robostar_core.motion import Motion, MotionError
 from robostar_data.errors import CorruptFileError, MissingFileError
 
 
-def save_motions(path: str | Path, motions: Sequence[Motion]) -> Path:
+def write_motion_file(path: str | Path, motions: Sequence[Motion]) -> Path:
     """Write motions (data, fps, text, name) to one uncompressed ``.npz``; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -27,8 +27,8 @@ def save_motions(path: str | Path, motions: Sequence[Motion]) -> Path:
     return path
 
 
-def load_motions(path: str | Path) -> list[Motion]:
-    """Read a file written by :func:`save_motions`.
+def read_motion_file(path: str | Path) -> list[Motion]:
+    """Read a file written by :func:`write_motion_file`.
 
     Raises:
         MissingFileError: no such file.
