@@ -42,7 +42,8 @@ from robostar_sim.model import (
     build_sim_model,
     default_model_path,
 )
-from robostar_sim.sim import G1Sim, JointStateSample, SimConfig, TrackingResult
+from robostar_sim.robot_interface import JointStateSample, RobotInterface
+from robostar_sim.sim import G1Sim, SimConfig, TrackingResult
 
 __all__ = [
     "BridgeError",
@@ -58,6 +59,7 @@ __all__ = [
     "JointStateSample",
     "MissingTorqueLimitError",
     "RobostarSimError",
+    "RobotInterface",
     "ShapeMismatchError",
     "SimConfig",
     "SimModel",

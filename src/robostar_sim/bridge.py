@@ -47,6 +47,7 @@ import numpy as np
 from robostar_sim.controller import FollowerConfig, FollowerState, JointReferenceFollower
 from robostar_sim.exceptions import BridgeError
 from robostar_sim.g1_motors import ARM_SDK_JOINTS, ARM_SDK_WEIGHT_SLOT, G1_MOTOR_NAMES, motor_index
+from robostar_sim.robot_interface import JointStateSample
 from robostar_sim.unitree_hg import LowCmd_, LowState_, lowcmd_crc, lowstate_crc
 from robostar_sim.vendor import WAIST_LOCKED_INVALID, describe_motor_error, vendor_gains
 
@@ -381,8 +382,9 @@ class G1Bridge:
         """Whether the ``side`` hand's full measured state has arrived (its commands may go)."""
         return self._hand_ready.get(side, False)
 
-    def joint_state(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
-        """Measured (names, positions [rad], velocities [rad/s], torque estimates [N·m]).
+    def joint_state(self) -> JointStateSample:
+        """The measured joint state: positions [rad], velocities [rad/s], torque estimates
+        [N·m], stamped with the time the latest ``LowState_`` arrived (0 before any).
 
         Hand joints appear once their hand's state has arrived (nothing is reported that was
         not measured).
@@ -392,7 +394,13 @@ class G1Bridge:
             for side, idx in self._hand_sides.items():
                 keep[idx] = self._hand_ready[side]
             names = tuple(n for n, k in zip(self.names, keep, strict=True) if k)
-            return names, self._q[keep], self._dq[keep], self._tau_est[keep]
+            return JointStateSample(
+                stamp=float(self._last_state_t or 0.0),
+                names=names,
+                position=self._q[keep].copy(),
+                velocity=self._dq[keep].copy(),
+                effort=self._tau_est[keep].copy(),
+            )
 
     # ------------------------------------------------------------------- step
     def step(self, now: float) -> BridgeStep:

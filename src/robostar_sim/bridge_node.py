@@ -263,8 +263,12 @@ class BridgeNode(Node):
                     throttle_duration_sec=5.0,
                 )
             return
-        names, q, dq, tau = self.bridge.joint_state()
-        self._pub.publish(joint_state_msg(names, q, dq, tau, stamp=self.get_clock().now().to_msg()))
+        js = self.bridge.joint_state()
+        self._pub.publish(
+            joint_state_msg(
+                js.names, js.position, js.velocity, js.effort, stamp=self.get_clock().now().to_msg()
+            )
+        )
 
     def destroy_node(self) -> None:
         self.loop.stop()

@@ -25,6 +25,7 @@ from robostar_sim.controller import (
 from robostar_sim.exceptions import ConfigError, InvalidReferenceError, ShapeMismatchError
 from robostar_sim.metrics import ExecutionMetrics, execution_metrics
 from robostar_sim.model import SimModel, SimModelConfig, build_sim_model
+from robostar_sim.robot_interface import JointStateSample
 
 __all__ = ["G1Sim", "JointStateSample", "SimConfig", "TrackingResult"]
 
@@ -54,25 +55,6 @@ class SimConfig:
     model: SimModelConfig = field(default_factory=SimModelConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
     compiled_tick: bool = True
-
-
-@dataclass(frozen=True)
-class JointStateSample:
-    """Measured joint state.
-
-    Attributes:
-        stamp: Simulation time [s].
-        names: Joint names.
-        position: [rad], shape (n,).
-        velocity: [rad/s], shape (n,).
-        effort: Applied joint torque [N·m], shape (n,).
-    """
-
-    stamp: float
-    names: tuple[str, ...]
-    position: np.ndarray
-    velocity: np.ndarray
-    effort: np.ndarray
 
 
 @dataclass(frozen=True)

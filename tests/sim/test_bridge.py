@@ -108,7 +108,8 @@ def test_closed_loop_tracks_a_reference_and_hands_get_commands(test_sim_model) -
     for k in range(150):  # 3 s of references: still tracking when measured
         bridge.add_reference(t + 0.02 * k, names, [0.6, -0.4, 0.8])
     run(bridge, fake, t, 3.0)
-    got = dict(zip(*bridge.joint_state()[:2], strict=True))
+    js = bridge.joint_state()
+    got = dict(zip(js.names, js.position, strict=True))
     assert got["left_elbow_joint"] == pytest.approx(0.6, abs=np.radians(4))
     assert got["right_shoulder_pitch_joint"] == pytest.approx(-0.4, abs=np.radians(4))
     assert fake.joint_position("left_elbow_joint") == pytest.approx(0.6, abs=np.radians(4))
@@ -132,7 +133,7 @@ def test_no_hand_command_before_that_hands_state(test_sim_model) -> None:
         bridge.add_reference(t + 0.02 * k, ["left_finger1_joint2"], [0.9])
     t = run(bridge, fake, t, 0.2)
     assert sent and hands == []  # the body runs, the hands wait
-    assert not any("finger" in n for n in bridge.joint_state()[0])  # nothing unmeasured reported
+    assert not any("finger" in n for n in bridge.joint_state().names)  # nothing unmeasured reported
     bridge.on_hand_state("left", WUJI[:10], [0.2] * 10)  # half a hand: still nothing
     t = run(bridge, fake, t, 0.1)
     assert hands == [] and not bridge.hand_ready("left")
@@ -413,7 +414,8 @@ def test_hand_state_is_taken_by_name_with_or_without_side(test_sim_model) -> Non
     assert not bridge.has_state
     wuji_state(bridge, 0.1, sides=("left",))
     bridge.on_hand_state("left", ["finger2_joint1", "left_finger3_joint1", "nope"], [0.3, 0.4, 9])
-    names, q, _, _ = bridge.joint_state()
+    js = bridge.joint_state()
+    names, q = js.names, js.position
     assert q[names.index("left_finger2_joint1")] == pytest.approx(0.3)
     assert q[names.index("left_finger3_joint1")] == pytest.approx(0.4)
     bridge.on_lowstate(FakeG1(test_sim_model).lowstate(), 0.0)

@@ -92,7 +92,7 @@ def test_round_trip_bridge_to_fake_robot_and_back(
         for k in range(400):
             bridge.add_reference(now + 0.02 * k, ["left_elbow_joint"], [0.7])
         i = test_sim_model.index("left_elbow_joint")
-        assert wait_for(lambda: abs(bridge.joint_state()[1][i] - 0.7) < np.radians(5), 15.0)
+        assert wait_for(lambda: abs(bridge.joint_state().position[i] - 0.7) < np.radians(5), 15.0)
         assert bridge.sent_commands > 100
     finally:
         loop.stop()
