@@ -116,6 +116,7 @@ class RetargetNode(Node):
             clock=self._now,
             token_timeout=float(p["token_timeout_s"]),
         )
+        self.service.start()
         self._pub_ref = self.create_publisher(
             JointState, T.JOINT_REFERENCE, T.qos_profile(T.JOINT_REFERENCE)
         )

@@ -168,6 +168,11 @@ class RetargetService:
         # replays one and a failed one's remaining frames report no FINISHED
         self._failed = RecentIds()
         self._closed = RecentIds()
+        self._worker: threading.Thread | None = None
+
+    # -- lifecycle (as GeneratorService: construct, start(), stop()) -------------------------
+    def start(self) -> None:
+        """Start the worker thread that decodes and retargets what is submitted."""
         self._worker = threading.Thread(target=self._run, name="retarget-worker", daemon=True)
         self._worker.start()
 
@@ -183,9 +188,11 @@ class RetargetService:
         with self._lock:
             return self._work.unfinished_tasks == 0 and self.scheduler.buffered == 0
 
-    def stop(self) -> None:
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop the worker after the work queued before this call (up to ``timeout``)."""
         self._work.put(None)
-        self._worker.join(timeout=5.0)
+        if self._worker is not None:
+            self._worker.join(timeout)
 
     # -- output (the node's timer) -----------------------------------------------------------
     def tick(self) -> list[ReferenceFrame]:

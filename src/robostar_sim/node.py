@@ -85,15 +85,13 @@ class SimNode(Node):
             T.qos_profile(T.JOINT_REFERENCE),
         )
         self.create_timer(1.0 / p["publish_rate_hz"], self._publish)
-        self._stop = threading.Event()
         self.loop = SimLoop(
             self.sim,
-            RateLoop(self.sim.config.control_rate_hz, stop=self._stop),
+            RateLoop(self.sim.config.control_rate_hz),
             now=self._now,
             lock=self._lock,
         )
-        self._thread = threading.Thread(target=self.loop.run, name="g1-sim", daemon=True)
-        self._thread.start()
+        self.loop.start()
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -123,8 +121,7 @@ class SimNode(Node):
         )
 
     def destroy_node(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2.0)
+        self.loop.stop()
         if rclpy.ok() and self.loop.lag_s > 0.1:
             self.get_logger().warn(
                 f"simulation ended {self.loop.lag_s:.2f} s behind the wall clock"

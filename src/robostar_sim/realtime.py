@@ -111,6 +111,18 @@ class SimLoop:
         self.lock = lock or threading.Lock()
         self.max_catch_up = max_catch_up
         self.lag_s = 0.0
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        """Run in a background thread until :meth:`stop`."""
+        self._thread = threading.Thread(target=self.run, name="g1-sim", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        """End the loop (its rate loop's ``stop`` event) and join the thread."""
+        self.loop.stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
 
     def run(self) -> None:
         """Step until the loop ends (its ``stop`` event or ``duration_s``)."""

@@ -70,13 +70,15 @@ def test_plan_spells_unknown_words_whatever_their_case() -> None:
 
 
 def _service(decoded: list, decoder_factory) -> RetargetService:
-    return RetargetService(
+    svc = RetargetService(
         retarget=lambda motion, first: motion.data[:, :2].astype(np.float64),
         decoder_factory=decoder_factory,
         scheduler=ReferenceScheduler(24.0, lead=0.0, gap=0.0, max_frames=100_000),
         on_event=lambda *e: None,
         on_decoded=decoded.append,
     )
+    svc.start()
+    return svc
 
 
 def _wait(svc: RetargetService, decoded: list, n: int, timeout: float = 60.0) -> None:

@@ -81,7 +81,7 @@ def make(
             raise ValueError("unreachable target")
         return motion.data[:, :2].astype(np.float64) * 0.01
 
-    return RetargetService(
+    svc = RetargetService(
         retarget=retarget,
         decoder_factory=FakeDecoder,
         scheduler=scheduler or ReferenceScheduler(240.0, lead=0.0, gap=0.0),
@@ -89,6 +89,8 @@ def make(
         on_decoded=decoded.append,
         **service,
     )
+    svc.start()
+    return svc
 
 
 def wait_for(pred, timeout: float = 5.0) -> bool:

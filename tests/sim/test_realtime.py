@@ -127,3 +127,25 @@ def test_sim_loop_rejects_a_zero_catch_up() -> None:
     clock = SimClock()
     with pytest.raises(ConfigError):
         SimLoop(CostlySim(clock, 0.01, 0.0), RateLoop(100.0, clock=clock), max_catch_up=0)
+
+
+def test_sim_loop_starts_in_the_background_and_stops_on_request() -> None:
+    """The node's lifecycle: construct, start() (a thread), stop() (ends it and joins)."""
+    clock = SimClock()
+    sim = CostlySim(clock, 1 / 256, 0.0)
+    stepped = threading.Event()
+
+    def wait(seconds: float) -> None:  # simulated wall clock; lets the test thread run
+        clock.wait(seconds)
+        stepped.set()
+        threading.Event().wait(0.001)
+
+    runner = SimLoop(sim, RateLoop(256.0, clock=clock, wait=wait), now=clock)
+    runner.start()
+    assert stepped.wait(5.0)
+    runner.stop(timeout=5.0)
+    assert runner._thread is not None and not runner._thread.is_alive()
+    done = sim.time
+    assert done > 0
+    threading.Event().wait(0.02)
+    assert sim.time == done  # nothing steps after stop()
