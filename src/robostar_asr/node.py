@@ -61,6 +61,8 @@ from robostar_asr.punctuate import restore
 from robostar_asr.sources import ChunkDecoder, FileSource, MicrophoneSource
 from robostar_asr.stream import StreamResult, StreamTranscriber
 from robostar_core import topics as T
+from robostar_core.events import EventState
+from robostar_core.interfaces import event_msg
 from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import run_node
 
@@ -179,7 +181,7 @@ class AsrNode(Node):
                 self.get_logger().info(f"end of {self.source}: {self.n_published} utterances")
         except AsrError as exc:
             self.get_logger().error(f"audio source failed: {exc}")
-            self._event(PipelineEvent.FAILED, "", f"source: {exc}")
+            self._event(EventState.FAILED, "", f"source: {exc}")
 
     def _consume(self, chunks: Iterable[np.ndarray]) -> None:
         for audio in chunks:
@@ -193,7 +195,7 @@ class AsrNode(Node):
                 results = self.transcriber.process(audio)
             except AsrError as exc:
                 self.get_logger().error(f"recognition failed: {exc}")
-                self._event(PipelineEvent.FAILED, "", str(exc))
+                self._event(EventState.FAILED, "", str(exc))
                 return
         self._publish_all(results)
 
@@ -215,19 +217,18 @@ class AsrNode(Node):
             if r.transcript.explanation:
                 detail += f" {r.transcript.explanation}"
             self.get_logger().info(f"text {text!r} ({detail})")
-            self._event(PipelineEvent.FINISHED, text, detail)
+            self._event(EventState.FINISHED, text, detail)
 
     def _on_start(self, start_s: float) -> None:
-        self._event(PipelineEvent.STARTED, "", f"speech onset at {start_s:.3f} s")
+        self._event(EventState.STARTED, "", f"speech onset at {start_s:.3f} s")
 
     def _on_drop(self, reason: str) -> None:
         self.get_logger().info(f"utterance dropped: {reason}")
-        self._event(PipelineEvent.DROPPED, "", reason)
+        self._event(EventState.DROPPED, "", reason)
 
-    def _event(self, state: int, text: str, detail: str) -> None:
-        ev = PipelineEvent(stage="asr", state=state, text=text, detail=detail)
-        ev.header.stamp = self.get_clock().now().to_msg()
-        self._pub_events.publish(ev)
+    def _event(self, state: EventState, text: str, detail: str) -> None:
+        now = self.get_clock().now().to_msg()
+        self._pub_events.publish(event_msg("asr", state, text=text, detail=detail, stamp=now))
 
     def destroy_node(self) -> None:
         self._stop.set()

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from robostar_core.errors import RobostarCoreError
+from robostar_core.events import EventState
 from robostar_core.motion import layout
 from robostar_core.motion.errors import FingerspellingError
 from robostar_core.motion.fingerspelling.alphabet import spelling
@@ -25,6 +26,7 @@ __all__ = [
     "InvalidMessageError",
     "JointSample",
     "UtteranceTokens",
+    "event_msg",
     "joint_sample_from_msg",
     "joint_state_msg",
     "motion_clip_msg",
@@ -382,3 +384,31 @@ def joint_state_msg(
     if efforts is not None:
         msg.effort = np.asarray(efforts, dtype=np.float64).tolist()
     return msg
+
+
+def event_msg(
+    stage: str,
+    state: EventState,
+    *,
+    utterance_id: str = "",
+    text: str = "",
+    detail: str = "",
+    stamp: Any = None,
+) -> Any:
+    """A ``robostar_msgs/PipelineEvent`` of ``stage`` in ``state`` (every node's events).
+
+    ``state`` is an :class:`~robostar_core.events.EventState` (an int of the same value is
+    accepted and checked), so the message's ``state`` field is always one of its constants.
+    """
+    from robostar_msgs.msg import PipelineEvent
+
+    ev = PipelineEvent(
+        utterance_id=utterance_id,
+        stage=stage,
+        state=int(EventState(state)),
+        text=text,
+        detail=detail,
+    )
+    if stamp is not None:
+        ev.header.stamp = stamp
+    return ev

@@ -45,7 +45,7 @@ from std_msgs.msg import String
 
 from robostar_core import topics as T
 from robostar_core.events import EventState
-from robostar_core.interfaces import UtteranceTokens, pyramid_msg
+from robostar_core.interfaces import UtteranceTokens, event_msg, pyramid_msg
 from robostar_core.params import Param, declare_parameters
 from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
 from robostar_generator.service import GeneratorService
@@ -176,10 +176,8 @@ class GeneratorNode(Node):
         self._pub_tokens.publish(pyramid_msg(pyr, stamp=self.get_clock().now().to_msg()))
 
     def _publish_event(self, state: EventState, uid: str, text: str, detail: str) -> None:
-        ev = PipelineEvent(
-            utterance_id=uid, stage="generator", state=int(state), text=text, detail=detail
-        )
-        ev.header.stamp = self.get_clock().now().to_msg()
+        now = self.get_clock().now().to_msg()
+        ev = event_msg("generator", state, utterance_id=uid, text=text, detail=detail, stamp=now)
         self._pub_events.publish(ev)
         log_event(self.get_logger(), f"{uid}: {state.name} {detail}", problem=state.problem)
 

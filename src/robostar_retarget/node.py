@@ -44,6 +44,7 @@ from robostar_core import topics as T
 from robostar_core.events import EventState
 from robostar_core.interfaces import (
     InvalidMessageError,
+    event_msg,
     joint_sample_from_msg,
     joint_state_msg,
     motion_clip_msg,
@@ -224,11 +225,9 @@ class RetargetNode(Node):
             )
         )
 
-    def _publish_event(self, state: int, uid: str, text: str, detail: str) -> None:
-        ev = PipelineEvent(
-            utterance_id=uid, stage="retarget", state=int(state), text=text, detail=detail
-        )
-        ev.header.stamp = self.get_clock().now().to_msg()
+    def _publish_event(self, state: EventState, uid: str, text: str, detail: str) -> None:
+        now = self.get_clock().now().to_msg()
+        ev = event_msg("retarget", state, utterance_id=uid, text=text, detail=detail, stamp=now)
         self._pub_events.publish(ev)
         state = EventState(state)
         log_event(self.get_logger(), f"{uid}: {state.name} {detail}", problem=state.problem)

@@ -52,8 +52,10 @@ from robostar_msgs.msg import PipelineEvent
 from sensor_msgs.msg import JointState
 
 from robostar_core import topics as T
+from robostar_core.events import EventState
 from robostar_core.interfaces import (
     InvalidMessageError,
+    event_msg,
     joint_sample_from_msg,
     joint_state_msg,
 )
@@ -233,9 +235,8 @@ class BridgeNode(Node):
             return
         self._refusal_reported = True
         self.get_logger().error(str(self.loop.refused))
-        ev = PipelineEvent(stage="controller", state=PipelineEvent.FAILED)
-        ev.detail = str(self.loop.refused)
-        ev.header.stamp = self.get_clock().now().to_msg()
+        now = self.get_clock().now().to_msg()
+        ev = event_msg("controller", EventState.FAILED, detail=str(self.loop.refused), stamp=now)
         self._pub_events.publish(ev)
 
     def _publish(self) -> None:
@@ -247,9 +248,9 @@ class BridgeNode(Node):
                 reason += f"; loop error: {self.loop.error!r}"
             if state is BridgeState.ESTOP:  # one call site per severity (rclpy requires it)
                 self.get_logger().error(f"bridge {state.value}{reason}")
-                ev = PipelineEvent(stage="controller", state=PipelineEvent.FAILED)
-                ev.detail = f"emergency stop{reason}"
-                ev.header.stamp = self.get_clock().now().to_msg()
+                now = self.get_clock().now().to_msg()
+                detail = f"emergency stop{reason}"
+                ev = event_msg("controller", EventState.FAILED, detail=detail, stamp=now)
                 self._pub_events.publish(ev)
             else:
                 self.get_logger().info(f"bridge {state.value}{reason}")

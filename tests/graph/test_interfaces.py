@@ -114,3 +114,22 @@ def test_joint_state_validation() -> None:
     msg = I.joint_state_msg(["a"], np.array([np.inf]))
     with pytest.raises(I.InvalidMessageError, match="non-finite"):
         I.joint_sample_from_msg(msg)
+
+
+def test_every_node_builds_its_events_from_the_core_states() -> None:
+    from robostar_msgs.msg import PipelineEvent
+
+    from robostar_core.events import EventState
+    from robostar_core.interfaces import event_msg
+
+    ev = event_msg("asr", EventState.FAILED, text="hi", detail="source: gone")
+    assert isinstance(ev, PipelineEvent)
+    assert (ev.stage, ev.state, ev.text, ev.detail) == (
+        "asr",
+        PipelineEvent.FAILED,
+        "hi",
+        "source: gone",
+    )
+    assert event_msg("retarget", 2, utterance_id="u1").state == PipelineEvent.FINISHED
+    with pytest.raises(ValueError, match="7"):
+        event_msg("generator", 7)  # not a pipeline-event state
