@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.graph.graph_probe import GraphProbe
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
 
 pytest.importorskip("rclpy")
@@ -63,6 +64,17 @@ class Launch:
             assert self.proc.poll() is None, f"launcher exited:\n{self.log}"
             time.sleep(0.1)
 
+    def alive(self) -> None:
+        assert self.proc.poll() is None, f"launcher exited:\n{self.log}"
+
+    def wait_ready(self, probe: GraphProbe, *names: str, timeout: float = 120) -> dict:
+        """Wait until every named node has its ready endpoint in the graph (its model loaded,
+        :mod:`tests.graph.graph_probe`); returns their GIDs by name."""
+        return {
+            n: probe.wait_ready(n, timeout=timeout, check=self.alive, log=lambda: self.log)
+            for n in names
+        }
+
     def stop(self) -> float:
         t0 = time.monotonic()
         self.proc.send_signal(signal.SIGINT)
@@ -71,16 +83,20 @@ class Launch:
         return time.monotonic() - t0
 
 
-def wait_until_retarget_ready(launch: Launch, n: int, timeout: float = 120) -> None:
-    """Wait for the n-th retarget node (n = 2: the first respawn) to be subscribed and matched
-    with the generator's token publisher (DDS discovery done on its side; the topic's
+def wait_until_retarget_ready(
+    launch: Launch, probe: GraphProbe, before: set[bytes], n: int, timeout: float = 120
+) -> None:
+    """Wait for the n-th retarget node (n = 2: the first respawn): its token subscription in
+    the graph with a GID not in ``before`` (the earlier node's), then matched with the
+    generator's token publisher. The match is DDS discovery on the node's own side, which the
+    graph does not show: that one step still reads the node's log line (the topic's
     TRANSIENT_LOCAL history covers the generator's side)."""
+    probe.wait_ready("retarget", other_than=before, timeout=timeout, check=launch.alive)
     t_end = time.monotonic() + timeout
-    for what in (r"ready: subscribed", r"matched a token publisher"):
-        while len(re.findall(rf"\[retarget\] .*{what}", launch.log)) < n:
-            assert time.monotonic() < t_end, f"retarget not {what} #{n}:\n{launch.log[-4000:]}"
-            assert launch.proc.poll() is None, f"launcher exited:\n{launch.log}"
-            time.sleep(0.1)
+    while len(re.findall(r"\[retarget\] .*matched a token publisher", launch.log)) < n:
+        assert time.monotonic() < t_end, f"retarget #{n} not matched:\n{launch.log[-4000:]}"
+        launch.alive()
+        time.sleep(0.1)
     time.sleep(0.5)
 
 
@@ -190,10 +206,9 @@ def test_graph_end_to_end_with_recording_and_respawn(
         env,
     )
     sentences = ["hello my friend", "where is the library"]
+    probe = GraphProbe()
     try:
-        # the nodes load their models before they subscribe
-        launch.wait_for(r"loaded generator", 120)
-        launch.wait_for(r"token decoder from", 120)
+        ready = launch.wait_ready(probe, "generator", "retarget")  # models loaded
         first = say(sentences[0], env)
         assert first.returncode == 0, first.stdout + first.stderr + launch.log
 
@@ -201,11 +216,12 @@ def test_graph_end_to_end_with_recording_and_respawn(
         [pid] = launch.pids("retarget")
         os.kill(pid, signal.SIGKILL)
         launch.wait_for(r"\[retarget\] started \(pid \d+, start #2\)", 30)
-        wait_until_retarget_ready(launch, 2)  # the respawned node
+        wait_until_retarget_ready(launch, probe, ready["retarget"], 2)  # the respawned node
         second = say(sentences[1], env)
         assert second.returncode == 0, second.stdout + second.stderr + launch.log
         all_pids = [p for n in ("generator", "retarget", "sim", "recorder") for p in launch.pids(n)]
     finally:
+        probe.close()
         took = launch.stop()
     assert took < 10, f"stopping took {took:.1f} s"
     assert not [p for p in all_pids if alive(p)], "orphaned node processes"
@@ -241,8 +257,8 @@ def test_graph_end_to_end_on_the_hardware_bridge_with_the_fake_robot(
     )
     sentences = ["thank you very much"]
     try:
-        launch.wait_for(r"loaded generator", 120)
-        launch.wait_for(r"token decoder from", 120)
+        with GraphProbe() as probe:
+            launch.wait_ready(probe, "generator", "retarget")
         done = say(sentences[0], env)
         assert done.returncode == 0, done.stdout + done.stderr + launch.log
         assert launch.pids("fake_g1") and launch.pids("hardware")

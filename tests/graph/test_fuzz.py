@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.graph.graph_probe import GraphProbe
 from tests.graph.hostile import hostile_messages
 from tests.graph.test_end_to_end import Launch, say
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
@@ -138,10 +139,10 @@ def test_hostile_input_kills_no_node(
         env,
     )  # fmt: skip
     try:
-        launch.wait_for(r"loaded generator", 120)
-        launch.wait_for(r"token decoder from", 120)
-        if controller == "sim":
-            launch.wait_for(r"\[asr\].*recogniser ready", 120)
+        with GraphProbe() as probe:  # models loaded (the graph's state, not the log)
+            launch.wait_ready(
+                probe, "generator", "retarget", *(["asr"] if controller == "sim" else [])
+            )
         before = {name: launch.pids(name) for name in processes}
         assert all(len(p) == 1 for p in before.values()), before
         sent, listed = _publish_hostile(topics, qos=_qos(topics))

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.graph.graph_probe import GraphProbe
 from tests.graph.test_end_to_end import Launch, say, wait_until_retarget_ready
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
 
@@ -96,9 +97,9 @@ def test_retarget_killed_mid_sentence_stops_safely_and_recovers(
         env,
     )  # fmt: skip
     watch = JointStateWatch()
+    probe = GraphProbe()
     try:
-        launch.wait_for(r"loaded generator", 120)
-        launch.wait_for(r"token decoder from", 120)
+        ready = launch.wait_ready(probe, "generator", "retarget")
         n_sched = launch.log.count("frames scheduled")
         subprocess.run(
             [sys.executable, str(SAY), "--discovery-timeout", "60", "hello my good friend"],
@@ -122,9 +123,10 @@ def test_retarget_killed_mid_sentence_stops_safely_and_recovers(
         arm = [i for i, n in enumerate(names) if "shoulder" in n or "elbow" in n]
         assert np.abs(dq_end[:, arm]).max() < 0.3, f"the arms still move {settle} s after the kill"
         # the respawned node subscribes (and is matched), then the next sentence is signed
-        wait_until_retarget_ready(launch, 2)
+        wait_until_retarget_ready(launch, probe, ready["retarget"], 2)
         done = say("thank you", env)
         assert done.returncode == 0, done.stdout + done.stderr + launch.log[-4000:]
     finally:
+        probe.close()
         watch.close()
         launch.stop()
