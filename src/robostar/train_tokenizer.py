@@ -96,11 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--fps", type=float, default=24.0, help="training frame rate [frames/s]")
     t = p.add_argument_group("optimisation")
     t.add_argument("--epochs", type=int, default=20)
-    t.add_argument("--max-steps", type=int)
+    t.add_argument(
+        "--max-updates", "--max-steps", dest="max_updates", type=int,
+        help="stop after this many optimizer updates (all epochs together)",
+    )  # fmt: skip
     t.add_argument("--batch-size", type=int, default=32, help="per process")
     t.add_argument("--lr", type=float, default=2e-4)
     t.add_argument("--lr-schedule", choices=("constant", "cosine"), default="constant")
-    t.add_argument("--warmup-steps", type=int, default=0, help="linear lr warm-up [steps]")
+    t.add_argument(
+        "--warmup-updates", "--warmup-steps", dest="warmup_updates", type=int, default=0,
+        help="linear lr warm-up [updates]",
+    )  # fmt: skip
     t.add_argument("--weight-decay", type=float, default=0.0)
     t.add_argument("--grad-clip", type=float, default=1.0)
     t.add_argument(
@@ -110,7 +116,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="random training window [frames]; 0 = whole sequences",
     )
     t.add_argument("--ckpt-every", type=int, default=200, help="steps between last.pt saves")
-    t.add_argument("--val-every", type=int, default=1, help="epochs between validations")
+    t.add_argument(
+        "--eval-every-epochs", "--val-every", dest="eval_every_epochs", type=int, default=1,
+        help="epochs between validations (0 = never)",
+    )  # fmt: skip
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--no-bf16", action="store_true", help="disable bf16 autocast on CUDA")
     t.add_argument("--no-resume", action="store_true", help="ignore an existing OUT/last.pt")
@@ -170,18 +179,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     train_config = TokenizerTrainConfig(
         epochs=args.epochs,
-        max_steps=args.max_steps,
+        max_updates=args.max_updates,
         batch_size=args.batch_size,
         lr=args.lr,
         weight_decay=args.weight_decay,
         grad_clip=args.grad_clip,
         crop_frames=args.crop_frames or None,
         seed=args.seed,
-        bf16=not args.no_bf16,
-        val_every=args.val_every,
+        amp=not args.no_bf16,
+        eval_every_epochs=args.eval_every_epochs,
         ckpt_every=args.ckpt_every,
         lr_schedule=args.lr_schedule,
-        warmup_steps=args.warmup_steps,
+        warmup_updates=args.warmup_updates,
         init_from=args.init_from,
         decoder_only=args.decoder_only,
     )

@@ -344,11 +344,11 @@ class Study:
                 ),
                 train_config=TokenizerTrainConfig(
                     epochs=10**6,
-                    max_steps=cfg.tokenizer_updates,
+                    max_updates=cfg.tokenizer_updates,
                     batch_size=cfg.tokenizer_batch,
                     crop_frames=64,
                     seed=seed,
-                    val_every=0,
+                    eval_every_epochs=0,
                     progress=cfg.progress,
                 ),
                 out_dir=run,

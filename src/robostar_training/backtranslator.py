@@ -59,9 +59,9 @@ class BTTrainConfig:
     lr: float = 5e-4  # AdamW; ~1e-4 suits a pretrained Flan-T5
     weight_decay: float = 0.01
     grad_clip: float = 1.0
-    warmup_steps: int = 100
+    warmup_updates: int = 100
     patience: int = 8  # epochs without a better validation BLEU-4 before stopping
-    max_val: int | None = 500  # validation sentences decoded per epoch (None = all)
+    val_max: int | None = 500  # validation sentences decoded per epoch (None = all)
     seed: int = 0
     progress: bool = True
     resume: bool = True  # continue from ``out_dir/resume.pt`` (written after every epoch)
@@ -124,7 +124,7 @@ def train_backtranslator(
     bt = BackTranslator(model, tokenizer, text_tok)
 
     train_feats = extract_features(tokenizer, [m for m, _ in train])
-    val_items = list(val)[: tc.max_val] if tc.max_val else list(val)
+    val_items = list(val)[: tc.val_max] if tc.val_max else list(val)
     val_feats = extract_features(tokenizer, [m for m, _ in val_items])
     val_refs = [t for _, t in val_items]
     word_id = {w: i + 1 for i, w in enumerate(cfg.content_vocab)}
@@ -186,7 +186,7 @@ def train_backtranslator(
             losses["loss"].backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
             # the shared schedule: linear warm-up, then cosine decay to 0 at the last update
-            apply_lr(opt, lr_factor(update, total=total, warmup=tc.warmup_steps, min_ratio=0.0))
+            apply_lr(opt, lr_factor(update, total=total, warmup=tc.warmup_updates, min_ratio=0.0))
             opt.step()
             update += 1
             bar.update(1)
@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--batch-size", type=int, default=32)
     ap.add_argument("--lr", type=float, default=5e-4)
     ap.add_argument("--max-train", type=int, help="use only the first N training pairs")
-    ap.add_argument("--max-val", type=int, default=500)
+    ap.add_argument("--val-max", "--max-val", dest="val_max", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     args = ap.parse_args(argv)
@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> None:
         num_heads=args.heads, d_kv=args.d_model // args.heads,
     )  # fmt: skip
     tc = BTTrainConfig(
-        epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, max_val=args.max_val,
+        epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, val_max=args.val_max,
         seed=args.seed,
     )  # fmt: skip
     tok = MotionTokenizer.load(args.tokenizer, device=args.device)

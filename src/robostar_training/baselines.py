@@ -33,7 +33,7 @@ class BaselineTrainConfig:
         batch_size: examples per update.
         lr_new, lr_backbone: AdamW learning rates (paper values 1e-4 / 2e-5).
         weight_decay, grad_clip: AdamW decay and max gradient norm (0 = no clipping).
-        lr_schedule, warmup_steps, min_lr_ratio: the shared schedule
+        lr_schedule, warmup_updates, min_lr_ratio: the shared schedule
             (:func:`robostar_training.schedule.lr_factor`; default constant).
         log_every: updates between log rows (the first update is always logged).
         seed: data order and torch seed.
@@ -48,7 +48,7 @@ class BaselineTrainConfig:
     weight_decay: float = 0.01
     grad_clip: float = 1.0
     lr_schedule: str = "constant"
-    warmup_steps: int = 0
+    warmup_updates: int = 0
     min_lr_ratio: float = 0.1
     log_every: int = 10
     seed: int = 0
@@ -133,7 +133,7 @@ def train_baseline(
             lr_factor(
                 step - 1,
                 total=config.max_updates,
-                warmup=config.warmup_steps,
+                warmup=config.warmup_updates,
                 kind=config.lr_schedule,
                 min_ratio=config.min_lr_ratio,
             ),

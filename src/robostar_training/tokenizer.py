@@ -54,18 +54,18 @@ class TokenizerTrainConfig:
     """Optimisation settings (paper: AdamW 2e-4, clip 1.0, bf16, up to 500 epochs)."""
 
     epochs: int = 20
-    max_steps: int | None = None  # stop after this many optimizer steps (all epochs together)
+    max_updates: int | None = None  # stop after this many optimizer steps (all epochs together)
     batch_size: int = 32  # per process
     lr: float = 2e-4
     weight_decay: float = 0.0
     grad_clip: float = 1.0  # max grad norm per part tokenizer
     crop_frames: int | None = 64  # random training window [frames]; None = whole sequences
     seed: int = 0
-    bf16: bool = True  # autocast to bfloat16 on CUDA (ignored on CPU)
-    val_every: int = 1  # epochs between validations (0 = never)
+    amp: bool = True  # bf16 autocast on CUDA (ignored on CPU)
+    eval_every_epochs: int = 1  # epochs between validations (0 = never)
     ckpt_every: int = 200  # steps between `last.pt` checkpoints (also at every epoch end)
     lr_schedule: str = "constant"  # "constant" or "cosine" (decay to min_lr_ratio at the end)
-    warmup_steps: int = 0  # linear learning-rate warm-up [optimizer steps]
+    warmup_updates: int = 0  # linear learning-rate warm-up [optimizer steps]
     min_lr_ratio: float = 0.1  # final lr / lr of the cosine schedule
     progress: bool = True  # tqdm bar on rank 0
     # warm start from this MotionTokenizer checkpoint: its architecture, weights and
@@ -265,10 +265,10 @@ def train_tokenizer(
         return model.save(path, extra=payload_extra)
 
     def done() -> bool:
-        return tc.max_steps is not None and step >= tc.max_steps
+        return tc.max_updates is not None and step >= tc.max_updates
 
     sha = None
-    total = tc.max_steps if tc.max_steps is not None else None
+    total = tc.max_updates if tc.max_updates is not None else None
     bar = progress(total, "tokenizer", enabled=tc.progress and info.is_main, initial=step)
     curves = CurveLog(out_dir / "log.jsonl" if info.is_main else None, resume=state is not None)
     rng = np.random.default_rng([tc.seed, info.rank, step])
@@ -284,7 +284,7 @@ def train_tokenizer(
             data, lengths = collate(
                 [train[i] for i in batches[bi]], crop_frames=tc.crop_frames, rng=rng
             )
-            with dist_utils.autocast_context(dev, enabled=tc.bf16):
+            with dist_utils.autocast_context(dev, enabled=tc.amp):
                 out = wrapped(torch.from_numpy(data).to(dev), torch.from_numpy(lengths).to(dev))
                 loss, logs = model.loss(out)
             optimizer.zero_grad(set_to_none=True)
@@ -294,7 +294,7 @@ def train_tokenizer(
                 lr_factor(
                     step,
                     total=bar.total or 1,
-                    warmup=tc.warmup_steps,
+                    warmup=tc.warmup_updates,
                     kind=tc.lr_schedule,
                     min_ratio=tc.min_lr_ratio,
                 ),
@@ -318,8 +318,8 @@ def train_tokenizer(
         if batch_in_epoch >= len(batches):
             epoch += 1
             batch_in_epoch = 0
-        validate = val is not None and len(val) > 0 and tc.val_every > 0
-        if validate and (epoch % tc.val_every == 0 or done() or epoch >= tc.epochs):
+        validate = val is not None and len(val) > 0 and tc.eval_every_epochs > 0
+        if validate and (epoch % tc.eval_every_epochs == 0 or done() or epoch >= tc.epochs):
             metrics = evaluate_reconstruction(model, val, batch_size=tc.batch_size)
             model.train()
             entry.update({f"val_{k}": v for k, v in metrics.items()})

@@ -51,7 +51,7 @@ def trained(tokenizer, tmp_path_factory):
         cfg = BackTranslatorConfig(
             d_model=32, d_ff=64, d_kv=8, num_heads=4, num_layers=1, code_dim=8, max_new_tokens=8
         )
-        tc = BTTrainConfig(epochs=12, batch_size=16, lr=3e-3, warmup_steps=5, progress=False)
+        tc = BTTrainConfig(epochs=12, batch_size=16, lr=3e-3, warmup_updates=5, progress=False)
         out = tmp_path_factory.mktemp("bt")
         res = train_backtranslator(
             _toy_pairs(48, 0), _toy_pairs(16, 1), tokenizer=tokenizer, config=cfg,
@@ -195,7 +195,7 @@ def test_a_killed_run_resumes_to_the_same_history(tokenizer, tmp_path, monkeypat
     cfg = BackTranslatorConfig(
         d_model=32, d_ff=64, d_kv=8, num_heads=4, num_layers=1, code_dim=8, max_new_tokens=8
     )
-    tc = BTTrainConfig(epochs=4, batch_size=16, lr=3e-3, warmup_steps=5, progress=False)
+    tc = BTTrainConfig(epochs=4, batch_size=16, lr=3e-3, warmup_updates=5, progress=False)
     pairs = (_toy_pairs(32, 0), _toy_pairs(8, 1))
 
     def train(out):

@@ -17,7 +17,7 @@ def test_train_then_tokenize_synthsign(tmp_path: Path, capsys: pytest.CaptureFix
     out = tmp_path / "tok"
     rc = _script("train_tokenizer").main(
         ["--out", str(out), *corpus, "--width", "8", "--latent-dim", "8", "--depth", "1",
-         "--max-steps", "2", "--batch-size", "4", "--threads", "1"]
+         "--max-updates", "2", "--batch-size", "4", "--threads", "1"]
     )  # fmt: skip
     assert rc == 0 and (out / "best.pt").is_file() and (out / "history.json").is_file()
     tok = MotionTokenizer.load(out / "best.pt")

@@ -88,7 +88,7 @@ def test_max_steps_stops_mid_epoch(tmp_path: Path) -> None:
         train,
         None,
         model_config=TokenizerConfig(**TINY),
-        train_config=_train_cfg(max_steps=2),
+        train_config=_train_cfg(max_updates=2),
         out_dir=tmp_path,
     )
     assert res.history[-1]["step"] == 2
