@@ -79,6 +79,7 @@ def espeak_speaker_model(
     """
     from robostar_data.synth import lm_text
 
+    asr_dir = Path(root or cache_dir()) / "asr"
     key = hashlib.sha256(
         json.dumps(
             [
@@ -87,11 +88,11 @@ def espeak_speaker_model(
                 method,
                 ESPEAK_RATES,
                 _espeak_version(),
-                lm_text.recipe_digest(seed=0, augment_seeds=()),
+                lm_text.recipe_digest(seed=0, augment_seeds=(), memo_dir=asr_dir),
             ]
         ).encode()
     ).hexdigest()[:16]
-    out = Path(root or cache_dir()) / "asr" / f"am-espeak-{key}"
+    out = asr_dir / f"am-espeak-{key}"
     if not (out / "adaptation.json").is_file():
         _build_espeak_model(out, n_sentences=n_sentences, method=method)
     _install_chooser(out)

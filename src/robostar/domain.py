@@ -48,8 +48,9 @@ def synthsign_domain_file(
     augment_seeds: Sequence[int] = lm_text.DEFAULT_AUGMENT_SEEDS,
 ) -> Path:
     """Path of SynthSign's domain text file, written first if it is not cached yet."""
-    key = lm_text.recipe_digest(seed=seed, augment_seeds=augment_seeds)
-    path = Path(root or cache_dir()) / "asr" / f"domain-v{_FORMAT}-{key}.json"
+    asr_dir = Path(root or cache_dir()) / "asr"
+    key = lm_text.recipe_digest(seed=seed, augment_seeds=augment_seeds, memo_dir=asr_dir)
+    path = asr_dir / f"domain-v{_FORMAT}-{key}.json"
     if not path.is_file():
         synthsign_domain(seed=seed, augment_seeds=augment_seeds).save(path)
     return path

@@ -32,4 +32,3 @@ def test_no_config_names_a_shared_concept_otherwise(config: type) -> None:
     names = {f.name for f in dataclasses.fields(config)}
     clashes = {n: SYNONYMS[n] for n in names if n in SYNONYMS}
     assert not clashes, f"{config.__name__}: rename {clashes}"
-

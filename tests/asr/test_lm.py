@@ -216,3 +216,20 @@ def test_the_recipe_name_follows_the_text_not_the_code() -> None:
     assert lm_text.recipe_digest(seed=1, augment_seeds=()) != lm_text.recipe_digest(
         seed=0, augment_seeds=()
     )
+
+
+def test_the_recipe_name_is_remembered_for_unchanged_code(tmp_path: Path, monkeypatch) -> None:
+    """With a memo directory the name is generated once; a second start reads it back."""
+    from robostar_data.synth import lm_text
+
+    first = lm_text.recipe_digest(seed=0, augment_seeds=(), memo_dir=tmp_path)
+    assert first == lm_text.recipe_digest(seed=0, augment_seeds=())  # the same name
+
+    def no_text(*a, **k):
+        raise AssertionError("generated the text although its name was remembered")
+
+    monkeypatch.setattr(lm_text, "lm_sentences", no_text)
+    assert lm_text.recipe_digest(seed=0, augment_seeds=(), memo_dir=tmp_path) == first
+    (next(tmp_path.glob("lm-text-name-*.txt"))).write_text("garbage\n")  # a damaged memo
+    with pytest.raises(AssertionError, match="generated the text"):
+        lm_text.recipe_digest(seed=0, augment_seeds=(), memo_dir=tmp_path)

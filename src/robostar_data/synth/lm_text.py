@@ -4,15 +4,18 @@
 same grammar's sentences of other seeds, every held-out sentence excluded) and the corpus
 vocabulary; :func:`recipe_digest` names that text by its content (a hash of the sentences
 and words), so a caller can cache what it builds from it: the name changes exactly when the
-text does, not when code around it moves.
+text does, not when code around it moves (and, remembered in a memo directory, costs nothing
+on a start with unchanged code).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 from collections.abc import Sequence
+from pathlib import Path
 
 from robostar_data.synth import lexicon as lx
 from robostar_data.synth.corpus import SynthSign
@@ -64,9 +67,44 @@ def lm_sentences(
     return sentences, vocabulary(corpus)
 
 
-def recipe_digest(*, seed: int = 0, augment_seeds: Sequence[int] = DEFAULT_AUGMENT_SEEDS) -> str:
+def recipe_digest(
+    *,
+    seed: int = 0,
+    augment_seeds: Sequence[int] = DEFAULT_AUGMENT_SEEDS,
+    memo_dir: str | Path | None = None,
+) -> str:
     """A name for ``lm_sentences("train", seed, augment_seeds)``: ``"synthsign-"`` and the
-    head of a sha256 over its sentences and words (generating them takes well under a second)."""
+    head of a sha256 over its sentences and words.
+
+    Generating the text takes up to half a minute on a fresh machine (the corpora of every
+    seed are rendered), under a second once they are cached. With ``memo_dir`` the name is
+    remembered there, keyed by what generates the text (the seeds, numpy's version and this
+    package's source), so a later call with the same code reads it back without generating
+    anything; changed code generates once more and, if the text is the same, gets the same
+    name.
+    """
+    memo = None
+    if memo_dir is not None:
+        h = hashlib.sha256(json.dumps([seed, list(augment_seeds), _numpy_version()]).encode())
+        for path in sorted(Path(__file__).parent.glob("*.py")):
+            h.update(b"\0" + path.name.encode() + b"\0" + path.read_bytes())
+        memo = Path(memo_dir) / f"lm-text-name-{h.hexdigest()[:16]}.txt"
+        if memo.is_file():
+            name = memo.read_text().strip()
+            if name.startswith("synthsign-"):
+                return name
     sentences, words = lm_sentences("train", seed=seed, augment_seeds=augment_seeds)
-    h = hashlib.sha256(json.dumps([sentences, words], ensure_ascii=False).encode())
-    return "synthsign-" + h.hexdigest()[:16]
+    digest = hashlib.sha256(json.dumps([sentences, words], ensure_ascii=False).encode())
+    name = "synthsign-" + digest.hexdigest()[:16]
+    if memo is not None:
+        memo.parent.mkdir(parents=True, exist_ok=True)
+        tmp = memo.with_name(f"{memo.name}.{os.getpid()}.tmp")
+        tmp.write_text(name + "\n")
+        os.replace(tmp, memo)  # a concurrent reader sees no file or the whole name
+    return name
+
+
+def _numpy_version() -> str:
+    import numpy as np
+
+    return np.__version__
