@@ -166,6 +166,7 @@ def test_synthsign_vocabulary_covers_held_out_sentences() -> None:
     assert math.isfinite(lm.perplexity(test))
 
 
+@pytest.mark.slow
 def test_synthsign_domain_file_is_cached_by_its_recipe(tmp_path: Path, monkeypatch) -> None:
     """The app's SynthSign domain file is written once; a cached start builds no domain."""
     from robostar import domain

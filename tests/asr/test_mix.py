@@ -67,6 +67,7 @@ def test_bad_weight_and_bad_files(models, tmp_path: Path) -> None:
         read_arpa(tmp_path / "x.arpa")
 
 
+@pytest.mark.slow
 def test_the_mixed_model_is_built_once_and_loaded_by_the_recogniser(tmp_path: Path) -> None:
     from robostar_asr.adapted import mixed_adapted_model
     from robostar_asr.domain import DomainText

@@ -3,10 +3,13 @@ SynthSign, each half with words the domain LM does not know."""
 
 from __future__ import annotations
 
+import pytest
+
 from robostar_asr.eval_sets import open_domain_set
 from robostar_asr.text import normalize
 
 
+@pytest.mark.slow
 def test_halves_are_disjoint_and_outside_the_corpus() -> None:
     from robostar_data.synth.lm_text import DEFAULT_AUGMENT_SEEDS, lm_sentences
 

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import pytest
+
 from robostar_data.synth import SynthSign, gloss_string
 from robostar_data.synth.augment import augmentation_motions, held_out_keys
 
 
+@pytest.mark.slow
 def test_other_seeds_add_sentences_but_none_held_out() -> None:
     base = SynthSign(0, n_sentences=300, n_oov=20)
     texts, glosses, words = held_out_keys(base)

@@ -17,6 +17,7 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
     return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_everyday_jobs_chain(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     ckpt = tiny_generator_checkpoint(tmp_path / "gen")
     g = run(

@@ -13,6 +13,8 @@ import pytest
 
 from tests.models import tiny_generator_checkpoint
 
+pytestmark = pytest.mark.slow  # `make test-fast` skips it (README "Layout")
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

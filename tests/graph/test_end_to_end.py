@@ -21,6 +21,8 @@ import pytest
 from tests.graph.graph_probe import GraphProbe
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
 
+pytestmark = pytest.mark.slow  # `make test-fast` skips it (README "Layout")
+
 pytest.importorskip("rclpy")
 pytest.importorskip("mujoco")
 

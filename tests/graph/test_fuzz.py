@@ -20,6 +20,8 @@ from tests.graph.hostile import hostile_messages
 from tests.graph.test_end_to_end import Launch, say
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
 
+pytestmark = pytest.mark.slow  # `make test-fast` skips it (README "Layout")
+
 pytest.importorskip("rclpy")
 pytest.importorskip("mujoco")
 

@@ -20,6 +20,8 @@ from tests.graph.graph_probe import GraphProbe
 from tests.graph.test_end_to_end import Launch, say, wait_until_retarget_ready
 from tests.models import tiny_generator_checkpoint as tiny_checkpoint
 
+pytestmark = pytest.mark.slow  # `make test-fast` skips it (README "Layout")
+
 pytest.importorskip("rclpy")
 pytest.importorskip("mujoco")
 

@@ -21,6 +21,8 @@ import pytest
 
 from robostar.cli import JOBS
 
+pytestmark = pytest.mark.slow  # `make test-fast` skips it (README "Layout")
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

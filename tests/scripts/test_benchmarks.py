@@ -38,6 +38,7 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "sim.json").read_text()) == report
 
 
+@pytest.mark.slow
 def test_bench_asr_reports_wer_for_both_lms(tmp_path: Path) -> None:
     from robostar_asr.tts import espeak_available
 
@@ -57,6 +58,7 @@ def test_bench_asr_reports_wer_for_both_lms(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.slow
 def test_bench_soak_accounts_for_every_sentence(tmp_path: Path, ros_env: dict[str, str]) -> None:
     """12 sentences (valid, invalid, overlong, a burst past the queue) through the real graph."""
@@ -80,6 +82,7 @@ def test_bench_soak_accounts_for_every_sentence(tmp_path: Path, ros_env: dict[st
     assert set(report["rss_mib"]) == {"generator", "retarget", "sim"}
 
 
+@pytest.mark.slow
 def test_bench_generator_times_a_git_revision_against_the_model() -> None:
     """--baseline-rev runs the product as it was at a revision (here HEAD's own code and
     default) in a child process, alternating with the model."""
