@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     meta_file = args.checkpoint / "generator.json"
     gen = SignGenerator.load(args.checkpoint, device=args.device)
-    if gen.config.uncond_prob <= 0 and any(w != 1.0 for w in args.guidance):
+    if gen.objective.uncond_prob <= 0 and any(w != 1.0 for w in args.guidance):
         print("this checkpoint was trained without prompt dropout: no guidance", file=sys.stderr)
         return 2
     fingerprint = None

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import torch
 
-from robostar_generator.model import BackboneConfig, GeneratorConfig, SignGenerator
+from robostar_generator.model import BackboneConfig, GeneratorConfig, Objective, SignGenerator
 from robostar_generator.model.retrieval import build_from_motions
 from robostar_training import (
     GeneratorTrainConfig,
@@ -158,8 +158,10 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def model_config(args: argparse.Namespace, vocab_sizes: dict[str, int], fps: float):
-    s = args.schedule_scale
+def model_config(
+    args: argparse.Namespace, vocab_sizes: dict[str, int], fps: float
+) -> GeneratorConfig:
+    """The network's architecture from the command line."""
     return GeneratorConfig(
         divisors=tuple(args.divisors),
         vocab_sizes=dict(vocab_sizes),
@@ -169,18 +171,11 @@ def model_config(args: argparse.Namespace, vocab_sizes: dict[str, int], fps: flo
         d_ff=args.d_ff,
         dropout=args.dropout,
         max_tokens=args.max_tokens,
-        self_conditioning=not args.no_sc,
-        context_corruption=not args.no_gcc,
         retrieval=not args.no_retrieval,
         retrieval_top_k=args.retrieval_k,
         retrieval_tokens=args.retrieval_tokens,
         relative_time=args.relative_time,
         retrieval_memory=args.retrieval_memory,
-        uncond_prob=args.uncond_prob,
-        sc_warmup=round(2000 * s),
-        sc_ramp=round(6000 * s),
-        gcc_warmup=round(1000 * s),
-        gcc_ramp=round(5000 * s),
         fps=fps,
         backbone=BackboneConfig(
             kind=args.backbone,
@@ -188,6 +183,21 @@ def model_config(args: argparse.Namespace, vocab_sizes: dict[str, int], fps: flo
             max_length=args.max_prompt,
             frozen=args.freeze_backbone,
         ),
+    )
+
+
+def training_objective(args: argparse.Namespace) -> Objective:
+    """What the network is trained with: SC / GCC switches and their schedules (scaled by
+    ``--schedule-scale``), prompt dropout for guidance; the paper's loss weights."""
+    s = args.schedule_scale
+    return Objective(
+        self_conditioning=not args.no_sc,
+        context_corruption=not args.no_gcc,
+        uncond_prob=args.uncond_prob,
+        sc_warmup=round(2000 * s),
+        sc_ramp=round(6000 * s),
+        gcc_warmup=round(1000 * s),
+        gcc_ramp=round(5000 * s),
     )
 
 
@@ -330,7 +340,9 @@ def warm_start(generator: SignGenerator, checkpoint: Path) -> dict:
 
 def train(args, cfg, tokenizer, train_set, val, val_references=None) -> dict:
     torch.manual_seed(args.seed)
-    generator = SignGenerator.build(cfg, tokenizer, build_retriever(args, tokenizer))
+    generator = SignGenerator.build(
+        cfg, tokenizer, build_retriever(args, tokenizer), objective=training_objective(args)
+    )
     init = warm_start(generator, args.init_from) if args.init_from else None
     from robostar_data.datasets import DataSpec, data_fingerprint
     from robostar_generator.tokenizer.model import sha256_file

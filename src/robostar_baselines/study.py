@@ -416,12 +416,11 @@ class Study:
         )
 
     def generator_config(self, variant: Variant, vocab_sizes: dict[str, int]):
-        """The :class:`GeneratorConfig` of a next-scale variant (schedules scaled, see module)."""
+        """The :class:`GeneratorConfig` (architecture) of a next-scale variant."""
         from robostar_generator.model import GeneratorConfig
 
         cfg = self.config
         size = cfg.sizes[variant.size]
-        U = cfg.updates
         return GeneratorConfig(
             divisors=variant.divisors,
             vocab_sizes=dict(vocab_sizes),
@@ -431,14 +430,23 @@ class Study:
             d_ff=size.d_ff,
             dropout=cfg.dropout,
             max_tokens=cfg.max_tokens,
+            retrieval=variant.retrieval,
+            backbone=self.backbone_config(size),
+        )
+
+    def objective(self, variant: Variant):
+        """The :class:`Objective` of a next-scale variant: its SC / GCC switches, the
+        schedules scaled to the study's update budget (see module)."""
+        from robostar_generator.model import Objective
+
+        U = self.config.updates
+        return Objective(
             self_conditioning=variant.self_conditioning,
             context_corruption=variant.context_corruption,
             sc_warmup=round(2000 / PAPER_UPDATES * U),
             sc_ramp=max(1, round(6000 / PAPER_UPDATES * U)),
             gcc_warmup=round(1000 / PAPER_UPDATES * U),
             gcc_ramp=max(1, round(5000 / PAPER_UPDATES * U)),
-            retrieval=variant.retrieval,
-            backbone=self.backbone_config(size),
         )
 
     def build(self, variant: Variant, seed: int):
@@ -477,7 +485,7 @@ class Study:
         from robostar_generator.model import SignGenerator
 
         gc = self.generator_config(variant, tok.vocab_sizes)
-        gen = SignGenerator.build(gc, tok, retr)
+        gen = SignGenerator.build(gc, tok, retr, objective=self.objective(variant))
         return gen, self.examples(variant.tokenizer, seed, variant.divisors)
 
     # --- training and evaluation -------------------------------------------------------

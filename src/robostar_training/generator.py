@@ -162,16 +162,16 @@ class Trainer:
             self.rng.shuffle(shard)
             for s in range(0, max(1, len(shard) - cfg.batch_size + 1), cfg.batch_size):
                 chunk = [self.train_set[i] for i in shard[s : s + cfg.batch_size]]
-                gcfg = self.generator.config
+                gcfg, obj = self.generator.config, self.generator.objective
                 memory = gcfg.retrieval and gcfg.retrieval_memory
                 yield collate(
                     chunk,
                     prompt=lambda t: self.generator.prompt(t)[0],
-                    retrieval_dropout=gcfg.retrieval_dropout,
+                    retrieval_dropout=obj.retrieval_dropout,
                     rng=self.rng,
                     cues=self.generator.cue_list if memory else None,
                     tokens_per_cue=gcfg.retrieval_tokens,
-                    uncond_prob=gcfg.uncond_prob,
+                    uncond_prob=obj.uncond_prob,
                 )
 
     # --- loop --------------------------------------------------------------------------

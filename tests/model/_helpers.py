@@ -8,6 +8,7 @@ from robostar_generator.model import (
     BackboneConfig,
     GeneratorConfig,
     NextScaleGenerator,
+    Objective,
     batch_scale_lengths,
     build_backbone,
 )
@@ -32,9 +33,12 @@ def tiny_config(**overrides) -> GeneratorConfig:
 
 
 def tiny_network(seed: int = 0, **overrides) -> NextScaleGenerator:
+    """A tiny network; ``overrides`` may name architecture and objective fields alike."""
     torch.manual_seed(seed)
-    cfg = tiny_config(**overrides)
-    return NextScaleGenerator(cfg, build_backbone(cfg.backbone))
+    names = set(Objective.field_names())
+    objective = Objective(**{k: v for k, v in overrides.items() if k in names})
+    cfg = tiny_config(**{k: v for k, v in overrides.items() if k not in names})
+    return NextScaleGenerator(cfg, build_backbone(cfg.backbone), objective)
 
 
 def random_pyramid(

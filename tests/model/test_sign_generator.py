@@ -207,3 +207,43 @@ def test_unconditional_memory_is_reused_until_the_weights_change() -> None:
     fresh = net.condition(net.encode_prompts([""]), None)
     torch.testing.assert_close(again.hidden, fresh.hidden)
     assert gen._uncond(Sampling()) is None
+
+
+def test_the_objective_is_saved_apart_and_a_legacy_checkpoint_loads_unchanged(tmp_path) -> None:
+    """A checkpoint keeps the architecture in "config" and the training objective in
+    "objective"; one written before the split (objective fields inside "config", as the
+    embedded default's) loads with the same objective and decodes the same tokens."""
+    import json
+
+    from robostar_generator.model import Objective, Sampling, SignGenerator
+    from tests.models import tiny_generator_checkpoint
+
+    new = tiny_generator_checkpoint(tmp_path / "new")
+    meta = json.loads((new / "generator.json").read_text())
+    assert "sc_max" not in meta["config"] and meta["objective"]["sc_max"] == 0.15
+    assert set(meta["objective"]) == set(Objective.field_names())
+
+    legacy = tmp_path / "legacy"
+    legacy.mkdir()
+    for f in new.iterdir():
+        if f.is_file():
+            (legacy / f.name).write_bytes(f.read_bytes())
+    objective = dict(meta.pop("objective"), uncond_prob=0.1, sc_warmup=7)
+    meta["config"] = {**meta["config"], **objective}
+    (legacy / "generator.json").write_text(json.dumps(meta))
+
+    a, b = SignGenerator.load(new), SignGenerator.load(legacy)
+    assert b.objective.uncond_prob == 0.1 and b.objective.sc_warmup == 7
+    assert a.config == b.config
+    greedy = Sampling(guidance=1.0)
+    for ga, gb in zip(
+        a.generate(["hello friend", "where is it"], sampling=greedy),
+        b.generate(["hello friend", "where is it"], sampling=greedy),
+        strict=True,
+    ):
+        for sa, sb in zip(ga.scales, gb.scales, strict=True):
+            assert all(np.array_equal(sa[p], sb[p]) for p in PARTS)
+
+    b.save(tmp_path / "resaved")  # converted once: written in the new layout
+    again = json.loads((tmp_path / "resaved" / "generator.json").read_text())
+    assert "uncond_prob" not in again["config"] and again["objective"]["uncond_prob"] == 0.1

@@ -44,7 +44,7 @@ def _script(*args: str) -> subprocess.CompletedProcess:
 
 def test_tune_sampling_script_writes_the_best_scale(tmp_path) -> None:
     gen = tiny_sign_generator(seed=3)
-    gen.config.uncond_prob = 0.1  # as if trained with prompt dropout
+    gen.objective.uncond_prob = 0.1  # as if trained with prompt dropout
     gen.save(tmp_path / "gen")
     args = [str(tmp_path / "gen"), "--synth-cache", str(tmp_path / "cache"), "--n", "3",
             "--corpus-sentences", "120"]  # fmt: skip

@@ -35,6 +35,7 @@ from robostar_generator.model.next_scale import (
     NextScaleGenerator,
     batch_scale_lengths,
 )
+from robostar_generator.model.objective import Objective
 from robostar_generator.model.retrieval import RetrievedSign, SignRetriever, build_from_motions
 from robostar_generator.model.sampling import Sampling
 from robostar_generator.model.sign_generator import Generation, SignGenerator, TokenChunk
@@ -56,6 +57,7 @@ __all__ = [
     "LengthRangeError",
     "LossOutput",
     "NextScaleGenerator",
+    "Objective",
     "PretrainedEncoderBackbone",
     "PromptTruncatedWarning",
     "RetrievedSign",

@@ -59,7 +59,8 @@ class BackboneConfig:
 
 @dataclass
 class GeneratorConfig:
-    """The generator network and its training-time options.
+    """The generator network: its architecture only (the loss weights and schedules it is
+    trained with are :class:`~robostar_generator.model.objective.Objective`).
 
     Attributes:
         divisors: temporal divisors, coarse to fine, the last one 1 (paper: (8, 4, 2, 1);
@@ -69,25 +70,13 @@ class GeneratorConfig:
         n_layers, n_heads, d_ff, dropout: our decoder's size (ignored for HF decoders).
         max_tokens: largest finest-scale length L_M; the length classifier has this many
             classes (paper: 100).
-        length_label_smoothing: epsilon of the length target (paper: 0.02).
-        scale_weights: raw per-scale CE weights; ``None`` = :func:`losses.default_scale_weights`.
-        part_weights: CE weight per part (paper: 1.0, 0.625, 0.625).
-        length_weight, contrastive_weight: lambda_len = 0.20, lambda_con = 0.03.
-        contrastive_tau: InfoNCE temperature (0.07).
-        contrastive_part_weights: motion embedding mix of part token embeddings (0.2, 0.4, 0.4).
-        self_conditioning, context_corruption: switch SC / GCC on (Table 5 ablation).
-        sc_max, sc_warmup, sc_ramp: SC schedule rho(s; 0.15, 2000, 6000) [optimizer updates].
-        gcc_max, gcc_warmup, gcc_ramp: GCC schedule rho(s; 0.12, 1000, 5000).
         retrieval: serialise retrieved dictionary prototypes into the prompt (Table A).
         retrieval_top_k, retrieval_tokens: K = 3 prototypes, 10 tokens per part each (K > 3 is
             an extension: every matched word of a longer sentence gets its cue; 0 tokens keeps
             each prototype's own length, an extension of the cue memory).
-        retrieval_dropout: per-sample probability of dropping the cues in training (0.10).
         retrieval_memory: the cues enter the decoder's cross-attention memory as motion-token
             embeddings instead of being serialised into the text prompt (an extension, see
             :mod:`robostar_generator.model.cue_memory`).
-        uncond_prob: per-sample probability of training with an empty prompt and no cues, so
-            that classifier-free guidance can be used at inference (0 = off; an extension).
         relative_time: add a relative-time embedding to every decoder input (its place in its
             scale) and cue token (its place in the concatenated cues): an extension, see
             :class:`robostar_generator.model.cue_memory.RelativeTime`.
@@ -103,27 +92,10 @@ class GeneratorConfig:
     d_ff: int = 1024
     dropout: float = 0.1
     max_tokens: int = 100
-    length_label_smoothing: float = 0.02
-    scale_weights: tuple[float, ...] | None = None
-    part_weights: tuple[float, float, float] = (1.0, 0.625, 0.625)
-    length_weight: float = 0.20
-    contrastive_weight: float = 0.03
-    contrastive_tau: float = 0.07
-    contrastive_part_weights: tuple[float, float, float] = (0.2, 0.4, 0.4)
-    self_conditioning: bool = True
-    context_corruption: bool = True
-    sc_max: float = 0.15
-    sc_warmup: int = 2000
-    sc_ramp: int = 6000
-    gcc_max: float = 0.12
-    gcc_warmup: int = 1000
-    gcc_ramp: int = 5000
     retrieval: bool = True
     retrieval_top_k: int = 3
     retrieval_tokens: int = 10
-    retrieval_dropout: float = 0.10
     retrieval_memory: bool = False
-    uncond_prob: float = 0.0
     relative_time: bool = False
     fps: float = layout.DEFAULT_FPS
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -132,10 +104,6 @@ class GeneratorConfig:
         if isinstance(self.backbone, dict):
             self.backbone = BackboneConfig(**self.backbone)
         self.divisors = tuple(int(d) for d in self.divisors)
-        if self.scale_weights is not None:
-            self.scale_weights = tuple(float(w) for w in self.scale_weights)
-        self.part_weights = tuple(float(w) for w in self.part_weights)
-        self.contrastive_part_weights = tuple(float(w) for w in self.contrastive_part_weights)
         self.validate()
 
     @property
@@ -154,10 +122,6 @@ class GeneratorConfig:
             raise GeneratorConfigError(f"divisors must be strictly decreasing, got {d}")
         if sorted(self.vocab_sizes) != sorted(PARTS) or min(self.vocab_sizes.values()) < 2:
             raise GeneratorConfigError(f"vocab_sizes must give >= 2 codes for {PARTS}")
-        if self.scale_weights is not None and len(self.scale_weights) != len(d):
-            raise GeneratorConfigError(
-                f"scale_weights {self.scale_weights} must have one weight per divisor {d}"
-            )
         if self.d_model % self.n_heads:
             raise GeneratorConfigError(f"d_model={self.d_model} not divisible by {self.n_heads}")
         if not 1 <= self.max_tokens <= 10000:
@@ -167,9 +131,8 @@ class GeneratorConfig:
                 f"retrieval_top_k={self.retrieval_top_k} must be >= 1 and retrieval_tokens="
                 f"{self.retrieval_tokens} >= 0 (0 = each prototype's own length)"
             )
-        for name in ("sc_max", "gcc_max", "retrieval_dropout", "dropout", "uncond_prob"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise GeneratorConfigError(f"{name}={getattr(self, name)} outside [0, 1]")
+        if not 0.0 <= self.dropout <= 1.0:
+            raise GeneratorConfigError(f"dropout={self.dropout} outside [0, 1]")
         if self.backbone.kind not in ("minilm", "scratch", "hf"):
             raise GeneratorConfigError(
                 f"backbone.kind={self.backbone.kind!r}; expected 'minilm', 'scratch' or 'hf'"

@@ -34,6 +34,7 @@ from robostar_generator.model.losses import (
     symmetric_info_nce,
     total_loss,
 )
+from robostar_generator.model.objective import Objective
 from robostar_generator.model.sampling import Sampling, choose
 
 Tokens = dict[str, torch.Tensor]  # {part: (B, L)} long
@@ -70,11 +71,24 @@ class DecodeStep:
 
 
 class NextScaleGenerator(nn.Module):
-    """Backbone + motion decoder + part embeddings / heads + cross-scale context + length."""
+    """Backbone + motion decoder + part embeddings / heads + cross-scale context + length.
 
-    def __init__(self, config: GeneratorConfig, backbone: LanguageBackbone) -> None:
+    ``config`` is the architecture; ``objective`` (default: the paper's) what :meth:`forward`
+    computes the training loss with (it owns no weights, so a loaded network with another
+    objective decodes the same tokens).
+    """
+
+    def __init__(
+        self,
+        config: GeneratorConfig,
+        backbone: LanguageBackbone,
+        objective: Objective | None = None,
+    ) -> None:
         super().__init__()
         self.config = config
+        self.objective = objective or Objective()
+        self.objective.check_scales(config.num_scales)
+        obj = self.objective
         self.backbone = backbone
         D = backbone.decoder_width or config.d_model
         M = config.num_scales
@@ -89,16 +103,16 @@ class NextScaleGenerator(nn.Module):
         self.length = LengthPredictor(backbone.hidden_size, D, config.max_tokens)
         self.text_proj = nn.Linear(backbone.hidden_size, D)  # contrastive text embedding
         self.corruption = ContextCorruption(
-            self_conditioning=config.self_conditioning,
-            context_corruption=config.context_corruption,
-            sc_max=config.sc_max,
-            sc_warmup=config.sc_warmup,
-            sc_ramp=config.sc_ramp,
-            gcc_max=config.gcc_max,
-            gcc_warmup=config.gcc_warmup,
-            gcc_ramp=config.gcc_ramp,
+            self_conditioning=obj.self_conditioning,
+            context_corruption=obj.context_corruption,
+            sc_max=obj.sc_max,
+            sc_warmup=obj.sc_warmup,
+            sc_ramp=obj.sc_ramp,
+            gcc_max=obj.gcc_max,
+            gcc_warmup=obj.gcc_warmup,
+            gcc_ramp=obj.gcc_ramp,
         )
-        self.scale_weights = config.scale_weights or default_scale_weights(M)
+        self.scale_weights = obj.scale_weights or default_scale_weights(M)
         self.cue_memory = (
             CueMemory(
                 D,
@@ -262,7 +276,7 @@ class NextScaleGenerator(nn.Module):
             lengths: (B,) finest-scale lengths L_M.
             step: optimizer update (SC / GCC schedules; applied only in ``train()`` mode).
         """
-        cfg = self.config
+        obj = self.objective
         if not isinstance(text, EncodedText):
             text = self.encode_prompts(list(text))
         text = self.condition(text, cues)
@@ -278,19 +292,19 @@ class NextScaleGenerator(nn.Module):
             )
         pooled = masked_mean(text.hidden, text.mask)
         len_loss = self.length.loss(
-            self.length(pooled), lengths, smoothing=cfg.length_label_smoothing
+            self.length(pooled), lengths, smoothing=obj.length_label_smoothing
         )
         con_loss = symmetric_info_nce(
-            self.text_proj(pooled), self.motion_embedding(scales[-1], lengths), cfg.contrastive_tau
+            self.text_proj(pooled), self.motion_embedding(scales[-1], lengths), obj.contrastive_tau
         )
         total = total_loss(
             ce,
             scale_weights=self.scale_weights,
-            part_weights=dict(zip(PARTS, cfg.part_weights, strict=True)),
+            part_weights=dict(zip(PARTS, obj.part_weights, strict=True)),
             length_loss=len_loss,
             contrastive_loss=con_loss,
-            length_weight=cfg.length_weight,
-            contrastive_weight=cfg.contrastive_weight,
+            length_weight=obj.length_weight,
+            contrastive_weight=obj.contrastive_weight,
         )
         return LossOutput(total, ce, len_loss, con_loss, acc)
 
@@ -332,7 +346,7 @@ class NextScaleGenerator(nn.Module):
     def motion_embedding(self, finest: Tokens, lengths: torch.Tensor) -> torch.Tensor:
         """Contrastive motion embedding: part embeddings mixed 0.2/0.4/0.4, mean-pooled, (B, D)."""
         width = finest[PARTS[0]].shape[1]
-        w = self.config.contrastive_part_weights
+        w = self.objective.contrastive_part_weights
         e = sum(wp * self.token_embed[p](finest[p]) for wp, p in zip(w, PARTS, strict=True))
         valid = torch.arange(width, device=lengths.device)[None] < lengths[:, None]
         return masked_mean(e, valid)

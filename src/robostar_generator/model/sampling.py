@@ -8,7 +8,7 @@ the default. The extensions here are the usual controls of autoregressive genera
 * ``top_k`` > 0 restricts sampling to the k most likely codes of each part;
 * ``guidance`` w != 1 is classifier-free guidance: ``l = l_uncond + w (l_cond - l_uncond)``
   with ``l_uncond`` the logits for an empty prompt and no cues (a model trained with
-  ``GeneratorConfig.uncond_prob`` > 0 knows that condition); w > 1 follows the text harder.
+  ``Objective.uncond_prob`` > 0 knows that condition); w > 1 follows the text harder.
   The conditional and the unconditional sequence are decoded as one batch of 2B.
 """
 

@@ -37,6 +37,7 @@ from robostar_generator.model.exceptions import (
     LengthRangeError,
 )
 from robostar_generator.model.next_scale import NextScaleGenerator, batch_scale_lengths
+from robostar_generator.model.objective import Objective
 from robostar_generator.model.retrieval import SignRetriever
 from robostar_generator.model.sampling import Sampling
 
@@ -152,7 +153,13 @@ class SignGenerator:
 
     @property
     def config(self) -> GeneratorConfig:
+        """The network's architecture."""
         return self.network.config
+
+    @property
+    def objective(self) -> Objective:
+        """What it is (or was) trained with; ``uncond_prob > 0``: guidance is meaningful."""
+        return self.network.objective
 
     @property
     def device(self) -> torch.device:
@@ -160,12 +167,17 @@ class SignGenerator:
 
     @classmethod
     def build(
-        cls, config: GeneratorConfig, tokenizer: Any, retriever: SignRetriever | None = None
+        cls,
+        config: GeneratorConfig,
+        tokenizer: Any,
+        retriever: SignRetriever | None = None,
+        *,
+        objective: Objective | None = None,
     ) -> SignGenerator:
-        """A freshly initialised generator (backbone weights per ``config.backbone``)."""
-        return cls(
-            NextScaleGenerator(config, build_backbone(config.backbone)), tokenizer, retriever
-        )
+        """A freshly initialised generator (backbone weights per ``config.backbone``) to be
+        trained with ``objective`` (default: the paper's)."""
+        network = NextScaleGenerator(config, build_backbone(config.backbone), objective)
+        return cls(network, tokenizer, retriever)
 
     # --- prompts ----------------------------------------------------------------------
     @property
@@ -388,6 +400,7 @@ class SignGenerator:
         meta = {
             "format": FORMAT_VERSION,
             "config": self.config.to_dict(),
+            "objective": self.objective.to_dict(),
             "provenance": self.provenance,
             "sampling": dataclasses.asdict(self.sampling),
         }
@@ -413,7 +426,7 @@ class SignGenerator:
         meta = json.loads(meta_file.read_text())
         if meta.get("format") != FORMAT_VERSION:
             raise CheckpointError(f"{path}: format {meta.get('format')} != {FORMAT_VERSION}")
-        config = GeneratorConfig(**meta["config"])
+        config, objective = split_config(meta)
         frozen = config.backbone.frozen
         if frozen:  # the encoder comes from its wheel / folder, pinned by version
             recorded, current = meta.get("frozen_backbone"), frozen_backbone_source(config.backbone)
@@ -423,7 +436,9 @@ class SignGenerator:
                     "installed; install the recorded version"
                 )
         assets = None if config.backbone.kind == "scratch" or frozen else path / "backbone"
-        network = NextScaleGenerator(config, build_backbone(config.backbone, assets=assets))
+        network = NextScaleGenerator(
+            config, build_backbone(config.backbone, assets=assets), objective
+        )
         state = torch.load(path / "weights.pt", map_location="cpu", weights_only=True)
         result = network.load_state_dict(state, strict=not frozen)
         if frozen:
@@ -470,3 +485,18 @@ class SignGenerator:
             net.word_vectors([chunk], len(chunk))
         net.train(training)
         return len(words)
+
+
+def split_config(meta: dict[str, Any]) -> tuple[GeneratorConfig, Objective]:
+    """The architecture and the objective of a ``generator.json``.
+
+    Checkpoints written before the two were separated (the embedded default among them) keep
+    the objective's fields inside ``"config"``; they are read from there, so such a checkpoint
+    loads unchanged and decodes the same tokens.
+    """
+    raw = dict(meta["config"])
+    legacy = {k: raw.pop(k) for k in Objective.field_names() if k in raw}
+    try:
+        return GeneratorConfig(**raw), Objective(**{**legacy, **meta.get("objective", {})})
+    except TypeError as exc:
+        raise CheckpointError(f"generator.json does not fit this code: {exc}") from None
