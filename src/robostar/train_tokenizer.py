@@ -27,6 +27,7 @@ from robostar_data.datasets import (
     load_motions,
 )
 from robostar_generator.tokenizer.config import TokenizerConfig
+from robostar_generator.tokenizer.objective import TokenizerObjective
 from robostar_training import distributed
 from robostar_training.provenance import run_record
 from robostar_training.tokenizer import TokenizerTrainConfig, train_tokenizer
@@ -153,11 +154,6 @@ def main(argv: list[str] | None = None) -> int:
             "latent_dim": args.latent_dim,
             "depth": args.depth,
             "dilation_growth": args.dilation_growth,
-            "velocity_weight": args.velocity_weight,
-            "velocity_loss": args.velocity_loss,
-            "hold_weight": args.hold_weight,
-            "hold_threshold": args.hold_threshold,
-            "speed_weight": args.speed_weight,
             "causal_decoder": args.causal_decoder or None,
             "hold_gate": args.hold_gate or None,
         }.items()
@@ -176,6 +172,19 @@ def main(argv: list[str] | None = None) -> int:
         }
         | run_record(),
         **overrides,
+    )
+    objective = TokenizerObjective(
+        **{
+            k: v
+            for k, v in {
+                "velocity_weight": args.velocity_weight,
+                "velocity_loss": args.velocity_loss,
+                "hold_weight": args.hold_weight,
+                "hold_threshold": args.hold_threshold,
+                "speed_weight": args.speed_weight,
+            }.items()
+            if v is not None
+        }
     )
     train_config = TokenizerTrainConfig(
         epochs=args.epochs,
@@ -213,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         arrays(val),
         model_config=model_config,
         train_config=train_config,
+        objective=objective,
         out_dir=args.out,
         resume=not args.no_resume,
         device=args.device,

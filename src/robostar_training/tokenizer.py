@@ -34,6 +34,7 @@ from robostar_generator.tokenizer.model import (
     read_checkpoint,
     sha256_file,
 )
+from robostar_generator.tokenizer.objective import TokenizerObjective
 from robostar_training import distributed as dist_utils
 from robostar_training.log import CurveLog, progress
 from robostar_training.schedule import apply_lr, lr_factor
@@ -138,8 +139,13 @@ def _param_groups_by_part(model: MotionTokenizer) -> dict[str, list[torch.nn.Par
     return {p: [q for q in m.parameters() if q.requires_grad] for p, m in model.parts.items()}
 
 
-def warm_start(checkpoint: str | Path, model_config: TokenizerConfig) -> MotionTokenizer:
-    """The tokenizer at ``checkpoint`` with the loss settings and ``extra`` of ``model_config``.
+def warm_start(
+    checkpoint: str | Path,
+    model_config: TokenizerConfig,
+    objective: TokenizerObjective | None = None,
+) -> MotionTokenizer:
+    """The tokenizer at ``checkpoint``, to be trained with ``objective`` (default: the
+    paper's loss weights), with the ``extra`` of ``model_config``.
 
     Architecture, weights and normalisation statistics are the checkpoint's (a different
     architecture in ``model_config`` is ignored), except that ``model_config.hold_gate`` adds
@@ -158,16 +164,8 @@ def warm_start(checkpoint: str | Path, model_config: TokenizerConfig) -> MotionT
         "init_from": {"path": str(checkpoint), "sha256": sha256_file(checkpoint)},
         "init_extra": dict(model.config.extra),
     }
-    model.config = replace(
-        model.config,
-        velocity_weight=model_config.velocity_weight,
-        velocity_loss=model_config.velocity_loss,
-        hold_weight=model_config.hold_weight,
-        hold_threshold=model_config.hold_threshold,
-        speed_weight=model_config.speed_weight,
-        commitment_weight=model_config.commitment_weight,
-        extra=extra,
-    )
+    model.config = replace(model.config, extra=extra)
+    model.objective = objective or TokenizerObjective()
     return model
 
 
@@ -189,6 +187,7 @@ def train_tokenizer(
     *,
     model_config: TokenizerConfig,
     train_config: TokenizerTrainConfig,
+    objective: TokenizerObjective | None = None,
     out_dir: str | Path,
     resume: bool = True,
     device: str | torch.device | None = None,
@@ -200,6 +199,7 @@ def train_tokenizer(
     Args:
         train, val: raw motions at ``model_config.fps``; ``val`` may be None.
         model_config, train_config: architecture and optimisation.
+        objective: the loss weights (default: the paper's; a resumed run keeps its own).
         out_dir: where ``last.pt`` / ``best.pt`` go (rank 0 writes).
         resume: continue from ``out_dir/last.pt`` if it exists.
         device: default: this rank's CUDA device if available, else CPU.
@@ -226,9 +226,9 @@ def train_tokenizer(
         model = MotionTokenizer.from_payload(state)
         model_config = model.config
     elif tc.init_from is not None:
-        model = warm_start(tc.init_from, model_config)
+        model = warm_start(tc.init_from, model_config, objective)
     else:
-        model = MotionTokenizer(model_config, normalizer or fit_normalizer(train))
+        model = MotionTokenizer(model_config, normalizer or fit_normalizer(train), objective)
     if tc.decoder_only:
         freeze_encoders(model)
     model.to(dev).train()

@@ -148,3 +148,28 @@ def test_normalizer_is_applied(tiny_tokenizer: MotionTokenizer) -> None:
     n = int(lengths[b])
     np.testing.assert_allclose(x[b, :n].numpy(), nz.apply(data[b, :n]), atol=1e-5)
     assert int(loss_mask[b].sum()) == n and int(frame_mask[b].sum()) == 4 * -(-n // 4)
+
+
+def test_the_loss_weights_are_saved_apart_and_a_legacy_checkpoint_loads_unchanged(
+    tmp_path,
+) -> None:
+    """The payload keeps the architecture in "config" and the loss weights in "objective";
+    one written before the split (weights inside "config", as the embedded default's) loads
+    with the same weights and tokenizes the same."""
+    from robostar_generator.tokenizer import TokenizerObjective
+
+    tok = MotionTokenizer(TokenizerConfig(**TINY), objective=TokenizerObjective(hold_weight=0.5))
+    tok.eval()
+    path = tmp_path / "tok.pt"
+    tok.save(path)
+    payload = torch.load(path, weights_only=True)
+    assert "hold_weight" not in payload["config"] and payload["objective"]["hold_weight"] == 0.5
+    payload["config"] = {**payload["config"], **payload.pop("objective")}  # the old layout
+    torch.save(payload, tmp_path / "legacy.pt")
+    old = MotionTokenizer.load(tmp_path / "legacy.pt")
+    assert old.objective == tok.objective and old.config == tok.config
+    x = torch.randn(2, 32, 133)
+    lengths = torch.tensor([32, 20])
+    ids_new, _ = tok.encode(x, lengths)
+    ids_old, _ = old.encode(x, lengths)
+    assert all(torch.equal(ids_new[p], ids_old[p]) for p in ids_new)

@@ -11,6 +11,7 @@ from robostar_generator.tokenizer import (
     EmptyBatchError,
     MotionTokenizer,
     ShapeError,
+    TokenizerObjective,
     fit_normalizer,
 )
 from robostar_generator.tokenizer.config import TokenizerConfig
@@ -185,14 +186,15 @@ def test_decoder_only_warm_start_keeps_every_token_and_changes_the_decoder(
         train,
         None,
         # the default size here: the checkpoint's architecture wins (a hold gate is added)
-        model_config=TokenizerConfig(velocity_weight=1.0, velocity_loss="l1", hold_gate=hold_gate),
+        model_config=TokenizerConfig(hold_gate=hold_gate),
         train_config=_train_cfg(epochs=3, init_from=str(start), decoder_only=True),
+        objective=TokenizerObjective(velocity_weight=1.0, velocity_loss="l1"),
         out_dir=tmp_path / "b",
     )
     after = MotionTokenizer.load(res.last_checkpoint)
     # the checkpoint's architecture and statistics, the new loss settings, the start recorded
     assert after.config.width == TINY["width"]
-    assert (after.config.velocity_weight, after.config.velocity_loss) == (1.0, "l1")
+    assert (after.objective.velocity_weight, after.objective.velocity_loss) == (1.0, "l1")
     assert after.config.extra["init_from"]["path"] == str(start)
     np.testing.assert_array_equal(after.normalizer.std, before.normalizer.std)
     data, lengths = pad_batch(train)
@@ -243,8 +245,8 @@ def test_l1_velocity_loss_charges_a_small_jitter_in_proportion(tiny_tokenizer) -
     out.recon = out.target + jitter.expand_as(out.target)
     logs = {}
     for kind in ("smooth_l1", "l1"):
-        tiny_tokenizer.config = replace(
-            tiny_tokenizer.config, velocity_weight=1.0, velocity_loss=kind
+        tiny_tokenizer.objective = replace(
+            tiny_tokenizer.objective, velocity_weight=1.0, velocity_loss=kind
         )
         logs[kind] = tiny_tokenizer.loss(out)[1]["vel_body"]
     assert logs["l1"] == pytest.approx(0.02, rel=1e-4)  # |+-0.01 - -+0.01|
@@ -257,7 +259,9 @@ def test_hold_penalty_charges_motion_only_where_the_target_holds_still(tiny_toke
     ramp = np.linspace(0.0, 1.0, 16)[:, None] * np.ones((1, 133))
     motion = np.concatenate([ramp, np.ones((16, 133))]).astype(np.float32)
     out = tiny_tokenizer(*pad_batch([motion]))
-    tiny_tokenizer.config = replace(tiny_tokenizer.config, hold_weight=1.0, hold_threshold=5e-3)
+    tiny_tokenizer.objective = replace(
+        tiny_tokenizer.objective, hold_weight=1.0, hold_threshold=5e-3
+    )
     jitter = 0.01 * torch.tensor([1.0, -1.0]).repeat(16)[None, :, None]
     moving_only = torch.zeros(1, 32, 1)
     moving_only[:, :15] = jitter[:, :15]  # frames 0-14: every pair it touches is a ramp pair
@@ -274,7 +278,7 @@ def test_hold_penalty_charges_motion_only_where_the_target_holds_still(tiny_toke
 def test_speed_loss_charges_a_shrunken_movement_but_not_a_mirrored_one(tiny_tokenizer) -> None:
     ramp = (np.linspace(0.0, 1.0, 32)[:, None] * np.ones((1, 133))).astype(np.float32)
     out = tiny_tokenizer(*pad_batch([ramp]))
-    tiny_tokenizer.config = replace(tiny_tokenizer.config, speed_weight=1.0)
+    tiny_tokenizer.objective = replace(tiny_tokenizer.objective, speed_weight=1.0)
     target = out.target
     start = target[:, :1]
     hand = target[..., tiny_tokenizer._index("left_hand")]  # (1, 32, 45)

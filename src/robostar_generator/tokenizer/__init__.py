@@ -25,6 +25,7 @@ from .exceptions import (
 )
 from .fsq import BODY_LEVELS, FSQ, HAND_LEVELS
 from .model import MotionTokenizer, PartTokenizer, fit_normalizer, token_lengths
+from .objective import TokenizerObjective
 from .pyramid import DEFAULT_DIVISORS, TokenPyramid, build_pyramid, pool_intervals, scale_lengths
 from .streaming import StreamingDecoder
 from .vq import EMAVectorQuantizer
@@ -48,6 +49,7 @@ __all__ = [
     "TokenPyramid",
     "TokenizerConfig",
     "TokenizerError",
+    "TokenizerObjective",
     "build_pyramid",
     "fit_normalizer",
     "pool_intervals",

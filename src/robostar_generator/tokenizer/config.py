@@ -15,7 +15,8 @@ __all__ = ["TokenizerConfig"]
 
 @dataclass
 class TokenizerConfig:
-    """Architecture and quantizer of the three part tokenizers.
+    """Architecture and quantizer of the three part tokenizers (the loss weights they are
+    trained with are :class:`~robostar_generator.tokenizer.objective.TokenizerObjective`).
 
     The default is sized for CPU training here; :meth:`paper` is the paper's configuration.
     """
@@ -33,20 +34,6 @@ class TokenizerConfig:
     vq_dim: int = 32  # VQ code dimension; VQ codebook sizes match FSQ's K per part
     vq_decay: float = 0.99  # EMA decay of the VQ codebook
     vq_restart_dead: bool = True  # re-seed VQ codes that fall out of use
-    commitment_weight: float = 0.02  # weight of the commitment loss (paper 0.02)
-    velocity_weight: float = 0.0  # weight of a loss on frame differences (paper: none)
-    # that loss: "smooth_l1" (quadratic below 1 normalised unit, so a small jitter on a still
-    # hold costs almost nothing) or "l1" (every jitter costs in proportion: holds stay still)
-    velocity_loss: Literal["smooth_l1", "l1"] = "smooth_l1"
-    # weight of an L1 penalty on the reconstruction's frame differences where the target holds
-    # still (the part's RMS frame difference below ``hold_threshold`` normalised units): the
-    # decoder otherwise adds a small jitter to still holds (paper: none)
-    hold_weight: float = 0.0
-    hold_threshold: float = 0.005
-    # weight of an L1 loss between the reconstruction's and the target's speed (per part and
-    # frame, the norm of the frame difference): a decoder unsure of a movement's direction
-    # still moves at its speed instead of shrinking it (paper: none)
-    speed_weight: float = 0.0
     fps: float = layout.DEFAULT_FPS  # frame rate the tokenizer was trained at [frames/s]
     extra: dict[str, Any] = field(default_factory=dict)  # free-form provenance (data, seed)
 
@@ -58,10 +45,6 @@ class TokenizerConfig:
                 raise ShapeError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.quantizer not in ("fsq", "vq"):
             raise ShapeError(f"quantizer must be 'fsq' or 'vq', got {self.quantizer!r}")
-        if self.velocity_loss not in ("smooth_l1", "l1"):
-            raise ShapeError(
-                f"velocity_loss must be 'smooth_l1' or 'l1', got {self.velocity_loss!r}"
-            )
 
     @classmethod
     def paper(cls, **overrides: Any) -> TokenizerConfig:

@@ -31,6 +31,7 @@ from .config import TokenizerConfig
 from .conv import Decoder, Encoder
 from .exceptions import CheckpointError, EmptyBatchError, NonFiniteInputError, ShapeError
 from .fsq import FSQ
+from .objective import TokenizerObjective
 from .vq import EMAVectorQuantizer
 
 __all__ = [
@@ -176,11 +177,18 @@ class MotionTokenizer(nn.Module):
     Args:
         config: architecture / quantizer configuration.
         normalizer: per-dimension statistics of the training data (133-D); ``None`` = identity.
+        objective: loss weights of :meth:`loss` (default: the paper's).
     """
 
-    def __init__(self, config: TokenizerConfig, normalizer: Normalizer | None = None) -> None:
+    def __init__(
+        self,
+        config: TokenizerConfig,
+        normalizer: Normalizer | None = None,
+        objective: TokenizerObjective | None = None,
+    ) -> None:
         super().__init__()
         self.config = config
+        self.objective = objective or TokenizerObjective()
         if normalizer is None:
             normalizer = Normalizer(np.zeros(layout.DIM), np.ones(layout.DIM), eps=1e-6)
         if normalizer.dim != layout.DIM:
@@ -294,10 +302,10 @@ class MotionTokenizer(nn.Module):
     def loss(self, out: TokenizerOutput) -> tuple[torch.Tensor, dict[str, float]]:
         """Sum over parts of masked Smooth-L1 (normalised features) + w * commitment.
 
-        With ``config.velocity_weight > 0`` a masked Smooth-L1 (``config.velocity_loss``
+        With ``objective.velocity_weight > 0`` a masked Smooth-L1 (``objective.velocity_loss``
         ``"smooth_l1"``) or L1 (``"l1"``) on the frame-to-frame differences of the normalised
-        features is added per part (pairs of valid frames). With ``config.hold_weight > 0``
-        :meth:`_hold_penalty` is added per part, with ``config.speed_weight > 0``
+        features is added per part (pairs of valid frames). With ``objective.hold_weight > 0``
+        :meth:`_hold_penalty` is added per part, with ``objective.speed_weight > 0``
         :meth:`_speed_loss`.
         Returns the total (scalar tensor) and a dict of float logs (per part and totals).
         """
@@ -305,26 +313,26 @@ class MotionTokenizer(nn.Module):
         m_vel = m[:, 1:] * m[:, :-1]  # (B, 4L - 1, 1) both frames valid
         total = out.recon.new_zeros(())
         logs: dict[str, float] = {}
-        w_vel = self.config.velocity_weight
+        w_vel = self.objective.velocity_weight
         for p, po in out.parts.items():
             ix = self._index(p)
             rec_p, tgt_p = out.recon[..., ix], out.target[..., ix]
             err = F.smooth_l1_loss(rec_p, tgt_p, reduction="none")
             rec = (err * m).sum() / (m.sum() * len(ix)).clamp_min(1.0)
-            total = total + rec + self.config.commitment_weight * po.commitment
+            total = total + rec + self.objective.commitment_weight * po.commitment
             if w_vel > 0:
-                vel_loss = F.l1_loss if self.config.velocity_loss == "l1" else F.smooth_l1_loss
+                vel_loss = F.l1_loss if self.objective.velocity_loss == "l1" else F.smooth_l1_loss
                 verr = vel_loss(rec_p.diff(dim=1), tgt_p.diff(dim=1), reduction="none")
                 vel = (verr * m_vel).sum() / (m_vel.sum() * len(ix)).clamp_min(1.0)
                 total = total + w_vel * vel
                 logs[f"vel_{p}"] = float(vel.detach())
-            if self.config.speed_weight > 0:
+            if self.objective.speed_weight > 0:
                 speed = self._speed_loss(rec_p, tgt_p, m_vel)
-                total = total + self.config.speed_weight * speed
+                total = total + self.objective.speed_weight * speed
                 logs[f"speed_{p}"] = float(speed.detach())
-            if self.config.hold_weight > 0:
+            if self.objective.hold_weight > 0:
                 hold = self._hold_penalty(rec_p, tgt_p, m_vel)
-                total = total + self.config.hold_weight * hold
+                total = total + self.objective.hold_weight * hold
                 logs[f"hold_{p}"] = float(hold.detach())
             logs[f"rec_{p}"] = float(rec.detach())
             logs[f"commit_{p}"] = float(po.commitment.detach())
@@ -347,11 +355,11 @@ class MotionTokenizer(nn.Module):
 
         rec, target: (B, 4L, d_p) normalised; m_vel: (B, 4L - 1, 1) valid frame pairs. A pair
         is still when the target's RMS frame difference over the part's dimensions is below
-        ``config.hold_threshold`` [normalised units]. L1, so a small jitter costs in proportion
+        ``objective.hold_threshold`` [normalised units]. L1, so a small jitter costs in proportion
         to its size (under Smooth-L1 it would cost its square).
         """
         d_tgt = target.diff(dim=1)
-        still = (d_tgt.pow(2).mean(-1, keepdim=True).sqrt() < self.config.hold_threshold).to(
+        still = (d_tgt.pow(2).mean(-1, keepdim=True).sqrt() < self.objective.hold_threshold).to(
             rec.dtype
         ) * m_vel
         jitter = rec.diff(dim=1).abs() * still
@@ -457,6 +465,7 @@ class MotionTokenizer(nn.Module):
         payload = {
             "format": CHECKPOINT_FORMAT,
             "config": self.config.to_dict(),
+            "objective": self.objective.to_dict(),
             "state_dict": {k: v.detach().cpu() for k, v in self.state_dict().items()},
             "normalizer": {
                 "mean": torch.as_tensor(self.normalizer.mean),
@@ -480,10 +489,14 @@ class MotionTokenizer(nn.Module):
     @classmethod
     def from_payload(cls, payload: Mapping[str, object]) -> MotionTokenizer:
         try:
-            config = TokenizerConfig.from_dict(dict(payload["config"]))  # type: ignore[arg-type]
+            raw = dict(payload["config"])  # type: ignore[arg-type]
+            # checkpoints written before the split keep the loss weights in "config"
+            legacy = {k: raw.pop(k) for k in TokenizerObjective.field_names() if k in raw}
+            config = TokenizerConfig.from_dict(raw)
+            objective = TokenizerObjective(**{**legacy, **dict(payload.get("objective", {}))})  # type: ignore[arg-type]
             nz = payload["normalizer"]
             normalizer = Normalizer(nz["mean"].numpy(), nz["std"].numpy(), eps=nz["eps"])  # type: ignore[index]
-            model = cls(config, normalizer)
+            model = cls(config, normalizer, objective)
             model.load_state_dict(payload["state_dict"])  # type: ignore[arg-type]
         except (KeyError, TypeError, RuntimeError, ValueError) as exc:
             raise CheckpointError(f"tokenizer checkpoint is inconsistent: {exc}") from None
