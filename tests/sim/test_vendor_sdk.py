@@ -155,8 +155,6 @@ from dataclasses import dataclass
 import cyclonedds.idl as idl, cyclonedds.idl.annotations as annotate, cyclonedds.idl.types as types
 from robostar_sim.dds import DdsParticipant, TOPIC_LOWSTATE
 
-pytestmark = pytest.mark.slow  # `make test-fast` skips it (README "Layout")
-
 @dataclass
 @annotate.final
 class LowState_(idl.IdlStruct, typename="unitree_hg.msg.dds_.LowState_"):
