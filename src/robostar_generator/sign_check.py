@@ -19,9 +19,11 @@ that word. The sign check makes the product sign every word the dictionary knows
 
 While streaming (:func:`robostar_generator.token_stream.token_stream`), chunks are published
 as they come until ``hold_tokens`` finest tokens are out (the first final frames are as early
-as without the check); the rest waits for the check (the whole pyramid takes 0.15-0.3 s on this
-2-core CPU, the check 0.02-0.1 s; the published tokens cover more than 1 s of motion) and goes
-out in one complete message, possibly with a longer finest scale.
+as without the check); the rest waits for the check and goes out in one complete message,
+possibly with a longer finest scale. Measured on 20 SynthSign test sentences, one CPU thread,
+30 distractors (medians): the first 4 finest tokens after 0.050 s with the check and without,
+the complete message after 0.60 s instead of 0.25 s (the published 8 tokens cover 1.3 s of
+motion, so the robot does not wait).
 """
 
 from __future__ import annotations
