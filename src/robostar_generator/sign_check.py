@@ -21,9 +21,9 @@ While streaming (:func:`robostar_generator.token_stream.token_stream`), chunks a
 as they come until ``hold_tokens`` finest tokens are out (the first final frames are as early
 as without the check); the rest waits for the check and goes out in one complete message,
 possibly with a longer finest scale. Measured on 20 SynthSign test sentences, one CPU thread,
-30 distractors (medians): the first 4 finest tokens after 0.050 s with the check and without,
-the complete message after 0.60 s instead of 0.25 s (the published 8 tokens cover 1.3 s of
-motion, so the robot does not wait).
+30 distractors (medians, ``scripts/bench_sign_check.py``): the first 4 finest tokens after
+0.05 s with the check and without, the complete message after 0.60-0.66 s instead of
+0.25-0.27 s (the published 8 tokens cover 1.3 s of motion, so the robot does not wait).
 """
 
 from __future__ import annotations

@@ -118,3 +118,12 @@ def test_bench_recorder_reports_what_a_sigkill_lost() -> None:
     for trial in (after, mid):
         assert trial["prefix"] and trial["files"] == 1 and 0 <= trial["kept"] <= trial["sent"]
     assert after["kept"] >= 95  # killed 0.1 s after the last message: flushed by then
+
+
+def test_bench_sign_check_times_the_stream_with_and_without_the_check() -> None:
+    report = _run("bench_sign_check.py", "--sentences", "2")
+    assert report["sentences"] == 2 and report["distractors"] == 30
+    for key in ("first_s", "complete_s"):
+        assert set(report[key]) == {"off", "on"} and all(v > 0 for v in report[key].values())
+    # the check runs on the complete pyramid only: it never makes the stream finish sooner
+    assert report["complete_s"]["on"] >= report["first_s"]["on"]
