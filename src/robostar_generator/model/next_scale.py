@@ -23,7 +23,6 @@ from torch import nn
 from robostar_core.pyramid import scale_lengths
 from robostar_generator.model.backbone import EncodedText, LanguageBackbone
 from robostar_generator.model.config import PARTS, GeneratorConfig
-from robostar_generator.model.corruption import ContextCorruption
 from robostar_generator.model.cross_scale import CrossScaleContext, alignment_indices
 from robostar_generator.model.cue_memory import CueMemory, Cues, RelativeTime
 from robostar_generator.model.exceptions import GeneratorConfigError, TokenRangeError
@@ -102,16 +101,7 @@ class NextScaleGenerator(nn.Module):
         self.heads = nn.ModuleDict({p: nn.Linear(D, config.vocab_sizes[p]) for p in PARTS})
         self.length = LengthPredictor(backbone.hidden_size, D, config.max_tokens)
         self.text_proj = nn.Linear(backbone.hidden_size, D)  # contrastive text embedding
-        self.corruption = ContextCorruption(
-            self_conditioning=obj.self_conditioning,
-            context_corruption=obj.context_corruption,
-            sc_max=obj.sc_max,
-            sc_warmup=obj.sc_warmup,
-            sc_ramp=obj.sc_ramp,
-            gcc_max=obj.gcc_max,
-            gcc_warmup=obj.gcc_warmup,
-            gcc_ramp=obj.gcc_ramp,
-        )
+        self.corruption = obj.corruption()
         self.scale_weights = obj.scale_weights or default_scale_weights(M)
         self.cue_memory = (
             CueMemory(

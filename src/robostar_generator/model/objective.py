@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from robostar_generator.model.corruption import ContextCorruption
 from robostar_generator.model.exceptions import GeneratorConfigError
 
 __all__ = ["Objective"]
@@ -46,14 +47,15 @@ class Objective:
     contrastive_weight: float = 0.03
     contrastive_tau: float = 0.07
     contrastive_part_weights: tuple[float, float, float] = (0.2, 0.4, 0.4)
-    self_conditioning: bool = True
-    context_corruption: bool = True
-    sc_max: float = 0.15
-    sc_warmup: int = 2000
-    sc_ramp: int = 6000
-    gcc_max: float = 0.12
-    gcc_warmup: int = 1000
-    gcc_ramp: int = 5000
+    # SC / GCC: the paper's schedules are ContextCorruption's defaults (one place for them)
+    self_conditioning: bool = ContextCorruption.self_conditioning
+    context_corruption: bool = ContextCorruption.context_corruption
+    sc_max: float = ContextCorruption.sc_max
+    sc_warmup: int = ContextCorruption.sc_warmup
+    sc_ramp: int = ContextCorruption.sc_ramp
+    gcc_max: float = ContextCorruption.gcc_max
+    gcc_warmup: int = ContextCorruption.gcc_warmup
+    gcc_ramp: int = ContextCorruption.gcc_ramp
     retrieval_dropout: float = 0.10
     uncond_prob: float = 0.0
 
@@ -69,6 +71,11 @@ class Objective:
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
+
+    def corruption(self) -> ContextCorruption:
+        """The SC / GCC module these switches and schedules describe."""
+        names = {f.name for f in fields(ContextCorruption)}
+        return ContextCorruption(**{k: v for k, v in self.to_dict().items() if k in names})
 
     def check_scales(self, num_scales: int) -> None:
         """Raise :class:`GeneratorConfigError` if ``scale_weights`` does not fit the network."""
