@@ -5,8 +5,10 @@ Examples:
     # the whole study on a tiny subset (a few minutes on 2 CPU cores)
     robostar ablate --quick --out runs/ablate_quick --report runs/ablate_quick/report
 
-    # the reported study (resumable: rerunning skips finished variant/seed pairs)
-    nice robostar ablate --out runs/ablations --report docs/ablations --seeds 0 1
+    # the reported study (resumable: rerunning skips finished variant/seed pairs and continues
+    # the variant it was training); today's recipe, the embedded default's FSQ tokenizer
+    nice -n 19 robostar ablate --out runs/ablations --report docs/ablations --threads 1 \
+        --tokenizer fsq=default --tokenizer vq=outputs/tok_vq/final.pt --augment-seeds 1 2 3 4 5 6
 
     # only some variants
     robostar ablate --variants ours single_scale progressive
@@ -30,7 +32,14 @@ from robostar_baselines import (
     write_report,
 )
 
-QUICK_CORPUS = {"n_sentences": 400, "max_seconds": 3.5, "n_train": 24, "n_test": 4}
+QUICK_CORPUS = {"n_sentences": 400, "max_seconds": 3.5, "instances_per_word": 2}
+
+
+def _tokenizer_arg(value: str) -> tuple[str, str]:
+    kind, sep, path = value.partition("=")
+    if not sep or kind not in ("fsq", "vq") or not path:
+        raise argparse.ArgumentTypeError(f"{value!r}: expected fsq=PATH or vq=PATH")
+    return kind, path
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -55,7 +64,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--updates", type=int, default=None, help="generator/baseline updates")
     ap.add_argument("--tokenizer-updates", type=int, default=None, help="tokenizer updates")
     ap.add_argument("--batch-size", type=int, default=None, help="examples per update")
-    ap.add_argument("--lr", type=float, default=None, help="learning rate (all modules)")
+    ap.add_argument("--lr", type=float, default=None, help="learning rate of the new modules")
+    ap.add_argument(
+        "--tokenizer", type=_tokenizer_arg, action="append", default=[], metavar="KIND=PATH",
+        help="use this trained tokenizer for KIND (fsq / vq) instead of training one; "
+        "fsq=default: the embedded default's tokenizer",
+    )  # fmt: skip
+    ap.add_argument(
+        "--augment-seeds", type=int, nargs="*", default=[],
+        help="add the training sentences of these SynthSign seeds (the default's recipe: 1-6)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--cache-dir", default="outputs/cache/synthsign", help="SynthSign npz cache ('' = none)"
+    )
+    ap.add_argument("--guidance", type=float, default=None, help="evaluation guidance scale")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument(
         "--back-translator",
@@ -95,11 +117,18 @@ def main(argv: list[str] | None = None) -> int:
             "tokenizer_updates": args.tokenizer_updates,
             "batch_size": args.batch_size,
             "lr": args.lr,
-            "lr_backbone": args.lr,
+            "guidance": args.guidance,
         }.items()
         if v is not None
     }
     reduced = dict(over)
+    if args.tokenizer:
+        from robostar_generator.assets import resolve
+
+        default_tokenizer = str(resolve("default", "generator") / "tokenizer.pt")
+        over["tokenizers"] = {
+            kind: default_tokenizer if path == "default" else path for kind, path in args.tokenizer
+        }
     over["back_translator"] = resolve_back_translator(args.back_translator)
     over |= {
         "out_dir": args.out,
@@ -115,15 +144,18 @@ def main(argv: list[str] | None = None) -> int:
     else:
         # Full mode: SynthSign's own defaults, i.e. the corpus the embedded back-translator was
         # trained on, so its test sentences are unseen by the judge of the BLEU columns.
-        kw = dict(QUICK_CORPUS) if args.quick else {"n_sentences": 3000, "max_seconds": 11.0}
-        kw.pop("n_train", None)
-        kw.pop("n_test", None)
+        kw: dict = dict(QUICK_CORPUS) if args.quick else {"full_dictionary": True}
         if args.sentences is not None:
             kw["n_sentences"] = args.sentences
         if args.max_seconds is not None:
             kw["max_seconds"] = args.max_seconds
         corpus = load_synth_corpus(
-            args.corpus_seed, n_train=config.n_train, n_test=config.n_test, **kw
+            args.corpus_seed,
+            n_train=config.n_train,
+            n_test=config.n_test,
+            augment_seeds=tuple(args.augment_seeds),
+            cache_dir=args.cache_dir or None,
+            **kw,
         )
         corpus_desc = f"SynthSign(seed={args.corpus_seed}, {kw})"
     study = Study(config, corpus)
@@ -144,12 +176,28 @@ def main(argv: list[str] | None = None) -> int:
         f"(<= {config.max_frames} frames), {len(c.dictionary)} dictionary words",
         "seeds": list(config.seeds),
         "shared budget": f"{config.updates} updates x batch {config.batch_size}, AdamW lr "
-        f"{config.lr} (backbone {config.lr_backbone}), dropout {config.dropout}",
-        "tokenizers": f"{config.tokenizer_updates} updates x batch {config.tokenizer_batch}, "
+        f"{config.lr} ({config.lr_schedule}, {config.warmup_updates} warm-up updates; "
+        f"backbone {config.lr_backbone}), dropout {config.dropout}, SC/GCC schedules x "
+        f"{config.updates}/{config.schedule_budget}",
+        "tokenizers": (
+            ", ".join(f"{k}: {v}" for k, v in sorted(config.tokenizers.items()))
+            + "; trained here: "
+            if config.tokenizers
+            else "trained here: "
+        )
+        + f"{config.tokenizer_updates} updates x batch {config.tokenizer_batch}, "
         f"width {config.tokenizer_width}, depth {config.tokenizer_depth}, 4x compression, "
         "FSQ (4,4,6)/(4,6,8) vs EMA VQ with the same codebook sizes",
-        "backbones": f"from-scratch byte-level encoder + decoder; small {vars(size['small'])}, "
-        f"large {vars(size['large'])}",
+        "recipe": f"cues: K={config.retrieval_k}, {config.retrieval_tokens or 'native'} tokens, "
+        f"memory={config.retrieval_memory}, relative time={config.relative_time}, trimmed "
+        f"{config.trim_prototypes}; prompt dropout {config.uncond_prob}, evaluated at guidance "
+        f"{config.guidance}",
+        "backbones": (
+            f"frozen={config.freeze_backbone} {config.backbone} text encoder; "
+            if config.backbone != "scratch"
+            else "from-scratch byte-level encoder; "
+        )
+        + f"decoders small {vars(size['small'])}, large {vars(size['large'])}",
         "back-translation": bt_desc,
         "results store": str(study.store.path),
     }

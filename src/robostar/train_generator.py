@@ -189,16 +189,11 @@ def model_config(
 def training_objective(args: argparse.Namespace) -> Objective:
     """What the network is trained with: SC / GCC switches and their schedules (scaled by
     ``--schedule-scale``), prompt dropout for guidance; the paper's loss weights."""
-    s = args.schedule_scale
     return Objective(
         self_conditioning=not args.no_sc,
         context_corruption=not args.no_gcc,
         uncond_prob=args.uncond_prob,
-        sc_warmup=round(2000 * s),
-        sc_ramp=round(6000 * s),
-        gcc_warmup=round(1000 * s),
-        gcc_ramp=round(5000 * s),
-    )
+    ).with_schedule_scale(args.schedule_scale)
 
 
 def load_split(args, split: str, tokenizer, divisors):

@@ -33,14 +33,17 @@ HEADERS = {
     "compression_ratio": "Compression",
     "length_ratio": "Length ratio",
     "word_recall": "Word recall",
+    "own_top1": "Own top-1",
+    "own_other_ratio": "Own/other",
 }
+TEXT = ("own_top1", "own_other_ratio")
 TABLE_COLUMNS = {
-    "main": (*GEOMETRY, *DYNAMICS, *BLEU, "word_recall", "length_ratio"),
-    "scale": GEOMETRY,
-    "quantizer": ("norm_mae", "norm_rmse", "compression_ratio", *GEOMETRY),
-    "sc_gcc": (*GEOMETRY, *DYNAMICS, *BLEU),
-    "backbone": GEOMETRY,
-    "retrieval": (*GEOMETRY, "word_recall"),
+    "main": (*GEOMETRY, *DYNAMICS, *BLEU, "word_recall", *TEXT, "length_ratio"),
+    "scale": (*GEOMETRY, *DYNAMICS, *BLEU, *TEXT),
+    "quantizer": ("norm_mae", "norm_rmse", "compression_ratio", *GEOMETRY, *BLEU, *TEXT),
+    "sc_gcc": (*GEOMETRY, *DYNAMICS, *BLEU, *TEXT),
+    "backbone": (*GEOMETRY, *TEXT),
+    "retrieval": (*GEOMETRY, *BLEU, "word_recall", *TEXT),
 }
 # (better variant, worse variant, what the paper reports) per paired comparison.
 CLAIMS = {
@@ -85,6 +88,10 @@ def table_markdown(key: str, agg: Mapping[str, Any]) -> str:
     lines.append("|---" * (len(cols) + 1) + "|")
     if key == "main" and "gt" in agg:
         lines.append("| GT | " + " | ".join(_cell(agg, "gt", c) for c in cols) + " |")
+    if key == "main" and "lexicon" in agg:
+        lines.append(
+            "| Lexicon concatenation | " + " | ".join(_cell(agg, "lexicon", c) for c in cols) + " |"
+        )
     quant = {"ours": "tokenizer_fsq", "vq": "tokenizer_vq"}
     for label, var in rows:
         cells = []

@@ -10,9 +10,15 @@ split with the std floored at :data:`DYNAMICS_STD_FLOOR`, tau from the test GT).
 as at inference: predicted lengths (length head, EOS token or progress counter), greedy
 decoding, retrieval without dropout.
 
-Budget scaling: the SC / GCC schedules (paper: warm-up 2000 / 1000 and ramp 6000 / 5000 of at
-most 100,000 updates) keep the paper's *fractions* of the budget: SC warm-up 2 %, ramp 6 %;
-GCC warm-up 1 %, ramp 5 %.
+The ``ours`` row is today's recipe, the one the embedded default was trained with (its model
+card): a frozen MiniLM text encoder, the retrieval cue memory (K = 12 cues at their native
+length, relative time, prototypes trimmed of rest), prompt dropout for classifier-free guidance
+(evaluated at the default's guidance 2.5), a cosine learning rate with warm-up, the hold-gated
+causal FSQ tokenizer; every other next-scale row changes one thing from it.
+
+Budget scaling: the SC / GCC schedules (paper: warm-up 2000 / 1000 and ramp 6000 / 5000
+updates) are multiplied by ``updates / schedule_budget``: 32,000 keeps the default's own
+proportions (8,000 updates at ``--schedule-scale 0.25``), 100,000 the paper's.
 
 Everything lands in ``out_dir`` (``results.jsonl``, checkpoints, logs); finished
 (variant, seed) pairs are skipped on a rerun with the same options.
@@ -38,9 +44,13 @@ from robostar_baselines.soke import SOKEConfig, SOKEGenerator
 from robostar_baselines.store import ResultsStore, fingerprint, result_key
 from robostar_baselines.variants import BY_NAME, VARIANTS, Variant, get_variant
 from robostar_core.motion import Motion, layout
+from robostar_generator.model.sampling import Sampling
 from robostar_training.baselines import BaselineTrainConfig, train_baseline
 
 PAPER_UPDATES = 100_000
+DEFAULT_SCHEDULE_BUDGET = 32_000
+"""Updates over which the paper's SC / GCC schedule lengths are kept as they are: the embedded
+default's run (8,000 updates, ``--schedule-scale 0.25``)."""
 DYNAMICS_STD_FLOOR = 1e-2
 """Floor on the dynamics z-normalisation std [rad or unitless]. The paper's 1e-8 assumes every
 dimension moves in the data; SynthSign holds (near-)constant dimensions whose tiny generated
@@ -51,12 +61,14 @@ BITS_PER_VALUE = 32  # float32 motion values, for the compression ratio
 
 @dataclass
 class ModelSize:
-    """Width and depth of the from-scratch text encoder and the motion decoder."""
+    """Width and depth of the motion decoder and of the from-scratch text encoder (used only
+    when the study's ``backbone`` is ``"scratch"``). The small size is the embedded default's
+    decoder."""
 
-    d_model: int = 64
-    n_layers: int = 2
+    d_model: int = 192
+    n_layers: int = 3
     n_heads: int = 4
-    d_ff: int = 256
+    d_ff: int = 768
     encoder_width: int = 64
     encoder_layers: int = 2
     encoder_heads: int = 4
@@ -65,7 +77,7 @@ class ModelSize:
 def _default_sizes() -> dict[str, ModelSize]:
     return {
         "small": ModelSize(),
-        "large": ModelSize(128, 3, 4, 512, 128, 3, 4),
+        "large": ModelSize(256, 4, 4, 1024, 128, 3, 4),
     }
 
 
@@ -80,10 +92,25 @@ class StudyConfig:
         variants: names from :data:`~robostar_baselines.variants.VARIANTS`.
         n_train, n_test: first n clips of the splits (``None`` = all); ``max_frames`` drops
             longer clips first [frames].
+        tokenizers: ``{"fsq": path, "vq": path}`` of trained ``MotionTokenizer`` checkpoints
+            to use as they are (their sha256 enters the fingerprint); a kind not named here is
+            trained by the study with the four options below.
         tokenizer_updates, tokenizer_width, tokenizer_depth, tokenizer_batch: tokenizers.
         updates, batch_size, lr, lr_backbone: the shared generator / baseline budget.
+        lr_schedule, warmup_updates: the learning-rate schedule (``robostar_training.schedule``).
+        schedule_budget: SC / GCC schedule lengths are the paper's x ``updates /
+            schedule_budget`` (see the module docstring).
         dropout: decoder dropout; sizes: the ``small`` / ``large`` model sizes.
+        backbone, freeze_backbone: the text encoder of every model (``"minilm"`` frozen: the
+            default's; ``"scratch"``: a small byte-level encoder trained with the model).
+        retrieval_k, retrieval_tokens, retrieval_memory, relative_time, trim_prototypes: the
+            cue memory of the next-scale rows (``GeneratorConfig``; the SOKE row serialises
+            the paper's K = 3 cues of 10 tokens into its prompt, as SOKE does).
+        uncond_prob, guidance: prompt dropout in training and the classifier-free guidance
+            scale used to evaluate the next-scale rows (1.0 = plain argmax).
         max_tokens: the generators' length limit [finest tokens] (frames: 4x).
+        ckpt_every: updates between resumable saves of a training run (an interrupted study
+            continues the variant it was training).
         eval_batch: sentences per generation batch.
         back_translator: a frozen :class:`~robostar_eval.BackTranslator` directory;
             when set, every row also gets corpus BLEU-1..4 of its back-translated test motions
@@ -96,19 +123,33 @@ class StudyConfig:
     seeds: tuple[int, ...] = (0,)
     variants: tuple[str, ...] = tuple(v.name for v in VARIANTS)
     n_train: int | None = None
-    n_test: int | None = 48
-    max_frames: int = 240
+    n_test: int | None = 60
+    max_frames: int = 400
+    tokenizers: dict[str, str] = field(default_factory=dict)
     tokenizer_updates: int = 1200
     tokenizer_width: int = 96
     tokenizer_depth: int = 2
     tokenizer_batch: int = 16
-    updates: int = 600
+    updates: int = 3000
     batch_size: int = 16
-    lr: float = 1e-3
-    lr_backbone: float = 1e-3
+    lr: float = 5e-4
+    lr_backbone: float = 2e-5
+    lr_schedule: str = "cosine"
+    warmup_updates: int = 300
+    schedule_budget: int = DEFAULT_SCHEDULE_BUDGET
     dropout: float = 0.1
     sizes: dict[str, ModelSize] = field(default_factory=_default_sizes)
-    max_tokens: int = 60
+    backbone: str = "minilm"
+    freeze_backbone: bool = True
+    retrieval_k: int = 12
+    retrieval_tokens: int = 0
+    retrieval_memory: bool = True
+    relative_time: bool = True
+    trim_prototypes: float | None = 0.5
+    uncond_prob: float = 0.1
+    guidance: float = 2.5
+    max_tokens: int = 100
+    ckpt_every: int = 250
     eval_batch: int = 8
     back_translator: str | None = None
     progress: bool = True
@@ -130,6 +171,19 @@ class StudyConfig:
             raise BaselineConfigError(
                 f"max_frames={self.max_frames} exceeds 4 x max_tokens={4 * self.max_tokens}"
             )
+        unknown = set(self.tokenizers) - {"fsq", "vq"}
+        if unknown:
+            raise BaselineConfigError(f"tokenizers: unknown kinds {sorted(unknown)} (fsq, vq)")
+        for kind, path in self.tokenizers.items():
+            if not Path(path).is_file():
+                raise BaselineConfigError(f"tokenizers[{kind!r}]: no checkpoint at {path}")
+        if self.backbone not in ("minilm", "scratch"):
+            raise BaselineConfigError(f"backbone {self.backbone!r} not in ('minilm', 'scratch')")
+        if not (self.guidance > 0 and self.schedule_budget >= 1 and self.retrieval_k >= 1):
+            raise BaselineConfigError(
+                f"guidance={self.guidance}, schedule_budget={self.schedule_budget}, "
+                f"retrieval_k={self.retrieval_k} must be positive"
+            )
         if set(self.sizes) != {"small", "large"}:
             raise BaselineConfigError(
                 f"sizes must define 'small' and 'large', got {set(self.sizes)}"
@@ -137,8 +191,14 @@ class StudyConfig:
 
     @classmethod
     def quick(cls, **overrides: Any) -> StudyConfig:
-        """The whole study on a tiny subset (minutes on 2 CPU cores; used by the tests)."""
+        """The whole study on a tiny subset (minutes on 2 CPU cores; used by the tests): today's
+        recipe with a small from-scratch text encoder, tiny models and a constant lr."""
         base: dict[str, Any] = dict(
+            backbone="scratch",
+            freeze_backbone=False,
+            lr_schedule="constant",
+            warmup_updates=0,
+            schedule_budget=PAPER_UPDATES,
             n_train=24,
             n_test=4,
             max_frames=96,
@@ -164,8 +224,14 @@ class StudyConfig:
     def budget(self) -> dict[str, Any]:
         """The options that change results (hashed into the store's fingerprint)."""
         d = asdict(self)
-        for k in ("out_dir", "report_dir", "seeds", "variants", "progress", "eval_batch"):
+        for k in (
+            "out_dir", "report_dir", "seeds", "variants", "progress", "eval_batch", "ckpt_every",
+        ):  # fmt: skip
             d.pop(k)
+        d["tokenizers"] = {  # the checkpoints' content, not where this checkout keeps them
+            kind: hashlib.sha256(Path(p).read_bytes()).hexdigest()[:16]
+            for kind, p in sorted(self.tokenizers.items())
+        }
         if self.back_translator:  # the judge's weights, not where this checkout keeps them
             weights = Path(self.back_translator) / "backtranslator.pt"
             d["back_translator"] = hashlib.sha256(weights.read_bytes()).hexdigest()[:16]
@@ -179,7 +245,8 @@ class Corpus:
     Attributes:
         train, test: ``Motion`` clips (``data`` (T, 133) [rad], ``text``).
         dictionary: word -> isolated-sign ``Motion`` instances (for retrieval).
-        name: a label for the report.
+        name: a label for the report (and the results store's fingerprint: it names the
+            corpus' content fingerprint where there is one).
     """
 
     train: list[Motion]
@@ -209,36 +276,55 @@ class Corpus:
 def load_synth_corpus(
     seed: int = 0,
     *,
-    n_sentences: int = 1500,
-    max_seconds: float = 8.0,
+    n_sentences: int = 3000,
+    max_seconds: float = 11.0,
     n_train: int | None = None,
     n_test: int | None = None,
-    instances_per_word: int = 2,
+    instances_per_word: int = 4,
+    augment_seeds: Sequence[int] = (),
+    full_dictionary: bool = False,
+    cache_dir: str | Path | None = None,
 ) -> Corpus:
-    """SynthSign train / test clips and the dictionary of the words their glosses use.
+    """SynthSign train / test clips and the dictionary of the retrieval cues.
+
+    The defaults are SynthSign's own, i.e. the corpus the embedded default was trained on
+    (its fingerprint is in the corpus name, hence in the results store's fingerprint).
 
     Args:
-        seed: corpus seed; n_sentences, max_seconds: passed to ``SynthSign``.
+        seed: corpus seed; n_sentences, max_seconds, instances_per_word: passed to ``SynthSign``.
         n_train, n_test: first n sentences of each split (``None`` = all).
-        instances_per_word: isolated renderings per dictionary word.
+        augment_seeds: add the training sentences of these corpus seeds (the same signs, new
+            sentences and signers; every held-out sentence of ``seed`` removed:
+            :func:`robostar_data.synth.augment.augmentation_motions`), as the default's recipe.
+        full_dictionary: every lexicon word (as the default's retriever); else only the words
+            the used sentences' glosses contain.
+        cache_dir: SynthSign's npz cache (``None``: rendered in memory).
     """
     try:
         from robostar_data.synth import SynthSign
+        from robostar_data.synth.augment import augmentation_motions
     except ImportError as exc:
         raise BaselineInputError(
             f"the SynthSign corpus is not available ({exc}); pass a How2Sign-layout --data dir"
         ) from None
-    synth = SynthSign(
-        seed=seed,
-        n_sentences=n_sentences,
-        max_seconds=max_seconds,
-        instances_per_word=instances_per_word,
+    kw: dict[str, Any] = dict(
+        n_sentences=n_sentences, max_seconds=max_seconds, instances_per_word=instances_per_word
     )
+    synth = SynthSign.cached(cache_dir, seed, **kw) if cache_dir else SynthSign(seed, **kw)
     train = synth.split("train")[:n_train]
     test = synth.split("test")[:n_test]
-    used = synth.sentence_objects("train")[:n_train] + synth.sentence_objects("test")[:n_test]
-    words = sorted({g for s in used for g in s.gloss if not g.startswith("fs-")})
-    return Corpus(train, test, synth.dictionary(words), f"SynthSign(seed={seed})")
+    name = synth.fingerprint()
+    if augment_seeds:
+        extra, used_fp = augmentation_motions(synth, augment_seeds, cache_dir=cache_dir)
+        train = list(train) + extra
+        name += " + train of " + ", ".join(f"{k}-{v.split('-')[-1]}" for k, v in used_fp.items())
+    if full_dictionary:
+        dictionary = synth.dictionary()
+    else:
+        used = synth.sentence_objects("train")[:n_train] + synth.sentence_objects("test")[:n_test]
+        words = sorted({g for s in used for g in s.gloss if not g.startswith("fs-")})
+        dictionary = synth.dictionary(words)
+    return Corpus(train, test, dictionary, name)
 
 
 def load_dir_corpus(root: str | Path) -> Corpus:
@@ -328,8 +414,35 @@ class Study:
         key = result_key(f"tokenizer_{kind}", seed)
         run = self.out / "tokenizers" / f"{kind}_seed{seed}"
         row = self.store.get(key)
-        if row is not None and (run / "best.pt").is_file():
+        given = cfg.tokenizers.get(kind)
+        if given is not None and row is not None:
+            tok = MotionTokenizer.load(given)
+        elif row is not None and (run / "best.pt").is_file():
             tok = MotionTokenizer.load(run / "best.pt")
+        elif given is not None:  # a trained checkpoint: scored, not retrained
+            tok = MotionTokenizer.load(given).eval()
+            if tok.config.quantizer != kind:
+                raise BaselineConfigError(
+                    f"tokenizers[{kind!r}] = {given} is a {tok.config.quantizer} tokenizer"
+                )
+            recon = evaluate_reconstruction(tok, [m.data for m in self.corpus.test])
+            self.store.add(
+                key,
+                {
+                    "variant": f"tokenizer_{kind}",
+                    "seed": seed,
+                    "type": "tokenizer",
+                    "checkpoint": str(given),
+                    "provenance": dict(getattr(tok, "provenance", {}) or {}),
+                    "metrics": {
+                        "norm_mae": recon["norm_mae"],
+                        "norm_rmse": recon["norm_rmse"],
+                        "compression_ratio": compression_ratio(tok.factor, tok.vocab_sizes),
+                        **{k: v for k, v in recon.items() if k.startswith("utilisation")},
+                    },
+                    "curve": [],
+                },
+            )
         else:
             torch.manual_seed(seed)
             t0 = time.perf_counter()
@@ -377,16 +490,29 @@ class Study:
         self._tokenizers[(kind, seed)] = tok
         return tok
 
-    def retriever(self, kind: str, seed: int):
-        """Dictionary prototypes coded by the ``kind`` tokenizer (``None`` without a dictionary)."""
+    def retriever(self, kind: str, seed: int, *, paper: bool = False):
+        """Dictionary prototypes coded by the ``kind`` tokenizer (``None`` without a dictionary):
+        the study's cue settings, or with ``paper`` the paper's K = 3 cues of 10 tokens per
+        part (what a prompt can hold: the SOKE row)."""
         from robostar_generator.model.retrieval import build_from_motions
 
-        if (kind, seed) not in self._retrievers:
+        key = (kind, seed, paper)
+        if key not in self._retrievers:
+            cfg = self.config
             d = self.corpus.dictionary
-            self._retrievers[(kind, seed)] = (
-                build_from_motions(d, self.tokenizer(kind, seed)) if d else None
+            opts: dict[str, Any] = (
+                {"top_k": 3, "tokens_per_part": 10}
+                if paper
+                else {"top_k": cfg.retrieval_k, "tokens_per_part": cfg.retrieval_tokens}
             )
-        return self._retrievers[(kind, seed)]
+            self._retrievers[key] = (
+                build_from_motions(
+                    d, self.tokenizer(kind, seed), trim_fraction=cfg.trim_prototypes, **opts
+                )
+                if d
+                else None
+            )
+        return self._retrievers[key]
 
     def examples(self, kind: str, seed: int, divisors: tuple[int, ...]) -> list:
         """Tokenised training pyramids of the ``kind`` tokenizer for ``divisors``."""
@@ -405,8 +531,11 @@ class Study:
 
     # --- building the variants ---------------------------------------------------------
     def backbone_config(self, size: ModelSize):
+        """The text encoder of every row: the study's ``backbone`` (MiniLM: the default's)."""
         from robostar_generator.model import BackboneConfig
 
+        if self.config.backbone == "minilm":
+            return BackboneConfig(kind="minilm", frozen=self.config.freeze_backbone)
         return BackboneConfig(
             kind="scratch",
             scratch_width=size.encoder_width,
@@ -431,23 +560,24 @@ class Study:
             dropout=cfg.dropout,
             max_tokens=cfg.max_tokens,
             retrieval=variant.retrieval,
+            retrieval_top_k=cfg.retrieval_k,
+            retrieval_tokens=cfg.retrieval_tokens,
+            retrieval_memory=cfg.retrieval_memory,
+            relative_time=cfg.relative_time,
             backbone=self.backbone_config(size),
         )
 
     def objective(self, variant: Variant):
-        """The :class:`Objective` of a next-scale variant: its SC / GCC switches, the
-        schedules scaled to the study's update budget (see module)."""
+        """The :class:`Objective` of a next-scale variant: its SC / GCC switches, the prompt
+        dropout, the schedules scaled to the study's update budget (see module)."""
         from robostar_generator.model import Objective
 
-        U = self.config.updates
+        cfg = self.config
         return Objective(
             self_conditioning=variant.self_conditioning,
             context_corruption=variant.context_corruption,
-            sc_warmup=round(2000 / PAPER_UPDATES * U),
-            sc_ramp=max(1, round(6000 / PAPER_UPDATES * U)),
-            gcc_warmup=round(1000 / PAPER_UPDATES * U),
-            gcc_ramp=max(1, round(5000 / PAPER_UPDATES * U)),
-        )
+            uncond_prob=cfg.uncond_prob,
+        ).with_schedule_scale(cfg.updates / cfg.schedule_budget)
 
     def build(self, variant: Variant, seed: int):
         """A freshly initialised model of ``variant`` and its training examples."""
@@ -468,7 +598,8 @@ class Study:
                 self.corpus.train
             )
         tok = self.tokenizer(variant.tokenizer, seed)
-        retr = self.retriever(variant.tokenizer, seed) if variant.retrieval else None
+        paper = variant.kind == "soke"
+        retr = self.retriever(variant.tokenizer, seed, paper=paper) if variant.retrieval else None
         if variant.kind == "soke":
             sc = SOKEConfig(
                 vocab_sizes=dict(tok.vocab_sizes),
@@ -501,14 +632,18 @@ class Study:
                 batch_size=cfg.batch_size,
                 lr_new=cfg.lr,
                 lr_backbone=cfg.lr_backbone,
+                lr_schedule=cfg.lr_schedule,
+                warmup_updates=cfg.warmup_updates,
                 eval_every=10**9,
                 log_every=max(1, cfg.updates // 50),
                 seed=seed,
                 amp=False,
-                resume=False,
+                resume=True,
+                ckpt_every=cfg.ckpt_every,
                 progress=cfg.progress,
             )
-            (run / "log.jsonl").unlink(missing_ok=True)
+            if not (run / "last.pt").is_file():  # a fresh run: no rows of an older attempt
+                (run / "log.jsonl").unlink(missing_ok=True)
             Trainer(model, examples, [], tc).fit()
             import json
 
@@ -519,18 +654,33 @@ class Study:
             batch_size=cfg.batch_size,
             lr_new=cfg.lr,
             lr_backbone=cfg.lr_backbone,
+            lr_schedule=cfg.lr_schedule,
+            warmup_updates=cfg.warmup_updates,
             log_every=max(1, cfg.updates // 50),
             seed=seed,
             progress=cfg.progress,
         )
-        return train_baseline(model, examples, tc)
+        return train_baseline(
+            model,
+            examples,
+            tc,
+            log_path=run / "log.jsonl",
+            resume_path=run / "state.pt",
+            ckpt_every=cfg.ckpt_every,
+        )
 
     def generate(self, model, texts: Sequence[str]) -> list[np.ndarray]:
-        """(T_i, 133) motions at predicted lengths; a 1-frame output is held for 2 frames."""
+        """(T_i, 133) motions at predicted lengths; a 1-frame output is held for 2 frames.
+        The next-scale rows decode with the study's guidance scale (when trained with prompt
+        dropout), every other row as its ``generate`` does."""
         out: list[np.ndarray] = []
         bs = self.config.eval_batch
+        kw: dict[str, Any] = {}
+        objective = getattr(model, "objective", None)
+        if objective is not None and objective.uncond_prob > 0:
+            kw["sampling"] = Sampling(guidance=self.config.guidance)
         for s in range(0, len(texts), bs):
-            for g in model.generate(list(texts[s : s + bs])):
+            for g in model.generate(list(texts[s : s + bs]), **kw):
                 data = np.asarray(g.motion.data, dtype=np.float32)
                 if len(data) < 2:
                     data = np.repeat(data[:1], 2, axis=0)
@@ -542,14 +692,16 @@ class Study:
     def evaluate(self, preds: Sequence[np.ndarray]) -> dict[str, Any]:
         """Geometry and dynamics of predictions against the test split."""
         from robostar_eval import MetricJoints, dynamics_scores, geometry_scores
+        from robostar_eval.text_dependence import text_dependence
 
         gts = [m.data for m in self.corpus.test]
-        geo = geometry_scores(
-            [MetricJoints.from_motion(p) for p in preds],
-            [MetricJoints.from_motion(g) for g in gts],
-        ).summary()
+        pj = [MetricJoints.from_motion(p) for p in preds]
+        gj = [MetricJoints.from_motion(g) for g in gts]
+        geo = geometry_scores(pj, gj).summary()
         dyn = dynamics_scores(preds, self.dynamics_reference())
         metrics = geo | dyn.summary() | self.bleu(preds, resample=True) | self.word_recall(preds)
+        if len(preds) >= 2:  # own-sentence top-1 and own/other ratio (Table 1's test)
+            metrics |= text_dependence(pj, gj).summary()
         metrics["length_ratio"] = float(
             np.mean([len(p) / len(g) for p, g in zip(preds, gts, strict=True)])
         )
@@ -580,6 +732,35 @@ class Study:
                         "dynamic_degree": dyn.per_sequence_degree.tolist(),
                         "magnitude": dyn.per_sequence_magnitude.tolist(),
                     },
+                },
+            )
+        return row
+
+    def run_lexicon(self) -> dict[str, Any] | None:
+        """The lexicon-concatenation row: each dictionary word's sign in the written order
+        (no training; words without a sign are skipped; ``None`` without a dictionary)."""
+        if not self.corpus.dictionary:
+            return None
+        key = result_key("lexicon", 0)
+        row = self.store.get(key)
+        if row is None:
+            from robostar_baselines.lexicon import LexiconConcatenation
+
+            lexicon = LexiconConcatenation(self.corpus.dictionary, fingerspell=False)
+            t0 = time.perf_counter()
+            preds = []
+            for m in self.corpus.test:
+                data = np.asarray(lexicon.generate(m.text).data, dtype=np.float32)
+                preds.append(data if len(data) >= 2 else np.repeat(data[:1], 2, axis=0))
+            result = self.evaluate(preds)
+            row = self.store.add(
+                key,
+                {
+                    "variant": "lexicon",
+                    "seed": 0,
+                    "type": "lexicon",
+                    "eval_s": round(time.perf_counter() - t0, 2),
+                    **result,
                 },
             )
         return row
@@ -622,6 +803,7 @@ class Study:
         """Every (variant, seed) of the config; returns the store's rows of this setup."""
         cfg = self.config
         self.run_gt()
+        self.run_lexicon()
         jobs = [(v, s) for s in cfg.seeds for v in cfg.variants]
         bar = tqdm(jobs, desc="study", unit="variant", disable=not cfg.progress)
         for name, seed in bar:

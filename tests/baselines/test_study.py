@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
+import numpy as np
 import pytest
 import torch
 
@@ -59,7 +61,7 @@ def done(tmp_path_factory):
 def test_every_variant_and_tokenizer_has_a_row(done) -> None:
     study, rows, _ = done
     want = {f"{v.name}/seed0" for v in VARIANTS} | {
-        "gt/seed0", "tokenizer_fsq/seed0", "tokenizer_vq/seed0",
+        "gt/seed0", "lexicon/seed0", "tokenizer_fsq/seed0", "tokenizer_vq/seed0",
     }  # fmt: skip
     assert set(rows) == want
     for v in VARIANTS:
@@ -77,8 +79,12 @@ def test_every_variant_and_tokenizer_has_a_row(done) -> None:
     gt = rows["gt/seed0"]["metrics"]
     assert 0.7 <= gt["dynamic_degree"] <= 0.9 and gt["magnitude_ratio"] == pytest.approx(1.0)
     assert gt["word_recall"] == 1.0  # the test sentences are made of the dictionary's words
-    for v in VARIANTS:  # the column of the ablation report, for every generated row
-        assert 0.0 <= rows[f"{v.name}/seed0"]["metrics"]["word_recall"] <= 1.0
+    for v in VARIANTS:  # the columns of the ablation report, for every generated row
+        m = rows[f"{v.name}/seed0"]["metrics"]
+        assert 0.0 <= m["word_recall"] <= 1.0
+        assert m["own_top1"] in (0.0, 0.5, 1.0) and m["own_other_ratio"] > 0.0  # 2 test clips
+    lexicon = rows["lexicon/seed0"]["metrics"]  # the dictionary's signs in the written order
+    assert lexicon["word_recall"] == 1.0 and lexicon["jpe_body"] > 0.0
     assert rows["tokenizer_vq/seed0"]["metrics"]["compression_ratio"] == pytest.approx(
         rows["tokenizer_fsq/seed0"]["metrics"]["compression_ratio"]
     )
@@ -132,12 +138,18 @@ def test_vq_variant_and_soke_use_vq_tokens(done) -> None:
     assert vq.tokenizer.vocab_sizes == ours.tokenizer.vocab_sizes  # matched compression
 
 
-def test_retrieval_off_has_no_cues_in_the_prompt(done) -> None:
+def test_retrieval_off_has_no_cues(done) -> None:
     study, _, _ = done
     off, _ = study.build(get_variant("no_retrieval"), 0)
     ours, _ = study.build(get_variant("ours"), 0)
-    assert SEPARATOR not in off.prompt("hello friend")[0]
-    assert SEPARATOR in ours.prompt("hello friend")[0]
+    soke, _ = study.build(get_variant("soke"), 0)
+    assert off.cue_list("hello good") == [] and off.prompt("hello good")[1] == []
+    # today's recipe: the cues are rows of the decoder's memory, the prompt is the sentence
+    assert [w.upper() for w, _ in ours.cue_list("hello good")] == ["HELLO", "GOOD"]
+    assert ours.prompt("hello good")[0] == "hello good"
+    # SOKE serialises the paper's K = 3 cues of 10 tokens per part into its prompt
+    prompt = soke.prompt("hello good")[0]
+    assert SEPARATOR in prompt and soke.retriever.tokens_per_part == 10
 
 
 def test_large_backbone_is_larger(done) -> None:
@@ -172,11 +184,49 @@ def test_store_rows_are_json_lines_with_fingerprint(done) -> None:
         assert row["fingerprint"] == study.store.fingerprint and "/seed" in row["key"]
 
 
-def test_bad_options_raise() -> None:
+def test_bad_options_raise(tmp_path) -> None:
     with pytest.raises(BaselineConfigError, match="unknown variant 'nope'"):
         StudyConfig(variants=("nope",))
     with pytest.raises(BaselineConfigError, match="max_frames"):
         StudyConfig(max_frames=500, max_tokens=60)
+    with pytest.raises(BaselineConfigError, match="no checkpoint"):
+        StudyConfig(tokenizers={"fsq": str(tmp_path / "missing.pt")})
+    with pytest.raises(BaselineConfigError, match="unknown kinds"):
+        StudyConfig(tokenizers={"rvq": str(tmp_path)})
+
+
+def test_a_given_tokenizer_is_used_as_it_is(done, tmp_path) -> None:
+    """``tokenizers={"fsq": path}``: the checkpoint is scored and used, never retrained; its
+    content is in the fingerprint; a checkpoint of the other quantizer is refused."""
+    study, _, _ = done
+    fsq_path = tmp_path / "fsq.pt"
+    study.tokenizer("fsq", 0).save(fsq_path)
+    cfg = _config(tmp_path)
+    given = Study(replace(cfg, tokenizers={"fsq": str(fsq_path)}), toy_corpus())
+    tok = given.tokenizer("fsq", 0)
+    assert not (given.out / "tokenizers").exists()  # nothing trained
+    clip = toy_corpus().test[0].data[None]
+    codes, _ = tok.encode(clip)
+    want, _ = study.tokenizer("fsq", 0).encode(clip)
+    assert all(np.array_equal(codes[p].numpy(), want[p].numpy()) for p in want)
+    row = given.store.get("tokenizer_fsq/seed0")
+    assert row["checkpoint"] == str(fsq_path) and row["curve"] == []
+    assert given.store.fingerprint != Study(cfg, toy_corpus()).store.fingerprint
+    wrong = Study(replace(cfg, out_dir=str(tmp_path / "w"), tokenizers={"vq": str(fsq_path)}),
+                  toy_corpus())  # fmt: skip
+    with pytest.raises(BaselineConfigError, match="is a fsq tokenizer"):
+        wrong.tokenizer("vq", 0)
+
+
+def test_schedules_keep_their_shape_over_the_study_budget(done, tmp_path) -> None:
+    """SC / GCC lengths are the paper's x updates / schedule_budget (32,000: the default's)."""
+    study, _, _ = done
+    big = replace(study.config, out_dir=str(tmp_path), updates=8000, schedule_budget=32_000)
+    obj = Study(big, toy_corpus()).objective(get_variant("ours"))
+    assert (obj.sc_warmup, obj.sc_ramp, obj.gcc_warmup, obj.gcc_ramp) == (500, 1500, 250, 1250)
+    assert obj.uncond_prob == big.uncond_prob
+    off = Study(big, toy_corpus()).objective(get_variant("neither"))
+    assert not off.self_conditioning and not off.context_corruption
 
 
 def test_compression_ratio_matches_the_paper() -> None:

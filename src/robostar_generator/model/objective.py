@@ -72,6 +72,18 @@ class Objective:
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
 
+    def with_schedule_scale(self, scale: float) -> Objective:
+        """A copy whose SC and GCC warm-up and ramp lengths are multiplied by ``scale`` [-]
+        (short runs: the same schedule shape over fewer updates; a non-zero ramp stays >= 1 update)."""
+        if not scale > 0:
+            raise GeneratorConfigError(f"schedule scale must be > 0, got {scale}")
+        d = self.to_dict()
+        for name in ("sc_warmup", "gcc_warmup"):
+            d[name] = round(d[name] * scale)
+        for name in ("sc_ramp", "gcc_ramp"):
+            d[name] = max(1, round(d[name] * scale)) if d[name] else 0
+        return Objective(**d)
+
     def corruption(self) -> ContextCorruption:
         """The SC / GCC module these switches and schedules describe."""
         names = {f.name for f in fields(ContextCorruption)}
