@@ -90,6 +90,7 @@ class UtteranceTokens:
     # words to fingerspell into the decoded motion: (word, frame of the decoded motion at
     # motion_fps before which it goes; the decoder may move it to a quiet frame nearby)
     spelled: tuple[tuple[str, int], ...] = ()
+    text_received: float | None = None  # when the generator received the text [ROS time, s]
 
     def __post_init__(self) -> None:
         if self.finest_available is None:
@@ -210,6 +211,7 @@ def pyramid_msg(pyr: UtteranceTokens, *, stamp: Any = None) -> Any:
     msg.utterance_id = pyr.utterance_id
     msg.text = pyr.text
     msg.model_id = pyr.model_id
+    msg.text_received = float(pyr.text_received or 0.0)
     msg.motion_fps = float(pyr.motion_fps)
     msg.frames_per_token = int(pyr.frames_per_token)
     msg.body_vocab_size = int(pyr.vocab_sizes["body"])
@@ -242,6 +244,8 @@ def pyramid_from_msg(msg: Any) -> UtteranceTokens:
         raise InvalidMessageError(f"motion_fps must be finite and > 0, got {msg.motion_fps}")
     if msg.frames_per_token < 1:
         raise InvalidMessageError(f"frames_per_token must be >= 1, got {msg.frames_per_token}")
+    if not (math.isfinite(msg.text_received) and msg.text_received >= 0):
+        raise InvalidMessageError(f"text_received must be finite and >= 0, got {msg.text_received}")
     if msg.body_vocab_size < 1 or msg.hand_vocab_size < 1:
         raise InvalidMessageError("vocab sizes must be >= 1")
     if msg.finest_length != (msg.scale_lengths[-1] if len(msg.scale_lengths) else 0):
@@ -265,6 +269,7 @@ def pyramid_from_msg(msg: Any) -> UtteranceTokens:
         text=msg.text,
         model_id=msg.model_id,
         spelled=_spelled_from_msg(msg),
+        text_received=float(msg.text_received) or None,
     )
     if bool(msg.complete) != pyr.complete:
         raise InvalidMessageError(

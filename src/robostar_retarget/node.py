@@ -21,6 +21,15 @@ Parameters:
     token_timeout_s (float): a sentence whose tokens stop before its pyramid is complete (the
         generator died, or its last chunk was lost) is failed after this long without a
         chunk [s]; what was scheduled of it still plays and its buffer is released.
+    max_lag_s (float): the latest a sentence may start after its text arrived [s]; a later one
+        is dropped with a DROPPED event naming the lag (0 = no bound). Default 6 s: one
+        sentence being performed plus the one waiting (see :mod:`robostar_retarget.lag`).
+    drop (str): ``oldest`` (drop the oldest waiting sentences so the new one fits: the robot
+        skips ahead to what is said now) or ``newest`` (refuse the new sentence).
+    catch_up_lag_s (float): lag at and below which sentences play at tempo 1.0 [s].
+    max_tempo (float): tempo at ``max_lag_s`` (linear in between; 1.0 = never faster); each
+        chunk plays at most as fast as the joint-limit table's ``command_velocity`` allows.
+    min_gap_s (float): the pause before a sentence played at ``max_tempo`` [s].
     device (str): torch device of the token decoder.
     blend_from_measured (bool): subscribe /joint_states and start each sentence from the
         measured pose (the retargeter blends from it), so the controller's safety ramp-in
@@ -32,6 +41,7 @@ retargeter; the decoded motion on /robostar/motion_decoded keeps them.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -53,7 +63,9 @@ from robostar_core.interfaces import (
 )
 from robostar_core.motion import layout
 from robostar_core.params import Param, declare_parameters
+from robostar_core.robot import limit_vector
 from robostar_core.rosmain import log_event, run_node, subscribe_any_publisher
+from robostar_retarget.lag import LagPolicy
 from robostar_retarget.schedule import ReferenceScheduler
 from robostar_retarget.service import DecodedMotion, RetargetService
 from robostar_retarget.stream import SentenceRetargeter, load_stream_decoder
@@ -76,6 +88,13 @@ PARAMETERS: dict[str, Param] = {
     "gap_s": Param(0.3, "pause between sentences [s]", min=0.0),
     "max_buffer_s": Param(300.0, "most motion scheduled ahead [s]", positive=True),
     "token_timeout_s": Param(10.0, "fail a sentence whose tokens stop short [s]", positive=True),
+    "max_lag_s": Param(6.0, "drop what would start later after its text [s]; 0 = never", min=0.0),
+    "drop": Param(
+        "oldest", "lag policy: drop the oldest waiting or the newest", choices=("oldest", "newest")
+    ),
+    "catch_up_lag_s": Param(2.0, "lag below which the tempo is 1.0 [s]", min=0.0),
+    "max_tempo": Param(1.3, "tempo at max_lag_s (joint speeds permitting)", min=1.0, max=3.0),
+    "min_gap_s": Param(0.1, "pause before a sentence at max_tempo [s]", min=0.0),
     "device": Param("cpu", "token decoder device"),
     "blend_from_measured": Param(
         True, "start each sentence from the measured pose on /joint_states"
@@ -103,6 +122,18 @@ class RetargetNode(Node):
 
         self._decoder_factory = self._load_decoder(p)
         rate = float(p["reference_rate_hz"]) or layout.DEFAULT_FPS
+        max_lag = float(p["max_lag_s"]) or math.inf
+        policy = LagPolicy(
+            max_lag_s=max_lag,
+            drop=str(p["drop"]),
+            catch_up_lag_s=min(float(p["catch_up_lag_s"]), max_lag),
+            max_tempo=float(p["max_tempo"]),
+            min_gap_s=float(p["min_gap_s"]),
+        )
+        self.get_logger().info(
+            f"lag policy: max_lag_s {policy.max_lag_s:g} (drop {policy.drop}), tempo 1.0 up to "
+            f"{policy.catch_up_lag_s:g} s of lag, {policy.max_tempo:g} at max_lag_s"
+        )
         self.service = RetargetService(
             retarget=self.sentences,
             decoder_factory=self._decoder_factory,
@@ -111,6 +142,8 @@ class RetargetNode(Node):
                 lead=float(p["lead_s"]),
                 gap=float(p["gap_s"]),
                 max_frames=max(1, round(rate * float(p["max_buffer_s"]))),
+                policy=policy,
+                speed_limits=limit_vector(self.joint_names, "command_velocity"),
             ),
             on_event=self._publish_event,
             on_decoded=self._publish_decoded,

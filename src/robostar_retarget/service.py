@@ -38,7 +38,12 @@ from robostar_core.interfaces import UtteranceTokens
 from robostar_core.motion import Motion
 from robostar_core.motion.fingerspelling import Fingerspeller, StreamSplicer
 from robostar_core.motion.resample import resample
-from robostar_retarget.schedule import ReferenceFrame, ReferenceScheduler, ScheduleError
+from robostar_retarget.schedule import (
+    LagDropError,
+    ReferenceFrame,
+    ReferenceScheduler,
+    ScheduleError,
+)
 
 __all__ = ["DecodedMotion", "RecentIds", "RetargetService", "StreamDecoder"]
 
@@ -119,6 +124,7 @@ class _Utterance:
     done: bool = False
     expected: int | None = None  # whole length [frames at fps] when known at the start
     heard: float = 0.0  # when its newest chunk was received [s, service clock]
+    text_time: float | None = None  # when its text arrived [s, service clock]
 
 
 class RetargetService:
@@ -169,6 +175,8 @@ class RetargetService:
         self._failed = RecentIds()
         self._closed = RecentIds()
         self._worker: threading.Thread | None = None
+        self._texts: dict[str, str] = {}  # scheduled, not finished: uid -> text (DROPPED events)
+        self._tempi: dict[str, tuple[float, float]] = {}  # uid -> (min, max) tempo released
 
     # -- lifecycle (as GeneratorService: construct, start(), stop()) -------------------------
     def start(self) -> None:
@@ -178,10 +186,15 @@ class RetargetService:
 
     # -- inputs (any thread) ---------------------------------------------------------------
     def submit_tokens(self, pyr: UtteranceTokens) -> None:
+        """Queue a SignTokens chunk (its ``text_received``, on this service's clock, starts the
+        lag; without it the lag counts from when the first chunk was heard)."""
         self._work.put(("tokens", pyr, self._clock()))
 
     def submit_motion(self, uid: str, text: str, data: np.ndarray, fps: float) -> None:
-        self._work.put(("motion", uid, text, np.asarray(data, np.float32), float(fps)))
+        """Queue a whole clip (its lag counts from now)."""
+        self._work.put(
+            ("motion", uid, text, np.asarray(data, np.float32), float(fps), self._clock())
+        )
 
     def idle(self) -> bool:
         """True when no work is queued or running and nothing is left to publish."""
@@ -199,10 +212,19 @@ class RetargetService:
         with self._lock:
             frames = self.scheduler.due(self._clock())
         for f in frames:
-            if f.last and f.utterance_id not in self._failed:
-                self._on_event(
-                    EventState.FINISHED, f.utterance_id, "", f"{f.index + 1} frames streamed"
-                )
+            lo, hi = self._tempi.get(f.utterance_id, (f.tempo, f.tempo))
+            self._tempi[f.utterance_id] = (min(lo, f.tempo), max(hi, f.tempo))
+            if f.last:
+                lo, hi = self._tempi.pop(f.utterance_id)
+                self._texts.pop(f.utterance_id, None)
+                if f.utterance_id not in self._failed:
+                    tempo = f"{lo:.2f}" if hi - lo < 5e-3 else f"{lo:.2f}-{hi:.2f}"
+                    self._on_event(
+                        EventState.FINISHED,
+                        f.utterance_id,
+                        "",
+                        f"{f.index + 1} frames streamed at tempo {tempo}",
+                    )
         return frames
 
     # -- worker ------------------------------------------------------------------------------
@@ -241,6 +263,12 @@ class RetargetService:
                     ),
                 )
 
+    def _drop(self, uid: str, text: str, err: LagDropError) -> None:
+        """The lag policy refused the utterance before any of it was scheduled."""
+        self._failed.add(uid)
+        self._utts.pop(uid, None)
+        self._on_event(EventState.DROPPED, uid, text, f"lag {err.lag_s:.2f} s: {err}")
+
     def _fail(self, uid: str, text: str, err: Exception) -> None:
         self._failed.add(uid)
         self._utts.pop(uid, None)
@@ -257,13 +285,35 @@ class RetargetService:
         first = not utt.frames
         utt.frames.append(np.asarray(frames, np.float32))
         q = self._retarget(motion, first)
+        admission = None
         with self._lock:
             if first:  # the whole sentence must fit, or none of it is scheduled
-                self.scheduler.begin(utt.uid, self._clock(), expected_frames=self._expected(utt))
+                admission = self.scheduler.admit(
+                    utt.uid,
+                    self._clock(),
+                    expected_frames=self._expected(utt),
+                    text_time=utt.text_time,
+                )
             self.scheduler.push(utt.uid, q, self._clock())
-        if first:
+        if admission is not None:
+            for d in admission.dropped:
+                self._failed.add(d.utterance_id)  # its frames are gone: no FINISHED
+                lag = f"lag {d.lag_s:.2f} s"
+                self._on_event(
+                    EventState.DROPPED, d.utterance_id, self._texts.pop(d.utterance_id, ""),
+                    f"{lag}: {d.reason}",
+                )  # fmt: skip
+            self._texts[utt.uid] = utt.text
+            while len(self._texts) > 1024:
+                self._texts.pop(next(iter(self._texts)))
+            lag = ""
+            if admission.lag_s is not None:
+                lag = f"; starts {admission.lag_s:.2f} s after its text"
             self._on_event(
-                EventState.STARTED, utt.uid, utt.text, f"first {len(q)} frames scheduled"
+                EventState.STARTED,
+                utt.uid,
+                utt.text,
+                f"first {len(q)} frames scheduled{lag}; tempo {admission.tempo:.2f}",
             )
 
     def _expected(self, utt: _Utterance) -> int | None:
@@ -294,6 +344,8 @@ class RetargetService:
             if utt.done:
                 return
             utt.heard = max(utt.heard, heard)
+            if utt.text_time is None or pyr.text_received:
+                utt.text_time = pyr.text_received or utt.text_time or heard
             finest = pyr.finest()
             n = int(pyr.finest_available)
             if n > utt.fed:
@@ -303,14 +355,18 @@ class RetargetService:
             if pyr.complete:
                 self._schedule(utt, utt.decoder.finish())
                 self._close(utt)
+        except LagDropError as e:
+            self._drop(uid, pyr.text, e)
         except Exception as e:
             self._fail(uid, pyr.text, e)
 
-    def _motion(self, uid: str, text: str, data: np.ndarray, fps: float) -> None:
-        utt = _Utterance(uid, text, fps, expected=len(data))
+    def _motion(self, uid: str, text: str, data: np.ndarray, fps: float, heard: float) -> None:
+        utt = _Utterance(uid, text, fps, expected=len(data), text_time=heard)
         try:
             self._schedule(utt, data)
             self._close(utt, decoded=False)
+        except LagDropError as e:
+            self._drop(uid, text, e)
         except Exception as e:
             self._fail(uid, text, e)
 

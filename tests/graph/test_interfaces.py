@@ -68,6 +68,20 @@ def test_spelled_words_round_trip_and_are_validated() -> None:
         I.pyramid_from_msg(msg)
 
 
+def test_text_arrival_round_trips_and_is_validated() -> None:
+    pyr = make(10)
+    assert I.pyramid_from_msg(I.pyramid_msg(pyr)).text_received is None  # 0 on the wire
+    pyr.text_received = 1_766_390_000.125  # ROS time [s]
+    assert I.pyramid_from_msg(I.pyramid_msg(pyr)).text_received == pytest.approx(
+        1_766_390_000.125, abs=1e-6
+    )
+    for bad in (float("nan"), float("inf"), -1.0):
+        msg = I.pyramid_msg(pyr)
+        msg.text_received = bad
+        with pytest.raises(I.InvalidMessageError, match="text_received"):
+            I.pyramid_from_msg(msg)
+
+
 def test_malformed_sign_tokens_are_rejected() -> None:
     msg = I.pyramid_msg(make(10))
     msg.left_hand_tokens = [*list(msg.left_hand_tokens)[:-1], 192]

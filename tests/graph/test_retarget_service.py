@@ -282,3 +282,36 @@ def test_a_late_chunk_of_a_failed_sentence_stays_ignored() -> None:
     svc.stop()
     assert {f.utterance_id for f in out} == {"good"}
     assert [e[1] for e in events if e[0] == 3] == ["bad"]  # failed once, not again
+
+
+def test_the_lag_policy_drops_with_an_event_and_a_reason() -> None:
+    """A sentence whose text arrived long ago is DROPPED (not FAILED) naming its lag; with
+    drop=oldest a waiting clip gives way to a newer one, which takes its place and FINISHES."""
+    from robostar_retarget.lag import LagPolicy
+
+    events, decoded = [], []
+    pol = LagPolicy(max_lag_s=0.55, catch_up_lag_s=0.5, drop="oldest")
+    svc = make(
+        events, decoded, scheduler=ReferenceScheduler(100.0, lead=0.1, gap=0.0, policy=pol)
+    )
+    stale = list(chunks("stale", [1, 2, 3], [3]))[0]
+    stale.text_received = time.monotonic() - 100.0  # the generator heard it 100 s ago
+    svc.submit_tokens(stale)
+    clip = np.ones((30, 133), np.float32)
+    for uid in ("a", "b", "c"):  # 0.3 s each: c would start 0.7 s after its text
+        svc.submit_motion(uid, uid, clip, 100.0)
+    out = run_until(svc, 60)  # a and c play; b's frames never do
+    time.sleep(0.2)
+    out += svc.tick()
+    svc.stop()
+    assert {f.utterance_id for f in out} == {"a", "c"} and len(out) == 60
+    by = {}
+    for state, uid, _text, detail in events:
+        by.setdefault(uid, []).append((state, detail))
+    assert [s for s, _ in by["stale"]] == [4]  # DROPPED, never STARTED
+    assert "lag 100." in by["stale"][0][1] and "max_lag_s 0.55" in by["stale"][0][1]
+    assert [s for s, _ in by["a"]] == [1, 2]
+    assert [s for s, _ in by["b"]] == [1, 4]  # scheduled, then dropped for c
+    assert "drop=oldest" in by["b"][1][1]
+    assert [s for s, _ in by["c"]] == [1, 2]
+    assert "after its text; tempo" in by["c"][0][1] and "at tempo" in by["c"][1][1]

@@ -21,6 +21,8 @@ std_msgs/Header header        # stamp: when this message was produced [ROS time]
 string utterance_id           # id of the sentence, unique per generator run (e.g. "gen-0007")
 string text                   # the source sentence, as received on /robostar/text
 string model_id               # checkpoint that produced the tokens (name + short sha256)
+float64 text_received         # when the generator received the sentence [ROS time, s]; 0 = unknown
+                              # (the retargeter's lag policy counts from it)
 float32 motion_fps            # frame rate of the motion the tokens decode to [frames/s]
 uint16 frames_per_token       # motion frames per finest-scale token (tokenizer compression, 4)
 uint16 body_vocab_size        # number of body codes K_B (96 for FSQ levels 4,4,6)

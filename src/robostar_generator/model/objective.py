@@ -74,7 +74,7 @@ class Objective:
 
     def with_schedule_scale(self, scale: float) -> Objective:
         """A copy whose SC and GCC warm-up and ramp lengths are multiplied by ``scale`` [-]
-        (short runs: the same schedule shape over fewer updates; a non-zero ramp stays >= 1 update)."""
+        (short runs: the same schedule shape over fewer updates; a non-zero ramp stays >= 1)."""
         if not scale > 0:
             raise GeneratorConfigError(f"schedule scale must be > 0, got {scale}")
         d = self.to_dict()

@@ -1,0 +1,88 @@
+"""Playing a joint trajectory faster, chunk by chunk, at a fixed output rate.
+
+:class:`TempoWarp` re-times a stream of joint frames sampled at the reference rate: at tempo
+``r`` output frame ``k+1`` lies ``r`` input frames after output frame ``k`` (linear
+interpolation between input frames), so the motion takes ``1/r`` of its time while every output
+frame is still ``1 / fps`` after the previous one. The tempo may change from one chunk to the
+next; the first output frame is the first input frame and :meth:`TempoWarp.finish` ends on the
+last input frame exactly, so a sentence starts and ends on its own poses at any tempo.
+
+Joint speeds scale by the tempo: :func:`tempo_cap` is the highest tempo at which a chunk's
+finite-difference speeds stay within a per-joint limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["TempoWarp", "tempo_cap"]
+
+
+def tempo_cap(
+    frames: np.ndarray, fps: float, limits: np.ndarray, *, previous: np.ndarray | None = None
+) -> float:
+    """The largest tempo [-] at which ``frames`` (k, n) [rad] at ``fps`` keep every joint's
+    speed ``<= limits`` (n,) [rad/s] (``inf`` when nothing moves). ``previous`` (n,): the frame
+    before the chunk, so the step into it counts too."""
+    q = np.atleast_2d(np.asarray(frames, dtype=np.float64))
+    if previous is not None:
+        q = np.vstack([np.asarray(previous, dtype=np.float64)[None], q])
+    if len(q) < 2:
+        return float("inf")
+    speed = np.abs(np.diff(q, axis=0)).max(axis=0) * fps  # (n,) [rad/s] at tempo 1
+    moving = speed > 1e-12
+    if not moving.any():
+        return float("inf")
+    return float(np.min(np.asarray(limits, dtype=np.float64)[moving] / speed[moving]))
+
+
+class TempoWarp:
+    """Streaming time-warp of one utterance's joint frames (module docstring).
+
+    Positions are in input frames: ``_pos`` is where the next output frame samples the input,
+    ``_base`` the input index of ``_buf[0]``.
+    """
+
+    def __init__(self) -> None:
+        self._buf: np.ndarray | None = None  # input frames from _base on, (m, n)
+        self._base = 0
+        self._received = 0
+        self._pos = 0.0
+        self._last_out: float | None = None  # input position of the newest output frame
+
+    @property
+    def previous(self) -> np.ndarray | None:
+        """The newest input frame received (``None`` before any)."""
+        return None if self._buf is None else self._buf[-1]
+
+    def push(self, frames: np.ndarray, tempo: float = 1.0) -> np.ndarray:
+        """Append input frames (k, n); returns the output frames now determined (j, n)."""
+        if not tempo >= 1.0 or not np.isfinite(tempo):
+            raise ValueError(f"tempo must be finite and >= 1, got {tempo}")
+        frames = np.atleast_2d(np.asarray(frames, dtype=np.float64))
+        if len(frames) == 0:
+            return frames
+        self._buf = frames if self._buf is None else np.vstack([self._buf, frames])
+        self._received += len(frames)
+        out = []
+        while self._pos <= self._received - 1:  # both neighbours of the sample are here
+            i = int(self._pos)
+            a = self._pos - i
+            lo = self._buf[i - self._base]
+            out.append(lo if a == 0 else (1.0 - a) * lo + a * self._buf[i + 1 - self._base])
+            self._last_out = self._pos
+            self._pos += tempo
+        keep = max(0, min(int(np.floor(self._pos)), self._received - 1) - self._base)
+        self._buf = self._buf[keep:]
+        self._base += keep
+        return np.asarray(out).reshape(-1, frames.shape[1])
+
+    def finish(self) -> np.ndarray:
+        """The last input frame if no output frame sampled it yet, else nothing: (0 or 1, n)."""
+        if self._buf is None:
+            return np.zeros((0, 0))
+        n = self._buf.shape[1]
+        if self._last_out is not None and self._last_out >= self._received - 1:
+            return np.zeros((0, n))
+        self._last_out = float(self._received - 1)
+        return self._buf[-1:].copy()
