@@ -291,10 +291,8 @@ def test_the_lag_policy_drops_with_an_event_and_a_reason() -> None:
 
     events, decoded = [], []
     pol = LagPolicy(max_lag_s=0.55, catch_up_lag_s=0.5, drop="oldest")
-    svc = make(
-        events, decoded, scheduler=ReferenceScheduler(100.0, lead=0.1, gap=0.0, policy=pol)
-    )
-    stale = list(chunks("stale", [1, 2, 3], [3]))[0]
+    svc = make(events, decoded, scheduler=ReferenceScheduler(100.0, lead=0.1, gap=0.0, policy=pol))
+    stale = next(chunks("stale", [1, 2, 3], [3]))
     stale.text_received = time.monotonic() - 100.0  # the generator heard it 100 s ago
     svc.submit_tokens(stale)
     clip = np.ones((30, 133), np.float32)
