@@ -14,10 +14,12 @@ sentence when its first frames are scheduled:
   none of their frames released) are dropped first, the later ones move up, and the new
   sentence is dropped only if it is still too late once no sentence waits (the one being
   performed ends too late);
-* **tempo**: a sentence admitted with lag ``L`` plays ``tempo(L)`` times faster, rising
-  linearly from 1.0 at ``catch_up_lag_s`` to ``max_tempo`` at ``max_lag_s``, and the pause
-  before it shrinks from ``gap`` to ``min_gap_s`` alike; the scheduler lowers the tempo of any
-  chunk whose joint speeds would exceed the limit it is given (never below 1.0).
+* **tempo**: a sentence that arrives when the schedule would start it ``L`` after its text (the
+  lag before any drop: how far behind the speaker the robot is) plays ``tempo(L)`` times
+  faster, rising linearly from 1.0 at ``catch_up_lag_s`` to ``max_tempo`` at ``max_lag_s`` (so
+  a sentence admitted by dropping an older one plays at ``max_tempo``), and the pause before it
+  shrinks from ``gap`` to ``min_gap_s`` alike; the scheduler lowers the tempo of any chunk
+  whose joint speeds would exceed the limit it is given (never below 1.0).
 
 Every drop is reported (the service publishes a DROPPED event naming the reason and the lag).
 """
@@ -37,9 +39,10 @@ class LagPolicy:
     """Bounds on the lag behind the speaker and the tempo used to keep it.
 
     Attributes:
-        max_lag_s: the latest a sentence may start after its text arrived [s]. Default 6 s:
-            one sentence being performed (4-5 s of SynthSign motion) plus the lead and the
-            generator's latency, so a sentence may wait for the one before it but not for two.
+        max_lag_s: the latest a sentence may start after its text arrived [s]. Default 8 s:
+            a sentence may wait for the one being performed (the default model signs a
+            5-7-word sentence in 4.5-7 s) plus the lead and the generator's latency, but not
+            for two: an interpreter a sentence behind, not two.
         drop: ``"oldest"`` (drop waiting sentences, oldest first, in favour of the new one:
             the robot skips ahead to what is being said now, as an interpreter does) or
             ``"newest"`` (refuse the sentence that would be late; what waits keeps its place).
@@ -49,9 +52,9 @@ class LagPolicy:
         min_gap_s: the pause before a sentence played at ``max_tempo`` [s].
     """
 
-    max_lag_s: float = 6.0
+    max_lag_s: float = 8.0
     drop: str = "oldest"
-    catch_up_lag_s: float = 2.0
+    catch_up_lag_s: float = 1.0
     max_tempo: float = 1.3
     min_gap_s: float = 0.1
 

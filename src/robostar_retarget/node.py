@@ -22,8 +22,8 @@ Parameters:
         generator died, or its last chunk was lost) is failed after this long without a
         chunk [s]; what was scheduled of it still plays and its buffer is released.
     max_lag_s (float): the latest a sentence may start after its text arrived [s]; a later one
-        is dropped with a DROPPED event naming the lag (0 = no bound). Default 6 s: one
-        sentence being performed plus the one waiting (see :mod:`robostar_retarget.lag`).
+        is dropped with a DROPPED event naming the lag (0 = no bound). Default 8 s: a sentence
+        may wait for the one being performed, not for two (:mod:`robostar_retarget.lag`).
     drop (str): ``oldest`` (drop the oldest waiting sentences so the new one fits: the robot
         skips ahead to what is said now) or ``newest`` (refuse the new sentence).
     catch_up_lag_s (float): lag at and below which sentences play at tempo 1.0 [s].
@@ -88,11 +88,11 @@ PARAMETERS: dict[str, Param] = {
     "gap_s": Param(0.3, "pause between sentences [s]", min=0.0),
     "max_buffer_s": Param(300.0, "most motion scheduled ahead [s]", positive=True),
     "token_timeout_s": Param(10.0, "fail a sentence whose tokens stop short [s]", positive=True),
-    "max_lag_s": Param(6.0, "drop what would start later after its text [s]; 0 = never", min=0.0),
+    "max_lag_s": Param(8.0, "drop what would start later after its text [s]; 0 = never", min=0.0),
     "drop": Param(
         "oldest", "lag policy: drop the oldest waiting or the newest", choices=("oldest", "newest")
     ),
-    "catch_up_lag_s": Param(2.0, "lag below which the tempo is 1.0 [s]", min=0.0),
+    "catch_up_lag_s": Param(1.0, "lag below which the tempo is 1.0 [s]", min=0.0),
     "max_tempo": Param(1.3, "tempo at max_lag_s (joint speeds permitting)", min=1.0, max=3.0),
     "min_gap_s": Param(0.1, "pause before a sentence at max_tempo [s]", min=0.0),
     "device": Param("cpu", "token decoder device"),
@@ -114,7 +114,11 @@ class RetargetNode(Node):
         self.retargeter = Retargeter(spec, model=model)
         warm_s = self.retargeter.warm_up()  # compile/build now, not on the first sentence
         self.joint_names = list(spec.joint_names)
-        self.sentences = SentenceRetargeter(self.retargeter, self.joint_names)
+        self.sentences = SentenceRetargeter(
+            self.retargeter,
+            self.joint_names,
+            scheduled_end=lambda: self.service.scheduler.last_pose(),
+        )
         self.get_logger().info(
             f"robot: {len(self.joint_names)} joints; face channels are not retargeted "
             f"(solver warm-up {warm_s:.2f} s)"

@@ -222,6 +222,7 @@ class ReferenceScheduler:
         pol = self.policy
         drops: list[Drop] = []
         lag = None if text_time is None else self._next_start(now, self.gap) - text_time
+        pressure = lag  # how far behind the speaker the schedule is, before any drop
         if pol is not None and lag is not None and pol.too_late(lag):
             if pol.drop == "oldest":
                 for victim in self._waiting(now):
@@ -249,8 +250,8 @@ class ReferenceScheduler:
                     lag_s=lag,
                 )
         tempo, gap = 1.0, self.gap
-        if pol is not None and lag is not None:
-            tempo, gap = pol.tempo(lag), pol.gap(lag, self.gap)
+        if pol is not None and pressure is not None:
+            tempo, gap = pol.tempo(pressure), pol.gap(pressure, self.gap)
         t_start = self._next_start(now, gap)
         if expected_frames is not None:
             self._reserved[utterance_id] = int(expected_frames)
@@ -295,6 +296,13 @@ class ReferenceScheduler:
             d.pop(utterance_id, None)
         if utterance_id in self._spans:
             self._spans[utterance_id].closed = True
+
+    def last_pose(self) -> np.ndarray | None:
+        """(n,) the newest frame still to be released [rad] (the pose the schedule ends on,
+        or where an open utterance has got to), ``None`` when everything is released."""
+        if self._pending_last:
+            return next(reversed(self._pending_last.values())).copy()
+        return self._queue[-1].positions.copy() if self._queue else None
 
     def due(self, now: float) -> list[ReferenceFrame]:
         """Frames whose publish time (stamp - lead) has come, in order."""

@@ -284,16 +284,17 @@ class RetargetService:
             motion = resample(motion, self.scheduler.fps)
         first = not utt.frames
         utt.frames.append(np.asarray(frames, np.float32))
-        q = self._retarget(motion, first)
         admission = None
-        with self._lock:
-            if first:  # the whole sentence must fit, or none of it is scheduled
+        if first:  # admitted before it is retargeted: it blends from what the schedule keeps
+            with self._lock:  # the whole sentence must fit, or none of it is scheduled
                 admission = self.scheduler.admit(
                     utt.uid,
                     self._clock(),
                     expected_frames=self._expected(utt),
                     text_time=utt.text_time,
                 )
+        q = self._retarget(motion, first)
+        with self._lock:
             self.scheduler.push(utt.uid, q, self._clock())
         if admission is not None:
             for d in admission.dropped:

@@ -2,10 +2,11 @@
 
 :class:`SentenceRetargeter` is the retarget function :class:`~robostar_retarget.service.
 RetargetService` calls for each decoded chunk: causal (one frame at a time, the QP warm-started
-from the previous frame), and each new sentence blends from where the robot is (the latest
-measured pose, else the last reference sent). :func:`load_stream_decoder` builds the streaming
-token decoder of a tokenizer checkpoint (the generator's tokenizer, the one allowed import of
-the generator).
+from the previous frame), and each new sentence blends from where the robot will be when it
+starts: the last pose scheduled while an earlier sentence is still to be played, else the
+latest measured pose (else the last reference returned). :func:`load_stream_decoder` builds
+the streaming token decoder of a tokenizer checkpoint (the generator's tokenizer, the one
+allowed import of the generator).
 """
 
 from __future__ import annotations
@@ -27,11 +28,23 @@ class SentenceRetargeter:
     Args:
         retargeter: a :class:`~robostar_retarget.retargeter.Retargeter`.
         joint_names: its joint order (the order of every returned row).
+        scheduled_end: the last pose of the schedule while references of an earlier sentence
+            are still to be played, else ``None``
+            (:meth:`~robostar_retarget.schedule.ReferenceScheduler.last_pose`): a sentence
+            queued behind another starts where that one ends, not where the robot is while it
+            still performs it (nor where a sentence dropped since would have ended).
     """
 
-    def __init__(self, retargeter: Any, joint_names: Sequence[str]) -> None:
+    def __init__(
+        self,
+        retargeter: Any,
+        joint_names: Sequence[str],
+        *,
+        scheduled_end: Callable[[], np.ndarray | None] | None = None,
+    ) -> None:
         self.retargeter = retargeter
         self.joint_names = tuple(joint_names)
+        self.scheduled_end = scheduled_end
         self.last: np.ndarray | None = None  # (n,) last reference returned [rad]
         self.measured: np.ndarray | None = None  # (n,) latest measured pose [rad]
 
@@ -47,7 +60,9 @@ class SentenceRetargeter:
         """Joint positions (T, n) [rad] for the frames of ``motion``; ``first``: the chunk
         starts a new sentence (warm start and blend from the measured or last pose)."""
         if first:
-            start = self.measured if self.measured is not None else self.last
+            start = None if self.scheduled_end is None else self.scheduled_end()
+            if start is None:
+                start = self.measured if self.measured is not None else self.last
             self.retargeter.reset(blend_from=start)
         q = np.stack(
             [self.retargeter.retarget_frame(f, fps=motion.fps).positions for f in motion.data]

@@ -51,7 +51,7 @@ def test_policy_tempo_and_gap_ramp_between_the_two_lags() -> None:
         ({"drop": "middle"}, "drop"),
         ({"max_lag_s": 0.0}, "max_lag_s"),
         ({"max_lag_s": float("nan")}, "max_lag_s"),
-        ({"catch_up_lag_s": 7.0}, "catch_up_lag_s"),
+        ({"catch_up_lag_s": 9.0}, "catch_up_lag_s"),
         ({"max_tempo": 0.9}, "max_tempo"),
         ({"min_gap_s": -1.0}, "min_gap_s"),
     ],
@@ -166,3 +166,16 @@ def test_a_faster_sentence_still_ends_on_its_last_pose_with_consistent_stamps() 
     np.testing.assert_allclose(out[-1].positions, q[-1])
     np.testing.assert_allclose(np.diff([f.stamp for f in out]), 1 / FPS)
     assert out[-1].last and sum(f.last for f in out) == 1
+
+
+def test_last_pose_is_where_the_schedule_ends() -> None:
+    s = ReferenceScheduler(FPS, lead=0.1, gap=0.3, policy=LagPolicy(max_lag_s=5.0))
+    assert s.last_pose() is None
+    sentence(s, "a", now=0.0)
+    np.testing.assert_allclose(s.last_pose(), frames(40)[-1])
+    s.admit("b", 0.5, expected_frames=40)  # no arrival time: tempo 1.0
+    s.push("b", frames(10) + 1.0, 0.5)  # open: where it has got to
+    np.testing.assert_allclose(s.last_pose(), frames(10)[-1] + 1.0)
+    s.end("b", 0.5)
+    drain(s, 0.0, 20.0)
+    assert s.last_pose() is None  # everything released

@@ -44,3 +44,18 @@ def test_each_sentence_starts_from_the_measured_pose_else_the_last_reference() -
     assert s.measure(["x", "b", "a"], np.array([9.0, 0.2, 0.1]))  # any order, extra joints
     s(_chunk(1), first=True)
     assert rt.resets[-1].tolist() == [0.1, 0.2]
+
+
+def test_a_sentence_queued_behind_another_starts_where_the_schedule_ends() -> None:
+    """While references of an earlier sentence are still to be played, the measured pose is
+    a pose of that sentence, not where the robot will be: the blend starts from the schedule's
+    last pose instead (else the controller's ramp-in would delay the whole sentence)."""
+    rt = RecordingRetargeter()
+    end: list[np.ndarray | None] = [np.array([7.0, 8.0])]
+    s = SentenceRetargeter(rt, ["a", "b"], scheduled_end=lambda: end[0])
+    s.measure(["a", "b"], np.array([0.1, 0.2]))
+    s(_chunk(2), first=True)  # queued behind a sentence ending at (7, 8)
+    assert rt.resets[-1].tolist() == [7.0, 8.0]
+    end[0] = None  # the robot is idle again: from where it is
+    s(_chunk(1), first=True)
+    assert rt.resets[-1].tolist() == [0.1, 0.2]
