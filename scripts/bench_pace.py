@@ -20,7 +20,8 @@ default model and the ASR's domain language model know). It follows /robostar/te
   stamp [rad], for sentences played at tempo 1.0 and at the highest tempi (>= ``--fast``), and
   their ratio,
   and per part (arms: the G1's joints; hands: the fingers), the peak measured |velocity| over
-  the joint's vendor ``velocity`` limit and the peak reference speed over the
+  the joint's vendor ``velocity`` limit (and the share of /joint_states samples in which any
+  joint of the part is over it) and the peak reference speed over the
   ``command_velocity`` the simulator clamps references to (the joint-limit table), each with
   the joint that reached it.
 
@@ -120,7 +121,7 @@ def speech_timeline(texts: list[str], starts: list[float], tmp: Path) -> np.ndar
 
     clips = []
     for i, text in enumerate(texts):
-        clips.append(load_audio(espeak_wav(text, tmp / f"s{i}.wav"), 16000))
+        clips.append(load_audio(espeak_wav(text, tmp / f"s{i}.wav")))  # 16 kHz mono
     end = max(s + len(c) / 16000 for s, c in zip(starts, clips, strict=True)) + 3.0
     pcm = (1e-3 * np.random.default_rng(0).standard_normal(int(end * 16000))).astype(np.float32)
     for s, c in zip(starts, clips, strict=True):
@@ -188,6 +189,7 @@ def tracking_and_speed(tr: Tracker, tempo: dict[str, float], fast: float) -> dic
         d = groups[g]
         d.setdefault("abs_err", []).append(np.abs(q - ref))
         d.setdefault("speed", []).append(np.abs(qd).max(axis=0))
+        d.setdefault("over", []).append(np.abs(qd) > vendor)  # (samples, joints)
         dt = np.maximum(np.diff(rt), 1e-6)[:, None]
         d.setdefault("ref_speed", []).append((np.abs(np.diff(rq, axis=0)) / dt).max(axis=0))
         d.setdefault("uids", []).append(uid)
@@ -211,6 +213,9 @@ def tracking_and_speed(tr: Tracker, tempo: dict[str, float], fast: float) -> dic
                 "joint_mae_rad": round(float(err[:, mask].mean()), 4),
                 "measured_peak_over_vendor_velocity": round(float(peak[jv] / vendor[jv]), 3),
                 "measured_peak_joint": names[jv],
+                "measured_samples_over_vendor_velocity": round(
+                    float(np.concatenate(d["over"])[:, mask].any(axis=1).mean()), 5
+                ),
                 "reference_peak_over_command_velocity": round(float(ref_peak[jr] / command[jr]), 3),
                 "reference_peak_joint": names[jr],
             }

@@ -86,6 +86,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "one (robostar_generator/assets/default/backtranslator), 'none' = no BLEU",
     )
     ap.add_argument("--notes", default=None, help="Markdown file appended to the report")
+    ap.add_argument(
+        "--report-only", action="store_true",
+        help="train nothing: write the report from the rows already in OUT/results.jsonl",
+    )  # fmt: skip
     ap.add_argument("--no-progress", action="store_true", help="hide progress bars")
     return ap.parse_args(argv)
 
@@ -166,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             where = "embedded in robostar_generator/assets/default/backtranslator"
         sha = config.budget()["back_translator"]
         bt_desc = f"BLEU-1/4 by the frozen back-translator {where} (weights sha256 {sha}...)"
-    rows = study.run()
+    rows = study.store.rows() if args.report_only else study.run()
     c = study.corpus
     size = config.sizes
     setup = {

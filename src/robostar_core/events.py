@@ -20,7 +20,7 @@ class EventState(IntEnum):
     STARTED = 1  # the stage began working on it
     FINISHED = 2  # done; its output is published
     FAILED = 3  # the stage gave up on it (the detail says why)
-    DROPPED = 4  # refused without being started (full queue, shutting down)
+    DROPPED = 4  # left out before being performed (full queue, too far behind: lag policy)
 
     @property
     def problem(self) -> bool:

@@ -83,6 +83,34 @@ def test_bench_soak_accounts_for_every_sentence(tmp_path: Path, ros_env: dict[st
 
 
 @pytest.mark.slow
+def test_bench_pace_bounds_the_lag_and_accounts_for_every_sentence(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """A sentence every 0.6 s for 10 s, faster than they can be signed: every sentence is
+    signed or DROPPED (with the lag policy's reason), none starts later than max_lag_s."""
+    from tests.models import tiny_generator_checkpoint
+
+    ckpt = tiny_generator_checkpoint(tmp_path / "gen")
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "bench_pace.py"), "--interval", "0.6",
+         "--duration", "10", "--settle", "60", "-p", "retarget.max_lag_s=2.0",
+         "-p", f"generator.checkpoint={ckpt}", "-p", f"retarget.checkpoint={ckpt}"],
+        capture_output=True, text=True, timeout=600, cwd=ROOT, env=ros_env,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    report = json.loads(out.stdout)
+    n = report["sentences"]
+    assert n["published"] == n["heard"] == n["accepted"] == 17 and n["unaccounted"] == 0
+    dropped = sum(n["dropped"].values())
+    assert n["signed"] + dropped + sum(n["failed"].values()) == 17
+    assert dropped > 0 and all("max_lag_s N" in r for r in n["dropped"])
+    # the policy bounds when the first reference is due; it is received lead_s earlier
+    assert report["lag_s"]["max"] <= 2.0 + 0.1
+    assert report["crashes"] == 0 and report["respawns"] == 0
+    assert report["tempo"]["max"] > 1.0
+
+
+@pytest.mark.slow
 def test_bench_generator_times_a_git_revision_against_the_model() -> None:
     """--baseline-rev runs the product as it was at a revision (here HEAD's own code and
     default) in a child process, alternating with the model."""
