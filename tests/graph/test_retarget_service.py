@@ -298,11 +298,13 @@ def test_the_lag_policy_drops_with_an_event_and_a_reason() -> None:
     clip = np.ones((30, 133), np.float32)
     for uid in ("a", "b", "c"):  # 0.3 s each: c would start 0.7 s after its text
         svc.submit_motion(uid, uid, clip, 100.0)
-    out = run_until(svc, 60)  # a and c play; b's frames never do
+    out = run_until(svc, 60, timeout=2.0)  # a and c play; b's frames never do
     time.sleep(0.2)
     out += svc.tick()
     svc.stop()
-    assert {f.utterance_id for f in out} == {"a", "c"} and len(out) == 60
+    played = [f.utterance_id for f in out]
+    assert set(played) == {"a", "c"} and played.count("a") == 30
+    assert played.count("c") < 30  # admitted by a drop: behind the speaker, so played faster
     by = {}
     for state, uid, _text, detail in events:
         by.setdefault(uid, []).append((state, detail))
