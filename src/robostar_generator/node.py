@@ -36,7 +36,6 @@ Parameters (declared read-only with descriptions and constraints, see ``PARAMETE
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -156,7 +155,6 @@ class GeneratorNode(Node):
                 on_check=report,
             )
 
-        self._received: OrderedDict[str, float] = OrderedDict()  # uid -> text arrival [s]
         self.service = GeneratorService(
             stream,
             on_tokens=self._publish_tokens,
@@ -170,21 +168,13 @@ class GeneratorNode(Node):
         subscribe_any_publisher(self, String, T.TEXT, self._on_text, follow_publishers=True)
 
     def _on_text(self, msg: String) -> None:
-        received = self.get_clock().now().nanoseconds * 1e-9
-        uid = self.service.submit(msg.data)
+        received = self.get_clock().now().nanoseconds * 1e-9  # ROS time [s]
+        uid = self.service.submit(msg.data, received=received)
         if uid is not None:
-            self._received[uid] = received
-            while len(self._received) > 1024:  # failed sentences never complete
-                self._received.popitem(last=False)
             self.get_logger().info(f"{uid}: queued {msg.data[:80]!r}")
 
     def _publish_tokens(self, pyr: UtteranceTokens) -> None:
-        msg = pyramid_msg(pyr, stamp=self.get_clock().now().to_msg())
-        uid = pyr.utterance_id
-        msg.text_received = float(
-            self._received.pop(uid, 0.0) if pyr.complete else self._received.get(uid, 0.0)
-        )
-        self._pub_tokens.publish(msg)
+        self._pub_tokens.publish(pyramid_msg(pyr, stamp=self.get_clock().now().to_msg()))
 
     def _publish_event(self, state: EventState, uid: str, text: str, detail: str) -> None:
         now = self.get_clock().now().to_msg()

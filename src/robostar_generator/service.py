@@ -35,6 +35,7 @@ class SentenceRequest:
     utterance_id: str
     text: str
     received: float  # time.monotonic() when accepted [s]
+    text_received: float | None = None  # the caller's arrival stamp, copied onto every chunk
 
 
 StreamFn = Callable[[str], Iterator[UtteranceTokens]]
@@ -99,8 +100,10 @@ class GeneratorService:
     def pending(self) -> int:
         return self._queue.qsize()
 
-    def submit(self, text: str) -> str | None:
-        """Accept a sentence; returns its utterance id, or None if it was rejected."""
+    def submit(self, text: str, *, received: float | None = None) -> str | None:
+        """Accept a sentence; returns its utterance id, or None if it was rejected.
+        ``received``: when the text arrived on the caller's clock (the node: ROS time [s]),
+        carried as ``text_received`` by every chunk (the retargeter's lag counts from it)."""
         uid = next(self._ids)
         clean = " ".join(str(text).split())
         if not clean:
@@ -112,9 +115,9 @@ class GeneratorService:
             note = f"truncated from {len(clean)} to {len(cut)} characters"
             clean = cut
         with self._submit_lock:
-            return self._enqueue(uid, clean, note)
+            return self._enqueue(uid, clean, note, received)
 
-    def _enqueue(self, uid: str, clean: str, note: str) -> str | None:
+    def _enqueue(self, uid: str, clean: str, note: str, received: float | None) -> str | None:
         if self._stop.is_set():
             self._on_event(EventState.DROPPED, uid, clean, "shutting down")
             return None
@@ -127,7 +130,7 @@ class GeneratorService:
             )
             return None
         self._on_event(EventState.QUEUED, uid, clean, note)  # before the worker can start it
-        self._queue.put_nowait(SentenceRequest(uid, clean, time.monotonic()))
+        self._queue.put_nowait(SentenceRequest(uid, clean, time.monotonic(), received))
         return uid
 
     def _run(self) -> None:
@@ -147,6 +150,7 @@ class GeneratorService:
         try:
             for chunk in self._stream(req.text):
                 chunk.utterance_id, chunk.text = req.utterance_id, req.text
+                chunk.text_received = req.text_received
                 if first is None:
                     first = time.monotonic() - t0
                 self._on_tokens(chunk)

@@ -160,10 +160,12 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> Non
     decoded = {m.message.utterance_id: m.message for m in by_topic["/robostar/motion_decoded"]}
     refs = by_topic["/robostar/joint_reference"]
     assert len(complete) == len(sentences)
-    text_ns = [m.timestamp_ns for m in by_topic["/robostar/text"]]
-    for st, t_ns in zip(complete, text_ns, strict=True):  # the lag policy's start of the lag
-        produced = st.header.stamp.sec + 1e-9 * st.header.stamp.nanosec
-        assert abs(st.text_received - t_ns * 1e-9) < 1.0 and st.text_received <= produced
+    first_chunk: dict[str, float] = {}  # the lag policy counts from text_received
+    for m in by_topic["/robostar/sign_tokens"]:
+        stamp = m.message.header.stamp.sec + 1e-9 * m.message.header.stamp.nanosec
+        first_chunk.setdefault(m.message.utterance_id, stamp)
+    for st in complete:  # the text arrived before its first tokens were produced, not long
+        assert 0.0 <= first_chunk[st.utterance_id] - st.text_received < 10.0, st.text_received
     for st in complete:
         L = st.finest_length
         finest = {

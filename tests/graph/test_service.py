@@ -59,12 +59,14 @@ def test_sentences_are_generated_in_order_with_streamed_chunks() -> None:
     svc = GeneratorService(stream, on_tokens=rec.on_tokens, on_event=rec.on_event)
     svc.start()
     texts = ["one two", "three four five", "six"]
-    ids = [svc.submit(t) for t in texts]
+    ids = [svc.submit(t, received=100.0 + k) for k, t in enumerate(texts)]
     wait_for(lambda: len(rec.states(EventState.FINISHED)) == 3)
     svc.stop()
     assert rec.states(EventState.FINISHED) == texts
     assert [t.utterance_id for t in rec.tokens] == [i for i in ids for _ in range(2)]
     assert [t.complete for t in rec.tokens] == [False, True] * 3
+    # every chunk carries its text's arrival (the retargeter's lag counts from it)
+    assert [t.text_received for t in rec.tokens] == [100.0, 100.0, 101.0, 101.0, 102.0, 102.0]
 
 
 def test_full_queue_rejects_the_new_sentence_and_keeps_the_queued_ones() -> None:
