@@ -257,6 +257,7 @@ def write_report(
     setup: Mapping[str, Any],
     command: str,
     notes: str = "",
+    history: str = "",
 ) -> Path:
     """Write ``report.md`` and ``figures/*.png`` into ``report_dir``; returns the .md path.
 
@@ -265,6 +266,7 @@ def write_report(
         setup: what the report states as budget, seeds, data (printed as a list).
         command: the command that regenerates every number.
         notes: free Markdown appended after the tables (findings, caveats).
+        history: Markdown of the older studies (a clearly marked last section).
     """
     out = Path(report_dir)
     fig_dir = out / "figures"
@@ -276,6 +278,29 @@ def write_report(
     _histograms(rows, fig_dir / FIGURES[2])
     lines = ["# Ablation study at CPU scale", ""]
     lines += ["Regenerate every number and figure with:", "", "```", command, "```", ""]
+    from robostar_baselines.claims import NOISE_SIGMAS, seed_spread, verdict_table
+
+    spread = seed_spread(agg)
+    shown = ", ".join(
+        f"{m} {s:.3g}" for m, s in sorted(spread.items()) if m in ("jpe_body", "jpe_hand", "bleu4")
+    )
+    lines += [
+        "## The paper's claims",
+        "",
+        verdict_table(agg),
+        "",
+        (
+            f"A metric agrees (or disagrees) when the two rows differ by more than "
+            f"{NOISE_SIGMAS:g} seed-to-seed standard deviations (the largest over the variants "
+            f"run with several seeds, e.g. {shown}); "
+            if spread
+            else "Only one seed so far: a metric counts as noise when the rows differ by less "
+            "than 2 % of it (a second seed replaces this with the measured spread). "
+        )
+        + "The paper's numbers are on How2Sign with mT5-Large, ours on SynthSign at CPU scale: "
+        "only the directions are compared (`robostar_baselines/claims.py`).",
+        "",
+    ]
     lines += ["## Setup", ""] + [f"- **{k}**: {v}" for k, v in setup.items()] + [""]
     lines += [
         "Geometric errors are cumulative DTW costs [m] (not length-normalised, as in the paper); "
@@ -312,6 +337,9 @@ def write_report(
     lines += [*runtime, ""]
     if notes:
         lines += ["## Notes", "", notes.strip(), ""]
+    if history:
+        lines += ["## History: older studies (not comparable with the tables above)", ""]
+        lines += [history.strip(), ""]
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
