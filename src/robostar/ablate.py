@@ -86,6 +86,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "one (robostar_generator/assets/default/backtranslator), 'none' = no BLEU",
     )
     ap.add_argument("--notes", default=None, help="Markdown file appended to the report")
+    ap.add_argument("--history", default=None, help="Markdown file: the older studies' section")
     ap.add_argument(
         "--report-only", action="store_true",
         help="train nothing: write the report from the rows already in OUT/results.jsonl",
@@ -206,8 +207,11 @@ def main(argv: list[str] | None = None) -> int:
         "results store": str(study.store.path),
     }
     notes = Path(args.notes).read_text() if args.notes else ""
+    history = Path(args.history).read_text() if args.history else ""
     command = "python " + " ".join(shlex.quote(a) for a in [sys.argv[0], *(argv or sys.argv[1:])])
-    path = write_report(rows, config.report_dir, setup=setup, command=command, notes=notes)
+    path = write_report(
+        rows, config.report_dir, setup=setup, command=command, notes=notes, history=history
+    )
     print(path)
     return 0
 
