@@ -35,6 +35,7 @@ from robostar_generator.tokenizer.model import (
     sha256_file,
 )
 from robostar_generator.tokenizer.objective import TokenizerObjective
+from robostar_generator.tokenizer.vq import EMAVectorQuantizer
 from robostar_training import distributed as dist_utils
 from robostar_training.log import CurveLog, progress
 from robostar_training.schedule import apply_lr, lr_factor
@@ -170,15 +171,14 @@ def warm_start(
 
 
 def freeze_encoders(model: MotionTokenizer) -> None:
-    """Stop gradients into every part's encoder and input projection (see ``decoder_only``).
-
-    Raises :class:`ShapeError` for the VQ variant, whose codebook would still move.
-    """
-    if model.config.quantizer != "fsq":
-        raise ShapeError("decoder-only training keeps the tokens only with the FSQ quantizer")
+    """Stop gradients into every part's encoder and input projection (see ``decoder_only``);
+    a VQ codebook is frozen too (no EMA steps, no dead-code restarts), so every clip keeps
+    its tokens with either quantizer."""
     for part in model.parts.values():
         for module in (part.encoder, part.proj_in):
             module.requires_grad_(False)
+        if isinstance(part.quantizer, EMAVectorQuantizer):
+            part.quantizer.frozen = True
 
 
 def train_tokenizer(

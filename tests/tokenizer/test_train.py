@@ -176,11 +176,13 @@ def _trained_start(tmp_path: Path, quantizer: str = "fsq") -> tuple[Path, list[n
     return res.best_checkpoint, train
 
 
-@pytest.mark.parametrize("hold_gate", [False, True])
+@pytest.mark.parametrize(("quantizer", "hold_gate"), [("fsq", False), ("fsq", True), ("vq", True)])
 def test_decoder_only_warm_start_keeps_every_token_and_changes_the_decoder(
-    tmp_path: Path, hold_gate: bool
+    tmp_path: Path, quantizer: str, hold_gate: bool
 ) -> None:
-    start, train = _trained_start(tmp_path)
+    """Encoders, input projections and the quantizer stay as they are (a VQ codebook takes
+    no EMA step), so every clip keeps its tokens; only the decoder side learns."""
+    start, train = _trained_start(tmp_path, quantizer=quantizer)
     before = MotionTokenizer.load(start)
     res = train_tokenizer(
         train,
@@ -223,18 +225,6 @@ def test_full_warm_start_moves_the_encoder_too(tmp_path: Path) -> None:
     sd_b = MotionTokenizer.load(start).state_dict()
     sd_a = MotionTokenizer.load(res.last_checkpoint).state_dict()
     assert any(not torch.equal(sd_b[k], sd_a[k]) for k in sd_b if ".encoder." in k)
-
-
-def test_decoder_only_refuses_the_vq_variant(tmp_path: Path) -> None:
-    start, train = _trained_start(tmp_path, quantizer="vq")
-    with pytest.raises(ShapeError, match="FSQ"):
-        train_tokenizer(
-            train,
-            None,
-            model_config=TokenizerConfig(**TINY),
-            train_config=_train_cfg(init_from=str(start), decoder_only=True),
-            out_dir=tmp_path / "b",
-        )
 
 
 def test_l1_velocity_loss_charges_a_small_jitter_in_proportion(tiny_tokenizer) -> None:

@@ -72,6 +72,7 @@ class EMAVectorQuantizer(nn.Module):
         self.eps = eps
         self.restart_dead = restart_dead
         self.dead_threshold = dead_threshold
+        self.frozen = False  # True: ema_update does nothing (decoder-only fine-tunes)
         self.register_buffer("embed", torch.randn(codebook_size, dim) * 0.1)
         self.register_buffer("ema_count", torch.ones(codebook_size))
         self.register_buffer("ema_sum", self.embed.clone())
@@ -133,7 +134,10 @@ class EMAVectorQuantizer(nn.Module):
     def ema_update(
         self, z: torch.Tensor, indices: torch.Tensor, mask: torch.Tensor | None = None
     ) -> None:
-        """One EMA step from the valid latents ``z`` (..., dim) and their ids (...,)."""
+        """One EMA step from the valid latents ``z`` (..., dim) and their ids (...,); nothing
+        while :attr:`frozen` (the codebook, hence every token, stays as it is)."""
+        if self.frozen:
+            return
         flat = z.detach().reshape(-1, self.dim).float()
         ids = indices.reshape(-1)
         if mask is not None:
