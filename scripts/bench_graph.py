@@ -7,8 +7,17 @@ publishes it on /robostar/text and measures
 - ``t_reference``: until the first /robostar/joint_reference of that sentence arrives;
 - ``t_motion``: until /joint_states first shows a joint more than --motion-threshold away
   from where it was when the sentence was published (the robot really moves);
+- ``hops``: the same path cut at the nodes' own timestamps (ROS time, one host):
+  ``to_generator`` (published -> the generator's QUEUED event), ``queue`` (-> its STARTED),
+  ``first_chunk`` (-> the header stamp of the sentence's first SignTokens),
+  ``tokens_transport`` (-> that message received here), ``to_scheduled`` (first chunk produced
+  -> the retarget STARTED event: decoded, retargeted, scheduled), ``to_reference`` (-> the first
+  reference received here: the scheduler's release and the timer tick), ``to_motion`` (-> the
+  robot moves);
 
-waits for the robot to finish the sentence, and prints p50/p95 as JSON.
+waits for the robot to finish the sentence, and prints p50/p95 as JSON. ``--publisher``: a
+default rclpy publisher (RELIABLE, VOLATILE, what user code writes) or a TRANSIENT_LOCAL one
+(what say.py uses).
 
 Example::
 
@@ -30,7 +39,8 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from rclpy.node import Node
-from robostar_msgs.msg import PipelineEvent
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from robostar_msgs.msg import PipelineEvent, SignTokens
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -70,6 +80,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("-p", "--param", action="append", default=[], help="launch.py -p override")
     ap.add_argument("--motion-threshold", type=float, default=0.01, help="[rad]")
     ap.add_argument("--timeout", type=float, default=120.0, help="[s] per sentence")
+    ap.add_argument(
+        "--publisher", choices=("default", "transient"), default="default",
+        help="QoS of the text publisher: rclpy's default (VOLATILE) or TRANSIENT_LOCAL",
+    )  # fmt: skip
     args = ap.parse_args(argv)
 
     env = dict(os.environ)
@@ -92,10 +106,22 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init()
     node = Node("robostar_bench_graph")
     state: dict = {"q": None, "ref_at": None, "move_at": None, "q0": None, "done": set()}
+    hop: dict = {}  # this sentence's timestamps [s, ROS time]
+
+    def ros_now() -> float:
+        return node.get_clock().now().nanoseconds * 1e-9
+
+    def stamp(msg) -> float:
+        return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
     def on_ref(msg: JointState) -> None:
         if state["ref_at"] is None and state["q0"] is not None:
             state["ref_at"] = time.monotonic()
+            hop.setdefault("reference", ros_now())
+
+    def on_tokens(msg: SignTokens) -> None:
+        if msg.utterance_id == hop.get("uid") and "chunk" not in hop:
+            hop["chunk"], hop["chunk_rx"] = stamp(msg), ros_now()
 
     def on_js(msg: JointState) -> None:
         q = np.asarray(msg.position)
@@ -109,18 +135,39 @@ def main(argv: list[str] | None = None) -> int:
         )
         if moved:
             state["move_at"] = time.monotonic()
+            hop.setdefault("motion", ros_now())
 
     def on_event(ev: PipelineEvent) -> None:
         if ev.stage == "retarget" and ev.state in (PipelineEvent.FINISHED, PipelineEvent.FAILED):
             state["done"].add(ev.utterance_id)
+        if ev.stage == "generator" and ev.state == PipelineEvent.QUEUED and "uid" not in hop:
+            hop["uid"], hop["queued"] = ev.utterance_id, stamp(ev)
+        elif ev.utterance_id == hop.get("uid") and ev.state == PipelineEvent.STARTED:
+            hop.setdefault(f"{ev.stage}_started", stamp(ev))
 
-    pub = node.create_publisher(String, T.TEXT, T.qos_profile(T.TEXT))
+    qos = (
+        QoSProfile(depth=10)  # rclpy's default: RELIABLE, VOLATILE
+        if args.publisher == "default"
+        else QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    )
+    pub = node.create_publisher(String, T.TEXT, qos)
+    node.create_subscription(SignTokens, T.SIGN_TOKENS, on_tokens, T.qos_profile(T.SIGN_TOKENS))
     node.create_subscription(
         JointState, T.JOINT_REFERENCE, on_ref, T.qos_profile(T.JOINT_REFERENCE)
     )
     node.create_subscription(JointState, T.JOINT_STATES, on_js, T.qos_profile(T.JOINT_STATES))
     node.create_subscription(PipelineEvent, T.EVENTS, on_event, T.qos_profile(T.EVENTS))
     results: dict[str, list[float]] = {"t_reference": [], "t_motion": []}
+    hops: dict[str, list[float]] = {}
+    hop_spans = (  # (name, from, to)
+        ("to_generator", "published", "queued"),
+        ("queue", "queued", "generator_started"),
+        ("first_chunk", "generator_started", "chunk"),
+        ("tokens_transport", "chunk", "chunk_rx"),
+        ("to_scheduled", "chunk", "retarget_started"),
+        ("to_reference", "retarget_started", "reference"),
+        ("to_motion", "reference", "motion"),
+    )
     failures = 0
     try:
         t_end = time.monotonic() + 120
@@ -133,7 +180,9 @@ def main(argv: list[str] | None = None) -> int:
             text = SENTENCES[i % len(SENTENCES)]
             n_done = len(state["done"])
             state.update(ref_at=None, move_at=None, q0=state["q"].copy())
+            hop.clear()
             t0 = time.monotonic()
+            hop["published"] = ros_now()
             pub.publish(String(data=text))
             t_lim = t0 + args.timeout
             while len(state["done"]) == n_done and time.monotonic() < t_lim:
@@ -146,6 +195,9 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             results["t_reference"].append(state["ref_at"] - t0)
             results["t_motion"].append(state["move_at"] - t0)
+            for name, a, b in hop_spans:
+                if a in hop and b in hop:
+                    hops.setdefault(name, []).append(hop[b] - hop[a])
             print(
                 f"{i + 1}/{args.n} ref {results['t_reference'][-1]:.3f} s "
                 f"motion {results['t_motion'][-1]:.3f} s",
@@ -158,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
             launch.send_signal(signal.SIGINT)
             launch.wait(timeout=20)
     out = {k: percentiles(v) for k, v in results.items() if v}
+    out["hops"] = {k: percentiles(v) for k, v in hops.items()}
+    out["publisher"] = args.publisher
     out["failures"] = failures
     out["cpu"] = os.cpu_count()
     print(json.dumps(out, indent=1))
