@@ -30,6 +30,8 @@ Parameters:
     max_tempo (float): tempo at ``max_lag_s`` (linear in between; 1.0 = never faster); each
         chunk plays at most as fast as the joint-limit table's ``command_velocity`` allows.
     min_gap_s (float): the pause before a sentence played at ``max_tempo`` [s].
+    first_frames (int): a sentence's first this many frames are retargeted and scheduled before
+        the rest of its first chunk, so its first reference goes out sooner (0 = whole chunk).
     device (str): torch device of the token decoder.
     blend_from_measured (bool): subscribe /joint_states and start each sentence from the
         measured pose (the retargeter blends from it), so the controller's safety ramp-in
@@ -95,6 +97,7 @@ PARAMETERS: dict[str, Param] = {
     "catch_up_lag_s": Param(1.0, "lag below which the tempo is 1.0 [s]", min=0.0),
     "max_tempo": Param(1.3, "tempo at max_lag_s (joint speeds permitting)", min=1.0, max=3.0),
     "min_gap_s": Param(0.1, "pause before a sentence at max_tempo [s]", min=0.0),
+    "first_frames": Param(4, "frames retargeted and scheduled first, alone", min=0),
     "device": Param("cpu", "token decoder device"),
     "blend_from_measured": Param(
         True, "start each sentence from the measured pose on /joint_states"
@@ -153,6 +156,7 @@ class RetargetNode(Node):
             on_decoded=self._publish_decoded,
             clock=self._now,
             token_timeout=float(p["token_timeout_s"]),
+            first_frames=int(p["first_frames"]),
         )
         self.service.start()
         self._pub_ref = self.create_publisher(

@@ -143,6 +143,9 @@ class RetargetService:
             alphabet at 4 letters/s).
         token_timeout: an open token utterance that has received no chunk for this long [s]
             while the service is idle is failed (``inf`` = wait for ever).
+        first_frames: an utterance's first this many frames are retargeted and scheduled on
+            their own before the rest of its first chunk, so its first reference goes out
+            sooner (0 = the whole chunk at once).
     """
 
     def __init__(
@@ -156,10 +159,12 @@ class RetargetService:
         clock: Callable[[], float] = time.monotonic,
         speller: Fingerspeller | None = None,
         token_timeout: float = 10.0,
+        first_frames: int = 4,
     ) -> None:
         if not token_timeout > 0:
             raise ValueError(f"token_timeout must be > 0 [s], got {token_timeout}")
         self.token_timeout = float(token_timeout)
+        self.first_frames = max(0, int(first_frames))
         self._retarget = retarget
         self.speller = speller if speller is not None else Fingerspeller()
         self._decoder_factory = decoder_factory
@@ -279,6 +284,11 @@ class RetargetService:
     def _schedule(self, utt: _Utterance, frames: np.ndarray) -> None:
         if len(frames) == 0:
             return
+        k = self.first_frames
+        same_rate = abs(utt.fps - self.scheduler.fps) < 1e-6  # no resampling seam
+        if not utt.frames and 0 < k < len(frames) and same_rate:
+            self._schedule(utt, frames[:k])  # the first reference need not wait for the rest
+            frames = frames[k:]
         motion = Motion(np.asarray(frames, np.float32), fps=utt.fps, text=utt.text)
         if abs(utt.fps - self.scheduler.fps) > 1e-6:
             motion = resample(motion, self.scheduler.fps)

@@ -315,3 +315,26 @@ def test_the_lag_policy_drops_with_an_event_and_a_reason() -> None:
     assert "drop=oldest" in by["b"][1][1]
     assert [s for s, _ in by["c"]] == [1, 2]
     assert "after its text; tempo" in by["c"][0][1] and "at tempo" in by["c"][1][1]
+
+
+def test_the_first_frames_are_retargeted_and_scheduled_before_the_rest() -> None:
+    """The first reference need not wait for the whole first chunk to be retargeted."""
+    sizes: list[tuple[int, bool]] = []
+    events: list = []
+    svc = RetargetService(
+        retarget=lambda m, first: sizes.append((len(m.data), first)) or m.data[:, :2] * 0.01,
+        decoder_factory=FakeDecoder,
+        scheduler=ReferenceScheduler(240.0, lead=0.0, gap=0.0),
+        on_event=lambda *e: events.append(e),
+        first_frames=4,
+    )
+    svc.start()
+    for c in chunks("u1", [3, 1, 4, 1, 5, 9], [6]):
+        svc.submit_tokens(c)
+    out = run_until(svc, 24)
+    svc.stop()
+    assert sizes[0] == (4, True) and all(not first for _, first in sizes[1:])
+    assert sum(n for n, _ in sizes) == 24 and len(out) == 24
+    want = [t for t in [3, 1, 4, 1, 5, 9] for _ in range(4)]
+    assert [round(f.positions[0] * 100) for f in out] == want
+    assert "first 4 frames scheduled" in events[0][3]
