@@ -49,10 +49,13 @@ def test_the_sdk_runs_the_cyclone_dds_version_it_pins() -> None:
 def test_bridge_drives_a_robot_played_by_unitrees_sdk(
     mode: str, tmp_path: Path, test_sim_model, dds_domain: int
 ) -> None:
-    report_path = tmp_path / "report.json"
+    report_path, stop_file = tmp_path / "report.json", tmp_path / "stop"
+    # the robot runs until the test has seen the damping commands (a fixed lifetime ran out on
+    # a loaded machine before the e-stop, and the damping phase was never recorded)
     robot = subprocess.Popen(
         [sys.executable, str(VENDOR_ROBOT), "--domain", str(dds_domain), "--interface", "lo",
-         "--motion-mode", "ai", "--duration", "9", "--report", str(report_path)],
+         "--motion-mode", "ai", "--duration", "90", "--stop-file", str(stop_file),
+         "--report", str(report_path)],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
     sm = test_sim_model
@@ -80,6 +83,7 @@ def test_bridge_drives_a_robot_played_by_unitrees_sdk(
                 time.sleep(0.6)
             finally:
                 loop.stop()
+                stop_file.touch()
             assert loop.error is None and loop.refused is None
             assert loop.type_guard is not None and loop.type_guard.matched >= 1  # SDK types agree
     finally:

@@ -31,6 +31,7 @@ import sys
 import threading
 import time
 import types
+from pathlib import Path
 from unittest import mock
 
 sys.modules.setdefault("unitree_sdk2py.b2", types.ModuleType("unitree_sdk2py.b2"))
@@ -85,7 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mode-machine", type=int, default=5)
     ap.add_argument("--motion-mode", default="ai", help="mode CheckMode reports at start")
     ap.add_argument("--state-hz", type=float, default=100.0)
-    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--duration", type=float, default=10.0, help="[s] at most")
+    ap.add_argument("--stop-file", help="end as soon as this file exists (the test's signal)")
     ap.add_argument("--report", required=True, help="JSON report path")
     args = ap.parse_args(argv)
 
@@ -122,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     period = 1.0 / args.state_hz
     t0 = time.monotonic()
     tick = 0
-    while time.monotonic() - t0 < args.duration:
+    stop = Path(args.stop_file) if args.stop_file else None
+    while time.monotonic() - t0 < args.duration and not (stop is not None and stop.exists()):
         state = unitree_hg_msg_dds__LowState_()
         state.mode_machine = args.mode_machine
         state.tick = int((time.monotonic() - t0) * 1000)
