@@ -107,6 +107,22 @@ def resolve_back_translator(value: str) -> str | None:
     return str(path)
 
 
+def tokenizer_description(config: StudyConfig, given: dict[str, str]) -> str:
+    """What the report says about the two tokenizers (no path of this machine)."""
+    sha = config.budget()["tokenizers"]
+    parts = [
+        f"{kind}: {'the embedded default' if given[kind] == 'default' else given[kind]} "
+        f"(sha256 {sha[kind]}...)"
+        for kind in sorted(config.tokenizers)
+    ]
+    if len(config.tokenizers) < 2:
+        parts.append(
+            f"trained here: {config.tokenizer_updates} updates x batch {config.tokenizer_batch}, "
+            f"width {config.tokenizer_width}, depth {config.tokenizer_depth}"
+        )
+    return "; ".join(parts) + "; 4x compression, FSQ (4,4,6)/(4,6,8) vs EMA VQ at the same sizes"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.threads:
@@ -184,15 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{config.lr} ({config.lr_schedule}, {config.warmup_updates} warm-up updates; "
         f"backbone {config.lr_backbone}), dropout {config.dropout}, SC/GCC schedules x "
         f"{config.updates}/{config.schedule_budget}",
-        "tokenizers": (
-            ", ".join(f"{k}: {v}" for k, v in sorted(config.tokenizers.items()))
-            + "; trained here: "
-            if config.tokenizers
-            else "trained here: "
-        )
-        + f"{config.tokenizer_updates} updates x batch {config.tokenizer_batch}, "
-        f"width {config.tokenizer_width}, depth {config.tokenizer_depth}, 4x compression, "
-        "FSQ (4,4,6)/(4,6,8) vs EMA VQ with the same codebook sizes",
+        "tokenizers": tokenizer_description(config, dict(args.tokenizer)),
         "recipe": f"cues: K={config.retrieval_k}, {config.retrieval_tokens or 'native'} tokens, "
         f"memory={config.retrieval_memory}, relative time={config.relative_time}, trimmed "
         f"{config.trim_prototypes}; prompt dropout {config.uncond_prob}, evaluated at guidance "

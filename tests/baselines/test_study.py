@@ -244,3 +244,18 @@ def test_report_without_a_judge_has_no_bleu_columns(done, tmp_path) -> None:
     tables = [r for r in text.split("## Figures")[0].splitlines() if r.startswith("| ")]
     assert tables and not [r for r in tables if "BLEU" in r]
     assert not [r for r in tables if "n/a" in r and not r.startswith("| GT |")]
+
+
+def test_the_report_names_given_tokenizers_by_content_not_by_path(done, tmp_path) -> None:
+    from robostar.ablate import tokenizer_description
+
+    study, _, _ = done
+    fsq = tmp_path / "fsq.pt"
+    study.tokenizer("fsq", 0).save(fsq)
+    cfg = replace(study.config, tokenizers={"fsq": str(fsq)})
+    text = tokenizer_description(cfg, {"fsq": "default"})
+    assert "fsq: the embedded default (sha256 " in text and str(tmp_path) not in text
+    assert "trained here: " in text  # the VQ one is trained by the study
+    assert "trained here" not in tokenizer_description(
+        replace(cfg, tokenizers={"fsq": str(fsq), "vq": str(fsq)}), {"fsq": "default", "vq": "x.pt"}
+    )
