@@ -37,11 +37,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import random
 import re
-import signal
-import subprocess
 import sys
 import tempfile
 import threading
@@ -53,6 +50,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
+
+from graph_harness import LaunchedGraph, write_outputs  # noqa: E402
 
 from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
@@ -274,19 +273,7 @@ def main(argv: list[str] | None = None) -> int:
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_pace_"))
     pcm = speech_timeline(texts, starts, tmp) if args.via == "asr" else None
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    env.setdefault("ROS_DOMAIN_ID", str(random.randint(100, 199)))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
-    cmd = [sys.executable, str(ROOT / "scripts" / "launch.py"), "--domain-id",
-           env["ROS_DOMAIN_ID"], *(["--input", "speech"] if args.via == "asr" else []),
-           *[a for p in args.param for a in ("-p", p)]]  # fmt: skip
-    launch = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, bufsize=1)  # fmt: skip
-    log: list[str] = []
-    threading.Thread(
-        target=lambda: log.extend(iter(launch.stdout.readline, "")), daemon=True
-    ).start()
+    graph = LaunchedGraph(["--input", "speech"] if args.via == "asr" else [], args.param)
 
     rclpy.init()
     node = Node("robostar_bench_pace")
@@ -312,9 +299,9 @@ def main(argv: list[str] | None = None) -> int:
         t_end = time.monotonic() + 240
         want = ["loaded generator", "matched a token publisher"]
         want += ["asr"] if args.via == "asr" else []
-        while not all(w in "".join(log) for w in want):
-            if time.monotonic() > t_end or launch.poll() is not None:
-                raise SystemExit("pace: the graph did not start:\n" + "".join(log)[-3000:])
+        while not all(w in graph.log for w in want):
+            if time.monotonic() > t_end or not graph.alive():
+                raise SystemExit("pace: the graph did not start:\n" + graph.log[-3000:])
             time.sleep(0.2)
         pub = audio_pub if args.via == "asr" else text_pub
         while pub.get_subscription_count() == 0 or node.count_publishers(T.JOINT_STATES) == 0:
@@ -394,20 +381,14 @@ def main(argv: list[str] | None = None) -> int:
                 },
                 "tracking": tracking_and_speed(tr, tempo, args.fast),
             }
-        text_log = "".join(log)
-        out["crashes"] = text_log.count("exited with code")
-        out["respawns"] = len(re.findall(r"start #[2-9]", text_log))
+        out["crashes"], out["respawns"] = graph.crashes(), graph.respawns()
         out["seconds"] = round(time.monotonic() - t_run, 1)
     finally:
         stop.set()
         spinner.join(timeout=5)
         node.destroy_node()
         rclpy.try_shutdown()
-        launch.send_signal(signal.SIGINT)
-        try:
-            launch.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            launch.kill()
+        graph.stop()
     print(json.dumps(out, indent=1))
     if args.dump:
         with tr.lock:
@@ -423,12 +404,7 @@ def main(argv: list[str] | None = None) -> int:
                 st_names=np.array(tr.state_names),
                 events=json.dumps(tr.events),
             )
-    if args.log:
-        args.log.parent.mkdir(parents=True, exist_ok=True)
-        args.log.write_text("".join(log))
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=1))
+    write_outputs(out, graph.log, args.json, args.log)
     ok = out.get("crashes") == 0 and out.get("sentences", {}).get("unaccounted") == 0
     return 0 if ok else 1
 

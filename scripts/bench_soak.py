@@ -30,11 +30,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import random
 import re
-import signal
-import subprocess
 import sys
 import threading
 import time
@@ -45,6 +42,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
+
+from graph_harness import LaunchedGraph, write_outputs  # noqa: E402
 
 from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
@@ -154,24 +153,10 @@ def main(argv: list[str] | None = None) -> int:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
 
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    env.setdefault("ROS_DOMAIN_ID", str(random.randint(100, 199)))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
-    cmd = [sys.executable, str(ROOT / "scripts" / "launch.py"), "--domain-id",
-           env["ROS_DOMAIN_ID"], *[a for p in args.param for a in ("-p", p)]]  # fmt: skip
-    launch = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, bufsize=1)  # fmt: skip
-    log: list[str] = []
-    threading.Thread(
-        target=lambda: log.extend(iter(launch.stdout.readline, "")), daemon=True
-    ).start()
+    graph = LaunchedGraph([], args.param)
 
     def pids() -> dict[str, list[int]]:
-        text = "".join(log)
-        return {
-            k: [int(p) for p in re.findall(rf"\[{k}\] started \(pid (\d+)", text)] for k in NODES
-        }
+        return graph.pids(NODES)
 
     rclpy.init()
     node = Node("robostar_bench_soak")
@@ -192,11 +177,9 @@ def main(argv: list[str] | None = None) -> int:
         # the retarget node logs once its token subscription has matched the generator's
         # publisher (discovery done; the topic's TRANSIENT_LOCAL history covers the rest)
         t_end = time.monotonic() + 180
-        while not (
-            "loaded generator" in "".join(log) and "matched a token publisher" in "".join(log)
-        ):
-            if time.monotonic() > t_end or launch.poll() is not None:
-                raise SystemExit("soak: the graph did not start:\n" + "".join(log)[-3000:])
+        while not ("loaded generator" in graph.log and "matched a token publisher" in graph.log):
+            if time.monotonic() > t_end or not graph.alive():
+                raise SystemExit("soak: the graph did not start:\n" + graph.log[-3000:])
             time.sleep(0.2)
         while pub.get_subscription_count() == 0:
             if time.monotonic() > t_end:
@@ -276,9 +259,7 @@ def main(argv: list[str] | None = None) -> int:
                     "dropped_full": sum(c for r, c in rejected.items() if "queue full" in r),
                 },
             }
-        text = "".join(log)
-        out["crashes"] = text.count("exited with code")
-        out["respawns"] = len(re.findall(r"start #[2-9]", text))
+        out["crashes"], out["respawns"] = graph.crashes(), graph.respawns()
         out["rss_mib"] = {
             k: {"warm": round(rss_warm.get(k, 0.0), 1), "end": round(v, 1),
                 "growth": round(v / rss_warm[k] - 1.0, 4) if rss_warm.get(k) else None}
@@ -290,22 +271,13 @@ def main(argv: list[str] | None = None) -> int:
         spinner.join(timeout=5)
         node.destroy_node()
         rclpy.try_shutdown()
-        launch.send_signal(signal.SIGINT)
-        try:
-            launch.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            launch.kill()
+        graph.stop()
     print(json.dumps(out, indent=1))
     if out.get("unaccounted") or out.get("pending_at_timeout"):
         with tracker.lock:
             print(f"soak: generator ids seen {sorted(tracker.received)}", file=sys.stderr)
-        print("".join(log)[-4000:], file=sys.stderr)
-    if args.log:
-        args.log.parent.mkdir(parents=True, exist_ok=True)
-        args.log.write_text("".join(log))
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=1))
+        print(graph.log[-4000:], file=sys.stderr)
+    write_outputs(out, graph.log, args.json, args.log)
     ok = (
         out.get("crashes") == 0
         and out.get("respawns") == 0

@@ -405,7 +405,6 @@ class Study:
     def tokenizer(self, kind: str, seed: int):
         """The trained ``kind`` ("fsq" / "vq") tokenizer of ``seed`` (trained on first use)."""
         from robostar_generator.tokenizer import MotionTokenizer, TokenizerConfig
-        from robostar_generator.tokenizer.metrics import evaluate_reconstruction
         from robostar_training.tokenizer import TokenizerTrainConfig, train_tokenizer
 
         if (kind, seed) in self._tokenizers:
@@ -425,7 +424,6 @@ class Study:
                 raise BaselineConfigError(
                     f"tokenizers[{kind!r}] = {given} is a {tok.config.quantizer} tokenizer"
                 )
-            recon = evaluate_reconstruction(tok, [m.data for m in self.corpus.test])
             self.store.add(
                 key,
                 {
@@ -434,12 +432,7 @@ class Study:
                     "type": "tokenizer",
                     "checkpoint": str(given),
                     "provenance": dict(getattr(tok, "provenance", {}) or {}),
-                    "metrics": {
-                        "norm_mae": recon["norm_mae"],
-                        "norm_rmse": recon["norm_rmse"],
-                        "compression_ratio": compression_ratio(tok.factor, tok.vocab_sizes),
-                        **{k: v for k, v in recon.items() if k.startswith("utilisation")},
-                    },
+                    "metrics": self._tokenizer_metrics(tok),
                     "curve": [],
                 },
             )
@@ -468,7 +461,6 @@ class Study:
                 device="cpu",
             )
             tok = res.tokenizer.eval()
-            recon = evaluate_reconstruction(tok, [m.data for m in self.corpus.test])
             self.store.add(
                 key,
                 {
@@ -476,12 +468,7 @@ class Study:
                     "seed": seed,
                     "type": "tokenizer",
                     "wall_s": round(time.perf_counter() - t0, 2),
-                    "metrics": {
-                        "norm_mae": recon["norm_mae"],
-                        "norm_rmse": recon["norm_rmse"],
-                        "compression_ratio": compression_ratio(tok.factor, tok.vocab_sizes),
-                        **{k: v for k, v in recon.items() if k.startswith("utilisation")},
-                    },
+                    "metrics": self._tokenizer_metrics(tok),
                     "curve": [
                         {"step": h["step"], "loss": h["loss"]} for h in res.history if "loss" in h
                     ],
@@ -489,6 +476,18 @@ class Study:
             )
         self._tokenizers[(kind, seed)] = tok
         return tok
+
+    def _tokenizer_metrics(self, tok) -> dict[str, float]:
+        """Reconstruction of the test split, compression ratio and code utilisation."""
+        from robostar_generator.tokenizer.metrics import evaluate_reconstruction
+
+        recon = evaluate_reconstruction(tok, [m.data for m in self.corpus.test])
+        return {
+            "norm_mae": recon["norm_mae"],
+            "norm_rmse": recon["norm_rmse"],
+            "compression_ratio": compression_ratio(tok.factor, tok.vocab_sizes),
+            **{k: v for k, v in recon.items() if k.startswith("utilisation")},
+        }
 
     def retriever(self, kind: str, seed: int, *, paper: bool = False):
         """Dictionary prototypes coded by the ``kind`` tokenizer (``None`` without a dictionary):

@@ -10,19 +10,13 @@ import pytest
 from robostar_retarget.lag import LagPolicy
 from robostar_retarget.schedule import LagDropError, ReferenceScheduler
 
+from .test_schedule import drain
+
 FPS = 10.0
 
 
 def frames(k: int, n: int = 2, slope: float = 0.01) -> np.ndarray:
     return np.arange(k)[:, None] * slope * np.ones((1, n))
-
-
-def drain(s: ReferenceScheduler, t0: float, t1: float, dt: float = 0.01):
-    out, t = [], t0
-    while t <= t1:
-        out += s.due(t)
-        t += dt
-    return out
 
 
 def sentence(s: ReferenceScheduler, uid: str, now: float, k: int = 40, **kw):
