@@ -51,7 +51,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from graph_harness import LaunchedGraph, write_outputs  # noqa: E402
+from graph_harness import BackgroundSpin, LaunchedGraph, write_outputs  # noqa: E402
 
 from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
@@ -287,12 +287,7 @@ def main(argv: list[str] | None = None) -> int:
                              T.qos_profile(T.JOINT_STATES))  # fmt: skip
     text_pub = node.create_publisher(String, T.TEXT, QoSProfile(depth=50))
     audio_pub = node.create_publisher(AudioChunk, T.AUDIO, T.qos_profile(T.AUDIO))
-    stop = threading.Event()
-    spinner = threading.Thread(
-        target=lambda: [rclpy.spin_once(node, timeout_sec=0.02) for _ in iter(stop.is_set, True)],
-        daemon=True,
-    )
-    spinner.start()
+    spinner = BackgroundSpin(node, 0.02)
     out: dict = {}
     t_run = time.monotonic()
     try:
@@ -384,8 +379,7 @@ def main(argv: list[str] | None = None) -> int:
         out["crashes"], out["respawns"] = graph.crashes(), graph.respawns()
         out["seconds"] = round(time.monotonic() - t_run, 1)
     finally:
-        stop.set()
-        spinner.join(timeout=5)
+        spinner.stop()
         node.destroy_node()
         rclpy.try_shutdown()
         graph.stop()

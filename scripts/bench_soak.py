@@ -43,7 +43,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from graph_harness import LaunchedGraph, write_outputs  # noqa: E402
+from graph_harness import BackgroundSpin, LaunchedGraph, write_outputs  # noqa: E402
 
 from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
@@ -165,12 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     node.create_subscription(JointState, T.JOINT_REFERENCE, tracker.on_reference,
                              T.qos_profile(T.JOINT_REFERENCE))  # fmt: skip
     pub = node.create_publisher(String, T.TEXT, QoSProfile(depth=50))  # RELIABLE + VOLATILE
-    stop = threading.Event()
-    spinner = threading.Thread(
-        target=lambda: [rclpy.spin_once(node, timeout_sec=0.05) for _ in iter(stop.is_set, True)],
-        daemon=True,
-    )
-    spinner.start()
+    spinner = BackgroundSpin(node, 0.05)
     out: dict = {}
     t_start = time.monotonic()
     try:
@@ -267,8 +262,7 @@ def main(argv: list[str] | None = None) -> int:
         }  # fmt: skip
         out["seconds"] = round(time.monotonic() - t_start, 1)
     finally:
-        stop.set()
-        spinner.join(timeout=5)
+        spinner.stop()
         node.destroy_node()
         rclpy.try_shutdown()
         graph.stop()

@@ -77,3 +77,23 @@ def write_outputs(out: dict, log: str, json_path: Path | None, log_path: Path | 
     if json_path:
         json_path.parent.mkdir(parents=True, exist_ok=True)
         json_path.write_text(json.dumps(out, indent=1))
+
+
+class BackgroundSpin:
+    """Spins an rclpy node in a daemon thread until :meth:`stop` (callbacks run there)."""
+
+    def __init__(self, node, period_s: float = 0.05) -> None:
+        import rclpy
+
+        self._stop = threading.Event()
+        self._thread = threading.Thread(
+            target=lambda: [
+                rclpy.spin_once(node, timeout_sec=period_s) for _ in iter(self._stop.is_set, True)
+            ],
+            daemon=True,
+        )
+        self._thread.start()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        self._thread.join(timeout=timeout)
