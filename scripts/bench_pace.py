@@ -51,7 +51,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from graph_harness import BackgroundSpin, LaunchedGraph, write_outputs  # noqa: E402
+from graph_harness import (  # noqa: E402
+    BackgroundSpin,
+    LaunchedGraph,
+    add_graph_arguments,
+    write_outputs,
+)
 
 from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
@@ -251,9 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fast", type=float, default=1.2, help="tempo of the 'fast' group")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--settle", type=float, default=30.0, help="[s] to wait after the last")
-    ap.add_argument("-p", "--param", action="append", default=[], help="launch.py -p override")
-    ap.add_argument("--json", type=Path, help="also write the result here")
-    ap.add_argument("--log", type=Path, help="write the whole graph log here")
+    add_graph_arguments(ap)
     ap.add_argument("--dump", type=Path, help="save references, joint states, events (npz)")
     args = ap.parse_args(argv)
     duration = 30.0 if args.quick else args.duration

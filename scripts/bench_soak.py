@@ -43,7 +43,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from graph_harness import BackgroundSpin, LaunchedGraph, write_outputs  # noqa: E402
+from graph_harness import (  # noqa: E402
+    BackgroundSpin,
+    LaunchedGraph,
+    add_graph_arguments,
+    write_outputs,
+)
 
 from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
@@ -140,9 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gap", type=float, default=1.0, help="[s] between sentences of no burst")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timeout", type=float, default=3600.0, help="[s] for the whole run")
-    ap.add_argument("-p", "--param", action="append", default=[], help="launch.py -p override")
-    ap.add_argument("--json", type=Path, help="also write the result here")
-    ap.add_argument("--log", type=Path, help="write the whole graph log here")
+    add_graph_arguments(ap)
     args = ap.parse_args(argv)
     n = 24 if args.quick else args.n
 

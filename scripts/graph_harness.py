@@ -97,3 +97,10 @@ class BackgroundSpin:
     def stop(self, timeout: float = 5.0) -> None:
         self._stop.set()
         self._thread.join(timeout=timeout)
+
+
+def add_graph_arguments(ap) -> None:
+    """The options every graph bench takes: launch overrides and where its outputs go."""
+    ap.add_argument("-p", "--param", action="append", default=[], help="launch.py -p override")
+    ap.add_argument("--json", type=Path, help="also write the result here")
+    ap.add_argument("--log", type=Path, help="write the whole graph log here")
