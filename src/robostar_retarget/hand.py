@@ -17,7 +17,7 @@ A temporal term pulls toward the previous solution and a tiny one toward the neu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Final
 
 import mujoco
@@ -25,6 +25,7 @@ import numpy as np
 
 from robostar_retarget import hand_kernel
 from robostar_retarget.errors import ConfigError, RobotModelError, TargetShapeError
+from robostar_retarget.hand_collision import HandCollisionModel, segments
 from robostar_retarget.robot import N_FINGER_JOINTS, N_FINGERS, RobotSpec, Side, hand_joint_names
 
 N_KEYPOINTS: Final = 21
@@ -46,13 +47,22 @@ class HandRetargetConfig:
         temporal_weight: pull toward the previous solution [1/rad].
         neutral_weight: pull toward the neutral pose (0 clipped into range) [1/rad].
         damping: Levenberg-Marquardt damping.
-        iterations: Gauss-Newton iterations per solve (warm started).
+        iterations: most Levenberg-Marquardt iterations per frame and solve (warm started).
+        tolerance: a frame stops iterating once a step lowers its objective by less than
+            this fraction (most frames stop after a few iterations).
         thumb_starts: extra thumb joint1-4 starts [rad] for whole sequences
             (:meth:`HandRetargeter.solve_sequence`): the thumb's four oblique joints make
             the objective multi-modal, so each frame is solved from the geometric guess and
             from these, and a dynamic programme picks one branch per frame.
         branch_weight: weight of the squared joint change between consecutive frames in
             that programme [1/rad^2]; higher values switch branches less often.
+        collision_weight: weight of the self-collision hinge residuals [1/m]
+            (:mod:`hand_collision`: phalanx capsules against other fingers and the palm);
+            0 turns self-collision avoidance off.
+        collision_margin: clearance the hinge keeps between the checked surfaces [m].
+        separation_weight: weight of the squared joint change when a pose that the output
+            stage (smoothing, velocity limits) moved into self-collision is separated again
+            (:meth:`HandRetargeter.separate`) [1/rad^2].
         compiled: use the numba kernel (:mod:`hand_kernel`) when numba is installed (same
             result as the numpy path, about 10x faster); False forces numpy.
     """
@@ -65,9 +75,13 @@ class HandRetargetConfig:
     temporal_weight: float = 0.05
     neutral_weight: float = 0.002
     damping: float = 1e-4
-    iterations: int = 4
+    iterations: int = 20
+    tolerance: float = 1e-3
     thumb_starts: tuple[tuple[float, float, float, float], ...] = ((0.8, 0.4, 0.5, 0.3),)
     branch_weight: float = 30.0
+    collision_weight: float = 1000.0
+    collision_margin: float = 0.002
+    separation_weight: float = 1.0
     compiled: bool = True
 
 
@@ -75,7 +89,8 @@ class HandModel:
     """Numpy forward kinematics of one 5 x 4-joint hand in its palm frame.
 
     Read from a MuJoCo model by name (``{side}_finger{f}_link{k}`` bodies, their joints and
-    ``{side}_finger{f}_tip`` sites), so it reproduces ``mj_kinematics`` exactly.
+    ``{side}_finger{f}_tip`` sites), so it reproduces ``mj_kinematics`` exactly;
+    ``collision`` is the hand's :class:`HandCollisionModel` read from the same model.
     """
 
     def __init__(self, model: mujoco.MjModel, spec: RobotSpec, side: Side) -> None:
@@ -139,6 +154,7 @@ class HandModel:
         self.base = rest["points"][0, :, 0].copy()  # (5, 3) fixed finger bases A_f
         p = rest["points"][0]
         self.lengths = np.linalg.norm(np.diff(p, axis=1), axis=-1)  # (5, 3): A-P3, P3-P4, P4-tip
+        self.collision = HandCollisionModel.from_model(model, self)
 
     def forward(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """FK of (B, 20) joint angles [rad] in the palm frame.
@@ -188,6 +204,7 @@ class HandRetargeter:
     def __init__(self, hand: HandModel, config: HandRetargetConfig | None = None) -> None:
         self.hand = hand
         self.config = config or HandRetargetConfig()
+        self._separator: HandRetargeter | None = None  # hinges only (:meth:`separate`)
 
     def keypoint_targets(self, hand_kp: np.ndarray) -> dict[str, np.ndarray]:
         """Robot-space targets for (B, 21, 3) palm-normalised human keypoints.
@@ -208,9 +225,16 @@ class HandRetargeter:
         human_len = np.linalg.norm(np.diff(kp[:, 2], axis=1), axis=-1).sum(-1)  # middle finger
         scale = self.hand.lengths[2].sum() / np.maximum(human_len, 1e-6)  # (B,)
         h_pinch = kp[:, 1:, 3] - kp[:, :1, 3]  # (B, 4, 3)
+        pinch = h_pinch * scale[:, None, None]
+        if self.config.collision_weight > 0:
+            # touching tips: the capsule ends meet, their centres 2 radii + the margin apart
+            radii = self.hand.collision.radii[:, 3]  # the distal capsules
+            touch = (radii[0] + radii[1:] + self.config.collision_margin)[None, :, None]
+            norm = np.linalg.norm(pinch, axis=-1, keepdims=True)
+            pinch = pinch * np.maximum(1.0, touch / np.maximum(norm, 1e-9))
         return {
             "points": points,
-            "pinch": h_pinch * scale[:, None, None],
+            "pinch": pinch,
             "pinch_distance": np.linalg.norm(h_pinch, axis=-1),
         }
 
@@ -264,8 +288,8 @@ class HandRetargeter:
             raise ConfigError(f"select must be 'iterate' or 'evaluate', got {select!r}")
         if select == "evaluate" and len(starts) > 1:
             lo, hi = self.hand.lower, self.hand.upper
-            c0 = self._residual(tgt, np.clip(starts[0], lo, hi), prev, jacobian=False)[2]
-            c1 = self._residual(tgt, np.clip(starts[1], lo, hi), prev, jacobian=False)[2]
+            c0 = self._gauss_newton(tgt, np.clip(starts[0], lo, hi), prev, iterations=0)[1]
+            c1 = self._gauss_newton(tgt, np.clip(starts[1], lo, hi), prev, iterations=0)[1]
             starts = [np.where((c1 < c0)[:, None], starts[1], starts[0])]
         best_q, best_cost = None, None
         for start in starts:
@@ -330,7 +354,17 @@ class HandRetargeter:
         tips = fk["points"][:, :, 3]  # (B, 5, 3)
         r_pts = (P - tgt["points"]) * w_pts[None, None, :, None]
         r_pinch = (tips[:, 1:] - tips[:, :1] - tgt["pinch"]) * w_pinch[..., None]
-        r = np.concatenate([r_pts.reshape(B, -1), r_pinch.reshape(B, -1)], axis=1)
+        parts = [r_pts.reshape(B, -1), r_pinch.reshape(B, -1)]
+        use_col = cfg.collision_weight > 0 and self.hand.collision.n_rows > 0
+        if use_col:
+            col = self.hand.collision
+            pair_c, palm_c, pair_geo, palm_geo = col.evaluate(segments(fk))
+            clearance = np.concatenate([pair_c, palm_c], axis=1)  # (B, P + Q)
+            active = clearance < cfg.collision_margin
+            parts.append(
+                np.where(active, cfg.collision_weight * (cfg.collision_margin - clearance), 0.0)
+            )
+        r = np.concatenate(parts, axis=1)
         cost = np.sum(r * r, axis=1) + cfg.neutral_weight * np.sum(
             (q - self.hand.neutral) ** 2, axis=1
         )
@@ -342,15 +376,90 @@ class HandRetargeter:
         J_pts = J_all * w_pts[None, None, :, None, None]
         J_tip = J_all[:, :, 2]  # (B, 5, 3, 20)
         J_pinch = (J_tip[:, 1:] - J_tip[:, :1]) * w_pinch[..., None, None]
-        J = np.concatenate([J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)], axis=1)
+        J_parts = [J_pts.reshape(B, -1, 20), J_pinch.reshape(B, -1, 20)]
+        if use_col:
+            dc = self._clearance_jacobian(fk, pair_geo, palm_geo)  # (B, P + Q, 20)
+            J_parts.append(np.where(active[..., None], -cfg.collision_weight * dc, 0.0))
+        J = np.concatenate(J_parts, axis=1)
         return r, J, cost
 
-    def _gauss_newton(self, tgt, q, prev, *, iterations: int | None = None):
-        """Bounded damped Gauss-Newton from (B, 20) ``q``; returns (q, objective (B,))."""
+    def _clearance_jacobian(self, fk, pair_geo, palm_geo) -> np.ndarray:
+        """(B, P + Q, 20): d(clearance)/dq of every pair and palm point (module docstring of
+        :mod:`hand_collision`): the normal times the closest points' Jacobian difference."""
+        col = self.hand.collision
+        o, ax = fk["origins"], fk["axes"]  # (B, 5, 4, 3)
+        pa, pb, n = pair_geo
+        pp, n_palm = palm_geo
+        P, Q = len(col.pairs), len(col.palm_points)
+        B = o.shape[0]
+        dc = np.zeros((B, P + Q, 20))
+        f, i, g, j = col.pairs.T
+        fp, ip = col.palm_points.T
+        rows_p, rows_q = np.arange(P), P + np.arange(Q)
+        for k in range(N_FINGER_JOINTS):
+            va = np.sum(np.cross(ax[:, f, k], pa - o[:, f, k]) * n, axis=-1) * (k <= i)
+            vb = np.sum(np.cross(ax[:, g, k], pb - o[:, g, k]) * n, axis=-1) * (k <= j)
+            dc[:, rows_p, 4 * f + k] += va
+            dc[:, rows_p, 4 * g + k] -= vb
+            vq = np.sum(np.cross(ax[:, fp, k], pp - o[:, fp, k]) * n_palm, axis=-1) * (k <= ip)
+            dc[:, rows_q, 4 * fp + k] += vq
+        return dc
+
+    def separate(
+        self, q: np.ndarray, *, lower: np.ndarray | None = None, upper: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Move (B, 20) hand poses [rad] the least so that no checked pair is closer than
+        ``collision_margin`` (:mod:`hand_collision`), within ``lower``/``upper`` ((20,) or
+        (B, 20) [rad]; default the joint limits; a caller passes its velocity-limited box).
+
+        The objective is the self-collision hinges plus ``separation_weight`` times the
+        squared change [1/rad^2]; poses already clear are returned unchanged.
+        """
+        q = np.atleast_2d(np.asarray(q, dtype=float))
         cfg = self.config
-        n_iter = max(1, cfg.iterations if iterations is None else iterations)
+        if cfg.collision_weight <= 0 or self.hand.collision.n_rows == 0:
+            return q.copy()
+        lo = self.hand.lower if lower is None else np.maximum(lower, self.hand.lower)
+        hi = self.hand.upper if upper is None else np.minimum(upper, self.hand.upper)
+        hi = np.maximum(hi, lo)
+        B = q.shape[0]
+        tgt = {
+            "points": np.zeros((B, N_FINGERS, 3, 3)),
+            "pinch": np.zeros((B, N_FINGERS - 1, 3)),
+            "pinch_distance": np.full((B, N_FINGERS - 1), np.inf),
+        }
+        if (
+            self._separator is None
+            or self._separator.config.collision_weight != cfg.collision_weight
+        ):
+            self._separator = HandRetargeter(
+                self.hand,
+                replace(
+                    cfg,
+                    position_weight=0.0,
+                    pinch_weight=0.0,
+                    pinch_boost=0.0,
+                    neutral_weight=0.0,
+                    temporal_weight=cfg.separation_weight,
+                ),
+            )
+        start = np.clip(q, lo, hi)
+        return self._separator._gauss_newton(tgt, start, q, bounds=(lo, hi))[0]
+
+    def _gauss_newton(self, tgt, q, prev, *, iterations: int | None = None, bounds=None):
+        """Bounded damped Gauss-Newton from (B, 20) ``q``; returns (q, objective (B,)).
+
+        ``bounds``: (lower, upper), each (20,) or (B, 20) [rad]; default the joint limits.
+        """
+        cfg = self.config
+        n_iter = max(0, cfg.iterations if iterations is None else iterations)
+        B = q.shape[0]
+        lo, hi = (self.hand.lower, self.hand.upper) if bounds is None else bounds
+        lo = np.ascontiguousarray(np.broadcast_to(lo, (B, 20)), dtype=float)
+        hi = np.ascontiguousarray(np.broadcast_to(hi, (B, 20)), dtype=float)
         if cfg.compiled and hand_kernel.AVAILABLE:
             hm = self.hand
+            col = hm.collision
             w_pts = cfg.position_weight * np.array([1.0, 1.0, cfg.tip_weight])
             w_pinch = cfg.pinch_weight + cfg.pinch_boost * np.exp(
                 -((tgt["pinch_distance"] / cfg.pinch_distance) ** 2)
@@ -364,22 +473,49 @@ class HandRetargeter:
                 q if prev is None else np.ascontiguousarray(prev, dtype=float),
                 prev is not None,
                 hm._pos, hm._rot, hm._axis, hm._tip,
-                hm.lower, hm.upper, hm.neutral, w_pts,
+                lo, hi, hm.neutral, w_pts,
                 float(cfg.neutral_weight), float(cfg.temporal_weight), float(cfg.damping),
                 n_iter,
+                float(cfg.tolerance),
+                col.pairs, col.palm_points, col.palm_s,
+                col.palm_center, col.palm_rotation, col.palm_half,
+                col.radii, float(cfg.collision_margin), float(cfg.collision_weight),
             )  # fmt: skip
         eye = np.eye(20)
-        lo, hi = self.hand.lower, self.hand.upper
-        reg = cfg.damping + cfg.neutral_weight + (0.0 if prev is None else cfg.temporal_weight)
-        for _ in range(n_iter):
-            r, J, _ = self._residual(tgt, q, prev, jacobian=True)
+        reg = cfg.neutral_weight + (0.0 if prev is None else cfg.temporal_weight)
+        q_acc, cost_acc = q.copy(), np.full(B, np.inf)
+        lam = np.full(B, cfg.damping)
+        H_acc, g_acc = np.zeros((B, 20, 20)), np.zeros((B, 20))
+        running = np.ones(B, bool)
+        for it in range(n_iter + 1):
+            # Levenberg-Marquardt: a step is kept only where it lowers the objective; a frame
+            # stops when its step gains less than the tolerance or no step helps
+            r, J, cost = self._residual(tgt, q, prev, jacobian=True)
+            accepted = running & (cost <= cost_acc)
+            gain = cost_acc - cost
+            if it > 0:
+                lam = np.where(
+                    running, np.where(accepted, np.maximum(cfg.damping, 0.5 * lam), 10.0 * lam), lam
+                )
+                stop = (accepted & (gain <= cfg.tolerance * cost)) | (
+                    running & ~accepted & (lam > hand_kernel.MAX_DAMPING)
+                )
+            else:
+                stop = np.zeros(B, bool)
+            q_acc = np.where(accepted[:, None], q, q_acc)
+            cost_acc = np.where(accepted, cost, cost_acc)
+            running = running & ~stop
+            if it == n_iter or not running.any():
+                break
             Jt = J.transpose(0, 2, 1)
-            H = Jt @ J + reg * eye
             g = (Jt @ r[..., None])[..., 0] + cfg.neutral_weight * (q - self.hand.neutral)
             if prev is not None:
                 g = g + cfg.temporal_weight * (q - prev)
-            q = np.clip(q - np.linalg.solve(H, g[..., None])[..., 0], lo, hi)
-        return q, self._residual(tgt, q, prev, jacobian=False)[2]
+            H_acc = np.where(accepted[:, None, None], Jt @ J + reg * eye, H_acc)
+            g_acc = np.where(accepted[:, None], g, g_acc)
+            step = np.linalg.solve(H_acc + lam[:, None, None] * eye, g_acc[..., None])[..., 0]
+            q = np.where(running[:, None], np.clip(q_acc - step, lo, hi), q_acc)
+        return q_acc, cost_acc
 
     def _point_jacobians(self, fk: dict[str, np.ndarray]) -> np.ndarray:
         """(B, 5, 3, 3, 20): d(point)/dq for link3 origin, link4 origin and tip of each finger."""

@@ -3,8 +3,9 @@
 Optional: when ``numba`` is not installed, :data:`AVAILABLE` is False and the numpy path is
 used. ``tests/retarget/test_hand.py`` checks that both give the same joints and objective.
 Per frame: forward kinematics of the 5 x 4 chain in the palm frame, the 57 weighted
-residuals (15 PIP/DIP/tip points, 4 thumb-to-fingertip vectors) with their analytic
-Jacobian, damped normal equations (20 x 20), a clipped step; frames are independent.
+residuals (15 PIP/DIP/tip points, 4 thumb-to-fingertip vectors) and one self-collision hinge
+per checked pair (:mod:`robostar_retarget.hand_collision`) with their analytic Jacobian,
+damped normal equations (20 x 20), a clipped step; frames are independent.
 """
 
 from __future__ import annotations
@@ -20,6 +21,9 @@ except ImportError:  # pragma: no cover
     AVAILABLE = False
 
 
+MAX_DAMPING = 1e6  # a frame whose damping grows past this stops
+
+
 def _gauss_newton_py(
     targets: np.ndarray,  # (B, 5, 3, 3) point targets (link3, link4, tip) [m]
     pinch: np.ndarray,  # (B, 4, 3) thumb-to-fingertip target vectors [m]
@@ -31,7 +35,7 @@ def _gauss_newton_py(
     rot: np.ndarray,  # (5, 4, 3, 3) body rotations
     axis: np.ndarray,  # (5, 4, 3) unit joint axes (local)
     tip: np.ndarray,  # (5, 3) tip offsets in link4
-    lower: np.ndarray,
+    lower: np.ndarray,  # (B, 20) per-frame bounds [rad]
     upper: np.ndarray,
     neutral: np.ndarray,  # (20,)
     w_pts: np.ndarray,  # (3,)
@@ -39,21 +43,50 @@ def _gauss_newton_py(
     temporal_w: float,
     damping: float,
     iterations: int,
+    tolerance: float,  # stop a frame when a step lowers its objective by less (relative)
+    pairs: np.ndarray,  # (P, 4) int [f, i, g, j]: segment i of finger f vs segment j of g
+    palm_pts: np.ndarray,  # (Q, 2) int [f, i]: a point on segment i of finger f vs the palm
+    palm_s: np.ndarray,  # (Q,) its position along the segment (0 start, 1 end)
+    palm_c: np.ndarray,  # (3,) palm box centre [m]
+    palm_R: np.ndarray,  # (3, 3) palm box axes (columns)
+    palm_h: np.ndarray,  # (3,) palm box half sizes [m]
+    radii: np.ndarray,  # (5, 4) phalanx capsule radius per finger and segment [m]
+    margin: float,  # clearance kept [m]
+    col_w: float,  # hinge weight [1/m]; 0: no self-collision rows
 ) -> tuple[np.ndarray, np.ndarray]:
     B = q_start.shape[0]
+    P = pairs.shape[0] if col_w > 0.0 else 0
+    Q = palm_pts.shape[0] if col_w > 0.0 else 0
+    n_rows = 57 + P + Q
+    hit_a = np.zeros((P, 3))  # closest point on the first segment
+    hit_b = np.zeros((P, 3))  # ... on the second
+    hit_n = np.zeros((P, 3))  # unit normal b -> a
+    palm_p = np.zeros((Q, 3))
+    palm_n = np.zeros((Q, 3))
+    seg = np.zeros((5, 4, 2, 3))
+    pl = np.zeros(3)
+    cl = np.zeros(3)
+    nl = np.zeros(3)
     q_out = q_start.copy()
     cost_out = np.zeros(B)
-    reg = damping + neutral_w + (temporal_w if has_prev else 0.0)
+    reg = neutral_w + (temporal_w if has_prev else 0.0)  # the damping is lam, below
+    q_acc = np.zeros(20)
+    H_acc = np.zeros((20, 20))
+    H_lm = np.zeros((20, 20))
+    g_acc = np.zeros(20)
     origins = np.zeros((5, 4, 3))
     axes = np.zeros((5, 4, 3))
     pts = np.zeros((5, 3, 3))
-    r = np.zeros(57)
-    J = np.zeros((57, 20))
+    r = np.zeros(n_rows)
+    J_tip = np.zeros((5, 3, 4))
+    J = np.zeros((n_rows, 20))
     R = np.zeros((3, 3))
     Rb = np.zeros((3, 3))
     Rq = np.zeros((3, 3))
     for b in range(B):
         q = q_out[b].copy()
+        cost_acc = np.inf
+        lam = damping
         for it in range(iterations + 1):
             # forward kinematics
             for f in range(5):
@@ -116,52 +149,192 @@ def _gauss_newton_py(
                     row = 45 + (f - 1) * 3 + i
                     r[row] = (pts[f, 2, i] - pts[0, 2, i] - pinch[b, f - 1, i]) * w
                     cost += r[row] * r[row]
+            # self-collision hinges (robostar_retarget.hand_collision)
+            for f in range(5):
+                for i in range(4):
+                    for x in range(3):
+                        seg[f, i, 0, x] = origins[f, i, x]
+                        seg[f, i, 1, x] = origins[f, i + 1, x] if i < 3 else pts[f, 2, x]
+            for p_ in range(P):
+                f, i, gg, j = pairs[p_, 0], pairs[p_, 1], pairs[p_, 2], pairs[p_, 3]
+                a_ = 0.0
+                e_ = 0.0
+                f_ = 0.0
+                c_ = 0.0
+                b_ = 0.0
+                for x in range(3):
+                    d1 = seg[f, i, 1, x] - seg[f, i, 0, x]
+                    d2 = seg[gg, j, 1, x] - seg[gg, j, 0, x]
+                    rr = seg[f, i, 0, x] - seg[gg, j, 0, x]
+                    a_ += d1 * d1
+                    e_ += d2 * d2
+                    f_ += d2 * rr
+                    c_ += d1 * rr
+                    b_ += d1 * d2
+                a_ = max(a_, 1e-18)
+                e_ = max(e_, 1e-18)
+                den = a_ * e_ - b_ * b_
+                s_ = min(max((b_ * f_ - c_ * e_) / den, 0.0), 1.0) if den > 1e-14 else 0.0
+                t_ = (b_ * s_ + f_) / e_
+                if t_ < 0.0:
+                    s_ = min(max(-c_ / a_, 0.0), 1.0)
+                elif t_ > 1.0:
+                    s_ = min(max((b_ - c_) / a_, 0.0), 1.0)
+                t_ = min(max(t_, 0.0), 1.0)
+                dist = 0.0
+                for x in range(3):
+                    hit_a[p_, x] = seg[f, i, 0, x] + s_ * (seg[f, i, 1, x] - seg[f, i, 0, x])
+                    hit_b[p_, x] = seg[gg, j, 0, x] + t_ * (seg[gg, j, 1, x] - seg[gg, j, 0, x])
+                    dist += (hit_a[p_, x] - hit_b[p_, x]) ** 2
+                dist = np.sqrt(dist)
+                for x in range(3):
+                    hit_n[p_, x] = (hit_a[p_, x] - hit_b[p_, x]) / max(dist, 1e-12)
+                clr = dist - radii[f, i] - radii[gg, j]
+                r[57 + p_] = col_w * (margin - clr) if clr < margin else 0.0
+                cost += r[57 + p_] * r[57 + p_]
+            for p_ in range(Q):
+                f, i, sq = palm_pts[p_, 0], palm_pts[p_, 1], palm_s[p_]
+                for x in range(3):
+                    palm_p[p_, x] = (1.0 - sq) * seg[f, i, 0, x] + sq * seg[f, i, 1, x]
+                for x in range(3):  # into the box frame
+                    pl[x] = 0.0
+                    for y in range(3):
+                        pl[x] += palm_R[y, x] * (palm_p[p_, y] - palm_c[y])
+                out = 0.0
+                for x in range(3):
+                    cl[x] = min(max(pl[x], -palm_h[x]), palm_h[x])
+                    out += (pl[x] - cl[x]) ** 2
+                out = np.sqrt(out)
+                if out > 1e-12:
+                    dbox = out
+                    for x in range(3):
+                        nl[x] = (pl[x] - cl[x]) / out
+                else:
+                    kmin = 0
+                    for x in range(1, 3):
+                        if palm_h[x] - abs(pl[x]) < palm_h[kmin] - abs(pl[kmin]):
+                            kmin = x
+                    dbox = -(palm_h[kmin] - abs(pl[kmin]))
+                    for x in range(3):
+                        nl[x] = 0.0
+                    nl[kmin] = 1.0 if pl[kmin] >= 0.0 else -1.0
+                for x in range(3):
+                    palm_n[p_, x] = (
+                        palm_R[x, 0] * nl[0] + palm_R[x, 1] * nl[1] + palm_R[x, 2] * nl[2]
+                    )
+                clr = dbox - radii[f, i]
+                row = 57 + P + p_
+                r[row] = col_w * (margin - clr) if clr < margin else 0.0
+                cost += r[row] * r[row]
             for j in range(20):
                 d = q[j] - neutral[j]
                 cost += neutral_w * d * d
                 if has_prev:
                     d = q[j] - prev[b, j]
                     cost += temporal_w * d * d
+            if cost <= cost_acc:  # Levenberg-Marquardt: keep a step only if it helps
+                gain = cost_acc - cost
+                cost_acc = cost
+                for j in range(20):
+                    q_acc[j] = q[j]
+                accepted = True
+                if it > 0:
+                    lam = max(damping, 0.5 * lam)
+                    if gain <= tolerance * cost:
+                        break  # converged
+            else:
+                accepted = False
+                lam *= 10.0
+                if lam > MAX_DAMPING:
+                    break  # no step helps: a local minimum within the bounds
             if it == iterations:
-                cost_out[b] = cost
                 break
-            # Jacobian: point m of finger f depends on joints k < m + 2 of that finger
-            for f in range(5):
-                for m in range(3):
-                    for k in range(m + 2):
-                        ax = axes[f, k]
-                        d0 = pts[f, m, 0] - origins[f, k, 0]
-                        d1 = pts[f, m, 1] - origins[f, k, 1]
-                        d2 = pts[f, m, 2] - origins[f, k, 2]
+            if accepted:
+                # Jacobian: point m of finger f depends on joints k < m + 2 of that finger
+                for f in range(5):
+                    for m in range(3):
+                        for k in range(m + 2):
+                            ax = axes[f, k]
+                            d0 = pts[f, m, 0] - origins[f, k, 0]
+                            d1 = pts[f, m, 1] - origins[f, k, 1]
+                            d2 = pts[f, m, 2] - origins[f, k, 2]
+                            c0 = ax[1] * d2 - ax[2] * d1
+                            c1 = ax[2] * d0 - ax[0] * d2
+                            c2 = ax[0] * d1 - ax[1] * d0
+                            col = 4 * f + k
+                            row = f * 9 + m * 3
+                            J[row, col] = c0 * w_pts[m]
+                            J[row + 1, col] = c1 * w_pts[m]
+                            J[row + 2, col] = c2 * w_pts[m]
+                            if m == 2:  # the fingertip, unweighted, for the pinch rows
+                                J_tip[f, 0, k] = c0
+                                J_tip[f, 1, k] = c1
+                                J_tip[f, 2, k] = c2
+                for f in range(1, 5):
+                    w = w_pinch[b, f - 1]
+                    for i in range(3):
+                        row = 45 + (f - 1) * 3 + i
+                        for k in range(4):
+                            J[row, 4 * f + k] = J_tip[f, i, k] * w
+                            J[row, k] = -J_tip[0, i, k] * w
+                for p_ in range(P):
+                    if r[57 + p_] == 0.0:
+                        continue
+                    for side in range(2):
+                        ff = pairs[p_, 2 * side]
+                        ii = pairs[p_, 2 * side + 1]
+                        sign = -col_w if side == 0 else col_w  # d(residual) = -w d(clearance)
+                        for k in range(ii + 1):
+                            ax = axes[ff, k]
+                            if side == 0:
+                                d0 = hit_a[p_, 0] - origins[ff, k, 0]
+                                d1 = hit_a[p_, 1] - origins[ff, k, 1]
+                                d2 = hit_a[p_, 2] - origins[ff, k, 2]
+                            else:
+                                d0 = hit_b[p_, 0] - origins[ff, k, 0]
+                                d1 = hit_b[p_, 1] - origins[ff, k, 1]
+                                d2 = hit_b[p_, 2] - origins[ff, k, 2]
+                            c0 = ax[1] * d2 - ax[2] * d1
+                            c1 = ax[2] * d0 - ax[0] * d2
+                            c2 = ax[0] * d1 - ax[1] * d0
+                            dot = c0 * hit_n[p_, 0] + c1 * hit_n[p_, 1] + c2 * hit_n[p_, 2]
+                            J[57 + p_, 4 * ff + k] += sign * dot
+                for p_ in range(Q):
+                    row = 57 + P + p_
+                    if r[row] == 0.0:
+                        continue
+                    ff, ii = palm_pts[p_, 0], palm_pts[p_, 1]
+                    for k in range(ii + 1):
+                        ax = axes[ff, k]
+                        d0 = palm_p[p_, 0] - origins[ff, k, 0]
+                        d1 = palm_p[p_, 1] - origins[ff, k, 1]
+                        d2 = palm_p[p_, 2] - origins[ff, k, 2]
                         c0 = ax[1] * d2 - ax[2] * d1
                         c1 = ax[2] * d0 - ax[0] * d2
                         c2 = ax[0] * d1 - ax[1] * d0
-                        col = 4 * f + k
-                        row = f * 9 + m * 3
-                        J[row, col] = c0 * w_pts[m]
-                        J[row + 1, col] = c1 * w_pts[m]
-                        J[row + 2, col] = c2 * w_pts[m]
-            for f in range(1, 5):
-                w = w_pinch[b, f - 1] / w_pts[2]
-                for i in range(3):
-                    row = 45 + (f - 1) * 3 + i
-                    tip_row_f = f * 9 + 6 + i
-                    tip_row_0 = 0 * 9 + 6 + i
-                    for k in range(4):
-                        J[row, 4 * f + k] = J[tip_row_f, 4 * f + k] * w
-                        J[row, k] = -J[tip_row_0, k] * w
-            H = J.T @ J
-            g = J.T @ r
+                        dot = c0 * palm_n[p_, 0] + c1 * palm_n[p_, 1] + c2 * palm_n[p_, 2]
+                        J[row, 4 * ff + k] = -col_w * dot
+                H = J.T @ J
+                g = J.T @ r
+                for j in range(20):
+                    H[j, j] += reg
+                    g[j] += neutral_w * (q[j] - neutral[j])
+                    if has_prev:
+                        g[j] += temporal_w * (q[j] - prev[b, j])
+                for j in range(20):
+                    for k in range(20):
+                        H_acc[j, k] = H[j, k]
+                    g_acc[j] = g[j]
             for j in range(20):
-                H[j, j] += reg
-                g[j] += neutral_w * (q[j] - neutral[j])
-                if has_prev:
-                    g[j] += temporal_w * (q[j] - prev[b, j])
-            dq = np.linalg.solve(H, g)
+                for k in range(20):
+                    H_lm[j, k] = H_acc[j, k]
+                H_lm[j, j] += lam
+            dq = np.linalg.solve(H_lm, g_acc)
             for j in range(20):
-                v = q[j] - dq[j]
-                q[j] = min(max(v, lower[j]), upper[j])
-        q_out[b] = q
+                v = q_acc[j] - dq[j]
+                q[j] = min(max(v, lower[b, j]), upper[b, j])
+        q_out[b] = q_acc
+        cost_out[b] = cost_acc
     return q_out, cost_out
 
 

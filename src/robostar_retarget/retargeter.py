@@ -351,7 +351,8 @@ class Retargeter:
         )
 
     def _finish(self, q: np.ndarray, fps: float) -> np.ndarray:
-        """Blend from the reset pose, smooth (zero phase), clamp, velocity-limit."""
+        """Blend from the reset pose, smooth (zero phase), clamp, velocity-limit, separate
+        fingers the smoothing or the limit moved into each other."""
         cfg = self.config
         T = q.shape[0]
         if self._blend_left > 0:
@@ -366,7 +367,8 @@ class Retargeter:
         prev = self._q if self._has_pose else q[0]
         self._has_pose = True
         for t in range(T):
-            prev = prev + np.clip(q[t] - prev, -step, step)
+            cur = self.spec.clamp(prev + np.clip(q[t] - prev, -step, step))
+            prev = self._separate_hands(cur[None], prev, step)[0]
             out[t] = prev
         return self.spec.clamp(out)
 
@@ -469,7 +471,8 @@ class Retargeter:
         return self.arm.solve(elbow, wrist, rotation, 1.0 / fps)
 
     def _emit(self, q: np.ndarray, fps: float) -> np.ndarray:
-        """Causal output stage: blend, clamp, velocity-limit; updates the output state."""
+        """Causal output stage: blend, clamp, velocity-limit, separate the fingers; updates the
+        output state."""
         if not self._has_pose:  # nothing known before the first frame: no rate limit
             self._q = self.spec.clamp(q)
             self._has_pose = True
@@ -481,8 +484,19 @@ class Retargeter:
         q = self.spec.clamp(q)
         step = self.spec.velocity_limits / fps
         out = self.spec.clamp(self._q + np.clip(q - self._q, -step, step))
+        out = self._separate_hands(out[None], self._q, step)[0]
         self._q = out
         return out.copy()
+
+    def _separate_hands(self, q: np.ndarray, prev: np.ndarray, step: np.ndarray) -> np.ndarray:
+        """(B, n) output poses whose hands the output stage moved into self-collision ->
+        separated again, each joint within ``step`` of ``prev`` ((B, n) or (n,)) [rad]."""
+        q = q.copy()
+        for side, solver in self.hands.items():
+            idx = self.hand_index[side]
+            p = np.asarray(prev)[..., idx]
+            q[:, idx] = solver.separate(q[:, idx], lower=p - step[idx], upper=p + step[idx])
+        return q
 
 
 def _is_mirror(left: HandModel, right: HandModel) -> bool:

@@ -9,6 +9,7 @@ from robostar_core.motion import layout
 from robostar_core.motion.hand import hand_pose, to_mean_relative
 from robostar_retarget import Retargeter, TargetShapeError
 from robostar_retarget.hand import HandModel, HandRetargetConfig, HandRetargeter
+from robostar_retarget.hand_collision import segments
 
 FLEXION_JOINTS = [4 * f + k for f in range(1, 5) for k in (0, 2, 3)]  # fingers 2-5: j1, j3, j4
 
@@ -44,8 +45,14 @@ def test_robot_hand_geometry_is_reproduced(rt, side):
     hr = HandRetargeter(rt.hands[side].hand, HandRetargetConfig(iterations=20))
     rng = np.random.default_rng(3)
     lo, hi = hr.hand.lower, hr.hand.upper
-    for _ in range(4):
+    col = hr.hand.collision
+    free = []  # poses the hand can take: no checked pair closer than the margin
+    while len(free) < 4:
         q = np.clip(rng.uniform(-0.2, 1.2, 20) * (hi > 0.5), lo, hi)
+        pair_c, palm_c = col.clearances(segments(hr.hand.forward(q[None])))
+        if min(pair_c.min(), palm_c.min()) > hr.config.collision_margin:
+            free.append(q)
+    for q in free:
         q_hat, tip_err = hr.solve(_keypoints_of(hr.hand, q))
         assert tip_err[0, 1:].max() < 1e-3  # fingers 2-5 [m]
         assert tip_err[0, 0] < 5e-3  # thumb: 4 oblique axes, a harder local problem
@@ -72,9 +79,14 @@ def test_open_hand_gives_straight_robot_fingers(rt, side):
 def test_fist_gives_fully_flexed_robot_fingers(rt, side):
     flex = np.r_[np.full(12, 1.5), 0.3, 0.6, 0.6]
     tg = rt.targets(_motion_with_hands(flex, opposition=0.6))
-    q, tip_err = rt.hands[side].solve(tg.hand[:, ("left", "right").index(side)])
-    assert q[0, FLEXION_JOINTS].min() > 1.3
-    assert tip_err[0, 1:].max() < 0.015  # fingers 2-5 within 1.5 cm of the scaled target
+    hr = rt.hands[side]
+    q, tip_err = hr.solve(tg.hand[:, ("left", "right").index(side)])
+    # fully flexed, except where a fingertip meets the palm (the model's palm box stops it)
+    assert q[0, FLEXION_JOINTS].min() > 1.0
+    assert np.median(q[0, FLEXION_JOINTS]) > 1.4
+    pair_c, palm_c = hr.hand.collision.clearances(segments(hr.hand.forward(q)))
+    assert min(pair_c.min(), palm_c.min()) > -1e-3
+    assert tip_err[0, 1:].max() < 0.02  # fingers 2-5 within 2 cm of the scaled target
 
 
 def test_temporal_term_pulls_toward_the_previous_solution(rt):
