@@ -124,6 +124,9 @@ class ArmIKConfig:
 # z <= 0.197, y from -0.057 to 0.044).
 FINGERS_PROXY_HALF_SIZE = (0.018, 0.056, 0.06)
 FINGERS_PROXY_POS = (-0.008, -0.0065, 0.14)
+# bounding-sphere radius of the per-frame hand envelopes [m]: mink's broadphase caches the
+# model's radii, so the proxies carry one that covers a whole hand (tips <= 0.2 m from the palm)
+ENVELOPE_RBOUND = 0.25
 
 
 def arm_ik_model(spec: RobotSpec, *, coarse_hands: bool = True) -> mujoco.MjModel:
@@ -131,9 +134,9 @@ def arm_ik_model(spec: RobotSpec, *, coarse_hands: bool = True) -> mujoco.MjMode
 
     With ``coarse_hands`` and a Wuji-style hand, the hand's per-phalanx collision capsules
     are replaced, in this IK model only, by the palm box plus one box over fingers 2-5
-    (the fingers are welded straight here, so their exact capsules carry no extra
-    information); the thumb has no proxy. This cuts the collision pairs the QP checks
-    per iteration from 437 to 45. The physics model is not changed.
+    (the straight fingers) and one box for the thumb; :meth:`ArmIK.set_hand_envelope`
+    resizes both to the hand pose of the frame being solved. This cuts the collision pairs
+    the QP checks per iteration from 437 to about 60. The physics model is not changed.
     """
     mjspec = load_mjspec(spec.source, fix_base=spec.fix_base)
     keep = set(spec.groups["waist"]) | set(spec.groups["left_arm"]) | set(spec.groups["right_arm"])
@@ -161,7 +164,24 @@ def arm_ik_model(spec: RobotSpec, *, coarse_hands: bool = True) -> mujoco.MjMode
                 conaffinity=1,
                 group=4,
             )
-    return compile_mjspec(mjspec, spec.source)
+            # the thumb's proxy: parked inside the palm box until a hand pose sets it
+            # (ArmIK.set_hand_envelope)
+            palm.add_geom(
+                name=f"{side}_thumb_ik_proxy",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.005, 0.005, 0.005],
+                pos=[0.0, 0.0, 0.04],
+                contype=1,
+                conaffinity=1,
+                group=4,
+            )
+    model = compile_mjspec(mjspec, spec.source)
+    for side in SIDES:
+        for part in ("fingers", "thumb"):
+            g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{side}_{part}_ik_proxy")
+            if g >= 0:  # resized per frame: a bound that covers every size it can take
+                model.geom_rbound[g] = ENVELOPE_RBOUND
+    return model
 
 
 def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list[int]:
@@ -278,6 +298,13 @@ class ArmIK:
                     )
                 )
             )
+        self._envelopes = {
+            (side, part): g
+            for side in SIDES
+            for part in ("fingers", "thumb")
+            if (g := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{side}_{part}_ik_proxy"))
+            >= 0
+        }
         self.q = q_nom.copy()
         self.configuration.update(self._qpos(self.q))
         self._fk_data = mujoco.MjData(model)  # scratch data of frames()
@@ -303,6 +330,33 @@ class ArmIK:
                 self.model, dict(zip(self.joint_names, vel, strict=True))
             )
         return self._box_limits[key]
+
+    def set_hand_envelope(
+        self, side: str, fingers: np.ndarray, thumb: np.ndarray, radius: float
+    ) -> bool:
+        """Fit the IK proxies of one hand to its current pose (collision avoidance against
+        the other arm and the torso then sees the fingers where they are, not straight).
+
+        Args:
+            side: ``"left"`` or ``"right"``.
+            fingers, thumb: (N, 3) points on the phalanx axes of fingers 2-5 / of the thumb,
+                in that hand's palm frame [m] (e.g. segment end points from its HandModel).
+            radius: phalanx radius added around them [m].
+        Returns:
+            False when the IK model has no proxies for that side (nothing changed).
+        """
+        done = False
+        for part, pts in (("fingers", fingers), ("thumb", thumb)):
+            g = self._envelopes.get((side, part))
+            pts = np.asarray(pts, dtype=float).reshape(-1, 3)
+            if g is None or not np.isfinite(pts).all() or len(pts) == 0:
+                continue
+            lo, hi = pts.min(axis=0) - radius, pts.max(axis=0) + radius
+            self.model.geom_pos[g] = 0.5 * (lo + hi)
+            self.model.geom_size[g] = np.minimum(0.5 * (hi - lo), ENVELOPE_RBOUND / 2)
+            self.model.geom_quat[g] = (1.0, 0.0, 0.0, 0.0)
+            done = True
+        return done
 
     def clamp(self, q: np.ndarray) -> np.ndarray:
         """Clip (..., 17) arm joint angles to their limits [rad]."""

@@ -39,6 +39,7 @@ from robostar_retarget.hand import (
     HandRetargeter,
     select_branches,
 )
+from robostar_retarget.hand_collision import segments
 from robostar_retarget.robot import SIDES, RobotSpec, compile_mjspec, load_mjspec, load_robot
 from robostar_retarget.targets import ArmAnchors, HumanTargets, targets_from_fk
 from robostar_retarget.trajectory import JointTrajectory, RetargetReport
@@ -307,20 +308,10 @@ class Retargeter:
         valid = targets.valid
         report.nan_frames = [int(t) for t in np.flatnonzero(~valid)]
         q = np.empty((T, n))
+        q[:] = self._q_solved
         iters = np.zeros(T, dtype=int)
-        cur = self._q_solved.copy()
-        arm_idx = self.arm.spec_index
-        for t in range(T):
-            if valid[t]:
-                sol = self._solve_arm(
-                    targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], fps
-                )
-                iters[t] = sol.iterations
-                if sol.failed:
-                    report.qp_failures.append((t, sol.message))
-                cur[arm_idx] = sol.q
-            q[t] = cur
-        # hands: per-frame candidates (batch), then one branch per frame by dynamic programming
+        # hands first (they live in their palm frames): per-frame candidates (batch), then one
+        # branch per frame by dynamic programming; the arm QP then sees each frame's fingers
         tip_err = np.full((T, 2, 5), np.nan) if self.hands else None
         if targets.hand is not None and valid.any() and self.hands:
             sol = self._solve_hand_sequences(targets.hand[valid])
@@ -335,6 +326,19 @@ class Retargeter:
                         last = q[t, idx]
                     else:
                         q[t, idx] = last
+        cur = self._q_solved.copy()
+        arm_idx = self.arm.spec_index
+        for t in range(T):
+            if valid[t]:
+                self._fit_envelopes(q[t])
+                sol = self._solve_arm(
+                    targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], fps
+                )
+                iters[t] = sol.iterations
+                if sol.failed:
+                    report.qp_failures.append((t, sol.message))
+                cur[arm_idx] = sol.q
+            q[t, arm_idx] = cur[arm_idx]
         positions = self._finish(q, fps)
         self._q = positions[-1].copy()
         self._q_solved = q[-1].copy()
@@ -435,14 +439,15 @@ class Retargeter:
             out = self._emit(self._q_solved, fps)
             return FrameResult(out, np.zeros_like(out), False, False, "non-finite frame held",
                                nan2, nan2.copy(), nan2.copy())  # fmt: skip
-        sol = self._solve_arm(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], fps)
         q = self._q_solved.copy()
-        q[self.arm.spec_index] = sol.q
-        if tg.hand is not None and self.hands:
+        if tg.hand is not None and self.hands:  # hands first: the arm QP sees their pose
             prev = {s: self._q_solved[self.hand_index[s]] for s in self.hands}
             hands = self._solve_hands(tg.hand, q_prev=prev, select="evaluate")
             for side, (q_h, _) in hands.items():
                 q[self.hand_index[side]] = q_h[0]
+            self._fit_envelopes(q)
+        sol = self._solve_arm(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], fps)
+        q[self.arm.spec_index] = sol.q
         self._q_solved = q
         had_pose = self._has_pose
         prev = self._q.copy()
@@ -487,6 +492,14 @@ class Retargeter:
         out = self._separate_hands(out[None], self._q, step)[0]
         self._q = out
         return out.copy()
+
+    def _fit_envelopes(self, q: np.ndarray) -> None:
+        """Resize the arm QP's hand proxies to the hand joints of the (n,) pose ``q``."""
+        for side, solver in self.hands.items():
+            hm = solver.hand
+            seg = segments(hm.forward(q[self.hand_index[side]][None]))[0]  # (5, 4, 2, 3)
+            radius = float(hm.collision.radii.max())
+            self.arm.set_hand_envelope(side, seg[1:, 1:], seg[0, 1:], radius)
 
     def _separate_hands(self, q: np.ndarray, prev: np.ndarray, step: np.ndarray) -> np.ndarray:
         """(B, n) output poses whose hands the output stage moved into self-collision ->

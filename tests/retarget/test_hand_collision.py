@@ -151,3 +151,31 @@ def test_retargeted_hands_do_not_interpenetrate(rt, mode):
     depths = np.array(depths)
     assert (depths < -1e-3).mean() < 0.02
     assert depths.min() > -0.008
+
+
+def test_arm_qp_hand_envelopes_follow_the_hand_pose(rt):
+    """The arm QP's proxies of each hand are refitted to the frame's fingers and thumb: every
+    phalanx capsule lies inside them, and a folded thumb moves its proxy out of the palm."""
+    side = "right"
+    hm = rt.hands[side].hand
+    arm = rt.arm
+    radius = float(hm.collision.radii.max())
+    rng = np.random.default_rng(6)
+    centres = []
+    for _ in range(5):
+        q_h = rng.uniform(hm.lower, hm.upper)
+        q = rt.neutral.copy()
+        q[rt.hand_index[side]] = q_h
+        rt._fit_envelopes(q)
+        seg = segments(hm.forward(q_h[None]))[0]
+        for part, pts in (("fingers", seg[1:, 1:]), ("thumb", seg[0, 1:])):
+            g = arm._envelopes[(side, part)]
+            lo = arm.model.geom_pos[g] - arm.model.geom_size[g]
+            hi = arm.model.geom_pos[g] + arm.model.geom_size[g]
+            pts = pts.reshape(-1, 3)
+            assert np.all(pts - radius >= lo - 1e-9) and np.all(pts + radius <= hi + 1e-9)
+        centres.append(arm.model.geom_pos[arm._envelopes[(side, "thumb")]].copy())
+    assert np.ptp(np.array(centres), axis=0).max() > 0.01  # the thumb proxy moved
+    g = arm._envelopes[(side, "thumb")]
+    assert arm.model.geom_rbound[g] >= np.linalg.norm(arm.model.geom_size[g])
+    rt.reset()
