@@ -201,18 +201,40 @@ class DisplacementCollisionLimit(mink.Limit):
     and geoms tunnel into each other (measured: 5.6 cm wrist interpenetration on a
     crossing motion at 24 fps). Evaluating the inner limit with ``dt = 1`` gives the
     intended ``n^T J dq <= gain * (d - d_min)``.
+
+    mink also only forbids a pair closer than ``d_min`` (or already inside each other) from
+    getting closer; it never pushes it apart. A pair starts a frame too close when a
+    per-frame hand envelope (:meth:`ArmIK.set_hand_envelope`) grows into the other hand,
+    and then stayed inside it for the whole sign (measured: thumb proxies 2-3 cm deep for 9
+    frames). Here such a pair must separate by ``gain * (d_min - d)`` per iteration, at most
+    ``max_separation`` [m] (so the QP stays feasible within the per-iteration trust region).
     """
 
-    def __init__(self, inner: mink.CollisionAvoidanceLimit) -> None:
+    def __init__(
+        self, inner: mink.CollisionAvoidanceLimit, *, max_separation: float = 0.005
+    ) -> None:
         self.inner = inner
+        self.max_separation = max_separation
+        self._fromto = np.zeros(6)
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
         del dt  # the bound is on the displacement, independent of the step duration
-        c = self.inner.compute_qp_inequalities(configuration, 1.0)
+        inner = self.inner
+        c = inner.compute_qp_inequalities(configuration, 1.0)
         active = np.isfinite(c.h)  # pairs beyond the detection distance give h = inf
         if not active.any():
             return mink.Constraint()
-        return mink.Constraint(G=c.G[active], h=c.h[active])
+        h = c.h.copy()
+        close = np.flatnonzero(active & (h <= inner.bound_relaxation))  # d <= d_min
+        for idx in close:
+            g1, g2 = inner.geom_id_pairs[idx]
+            d = mujoco.mj_geomDistance(
+                configuration.model, configuration.data, g1, g2,
+                inner.collision_detection_distance, self._fromto,
+            )  # fmt: skip
+            demand = inner.gain * (d - inner.minimum_distance_from_collisions)
+            h[idx] = max(demand, -self.max_separation) + inner.bound_relaxation
+        return mink.Constraint(G=c.G[active], h=h[active])
 
 
 @dataclass

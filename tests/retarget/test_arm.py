@@ -76,6 +76,33 @@ def test_collision_avoidance_keeps_crossing_hands_apart(spec, ik):
     assert dist["avoid"] > -2e-3  # ... with it they stay apart (margin 1 cm, QP linearised)
 
 
+def test_a_pair_that_starts_inside_each_other_is_pushed_apart(spec):
+    """A hand envelope that grows into the other hand between frames (a thumb opening) is
+    separated over the next frames; plain mink only stops it from going deeper."""
+    ik = ArmIK(spec)
+    ik.reset()
+    goal = ik.frames(ik.nominal[None])
+    hold = (goal["elbow"][0], goal["wrist"][0], goal["wrist_rotation"][0])
+    for _ in range(5):
+        q = ik.solve(*hold, DT).q
+    pairs = [([ik._envelopes[("left", "thumb")]], [ik._envelopes[("right", "thumb")]])]
+    data = mujoco.MjData(ik.model)
+    data.qpos[ik.qpos_adr] = q
+    mujoco.mj_kinematics(ik.model, data)
+    # grow the left thumb box until it reaches 2 cm into the right one (in world: along the
+    # line between them), expressed in the left palm frame
+    gl, gr = pairs[0][0][0], pairs[0][1][0]
+    palm = ik.model.geom_bodyid[gl]
+    R, p = data.xmat[palm].reshape(3, 3), data.xpos[palm]
+    target = R.T @ (data.geom_xpos[gr] - p)
+    ik.set_hand_envelope("left", np.array([[0.0, 0.0, 0.04]]), target[None], 0.01)
+    start = _min_pair_distance(ik, pairs, q)
+    assert start < -0.01
+    for _ in range(8):
+        q = ik.solve(*hold, DT).q
+    assert _min_pair_distance(ik, pairs, q) > start + 0.02
+
+
 def test_solution_stays_within_limits_for_far_targets(ik):
     ik.reset()
     far = np.array([[1.5, 2.0, 3.0], [-2.0, -1.5, -1.0]])
