@@ -50,11 +50,17 @@ def test_respawn_prefix_and_stop() -> None:
     )
     sup = Supervisor([crash, stubborn], out=out)
     sup.start()
-    t_end = time.monotonic() + 10
-    while "grandchild" not in out.getvalue() or sup.starts("crasher") < 3:
+    # wait on what the supervisor reports, not on fixed sleeps: a loaded CI machine takes
+    # seconds per Python start-up
+    t_end = time.monotonic() + 60
+    while (
+        "grandchild" not in out.getvalue()
+        or sup.starts("crasher") < 3
+        or "not respawning" not in out.getvalue()
+        or out.getvalue().count("[crasher] boom") < 3
+    ):
         assert time.monotonic() < t_end, out.getvalue()
         time.sleep(0.05)
-    time.sleep(0.3)
     pid = sup.pid("stubborn")
     grandchild = int(out.getvalue().split("grandchild ")[1].split()[0])
     t0 = time.monotonic()
