@@ -222,7 +222,9 @@ def _figure(word: str, path: Path) -> Path:
     kp = BuiltinSkeleton().forward(w.data).hand_keypoints("right")  # (T, 21, 3)
     rt = Retargeter()
     rt.reset()
-    q = np.stack([rt.retarget_frame(f, fps=w.fps).positions for f in np.r_[rest[None], w.data]])[1:]
+    q = np.stack([r.positions for r in rt.retarget_frames(np.r_[rest[None], w.data], fps=w.fps)])[
+        1:
+    ]
     model = mujoco.MjModel.from_xml_path(str(EMBEDDED_SCENE))
     data = mujoco.MjData(model)
     adr = [model.joint(n).qposadr[0] for n in rt.spec.joint_names]

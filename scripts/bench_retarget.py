@@ -33,6 +33,8 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="SynthSign corpus seed")
     p.add_argument("--repeats", type=int, default=3, help="throughput: best of N runs")
     p.add_argument("--stream-frames", type=int, default=240, help="streaming frames to time")
+    p.add_argument("--chunk", type=int, default=8,
+                   help="streaming: frames per retarget_frames call (a decoded chunk)")  # fmt: skip
     p.add_argument("--threads", type=int, default=1, help="BLAS/OpenMP threads")
     p.add_argument("--robot", default=None, help="robot MJCF (default: embedded G1 + Wuji)")
     p.add_argument("--max-iterations", type=int, default=None, help="arm QP iteration cap")
@@ -101,8 +103,14 @@ def main() -> int:
         stream = np.concatenate([m.data for m in motions])[: args.stream_frames]
         rt.reset()
         t0, c0 = time.perf_counter(), time.process_time()
-        for x in tqdm(stream, desc="streaming", file=sys.stderr):
+        for x in tqdm(stream, desc="streaming, frame by frame", file=sys.stderr):
             rt.retarget_frame(x, fps=fps)
+        frame_rate = len(stream) / (time.perf_counter() - t0)
+        # what the retarget node does: each decoded chunk at once (retarget_frames)
+        rt.reset()
+        t0, c0 = time.perf_counter(), time.process_time()
+        for i in tqdm(range(0, len(stream), args.chunk), desc="streaming", file=sys.stderr):
+            rt.retarget_frames(stream[i : i + args.chunk], fps=fps)
         stream_rate = len(stream) / (time.perf_counter() - t0)
         stream_cpu = len(stream) / (time.process_time() - c0)
         out["throughput"] = {
@@ -116,6 +124,8 @@ def main() -> int:
             "arms_only_frames_per_s": arms,
             "arms_only_frames_per_cpu_s": arms_cpu,
             "streaming_frames_per_s": stream_rate,
+            "streaming_chunk_frames": args.chunk,
+            "streaming_frame_by_frame_frames_per_s": frame_rate,
             "streaming_frames_per_cpu_s": stream_cpu,
             "streaming_x_realtime": stream_rate / fps,
             "collision_avoidance": rt.config.arm.collision_avoidance,

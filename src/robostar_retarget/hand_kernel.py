@@ -157,6 +157,21 @@ def _gauss_newton_py(
                         seg[f, i, 1, x] = origins[f, i + 1, x] if i < 3 else pts[f, 2, x]
             for p_ in range(P):
                 f, i, gg, j = pairs[p_, 0], pairs[p_, 1], pairs[p_, 2], pairs[p_, 3]
+                # bounding spheres first: most pairs are far apart in any one pose
+                dm = 0.0
+                la = 0.0
+                lb = 0.0
+                for x in range(3):
+                    dm += (
+                        0.5 * (seg[f, i, 0, x] + seg[f, i, 1, x])
+                        - 0.5 * (seg[gg, j, 0, x] + seg[gg, j, 1, x])
+                    ) ** 2
+                    la += (seg[f, i, 1, x] - seg[f, i, 0, x]) ** 2
+                    lb += (seg[gg, j, 1, x] - seg[gg, j, 0, x]) ** 2
+                reach = 0.5 * (np.sqrt(la) + np.sqrt(lb)) + radii[f, i] + radii[gg, j] + margin
+                if dm > reach * reach:
+                    r[57 + p_] = 0.0
+                    continue
                 a_ = 0.0
                 e_ = 0.0
                 f_ = 0.0
@@ -314,8 +329,19 @@ def _gauss_newton_py(
                         c2 = ax[0] * d1 - ax[1] * d0
                         dot = c0 * palm_n[p_, 0] + c1 * palm_n[p_, 1] + c2 * palm_n[p_, 2]
                         J[row, 4 * ff + k] = -col_w * dot
-                H = J.T @ J
-                g = J.T @ r
+                # the 57 target rows, then only the active hinge rows (most are zero)
+                H = J[:57].T @ J[:57]
+                g = J[:57].T @ r[:57]
+                for row in range(57, n_rows):
+                    if r[row] == 0.0:
+                        continue
+                    for j in range(20):
+                        Jj = J[row, j]
+                        if Jj == 0.0:
+                            continue
+                        g[j] += Jj * r[row]
+                        for k in range(20):
+                            H[j, k] += Jj * J[row, k]
                 for j in range(20):
                     H[j, j] += reg
                     g[j] += neutral_w * (q[j] - neutral[j])

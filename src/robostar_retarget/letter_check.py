@@ -96,7 +96,7 @@ def check_spelled_word(
     index = {n: i for i, n in enumerate(retargeter.spec.joint_names)}
     cols = [index[n] for n in solver.hand.joint_names]
     retargeter.reset()
-    q = np.stack([retargeter.retarget_frame(f, fps=fps).positions for f in np.asarray(data)])
+    q = np.stack([r.positions for r in retargeter.retarget_frames(np.asarray(data), fps=fps)])
     frames = [stop - 1 for _, stop in holds]
     kp = retargeter.targets(np.asarray(data)[frames]).hand[:, 1]
     tgt = solver.keypoint_targets(kp)

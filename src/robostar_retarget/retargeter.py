@@ -328,9 +328,10 @@ class Retargeter:
                         q[t, idx] = last
         cur = self._q_solved.copy()
         arm_idx = self.arm.spec_index
+        seg = self._hand_segments(q)  # every frame's fingers at once
         for t in range(T):
             if valid[t]:
-                self._fit_envelopes(q[t])
+                self._fit_envelopes(q[t], {side: s[t] for side, s in seg.items()})
                 sol = self._solve_arm(
                     targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], fps
                 )
@@ -434,19 +435,32 @@ class Retargeter:
             if x.shape != (layout.DIM,):
                 raise TargetShapeError(f"a frame must have shape ({layout.DIM},), got {x.shape}")
             tg = self.targets(x[None])
+        return self._retarget_step(tg, 0, fps)
+
+    def retarget_frames(
+        self, frames: np.ndarray, *, fps: float = layout.DEFAULT_FPS
+    ) -> list[FrameResult]:
+        """Retarget consecutive streamed frames, (T, 133), as :meth:`retarget_frame` would one
+        by one (same results), with the task-space targets of the chunk computed at once."""
+        fps = check_fps(fps)
+        tg = self.targets(np.asarray(frames, dtype=np.float32))
+        return [self._retarget_step(tg, t, fps) for t in range(tg.n_frames)]
+
+    def _retarget_step(self, tg: HumanTargets, t: int, fps: float) -> FrameResult:
+        """One causal step on frame ``t`` of ``tg``."""
         nan2 = np.full(2, np.nan)
-        if not tg.valid[0]:
+        if not tg.valid[t]:
             out = self._emit(self._q_solved, fps)
             return FrameResult(out, np.zeros_like(out), False, False, "non-finite frame held",
                                nan2, nan2.copy(), nan2.copy())  # fmt: skip
         q = self._q_solved.copy()
         if tg.hand is not None and self.hands:  # hands first: the arm QP sees their pose
             prev = {s: self._q_solved[self.hand_index[s]] for s in self.hands}
-            hands = self._solve_hands(tg.hand, q_prev=prev, select="evaluate")
+            hands = self._solve_hands(tg.hand[t : t + 1], q_prev=prev, select="evaluate")
             for side, (q_h, _) in hands.items():
                 q[self.hand_index[side]] = q_h[0]
             self._fit_envelopes(q)
-        sol = self._solve_arm(tg.elbow[0], tg.wrist[0], tg.wrist_rotation[0], fps)
+        sol = self._solve_arm(tg.elbow[t], tg.wrist[t], tg.wrist_rotation[t], fps)
         q[self.arm.spec_index] = sol.q
         self._q_solved = q
         had_pose = self._has_pose
@@ -461,9 +475,9 @@ class Retargeter:
             valid=True,
             qp_failed=sol.failed,
             message=sol.message,
-            elbow_error=np.linalg.norm(fr["elbow"][0] - tg.elbow[0], axis=-1),
-            wrist_error=np.linalg.norm(fr["wrist"][0] - tg.wrist[0], axis=-1),
-            wrist_orientation_error=geodesic_angle(fr["wrist_rotation"][0], tg.wrist_rotation[0]),
+            elbow_error=np.linalg.norm(fr["elbow"][0] - tg.elbow[t], axis=-1),
+            wrist_error=np.linalg.norm(fr["wrist"][0] - tg.wrist[t], axis=-1),
+            wrist_orientation_error=geodesic_angle(fr["wrist_rotation"][0], tg.wrist_rotation[t]),
         )
 
     def _solve_arm(self, elbow, wrist, rotation, fps: float):
@@ -493,13 +507,21 @@ class Retargeter:
         self._q = out
         return out.copy()
 
-    def _fit_envelopes(self, q: np.ndarray) -> None:
-        """Resize the arm QP's hand proxies to the hand joints of the (n,) pose ``q``."""
+    def _hand_segments(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """{side: (T, 5, 4, 2, 3)} phalanx segments [m, palm frame] of (T, n) poses."""
+        return {
+            side: segments(solver.hand.forward(q[:, self.hand_index[side]]))
+            for side, solver in self.hands.items()
+        }
+
+    def _fit_envelopes(self, q: np.ndarray, seg: dict[str, np.ndarray] | None = None) -> None:
+        """Resize the arm QP's hand proxies to the hand joints of the (n,) pose ``q`` (or to
+        its precomputed (5, 4, 2, 3) segments ``seg`` per side)."""
+        if seg is None:
+            seg = {side: s[0] for side, s in self._hand_segments(q[None]).items()}
         for side, solver in self.hands.items():
-            hm = solver.hand
-            seg = segments(hm.forward(q[self.hand_index[side]][None]))[0]  # (5, 4, 2, 3)
-            radius = float(hm.collision.radii.max())
-            self.arm.set_hand_envelope(side, seg[1:, 1:], seg[0, 1:], radius)
+            radius = float(solver.hand.collision.radii.max())
+            self.arm.set_hand_envelope(side, seg[side][1:, 1:], seg[side][0, 1:], radius)
 
     def _separate_hands(self, q: np.ndarray, prev: np.ndarray, step: np.ndarray) -> np.ndarray:
         """(B, n) output poses whose hands the output stage moved into self-collision ->

@@ -65,7 +65,7 @@ class SentenceRetargeter:
                 start = self.measured if self.measured is not None else self.last
             self.retargeter.reset(blend_from=start)
         q = np.stack(
-            [self.retargeter.retarget_frame(f, fps=motion.fps).positions for f in motion.data]
+            [r.positions for r in self.retargeter.retarget_frames(motion.data, fps=motion.fps)]
         )
         self.last = q[-1].copy()
         return q

@@ -123,6 +123,20 @@ def test_streaming_frames_hold_on_nan_and_stay_in_limits(rt):
     assert outs[-1].wrist_error.shape == (2,)
 
 
+def test_a_chunk_at_once_gives_what_frame_by_frame_gives(rt):
+    """retarget_frames (the node's path: the chunk's targets at once) == retarget_frame."""
+    x = _random_motion(12, 11)
+    x[5, 3] = np.nan  # a held frame inside the chunk
+    rt.reset()
+    one = [rt.retarget_frame(frame, fps=24.0) for frame in x]
+    rt.reset()
+    chunked = rt.retarget_frames(x[:7], fps=24.0) + rt.retarget_frames(x[7:], fps=24.0)
+    assert [o.valid for o in chunked] == [o.valid for o in one]
+    for a, b in zip(one, chunked, strict=True):
+        np.testing.assert_allclose(b.positions, a.positions, atol=1e-9)
+        np.testing.assert_allclose(b.velocities, a.velocities, atol=1e-7)
+
+
 def test_sentence_jump_is_blended(rt):
     first = rt.retarget(_random_motion(24, 8))
     second = _random_motion(24, 9, amplitude=1.2)

@@ -20,10 +20,13 @@ class RecordingRetargeter:
     def reset(self, blend_from=None) -> None:
         self.resets.append(None if blend_from is None else np.array(blend_from))
 
-    def retarget_frame(self, frame: np.ndarray, fps: float):
-        assert frame.shape == (133,) and fps == 24.0
-        self.calls += 1
-        return SimpleNamespace(positions=np.full(2, float(self.calls)))
+    def retarget_frames(self, frames: np.ndarray, fps: float):
+        assert frames.shape[1:] == (133,) and fps == 24.0
+        out = []
+        for _ in frames:
+            self.calls += 1
+            out.append(SimpleNamespace(positions=np.full(2, float(self.calls))))
+        return out
 
 
 def _chunk(n: int) -> Motion:
