@@ -38,6 +38,24 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "sim.json").read_text()) == report
 
 
+def test_bench_anchor_compares_with_plain_mink_and_a_bare_step() -> None:
+    """The anchor bench runs end to end; the embedded robot stands in for the public G1 model
+    (not shipped), which has the same arm body names."""
+    embedded = ROOT / "src/robostar_core/assets/g1_wuji/g1_wuji.xml"
+    report = _run("bench_anchor.py", "--g1-mjcf", str(embedded), "--sequences", "1",
+                  "--repeats", "1", "--sim-seconds", "0.5")  # fmt: skip
+    rates = report["retarget_frames_per_cpu_s"]
+    assert min(rates["mink_arms_anchor"], rates["ours_full"], rates["ours_streaming"]) > 0
+    ratio = report["retarget_ratio"]["full_over_anchor"]
+    assert ratio == pytest.approx(rates["ours_full"] / rates["mink_arms_anchor"])
+    assert report["sim_x_realtime_cpu"]["ours_tracking"] > 0
+    assert report["sim_cost_per_physics_step_us"]["physics"] > 0
+    script = str(ROOT / "scripts/bench_anchor.py")
+    bad = subprocess.run([sys.executable, script, "--g1-mjcf", "/nonexistent/g1.xml"],
+                         capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    assert bad.returncode != 0 and "no such file" in bad.stderr
+
+
 @pytest.mark.slow
 def test_bench_asr_reports_wer_for_both_lms(tmp_path: Path) -> None:
     from robostar_asr.tts import espeak_available
