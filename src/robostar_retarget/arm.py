@@ -124,12 +124,15 @@ class ArmIKConfig:
 # z <= 0.197, y from -0.057 to 0.044).
 FINGERS_PROXY_HALF_SIZE = (0.018, 0.056, 0.06)
 FINGERS_PROXY_POS = (-0.008, -0.0065, 0.14)
-# bounding-sphere radius of the per-frame hand envelopes [m]: mink's broadphase caches the
-# model's radii, so the proxies carry one that covers a whole hand (tips <= 0.2 m from the palm)
+# default bounding-sphere radius of the per-frame hand envelopes [m]: mink's broadphase caches
+# the model's radii, so the proxies carry one that covers any pose of the hand (tips <= 0.2 m
+# from the palm); the Retargeter passes a tighter one measured on its hand models
 ENVELOPE_RBOUND = 0.25
 
 
-def arm_ik_model(spec: RobotSpec, *, coarse_hands: bool = True) -> mujoco.MjModel:
+def arm_ik_model(
+    spec: RobotSpec, *, coarse_hands: bool = True, envelope_rbound: float = ENVELOPE_RBOUND
+) -> mujoco.MjModel:
     """The reduced QP model of ``spec``'s robot: only waist and arm joints remain.
 
     With ``coarse_hands`` and a Wuji-style hand, the hand's per-phalanx collision capsules
@@ -180,7 +183,7 @@ def arm_ik_model(spec: RobotSpec, *, coarse_hands: bool = True) -> mujoco.MjMode
         for part in ("fingers", "thumb"):
             g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{side}_{part}_ik_proxy")
             if g >= 0:  # resized per frame: a bound that covers every size it can take
-                model.geom_rbound[g] = ENVELOPE_RBOUND
+                model.geom_rbound[g] = envelope_rbound
     return model
 
 
@@ -250,8 +253,17 @@ class ArmSolution:
 class ArmIK:
     """Per-frame mink QP for waist + both arms (see the module docstring)."""
 
-    def __init__(self, spec: RobotSpec, config: ArmIKConfig | None = None) -> None:
+    def __init__(
+        self,
+        spec: RobotSpec,
+        config: ArmIKConfig | None = None,
+        *,
+        envelope_rbound: float = ENVELOPE_RBOUND,
+    ) -> None:
+        """``envelope_rbound``: the largest half-diagonal [m] a hand envelope
+        (:meth:`set_hand_envelope`) can have; the collision broadphase relies on it."""
         self.spec = spec
+        self.envelope_rbound = float(envelope_rbound)
         self.config = cfg = config or ArmIKConfig()
         import qpsolvers
 
@@ -260,7 +272,7 @@ class ArmIK:
                 f"QP solver {cfg.solver!r} not available; installed: "
                 f"{', '.join(sorted(qpsolvers.available_solvers))}"
             )
-        self.model = model = arm_ik_model(spec)
+        self.model = model = arm_ik_model(spec, envelope_rbound=self.envelope_rbound)
         self.joint_names = tuple(
             n for n in (*WAIST_JOINTS, *arm_joint_names("left"), *arm_joint_names("right"))
             if n in set(spec.groups["waist"]) | set(spec.groups["left_arm"])
@@ -375,7 +387,11 @@ class ArmIK:
                 continue
             lo, hi = pts.min(axis=0) - radius, pts.max(axis=0) + radius
             self.model.geom_pos[g] = 0.5 * (lo + hi)
-            self.model.geom_size[g] = np.minimum(0.5 * (hi - lo), ENVELOPE_RBOUND / 2)
+            half = 0.5 * (hi - lo)
+            diag = float(np.linalg.norm(half))
+            if diag > self.envelope_rbound:  # never past the bound the broadphase assumes
+                half *= self.envelope_rbound / diag
+            self.model.geom_size[g] = half
             self.model.geom_quat[g] = (1.0, 0.0, 0.0, 0.0)
             done = True
         return done

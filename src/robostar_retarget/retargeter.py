@@ -140,8 +140,6 @@ class Retargeter:
         self.model = model
         self.config = cfg = config or RetargetConfig()
         self.skeleton = skeleton or BuiltinSkeleton()
-        self.arm = ArmIK(spec, cfg.arm)
-        self.anchors = ArmAnchors.from_model(self.arm.model, spec)
         self.hands: dict[str, HandRetargeter] = {}
         self.hand_index: dict[str, np.ndarray] = {}
         for side in SIDES:
@@ -149,6 +147,11 @@ class Retargeter:
                 hand = HandModel(model, spec, side)
                 self.hands[side] = HandRetargeter(hand, cfg.hand)
                 self.hand_index[side] = spec.group_indices(f"{side}_hand")
+        bound = max((_envelope_bound(h.hand) for h in self.hands.values()), default=None)
+        self.arm = (
+            ArmIK(spec, cfg.arm) if bound is None else ArmIK(spec, cfg.arm, envelope_rbound=bound)
+        )
+        self.anchors = ArmAnchors.from_model(self.arm.model, spec)
         self._mirror_batch = len(self.hands) == 2 and _is_mirror(
             self.hands["left"].hand, self.hands["right"].hand
         )
@@ -532,6 +535,23 @@ class Retargeter:
             p = np.asarray(prev)[..., idx]
             q[:, idx] = solver.separate(q[:, idx], lower=p - step[idx], upper=p + step[idx])
         return q
+
+
+def _envelope_bound(hand: HandModel, samples: int = 4000) -> float:
+    """The largest half-diagonal [m] of the hand envelopes (finger box, thumb box) over a
+    seeded sample of ``hand``'s joint ranges and its corners, with 10 % to spare."""
+    rng = np.random.default_rng(0)
+    q = np.concatenate(
+        [rng.uniform(hand.lower, hand.upper, (samples, hand.lower.size)), [hand.lower, hand.upper]]
+    )
+    seg = segments(hand.forward(q))  # (S, 5, 4, 2, 3)
+    r = float(hand.collision.radii.max())
+    diag = []
+    for pts in (seg[:, 1:, 1:], seg[:, 0, 1:]):
+        pts = pts.reshape(len(q), -1, 3)
+        half = 0.5 * (pts.max(axis=1) - pts.min(axis=1)) + r
+        diag.append(np.linalg.norm(half, axis=-1).max())
+    return 1.1 * float(max(diag))
 
 
 def _is_mirror(left: HandModel, right: HandModel) -> bool:
