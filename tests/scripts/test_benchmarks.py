@@ -7,6 +7,7 @@ own output, never in tests).
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -174,3 +175,17 @@ def test_bench_sign_check_times_the_stream_with_and_without_the_check() -> None:
         assert set(report[key]) == {"off", "on"} and all(v > 0 for v in report[key].values())
     # the check runs on the complete pyramid only: it never makes the stream finish sooner
     assert report["complete_s"]["on"] >= report["first_s"]["on"]
+
+
+def test_figure_hand_collision_draws_and_counts(tmp_path: Path) -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/figure_hand_collision.py"), "--sentences", "1",
+         "--frames", "2", "--out", str(tmp_path / "h.png")],
+        capture_output=True, text=True, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert (tmp_path / "h.png").stat().st_size > 10_000
+    without, with_ = map(
+        float, re.search(r"([\d.]+)% without, ([\d.]+)% with", out.stdout).groups()
+    )
+    assert without > 10.0 and with_ < without / 10  # the hinges keep the fingers apart
