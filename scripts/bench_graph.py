@@ -15,7 +15,9 @@ publishes it on /robostar/text and measures
   reference received here: the scheduler's release and the timer tick), ``to_motion`` (-> the
   robot moves);
 
-waits for the robot to finish the sentence, and prints p50/p95 as JSON. ``--publisher``: a
+waits for the robot to finish the sentence, and prints p50/p95 as JSON, with ``stalls``: how
+many sentences' motion had to wait for late frames (from the retarget FINISHED events) and
+the longest wait. ``--publisher``: a
 default rclpy publisher (RELIABLE, VOLATILE, what user code writes) or a TRANSIENT_LOCAL one
 (what say.py uses).
 
@@ -30,6 +32,7 @@ import argparse
 import json
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -105,7 +108,14 @@ def main(argv: list[str] | None = None) -> int:
 
     rclpy.init()
     node = Node("robostar_bench_graph")
-    state: dict = {"q": None, "ref_at": None, "move_at": None, "q0": None, "done": set()}
+    state: dict = {
+        "q": None,
+        "ref_at": None,
+        "move_at": None,
+        "q0": None,
+        "done": set(),
+        "stalls": [],
+    }
     hop: dict = {}  # this sentence's timestamps [s, ROS time]
 
     def ros_now() -> float:
@@ -140,6 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     def on_event(ev: PipelineEvent) -> None:
         if ev.stage == "retarget" and ev.state in (PipelineEvent.FINISHED, PipelineEvent.FAILED):
             state["done"].add(ev.utterance_id)
+            m = re.search(r"stalled ([\d.]+) s in (\d+) place", ev.detail)
+            if ev.state == PipelineEvent.FINISHED:
+                state["stalls"].append(float(m.group(1)) if m else 0.0)
         if ev.stage == "generator" and ev.state == PipelineEvent.QUEUED and "uid" not in hop:
             hop["uid"], hop["queued"] = ev.utterance_id, stamp(ev)
         elif ev.utterance_id == hop.get("uid") and ev.state == PipelineEvent.STARTED:
@@ -213,6 +226,12 @@ def main(argv: list[str] | None = None) -> int:
     out["hops"] = {k: percentiles(v) for k, v in hops.items()}
     out["publisher"] = args.publisher
     out["failures"] = failures
+    stalls = np.array(state["stalls"])
+    out["stalls"] = {  # the motion waiting for late frames (FINISHED events' details)
+        "sentences_stalled": int((stalls > 0).sum()),
+        "sentences": len(stalls),
+        "stall_s_max": float(stalls.max()) if len(stalls) else 0.0,
+    }
     out["cpu"] = os.cpu_count()
     print(json.dumps(out, indent=1))
     return 0 if failures == 0 else 1

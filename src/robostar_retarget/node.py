@@ -14,7 +14,10 @@ Parameters:
     tokenizer (str): explicit tokenizer checkpoint (overrides ``checkpoint``).
     robot_model (str): robot MJCF; "" = the embedded G1 + Wuji-style hands.
     reference_rate_hz (float): reference rate; 0 = the default motion fps (24).
-    lead_s (float): publish each reference this long before its stamp [s].
+    lead_s (float): publish each reference this long before its stamp [s] (0.1: the
+        robot's first motion comes 0.1 s after its first reference is ready; measured with
+        0.25 before: text to first motion p50 0.50 -> 0.34 s, the same stalls; transport
+        to the simulator or the bridge takes ~1-20 ms).
     gap_s (float): pause between consecutive sentences [s].
     max_buffer_s (float): most motion scheduled ahead [s] (all sentences together); a sentence
         that does not fit whole is refused with a FAILED event before any of it plays.
@@ -86,7 +89,7 @@ PARAMETERS: dict[str, Param] = {
     "tokenizer": Param("", "tokenizer checkpoint (overrides checkpoint)"),
     "robot_model": Param("", "robot MJCF path; empty = the embedded G1 + Wuji hands"),
     "reference_rate_hz": Param(0.0, "0 = motion fps [Hz]", min=0.0),
-    "lead_s": Param(0.25, "publish lead [s]", min=0.0),
+    "lead_s": Param(0.1, "publish lead [s]", min=0.0),
     "gap_s": Param(0.3, "pause between sentences [s]", min=0.0),
     "max_buffer_s": Param(300.0, "most motion scheduled ahead [s]", positive=True),
     "token_timeout_s": Param(10.0, "fail a sentence whose tokens stop short [s]", positive=True),

@@ -68,6 +68,8 @@ class ReferenceFrame:
     index: int  # frame index within the utterance
     last: bool  # the final frame of its utterance
     tempo: float = 1.0  # playback tempo of the chunk this frame came from [-]
+    stall_s: float = 0.0  # how long this utterance has stalled so far (frames late) [s]
+    stalls: int = 0  # how many times it has stalled so far
 
 
 @dataclass(frozen=True)
@@ -129,7 +131,7 @@ class ReferenceScheduler:
         self,
         fps: float,
         *,
-        lead: float = 0.25,
+        lead: float = 0.1,
         gap: float = 0.3,
         max_frames: int = 24 * 300,
         policy: LagPolicy | None = None,
@@ -152,6 +154,7 @@ class ReferenceScheduler:
         self._reserved: dict[str, int] = {}  # uid -> frames announced at begin
         self._spans: dict[str, _Span] = {}  # in schedule order
         self._tempo: dict[str, float] = {}
+        self._stalls: dict[str, tuple[float, int]] = {}  # (seconds, count) per open utterance
         self._warp: dict[str, TempoWarp] = {}
         self._ended = -np.inf  # stamp after the last frame of the utterances pruned from _spans
 
@@ -315,7 +318,7 @@ class ReferenceScheduler:
         for d in (
             self._queue, self._open, self._pending_last, self._pending_tempo,
             self._last_emitted, self._reserved, self._inputs, self._spans, self._tempo,
-            self._warp,
+            self._warp, self._stalls,
         ):  # fmt: skip
             d.clear()
 
@@ -367,12 +370,19 @@ class ReferenceScheduler:
         t_start, k = self._open[uid]
         stamp = t_start + k / self.fps
         if stamp - self.lead < now:  # late: shift the rest of the utterance (a stall)
-            t_start += now + self.lead - stamp
+            shift = now + self.lead - stamp
+            t_start += shift
             stamp = now + self.lead
+            if k > 0:  # the first frame's delay is the start, not a stall in the motion
+                total, count = self._stalls.get(uid, (0.0, 0))
+                self._stalls[uid] = (total + shift, count + 1)
         prev = self._last_emitted.get(uid)
         vel = np.zeros_like(q) if prev is None else (q - prev) * self.fps
         self._last_emitted[uid] = q
-        self._queue.append(ReferenceFrame(stamp, q, vel, uid, k, last, tempo))
+        stall_s, stalls = (
+            self._stalls.pop(uid, (0.0, 0)) if last else self._stalls.get(uid, (0.0, 0))
+        )
+        self._queue.append(ReferenceFrame(stamp, q, vel, uid, k, last, tempo, stall_s, stalls))
         self._open[uid] = (t_start, k + 1)
         span = self._spans[uid]
         if k == 0:

@@ -224,11 +224,16 @@ class RetargetService:
                 self._texts.pop(f.utterance_id, None)
                 if f.utterance_id not in self._failed:
                     tempo = f"{lo:.2f}" if hi - lo < 5e-3 else f"{lo:.2f}-{hi:.2f}"
+                    stalled = (
+                        f"; stalled {f.stall_s:.2f} s in {f.stalls} place(s) (frames late)"
+                        if f.stalls
+                        else "; no stall"
+                    )
                     self._on_event(
                         EventState.FINISHED,
                         f.utterance_id,
                         "",
-                        f"{f.index + 1} frames streamed at tempo {tempo}",
+                        f"{f.index + 1} frames streamed at tempo {tempo}{stalled}",
                     )
         return frames
 

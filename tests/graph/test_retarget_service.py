@@ -112,6 +112,8 @@ def test_streamed_chunks_are_decoded_incrementally_and_in_order() -> None:
     assert got == [t for t in finest for _ in range(FPT)]
     assert out[-1].last and not any(f.last for f in out[:-1])
     assert [e[0] for e in events] == [1, 2]  # STARTED, FINISHED
+    assert "32 frames streamed at tempo 1.00" in events[1][-1]
+    assert "stall" in events[1][-1]  # how long the motion waited for late frames, if it did
     assert decoded[0].data.shape == (32, 133)
 
 

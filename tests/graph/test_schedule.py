@@ -62,6 +62,16 @@ def test_late_frames_stall_instead_of_jumping() -> None:
     assert np.all(np.diff(stamps) >= 1 / 10.0 - 1e-9)
     assert stamps[3] >= 2.0  # rescheduled after the stall, not in the past
     np.testing.assert_allclose(np.diff(stamps[3:]), 0.1)
+    # the stall is counted from the first late frame on (the last one carries the total):
+    # frame 2 was held back (one frame per open utterance) until frame 3 arrived
+    assert [f.stalls for f in out] == [0, 0, 1, 1, 1, 1]
+    planned_stamp_of_frame_2 = 0.1 + 2 * 0.1  # begin at now + lead, then 1 / fps apart
+    assert out[-1].stall_s == pytest.approx(stamps[2] - planned_stamp_of_frame_2)
+    # a slow start is not a stall
+    s.begin("b", now=10.0)
+    s.push("b", frames(2), now=11.0)
+    s.end("b", now=11.0)
+    assert [f.stalls for f in drain(s, 11.0, 12.0)] == [0, 0]
 
 
 def test_protocol_errors() -> None:

@@ -67,7 +67,12 @@ def test_respawn_prefix_and_stop() -> None:
     codes = sup.stop(grace=0.5)
     assert time.monotonic() - t0 < 5
     assert codes["stubborn"] is not None
-    assert not alive(pid) and not alive(grandchild)
+    assert not alive(pid)
+    # the grandchild got SIGKILL with its group; on a loaded machine it may take a moment to go
+    t_end = time.monotonic() + 5
+    while alive(grandchild) and time.monotonic() < t_end:
+        time.sleep(0.02)
+    assert not alive(grandchild)
     log = out.getvalue()
     assert log.count("[crasher] boom") == 3  # first start + 2 respawns, then it gives up
     assert "not respawning" in log
