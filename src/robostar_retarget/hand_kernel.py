@@ -24,6 +24,21 @@ except ImportError:  # pragma: no cover
 MAX_DAMPING = 1e6  # a frame whose damping grows past this stops
 
 
+def _normal_rate_py(axis: np.ndarray, origin: np.ndarray, p: np.ndarray, n: np.ndarray) -> float:
+    """``n . (axis x (p - origin))``: how fast point ``p`` moves along ``n`` per rad of a
+    revolute joint at ``origin`` about unit ``axis`` (all (3,), palm frame)."""
+    d0, d1, d2 = p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]
+    c0 = axis[1] * d2 - axis[2] * d1
+    c1 = axis[2] * d0 - axis[0] * d2
+    c2 = axis[0] * d1 - axis[1] * d0
+    return c0 * n[0] + c1 * n[1] + c2 * n[2]
+
+
+_normal_rate = (
+    numba.njit(cache=True, fastmath=False)(_normal_rate_py) if AVAILABLE else _normal_rate_py
+)
+
+
 def _gauss_newton_py(
     targets: np.ndarray,  # (B, 5, 3, 3) point targets (link3, link4, tip) [m]
     pinch: np.ndarray,  # (B, 4, 3) thumb-to-fingertip target vectors [m]
@@ -299,36 +314,18 @@ def _gauss_newton_py(
                         ff = pairs[p_, 2 * side]
                         ii = pairs[p_, 2 * side + 1]
                         sign = -col_w if side == 0 else col_w  # d(residual) = -w d(clearance)
+                        hit = hit_a[p_] if side == 0 else hit_b[p_]
                         for k in range(ii + 1):
-                            ax = axes[ff, k]
-                            if side == 0:
-                                d0 = hit_a[p_, 0] - origins[ff, k, 0]
-                                d1 = hit_a[p_, 1] - origins[ff, k, 1]
-                                d2 = hit_a[p_, 2] - origins[ff, k, 2]
-                            else:
-                                d0 = hit_b[p_, 0] - origins[ff, k, 0]
-                                d1 = hit_b[p_, 1] - origins[ff, k, 1]
-                                d2 = hit_b[p_, 2] - origins[ff, k, 2]
-                            c0 = ax[1] * d2 - ax[2] * d1
-                            c1 = ax[2] * d0 - ax[0] * d2
-                            c2 = ax[0] * d1 - ax[1] * d0
-                            dot = c0 * hit_n[p_, 0] + c1 * hit_n[p_, 1] + c2 * hit_n[p_, 2]
-                            J[57 + p_, 4 * ff + k] += sign * dot
+                            rate = _normal_rate(axes[ff, k], origins[ff, k], hit, hit_n[p_])
+                            J[57 + p_, 4 * ff + k] += sign * rate
                 for p_ in range(Q):
                     row = 57 + P + p_
                     if r[row] == 0.0:
                         continue
                     ff, ii = palm_pts[p_, 0], palm_pts[p_, 1]
                     for k in range(ii + 1):
-                        ax = axes[ff, k]
-                        d0 = palm_p[p_, 0] - origins[ff, k, 0]
-                        d1 = palm_p[p_, 1] - origins[ff, k, 1]
-                        d2 = palm_p[p_, 2] - origins[ff, k, 2]
-                        c0 = ax[1] * d2 - ax[2] * d1
-                        c1 = ax[2] * d0 - ax[0] * d2
-                        c2 = ax[0] * d1 - ax[1] * d0
-                        dot = c0 * palm_n[p_, 0] + c1 * palm_n[p_, 1] + c2 * palm_n[p_, 2]
-                        J[row, 4 * ff + k] = -col_w * dot
+                        rate = _normal_rate(axes[ff, k], origins[ff, k], palm_p[p_], palm_n[p_])
+                        J[row, 4 * ff + k] = -col_w * rate
                 # the 57 target rows, then only the active hinge rows (most are zero)
                 H = J[:57].T @ J[:57]
                 g = J[:57].T @ r[:57]
