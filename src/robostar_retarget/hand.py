@@ -1,6 +1,6 @@
 """Hand retargeting: palm-normalised human finger geometry -> 20 Wuji-style hand joints.
 
-DexPilot-style vector retargeting, solved as a bounded damped Gauss-Newton least squares
+DexPilot-style vector retargeting, solved as a bounded Levenberg-Marquardt least squares
 (vectorised over frames). All quantities are in the robot **palm frame** (+z distal, +x
 palmar, +y radial on the right hand / ulnar on the left) [m].
 
