@@ -13,6 +13,8 @@ matched to them are the link3 origin (PIP; thumb MCP), link4 origin (DIP; thumb 
 fingertip site. DexPilot's inter-finger vectors add the thumb-tip-to-fingertip vectors,
 scaled by the hand-size ratio and weighted up when the human pinch distance is small.
 A temporal term pulls toward the previous solution and a tiny one toward the neutral pose.
+One hinge residual per checked capsule pair (:mod:`hand_collision`) keeps the phalanges of
+the hand apart from each other and from the palm.
 """
 
 from __future__ import annotations
