@@ -430,10 +430,7 @@ class HandRetargeter:
             "pinch": np.zeros((B, N_FINGERS - 1, 3)),
             "pinch_distance": np.full((B, N_FINGERS - 1), np.inf),
         }
-        if (
-            self._separator is None
-            or self._separator.config.collision_weight != cfg.collision_weight
-        ):
+        if self._separator is None:  # the config is frozen: built once
             self._separator = HandRetargeter(
                 self.hand,
                 replace(
