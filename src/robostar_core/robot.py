@@ -21,8 +21,12 @@ The table (:func:`joint_limit`), one row per joint, three columns:
 * ``command_velocity`` [rad/s]: the safety limit the simulator and the hardware bridge clamp
   a reference's velocity to, at most ``velocity``. G1: a project choice well under the vendor
   maximum (legs 5, waist 3, shoulders and elbows 10, wrists 12), because a fixed-stand signing
-  robot never needs more and a runaway reference should move slowly. Wuji: the vendor
-  maximum of the slowest finger for each joint index.
+  robot never needs more and a runaway reference should move slowly. Wuji:
+  ``WUJI_COMMAND_HEADROOM`` (0.8) x the vendor maximum of the slowest finger for each joint
+  index. The fingers' references are planned at this speed (not at the vendor maximum, see
+  ``robostar_retarget.robot``): a position loop that follows a reference moving at exactly the
+  motor's maximum overshoots it whenever it has to catch up, so a reference needs headroom for
+  the measured joint to stay under the vendor limit.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from robostar_core.errors import UnknownJointError
 __all__ = [
     "EMBEDDED_MJCF",
     "EMBEDDED_SCENE",
+    "WUJI_COMMAND_HEADROOM",
     "JointLimit",
     "UnknownJointError",
     "joint_limit",
@@ -91,7 +96,13 @@ _WUJI_VELOCITY: Final = {
     **{f: (8.203, 8.115, 12.863, 13.578) for f in range(2, 6)},
 }
 _WUJI_TORQUE: Final = (0.4452, 0.1798, 0.1888, 0.1468)
-_WUJI_COMMAND_VELOCITY: Final = tuple(min(v[j] for v in _WUJI_VELOCITY.values()) for j in range(4))
+WUJI_COMMAND_HEADROOM: Final = 0.8
+"""Wuji ``command_velocity`` as a fraction of the slowest finger's vendor maximum (a project
+choice: at 1.0 the simulated fingers exceeded the vendor maximum in ~3 % of control steps, at
+0.8 in ~0.2 %, contacts off; fingerspelling 4 letters/s needs ~6 rad/s, 0.8 x 8.115 = 6.5)."""
+_WUJI_COMMAND_VELOCITY: Final = tuple(
+    WUJI_COMMAND_HEADROOM * min(v[j] for v in _WUJI_VELOCITY.values()) for j in range(4)
+)
 _G1_NAME: Final = re.compile(r"^(?:(?:left|right)_)?([a-z_]+?)_joint$")
 _WUJI_NAME: Final = re.compile(r"(?:^|_)finger([1-5])_joint([1-4])$")
 

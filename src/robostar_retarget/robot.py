@@ -87,7 +87,8 @@ class RobotSpec:
         qpos_adr: (n,) qpos address of each joint in the model it was built from.
         dof_adr: (n,) dof address of each joint.
         lower, upper: (n,) joint position limits [rad].
-        velocity_limits: (n,) [rad/s].
+        velocity_limits: (n,) the speed references are planned within [rad/s]: the vendor
+            maximum for the G1 joints, the table's ``command_velocity`` for the hands'.
         torque_limits: (n,) [N m].
         sites: correspondence name -> model site name. Keys: ``torso``, ``head`` and per side
             ``{side}_shoulder``, ``{side}_elbow``, ``{side}_wrist`` (oriented like the palm),
@@ -291,9 +292,15 @@ def build_spec(model: mujoco.MjModel) -> RobotSpec:
     unlimited = ~model.jnt_limited[ids].astype(bool)
     lower[unlimited], upper[unlimited] = -np.pi, np.pi
 
-    # velocity: the vendor maximum (the QP's limit); torque: the model's own range, else the
-    # shared table's fallback (robostar_core.robot)
-    vel = [joint_limit(n).velocity for n in joint_names]
+    # velocity: the G1's vendor maximum (the arm QP's limit; the simulator and the bridge clamp
+    # references to the lower command_velocity), the Wuji hands' command_velocity (headroom under
+    # the vendor maximum for their position loop, see robostar_core.robot); torque: the model's
+    # own range, else the shared table's fallback
+    hand_joints = {n for g in ("left_hand", "right_hand") for n in groups[g]}
+    vel = [
+        joint_limit(n).command_velocity if n in hand_joints else joint_limit(n).velocity
+        for n in joint_names
+    ]
     tau = [
         float(model.jnt_actfrcrange[i, 1]) if model.jnt_actfrclimited[i] else joint_limit(n).torque
         for n, i in zip(joint_names, ids, strict=True)

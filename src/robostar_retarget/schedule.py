@@ -278,7 +278,9 @@ class ReferenceScheduler:
         warp = self._warp[utterance_id]
         tempo = self._tempo[utterance_id]
         if tempo > 1.0 and self.speed_limits is not None and len(positions):
-            cap = tempo_cap(positions, self.fps, self.speed_limits, previous=warp.previous)
+            pending = warp.pending  # earlier frames this tempo will still play
+            frames = positions if pending is None else np.vstack([pending, positions])
+            cap = tempo_cap(frames, self.fps, self.speed_limits)
             tempo = max(1.0, min(tempo, cap))
         self._inputs[utterance_id] += len(positions)
         for q in warp.push(positions, tempo):
@@ -358,15 +360,33 @@ class ReferenceScheduler:
             if self._spans[uid].end - self.lead <= now:
                 self._ended = max(self._ended, self._spans.pop(uid).end)
 
-    # one frame is held back per open utterance so that `end` can flag it as the last
+    # one frame is held back per open utterance so that `end` can flag it as the last (and so
+    # that every frame but the last knows its successor, for its velocity)
     def _append(self, uid: str, q: np.ndarray, now: float, tempo: float) -> None:
         held = self._pending_last.get(uid)
         if held is not None:
-            self._emit(uid, held, now, last=False, tempo=self._pending_tempo.get(uid, 1.0))
+            tempo_held = self._pending_tempo.get(uid, 1.0)
+            self._emit(uid, held, now, last=False, tempo=tempo_held, successor=q)
         self._pending_last[uid] = q
         self._pending_tempo[uid] = tempo
 
-    def _emit(self, uid: str, q: np.ndarray, now: float, *, last: bool, tempo: float) -> None:
+    def _emit(
+        self,
+        uid: str,
+        q: np.ndarray,
+        now: float,
+        *,
+        last: bool,
+        tempo: float,
+        successor: np.ndarray | None = None,
+    ) -> None:
+        """Queue frame q of `uid`. Its velocity: zero on an utterance's first frame (the
+        follower reaches it from rest, by its ramp-in), the central difference of its neighbours
+        inside, the backward difference on the last. Central rather than backward differences
+        give the follower's cubic Hermite interpolation a smooth acceleration (with backward
+        differences it swings between +4 and -2 times the frame-to-frame change within every
+        frame, which the simulator's inverse-dynamics feed-forward would turn into torque
+        ripple) and make the fingers overshoot their references' speed less."""
         t_start, k = self._open[uid]
         stamp = t_start + k / self.fps
         if stamp - self.lead < now:  # late: shift the rest of the utterance (a stall)
@@ -377,7 +397,12 @@ class ReferenceScheduler:
                 total, count = self._stalls.get(uid, (0.0, 0))
                 self._stalls[uid] = (total + shift, count + 1)
         prev = self._last_emitted.get(uid)
-        vel = np.zeros_like(q) if prev is None else (q - prev) * self.fps
+        if prev is not None and successor is not None:
+            vel = (successor - prev) * (0.5 * self.fps)
+        elif prev is not None:
+            vel = (q - prev) * self.fps
+        else:
+            vel = np.zeros_like(q)
         self._last_emitted[uid] = q
         stall_s, stalls = (
             self._stalls.pop(uid, (0.0, 0)) if last else self._stalls.get(uid, (0.0, 0))

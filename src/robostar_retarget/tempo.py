@@ -8,7 +8,8 @@ next; the first output frame is the first input frame and :meth:`TempoWarp.finis
 last input frame exactly, so a sentence starts and ends on its own poses at any tempo.
 
 Joint speeds scale by the tempo: :func:`tempo_cap` is the highest tempo at which a chunk's
-finite-difference speeds stay within a per-joint limit.
+finite-difference speeds stay within a per-joint limit; a new chunk's tempo also plays the
+input frames still :attr:`TempoWarp.pending` from the chunk before, so its cap counts them.
 """
 
 from __future__ import annotations
@@ -55,6 +56,15 @@ class TempoWarp:
         """The newest input frame received (``None`` before any)."""
         return None if self._buf is None else self._buf[-1]
 
+    @property
+    def pending(self) -> np.ndarray | None:
+        """The input frames (m, n) from the one at or before the newest output sample on (at
+        least the newest input; ``None`` before any): the next output frames still interpolate
+        between them, at the next chunk's tempo (the step out of the newest output frame is
+        taken at the tempo of the chunk that produces the next one), so a cap on that tempo
+        must count their segments too."""
+        return self._buf
+
     def push(self, frames: np.ndarray, tempo: float = 1.0) -> np.ndarray:
         """Append input frames (k, n); returns the output frames now determined (j, n)."""
         if not tempo >= 1.0 or not np.isfinite(tempo):
@@ -64,6 +74,8 @@ class TempoWarp:
             return frames
         self._buf = frames if self._buf is None else np.vstack([self._buf, frames])
         self._received += len(frames)
+        if self._last_out is not None:  # the step out of the newest output frame is this chunk's
+            self._pos = self._last_out + tempo
         out = []
         while self._pos <= self._received - 1:  # both neighbours of the sample are here
             i = int(self._pos)
@@ -72,7 +84,8 @@ class TempoWarp:
             out.append(lo if a == 0 else (1.0 - a) * lo + a * self._buf[i + 1 - self._base])
             self._last_out = self._pos
             self._pos += tempo
-        keep = max(0, min(int(np.floor(self._pos)), self._received - 1) - self._base)
+        newest = self._last_out if self._last_out is not None else self._pos
+        keep = max(0, min(int(np.floor(newest)), self._received - 1) - self._base)
         self._buf = self._buf[keep:]
         self._base += keep
         return np.asarray(out).reshape(-1, frames.shape[1])

@@ -20,7 +20,7 @@ from __future__ import annotations
 import enum
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -41,6 +41,7 @@ __all__ = [
     "FollowerState",
     "JointReferenceFollower",
     "TorquePD",
+    "segment_acceleration",
 ]
 
 
@@ -120,6 +121,9 @@ class FollowerCommand:
         kp_scale: Multiplier of the stiffness gains, in [0, 1].
         kd_scale: Multiplier of the damping gains, in [0, 1].
         state: The follower state that produced this command.
+        ddq: The reference's acceleration [rad/s²], shape (n,), while TRACKING (the second
+            derivative of the interpolated segment; for an inverse-dynamics feed-forward), else
+            None.
     """
 
     q: np.ndarray
@@ -127,6 +131,7 @@ class FollowerCommand:
     kp_scale: float
     kd_scale: float
     state: FollowerState
+    ddq: np.ndarray | None = None
 
 
 @dataclass
@@ -330,8 +335,10 @@ class JointReferenceFollower:
                 self._state = FollowerState.HOLD
                 self._stale_since = now
             else:
+                s, h, coeffs = self._segment_at(t_play)
                 q_des, dq_des = self._interpolate(t_play)
-                return self._limited(q_des, dq_des, dt, 1.0)
+                cmd = self._limited(q_des, dq_des, dt, 1.0)
+                return replace(cmd, ddq=segment_acceleration(s, h, coeffs))
         return self._stale(now)
 
     def tracking_segment(
@@ -489,17 +496,34 @@ class JointReferenceFollower:
 
 
 class TorquePD:
-    """Joint-space PD with optional feed-forward (gravity compensation) and torque saturation.
+    """Joint-space PD with optional feed-forward, torque saturation and a motor torque-speed
+    envelope.
 
-    tau = clip(tau_ff + kp_scale·kp·(q* - q) + kd_scale·kd·(dq* - dq), -tau_max, tau_max)
+    tau = tau_ff + kp_scale·kp·(q* - q) + kd_scale·kd·(dq* - dq)
+    tau = clip(tau, max(-tau_max, -tau_max·(1 + dq/v_m)), min(tau_max, tau_max·(1 - dq/v_m)))
+
+    The envelope is the DC-motor model of Isaac Lab's ``isaaclab.actuators.DCMotor`` (torque
+    available in the direction of motion falls linearly from the limit at rest to zero at the
+    motor's speed limit v_m; braking stays available), with its saturation torque set to the
+    torque limit, because the vendors publish no stall torque for these motors: the motor is
+    never stronger than the plain clip, and its own torque cannot drive it past v_m. A joint
+    without a speed limit gets the plain clip ``[-tau_max, tau_max]``.
 
     Args:
         kp: Stiffness per joint [N·m/rad], shape (n,).
         kd: Damping per joint [N·m·s/rad], shape (n,).
         torque_limit: Symmetric torque limit per joint [N·m], shape (n,), > 0.
+        speed_limit: Motor speed limit per joint [rad/s], shape (n,), > 0 (``inf`` for none);
+            default: no envelope.
     """
 
-    def __init__(self, kp: np.ndarray, kd: np.ndarray, torque_limit: np.ndarray) -> None:
+    def __init__(
+        self,
+        kp: np.ndarray,
+        kd: np.ndarray,
+        torque_limit: np.ndarray,
+        speed_limit: np.ndarray | None = None,
+    ) -> None:
         self.kp = np.asarray(kp, dtype=np.float64).reshape(-1)
         n = self.kp.shape[0]
         self.kd = _vector(kd, n, "kd")
@@ -508,6 +532,13 @@ class TorquePD:
             raise ConfigError(f"gains must be >= 0, got kp {self.kp.min()} / kd {self.kd.min()}")
         if np.any(self.torque_limit <= 0):
             raise ConfigError(f"torque limits must be > 0, got {self.torque_limit.tolist()}")
+        if speed_limit is None:
+            self.inv_speed = np.zeros(n)
+        else:
+            v = _vector(speed_limit, n, "speed_limit", allow_inf=True)
+            if np.any(v <= 0):
+                raise ConfigError(f"speed limits must be > 0, got {v.tolist()}")
+            self.inv_speed = 1.0 / v  # 0 where inf: the plain clip
 
     @classmethod
     def from_names(
@@ -517,10 +548,14 @@ class TorquePD:
         *,
         kp_scale: float = 1.0,
         kd_scale: float = 1.0,
+        speed_limit: np.ndarray | None = None,
     ) -> TorquePD:
         """PD with the per-group default gains of :mod:`robostar_sim.joints`, scaled."""
         return cls(
-            kp_scale * group_values(names, "kp"), kd_scale * group_values(names, "kd"), torque_limit
+            kp_scale * group_values(names, "kp"),
+            kd_scale * group_values(names, "kd"),
+            torque_limit,
+            speed_limit,
         )
 
     def compute(
@@ -540,7 +575,17 @@ class TorquePD:
         tau = kp * (q_des - q) + kd * (dq_des - dq)
         if tau_ff is not None:
             tau += tau_ff
-        return _clip(tau, -self.torque_limit, self.torque_limit)
+        tl, inv = self.torque_limit, self.inv_speed
+        hi = np.minimum(tl, tl * (1.0 - dq * inv))
+        lo = np.maximum(-tl, -tl * (1.0 + dq * inv))
+        return _clip(tau, lo, hi)
+
+
+def segment_acceleration(s: float, h: float, coeffs: tuple[np.ndarray, ...]) -> np.ndarray:
+    """Second time derivative [rad/s²] of a reference segment ``q(s) = c0 + c1 s + c2 s² + c3 s³``
+    of length h [s] at phase s: ``(2 c2 + 6 s c3) / h²`` (zero on a linear or held segment)."""
+    _, _, c2, c3 = coeffs
+    return (2.0 * c2 + (6.0 * s) * c3) * (1.0 / (h * h))  # as tick.reference_acceleration
 
 
 def _clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -60,9 +60,13 @@ class GroupDefaults:
 #   close to critical damping.
 # * legs: kp 100 / kd 2 (hip, knee), 40 / 1 (ankle) — Unitree G1 examples; with the fixed pelvis
 #   they only need to hang still.
-# * fingers: kp 0.6 / kd 0.02 (joints 1-2) and kp 0.3 / kd 0.01 (joints 3-4) — the vendor's Wuji
-#   MJCF position servos span kp 0.18-0.69, kv 0.008-0.031; we take the upper end for the
-#   proximal joints (they carry the finger) and the middle for the distal ones.
+# * fingers: kp 0.6 (joints 1-2) and 0.3 (joints 3-4) — the vendor's Wuji MJCF position servos
+#   span kp 0.18-0.69, kv 0.008-0.031; we take the upper end for the proximal joints (they carry
+#   the finger) and the middle for the distal ones. Damping for ζ ≈ 1 on each joint's inertia
+#   (armature + the links it carries, from the mass matrix at q = 0): joint 1 ~0.00072 kg·m² ->
+#   kd 0.04 (the vendor-range 0.02 gave ζ ≈ 0.6, and the fingers overshot their references'
+#   speed by up to 1.3x when catching up), joint 2 0.0004-0.0007 -> 0.03, joints 3-4 ~0.0002 ->
+#   0.01 (ζ ≈ 0.9 already).
 # The Unitree arm_sdk example uses kp 60 / kd 1.5 on every arm joint; `kp_scale` / `kd_scale` of
 # the simulator and the bridge scale all of these at once.
 _G = GroupDefaults  # columns: kp, kd, min_armature
@@ -76,8 +80,8 @@ DEFAULT_GAINS: dict[str, GroupDefaults] = {
     "elbow": _G(50.0, 2.0, 0.0036),
     "wrist_roll": _G(40.0, 1.0, 0.0036),
     "wrist_pitch_yaw": _G(20.0, 0.5, 0.00425),
-    "finger_joint1": _G(0.6, 0.02, 0.0005),
-    "finger_joint2": _G(0.6, 0.02, 0.0002),
+    "finger_joint1": _G(0.6, 0.04, 0.0005),
+    "finger_joint2": _G(0.6, 0.03, 0.0002),
     "finger_joint3": _G(0.3, 0.01, 0.0002),
     "finger_joint4": _G(0.3, 0.01, 0.0002),
 }

@@ -47,10 +47,10 @@ class SimModelConfig:
 
     Attributes:
         timestep: Physics step [s]. 2 ms = one physics step per 500 Hz control period. With the
-            minimum armatures of :mod:`robostar_sim.joints` the stiffest finger loop has
-            kd·dt/I = 0.02·0.002/0.0005 = 0.08 and kp·dt²/I = 0.005, far inside the explicit
-            stability region (kd·dt/I < 2); the test suite steps the scene under noisy control
-            and fails on any MuJoCo warning.
+            minimum armatures of :mod:`robostar_sim.joints` the stiffest finger loop (joint 2:
+            kd 0.03, kp 0.6 on 0.0002 kg·m²) has kd·dt/I = 0.3 and kp·dt²/I = 0.012, inside the
+            explicit stability region (kd·dt/I < 2); the test suite steps the scene under noisy
+            control and fails on any MuJoCo warning.
         fixed_base: Remove free joints so the pelvis is welded to the world.
         integrator: MuJoCo integrator; implicitfast treats joint damping implicitly.
         jacobian: Constraint Jacobian layout; sparse is ~20 % faster than dense on the 57-DoF

@@ -15,12 +15,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from robostar_core.robot import limit_vector
 from robostar_sim import tick
 from robostar_sim.controller import (
     FollowerConfig,
     FollowerState,
     JointReferenceFollower,
     TorquePD,
+    segment_acceleration,
 )
 from robostar_sim.exceptions import ConfigError, InvalidReferenceError, ShapeMismatchError
 from robostar_sim.metrics import ExecutionMetrics, execution_metrics
@@ -41,6 +43,16 @@ class SimConfig:
         kd_scale: Multiplier on every default damping gain.
         gravity_compensation: Add MuJoCo's bias force (gravity + Coriolis, `qfrc_bias`, computed at
             the current state by `mj_step1`) as feed-forward torque, inside the torque limits.
+        acceleration_feedforward: Also add the inertial torque of the reference's acceleration,
+            ``M(q) · q̈*`` (the joint-space mass matrix, armature included, times the second
+            derivative of the interpolated reference; `mj_mulM`), so the PD corrects only what
+            the model gets wrong (computed-torque control). Without it the arms lag their
+            references by ~1 cm whenever they accelerate, and hands whose references pass 1 cm
+            apart collide in the simulation.
+        motor_speed_limit: Give every motor a torque-speed envelope that reaches zero torque at
+            the joint-limit table's vendor ``velocity`` (:class:`TorquePD`; Isaac Lab's DC-motor
+            model): the simulated motor cannot outrun its rating on its own torque, as the real
+            one cannot; contacts and the links' coupling still can push a joint past it.
         model: How the MJCF is turned into the simulation model.
         follower: Reference-following options (timeouts, ramps).
         compiled_tick: Run TRACKING periods through the compiled tick of :mod:`robostar_sim.tick`
@@ -52,6 +64,8 @@ class SimConfig:
     kp_scale: float = 1.0
     kd_scale: float = 1.0
     gravity_compensation: bool = True
+    acceleration_feedforward: bool = True
+    motor_speed_limit: bool = True
     model: SimModelConfig = field(default_factory=SimModelConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
     compiled_tick: bool = True
@@ -116,6 +130,9 @@ class G1Sim:
             sm.torque_limit,
             kp_scale=self.config.kp_scale,
             kd_scale=self.config.kd_scale,
+            speed_limit=limit_vector(sm.names, "velocity")
+            if self.config.motor_speed_limit
+            else None,
         )
         # contiguous joints (the usual fixed-base case): slices are views, no fancy-index copies
         self._qadr = _as_slice(sm.qpos_adr)
@@ -123,7 +140,10 @@ class G1Sim:
         self._tau = np.zeros(len(sm.names))
         self._zero_tau = np.zeros(len(sm.names))
         self._inv_torque_limit = 1.0 / self.pd.torque_limit
+        self._qacc = np.zeros(self.model.nv)  # reference acceleration on every dof [rad/s²]
+        self._m_qacc = np.zeros(self.model.nv)  # M · qacc [N·m]
         self._use_tick = self.config.compiled_tick and tick.AVAILABLE
+        self._feedforward = self.config.acceleration_feedforward
         if self._use_tick:
             tick.warm_up(len(sm.names))  # not in the first tracking period of a real-time loop
         self.max_torque_ratio = 0.0
@@ -192,6 +212,8 @@ class G1Sim:
                 ratio = self._compiled_tick(t, q, dq, tau_ff) if self._use_tick else -1.0
                 if ratio < 0:  # not plainly tracking (or no numba): the numpy path
                     cmd = self.follower.update(t, q)
+                    if cmd.ddq is not None and self._feedforward:
+                        tau_ff = self._inertial(cmd.ddq, tau_ff)
                     self._tau = self.pd.compute(
                         q,
                         dq,
@@ -217,11 +239,26 @@ class G1Sim:
             return -1.0
         s, h, (c0, c1, c2, c3), limit_step, step_hi, q_cmd = segment
         f, pd = self.follower, self.pd
+        if self._feedforward:
+            if isinstance(self._dadr, slice):  # write q̈* straight into the dof vector
+                tick.reference_acceleration(s, h, c2, c3, self._qacc[self._dadr])
+                tau_ff = self._inertial(None, tau_ff)
+            else:
+                tau_ff = self._inertial(segment_acceleration(s, h, segment[2]), tau_ff)
         return tick.tracking_tick(
             s, h, c0, c1, c2, c3, limit_step, step_hi, q_cmd, f.lower, f.upper, f.max_velocity,
             q, dq, self._zero_tau if tau_ff is None else tau_ff, pd.kp, pd.kd, pd.torque_limit,
-            self._inv_torque_limit, self._tau,
+            self._inv_torque_limit, pd.inv_speed, self._tau,
         )  # fmt: skip
+
+    def _inertial(self, ddq: np.ndarray | None, tau_ff: np.ndarray | None) -> np.ndarray:
+        """``tau_ff + M(q) · ddq`` on the actuated joints [N·m] (M from the current `mj_step1`;
+        ddq None: already in the dof vector)."""
+        if ddq is not None:
+            self._qacc[self._dadr] = ddq
+        mujoco.mj_mulM(self.model, self.data, self._m_qacc, self._qacc)
+        inertial = self._m_qacc[self._dadr]
+        return inertial if tau_ff is None else tau_ff + inertial
 
     def run(self, duration: float) -> None:
         """Run control periods for `duration` [s] of simulation time."""

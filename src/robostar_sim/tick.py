@@ -17,7 +17,11 @@ phase ``s`` and length ``h`` [s]:
     q* = q_cmd + clip(q* - q_cmd, -step, step)             per-period velocity limit (if dt > 0)
     q* = clip(q*, lower, upper);  q_cmd <- q*              joint limits
     dq* = clip(dq*, -vmax, vmax)
-    tau = clip(kp (q* - q) + kd (dq* - dq) + tau_ff, -tau_max, tau_max)
+    tau = kp (q* - q) + kd (dq* - dq) + tau_ff
+    tau = clip(tau, max(-tau_max, -tau_max (1 + dq / v_m)), min(tau_max, tau_max (1 - dq / v_m)))
+
+(the last line is the motors' torque-speed envelope, see :class:`~robostar_sim.controller.TorquePD`;
+``inv_speed = 1 / v_m``, 0 for a joint without one: then it is the plain torque clip)
 
 and it returns ``max_i |tau_i| / tau_max_i``, or -1 without touching anything when the
 measured state is not finite (the numpy path then raises its named error).
@@ -38,7 +42,7 @@ except ImportError:  # pragma: no cover
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "tracking_tick", "warm_up"]
+__all__ = ["AVAILABLE", "reference_acceleration", "tracking_tick", "warm_up"]
 
 
 def _tracking_tick_py(
@@ -61,6 +65,7 @@ def _tracking_tick_py(
     kd: np.ndarray,  # (n,) [N·m·s/rad]
     tau_max: np.ndarray,  # (n,) torque limits [N·m]
     inv_tau_max: np.ndarray,  # (n,) 1 / tau_max
+    inv_speed: np.ndarray,  # (n,) 1 / motor speed limit [s/rad], 0 = no torque-speed envelope
     tau_out: np.ndarray,  # (n,) output torques [N·m]
 ) -> float:
     n = q_cmd.shape[0]
@@ -79,7 +84,9 @@ def _tracking_tick_py(
         dq_des = min(max(dq_des, -vmax[i]), vmax[i])
         tau = kp[i] * (q_des - q[i]) + kd[i] * (dq_des - dq[i])
         tau = tau + tau_ff[i]
-        tau = min(max(tau, -tau_max[i]), tau_max[i])
+        hi = min(tau_max[i], tau_max[i] * (1.0 - dq[i] * inv_speed[i]))
+        lo = max(-tau_max[i], -tau_max[i] * (1.0 + dq[i] * inv_speed[i]))
+        tau = min(max(tau, lo), hi)
         tau_out[i] = tau
         r = abs(tau) * inv_tau_max[i]
         if r > ratio:
@@ -92,10 +99,33 @@ tracking_tick = (
 )
 
 
+def _reference_acceleration_py(
+    s: float,  # segment phase in [0, 1]
+    h: float,  # segment length [s], > 0
+    c2: np.ndarray,  # (n,) segment coefficients [rad]
+    c3: np.ndarray,
+    out: np.ndarray,  # (n,) output: the reference's acceleration [rad/s²]
+) -> None:
+    """``out = (2 c2 + 6 s c3) / h²``, the arithmetic of
+    :func:`robostar_sim.controller.segment_acceleration`, element by element."""
+    six_s = 6.0 * s
+    inv_h2 = 1.0 / (h * h)
+    for i in range(out.shape[0]):
+        out[i] = (2.0 * c2[i] + six_s * c3[i]) * inv_h2
+
+
+reference_acceleration = (
+    numba.njit(cache=True, fastmath=False)(_reference_acceleration_py)
+    if AVAILABLE
+    else _reference_acceleration_py
+)
+
+
 def warm_up(n: int) -> None:
     """Compile the tick (or load it from numba's disk cache: ~1 s cold, ~0.3 s cached) now, with
     the argument types of the control loop, instead of inside its first tracking period."""
     z, one = np.zeros(n), np.ones(n)
+    reference_acceleration(0.0, 1.0, z, z, z.copy())
     tracking_tick(
-        0.0, 1.0, z, z, z, z, False, z, z.copy(), z, z, z, z, z, z, z, z, one, one, z.copy()
+        0.0, 1.0, z, z, z, z, False, z, z.copy(), z, z, z, z, z, z, z, z, one, one, z, z.copy()
     )

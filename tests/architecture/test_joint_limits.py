@@ -51,9 +51,14 @@ def test_retargeting_simulator_and_bridge_read_the_same_table() -> None:
     from robostar_sim.sim import G1Sim
 
     _, spec = load_robot()
+    hands = np.array(["finger" in n for n in spec.joint_names])
     np.testing.assert_array_equal(
-        spec.velocity_limits, limit_vector(spec.joint_names, "velocity")
-    )  # the QP's velocity limits
+        spec.velocity_limits[~hands], limit_vector(spec.joint_names, "velocity")[~hands]
+    )  # the arm QP's velocity limits: the vendor maximum
+    np.testing.assert_array_equal(
+        spec.velocity_limits[hands], limit_vector(spec.joint_names, "command_velocity")[hands]
+    )  # the hands': what the simulator and the bridge pass, with headroom under the vendor's
+    assert np.all(spec.velocity_limits[hands] < limit_vector(spec.joint_names, "velocity")[hands])
     sm = build_sim_model(EMBEDDED_SCENE)
     sim = G1Sim(sm)
     np.testing.assert_array_equal(

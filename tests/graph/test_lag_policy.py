@@ -145,6 +145,24 @@ def test_speed_limits_cap_the_tempo_never_below_one() -> None:
     assert {f.tempo for f in drain(s2, 0.0, 5.0)} == {1.0}
 
 
+def test_a_chunk_s_tempo_cap_counts_the_frames_of_the_chunk_before_it_still_plays() -> None:
+    """A fast chunk (capped at 1.0) followed by a slow one (cap 1.3 on its own): the rest of
+    the fast chunk plays at the new tempo, so the cap must include it; the output never exceeds
+    the limit."""
+    pol = LagPolicy(max_lag_s=10.0, catch_up_lag_s=0.0, max_tempo=1.3)
+    s = ReferenceScheduler(FPS, lead=0.1, gap=0.0, policy=pol, speed_limits=np.array([1.0, 5.0]))
+    s.admit("x", 0.0, text_time=-9.0)  # tempo target ~1.27
+    fast = frames(7, slope=0.1)  # 1 rad/s: at the limit
+    slow = fast[-1] + frames(20, slope=0.02)[1:]  # 0.2 rad/s
+    for chunk in (fast[:1], fast[1:], slow):  # the warp still holds fast frames at chunk 3
+        s.push("x", chunk, 0.0)
+    s.end("x", 0.0)
+    out = drain(s, 0.0, 10.0)
+    speed = np.abs(np.diff([f.positions for f in out], axis=0))[:, 0] * FPS
+    assert speed.max() <= 1.0 + 1e-9
+    assert max(f.tempo for f in out) > 1.0  # the slow part was still played faster
+
+
 def test_a_faster_sentence_still_ends_on_its_last_pose_with_consistent_stamps() -> None:
     pol = LagPolicy(max_lag_s=10.0, catch_up_lag_s=0.0, max_tempo=1.3)
     s = ReferenceScheduler(FPS, lead=0.1, gap=0.0, policy=pol)

@@ -35,6 +35,23 @@ def test_stamps_are_evenly_spaced_and_released_lead_early() -> None:
     assert out[0].velocities.tolist() == [0.0, 0.0, 0.0]
 
 
+def test_velocities_are_central_differences_inside_an_utterance() -> None:
+    """Zero on the first frame (reached from rest), (q[k+1] - q[k-1]) fps / 2 inside, backward on
+    the last; pushed in uneven chunks, so a chunk boundary changes nothing."""
+    s = ReferenceScheduler(24.0, lead=0.25)
+    s.begin("a", now=0.0)
+    t = np.arange(12) / 24.0
+    q = np.stack([np.sin(3.0 * t), t**2, np.cos(t)], axis=1)
+    for chunk in (q[:1], q[1:5], q[5:6], q[6:]):
+        s.push("a", chunk, now=0.0)
+    s.end("a", now=0.0)
+    v = np.stack([f.velocities for f in drain(s, 0.0, 1.0)])
+    expected = np.gradient(q, 1 / 24.0, axis=0)
+    expected[0] = 0.0
+    np.testing.assert_allclose(v[1:], expected[1:], rtol=1e-12, atol=1e-12)
+    assert v[0].tolist() == [0.0, 0.0, 0.0]
+
+
 def test_utterances_never_overlap_and_keep_order() -> None:
     s = ReferenceScheduler(10.0, lead=0.1, gap=0.5)
     s.begin("a", now=0.0)

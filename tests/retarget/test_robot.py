@@ -39,7 +39,8 @@ def test_embedded_spec_limits_and_indices():
     assert [spec.joint_names[i] for i in idx][3] == "left_elbow_joint"
     assert np.all(spec.lower < spec.upper)
     assert spec.velocity_limits[spec.index("left_wrist_pitch_joint")] == 22.0
-    assert spec.velocity_limits[spec.index("right_finger1_joint2")] == pytest.approx(11.1)
+    # the hands plan within command_velocity: 0.8 x the slowest finger's vendor maximum
+    assert spec.velocity_limits[spec.index("right_finger1_joint2")] == pytest.approx(0.8 * 8.115)
     q = np.full(spec.n, 10.0)
     assert np.all(spec.clamp(q) == spec.upper)
     np.testing.assert_array_equal(spec.from_qpos(spec.to_qpos(spec.lower, model.qpos0)), spec.lower)

@@ -57,6 +57,25 @@ def test_hermite_interpolation_reproduces_a_cubic() -> None:
     assert cmd.dq[0] == pytest.approx(3 * 0.7**2 - 1, abs=1e-9)
 
 
+def test_tracking_commands_carry_the_reference_acceleration() -> None:
+    """On the cubic q = t³ - t the command's ddq is 6 t (the Hermite segment reproduces it);
+    on a linear segment it is 0; before TRACKING there is none."""
+    f = make(reference_timeout_s=1.0)
+    for t in (0.0, 0.5, 1.0):
+        f.add_reference(t, NAMES[:1], [t**3 - t], [3 * t**2 - 1])
+    f.update(0.0, np.zeros(2))  # the ramp-in to the first frame (no acceleration)
+    cmds = run(f, DT, 0.7, np.zeros(2))
+    assert cmds[-1].ddq[0] == pytest.approx(6 * 0.7, abs=1e-9)
+    assert cmds[-1].ddq[1] == 0.0  # never named: held
+    g = make(reference_timeout_s=2.0)
+    g.add_reference(0.0, NAMES, [0.0, 0.0])
+    g.add_reference(1.0, NAMES, [1.0, -0.5])
+    g.update(0.0, np.zeros(2))
+    np.testing.assert_array_equal(run(g, DT, 0.3, np.zeros(2))[-1].ddq, [0.0, 0.0])
+    idle = make()
+    assert idle.update(0.0, np.zeros(2)).ddq is None
+
+
 def test_references_are_clamped_to_joint_limits() -> None:
     f = make()
     f.add_reference(0.0, NAMES, [0.0, 0.0])
@@ -207,12 +226,27 @@ def test_torque_pd_hand_computed_and_saturated() -> None:
     assert np.all(np.abs(tau) <= pd.torque_limit)
 
 
+def test_torque_pd_speed_envelope() -> None:
+    """DC-motor envelope: full torque at rest, none left in the direction of motion at the speed
+    limit (braking torque instead past it), full braking torque always; inf = the plain clip."""
+    pd = TorquePD(np.full(3, 100.0), np.zeros(3), np.full(3, 2.0), np.array([10.0, 10.0, np.inf]))
+    q, want = np.zeros(3), np.ones(3)  # the PD asks for +100 N·m: saturates
+    tau = pd.compute(q, np.array([0.0, 5.0, 50.0]), want, np.zeros(3))
+    np.testing.assert_allclose(tau, [2.0, 1.0, 2.0])  # 2 (1 - 5/10) = 1; no envelope: 2
+    tau = pd.compute(q, np.array([10.0, 12.0, 0.0]), want, np.zeros(3))
+    np.testing.assert_allclose(tau, [0.0, -0.4, 2.0])  # at / past the limit: 0 / brakes
+    tau = pd.compute(q, np.array([5.0, 10.0, 0.0]), -want, np.zeros(3))
+    np.testing.assert_allclose(tau, [-2.0, -2.0, -2.0])  # braking: the full limit
+    plain = TorquePD(np.full(3, 100.0), np.zeros(3), np.full(3, 2.0))
+    np.testing.assert_allclose(plain.compute(q, np.full(3, 50.0), want, np.zeros(3)), 2.0)
+
+
 def test_torque_pd_default_gains_follow_groups() -> None:
     pd = TorquePD.from_names(
         ["left_elbow_joint", "right_finger3_joint1"], np.array([25.0, 0.6]), kp_scale=2.0
     )
     np.testing.assert_allclose(pd.kp, [2 * 50.0, 2 * 0.6])  # elbow 50, finger joint1 0.6
-    np.testing.assert_allclose(pd.kd, [2.0, 0.02])
+    np.testing.assert_allclose(pd.kd, [2.0, 0.04])  # elbow 2, finger joint1 0.04 (kd unscaled)
     with pytest.raises(UnknownJointError, match="unknown joint 'tail_joint'"):
         TorquePD.from_names(["tail_joint"], np.array([1.0]))
 
@@ -239,3 +273,5 @@ def test_bad_pd_gains_and_limits_raise_config_error() -> None:
         TorquePD(np.array([-1.0]), np.array([1.0]), np.array([1.0]))
     with pytest.raises(ConfigError, match="torque limits"):
         TorquePD(np.array([1.0]), np.array([1.0]), np.array([0.0]))
+    with pytest.raises(ConfigError, match="speed limits"):
+        TorquePD(np.array([1.0]), np.array([1.0]), np.array([1.0]), np.array([0.0]))

@@ -164,3 +164,24 @@ def test_evaluate_scores_the_executed_trajectory(sim: G1Sim) -> None:
     expected = np.degrees(np.abs(result.executed - result.reference)).mean()
     assert metrics.joint_mae_deg == pytest.approx(expected)
     assert 0 < metrics.wrist_cm < 2.0 and metrics.elbow_cm < 0.5  # elbows only move by waist
+
+
+def test_acceleration_feedforward_removes_most_of_the_tracking_lag() -> None:
+    """1.5 Hz, 0.6 rad peak-to-peak on the seven left-arm joints with their velocities: with the
+    inverse-dynamics feed-forward M(q) q̈* the PD only corrects the model's errors (measured:
+    mean error 0.4 vs 3.5 deg, max 2.6 vs 15 deg)."""
+    path = default_model_path()
+    if not path.exists():
+        pytest.skip(f"project robot model not present: {path}")
+    model = build_sim_model(path)
+    errors = {}
+    for ff in (True, False):
+        sim = G1Sim(model, config=SimConfig(acceleration_feedforward=ff))
+        names = [n for n in sim.names if n.startswith("left_") and "finger" not in n]
+        fps = 24.0
+        t = np.arange(72) / fps
+        ref = 0.2 + 0.3 * (1 - np.cos(2 * np.pi * 1.5 * t))[:, None] * np.ones(len(names))
+        res = sim.track(names, ref, fps, np.gradient(ref, 1 / fps, axis=0))
+        errors[ff] = np.degrees(np.abs(res.executed - res.reference))
+    assert errors[True].mean() < 0.25 * errors[False].mean()
+    assert errors[True].max() < 5.0

@@ -89,7 +89,7 @@ def test_tick_refuses_a_non_finite_state_and_changes_nothing() -> None:
     q = np.array([0.0, np.nan, 0.0, 0.0])
     ratio = tick.tracking_tick(
         0.5, 0.04, ones, z, z, z, True, ones, q_cmd, -ones, ones, ones, q, z, z, ones, ones,
-        ones, ones, tau,
+        ones, ones, z, tau,
     )  # fmt: skip
     assert ratio == -1.0
     assert np.all(q_cmd == 0.25) and np.all(tau == 7.0)
@@ -104,9 +104,22 @@ def test_tick_formula_on_one_joint() -> None:
     ratio = tick.tracking_tick(
         0.5, 0.04, np.zeros(1), one, np.zeros(1), np.zeros(1), True, 0.1 * one, q_cmd,
         -one, 0.08 * one, 2.0 * one, np.zeros(1), np.zeros(1), 0.5 * one, 10.0 * one,
-        0.5 * one, 3.0 * one, one / 3.0, tau,
+        0.5 * one, 3.0 * one, one / 3.0, np.zeros(1), tau,
     )  # fmt: skip
     assert q_cmd[0] == pytest.approx(0.08)
     # tau = 10 * 0.08 + 0.5 * 2 + 0.5 = 2.3 (inside 3)
     assert tau[0] == pytest.approx(2.3)
     assert ratio == pytest.approx(2.3 / 3.0)
+
+
+def test_tick_applies_the_motor_speed_envelope() -> None:
+    """Moving at half the motor's speed limit leaves half the torque in the direction of motion
+    (the numpy TorquePD's envelope, same formula)."""
+    one, z = np.ones(1), np.zeros(1)
+    tau = np.zeros(1)
+    # q* = 1 far ahead: kp 10 asks for 10 N·m; limit 3; dq = 5 at v_m = 10 -> 3 (1 - 0.5) = 1.5
+    tick.tracking_tick(
+        0.0, 0.04, one, z, z, z, False, one, z.copy(), -2 * one, 2 * one, 100 * one, z,
+        5.0 * one, z, 10.0 * one, z, 3.0 * one, one / 3.0, 0.1 * one, tau,
+    )  # fmt: skip
+    assert tau[0] == pytest.approx(1.5)
