@@ -36,6 +36,11 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
     assert row["sequences"] == 1
     for key in ("elbow_cm", "wrist_cm", "wrist_orientation_deg", "joint_mae_deg"):
         assert 0 <= row["metrics"][key]["mean"] < 10  # cm / deg: a tracking robot, not a crash
+    speeds = report["speeds_streaming_gt"]
+    assert speeds["control_steps"] > 500  # one sentence of a few seconds at 500 Hz
+    assert 0 < speeds["hands"]["peak_over_vendor_velocity"] < 2
+    assert "finger" in speeds["hands"]["peak_joint"]
+    assert "finger" not in speeds["arms_waist"]["peak_joint"]
     assert json.loads((tmp_path / "sim.json").read_text()) == report
 
 
