@@ -499,8 +499,12 @@ class TorquePD:
     """Joint-space PD with optional feed-forward, torque saturation and a motor torque-speed
     envelope.
 
-    tau = tau_ff + kp_scale·kp·(q* - q) + kd_scale·kd·(dq* - dq)
+    tau = kp_scale·kp·(q* - q) + kd_scale·kd·(dq* - dq) + (tau_ff + d_ff·dq*)
     tau = clip(tau, max(-tau_max, -tau_max·(1 + dq/v_m)), min(tau_max, tau_max·(1 - dq/v_m)))
+
+    ``d_ff`` is a viscous feed-forward: the model's passive joint damping, compensated at the
+    desired velocity (part of the inverse dynamics of the reference; without it a finger with
+    0.005 N·m·s/rad of damping on a 0.3 N·m/rad servo lags 0.1 rad behind a 6 rad/s reference).
 
     The envelope is the DC-motor model of Isaac Lab's ``isaaclab.actuators.DCMotor`` (torque
     available in the direction of motion falls linearly from the limit at rest to zero at the
@@ -568,12 +572,15 @@ class TorquePD:
         kp_scale: float = 1.0,
         kd_scale: float = 1.0,
         tau_ff: np.ndarray | None = None,
+        d_ff: np.ndarray | None = None,
     ) -> np.ndarray:
         """Saturated joint torques [N·m], shape (n,)."""
         kp = self.kp if kp_scale == 1.0 else kp_scale * self.kp  # skip no-op scalings at 500 Hz
         kd = self.kd if kd_scale == 1.0 else kd_scale * self.kd
         tau = kp * (q_des - q) + kd * (dq_des - dq)
-        if tau_ff is not None:
+        if d_ff is not None:
+            tau += (np.zeros_like(tau) if tau_ff is None else tau_ff) + d_ff * dq_des
+        elif tau_ff is not None:
             tau += tau_ff
         tl, inv = self.torque_limit, self.inv_speed
         hi = np.minimum(tl, tl * (1.0 - dq * inv))

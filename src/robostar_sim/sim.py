@@ -43,10 +43,11 @@ class SimConfig:
         kd_scale: Multiplier on every default damping gain.
         gravity_compensation: Add MuJoCo's bias force (gravity + Coriolis, `qfrc_bias`, computed at
             the current state by `mj_step1`) as feed-forward torque, inside the torque limits.
-        acceleration_feedforward: Also add the inertial torque of the reference's acceleration,
-            ``M(q) · q̈*`` (the joint-space mass matrix, armature included, times the second
-            derivative of the interpolated reference; `mj_mulM`), so the PD corrects only what
-            the model gets wrong (computed-torque control). Without it the arms lag their
+        acceleration_feedforward: Also add the rest of the reference's inverse dynamics: the
+            inertial torque ``M(q) · q̈*`` (the joint-space mass matrix, armature included, times
+            the second derivative of the interpolated reference; `mj_mulM`) and the model's
+            passive joint damping at the desired velocity, ``D · q̇*``, so the PD corrects only
+            what the model gets wrong (computed-torque control). Without it the arms lag their
             references by ~1 cm whenever they accelerate, and hands whose references pass 1 cm
             apart collide in the simulation.
         motor_speed_limit: Give every motor a torque-speed envelope that reaches zero torque at
@@ -144,6 +145,12 @@ class G1Sim:
         self._m_qacc = np.zeros(self.model.nv)  # M · qacc [N·m]
         self._use_tick = self.config.compiled_tick and tick.AVAILABLE
         self._feedforward = self.config.acceleration_feedforward
+        # passive joint damping of the model, compensated at q̇* (zeros: none)
+        self._d_ff = (
+            self.model.dof_damping[sm.dof_adr].copy()
+            if self._feedforward
+            else np.zeros(len(sm.names))
+        )
         if self._use_tick:
             tick.warm_up(len(sm.names))  # not in the first tracking period of a real-time loop
         self.max_torque_ratio = 0.0
@@ -222,6 +229,7 @@ class G1Sim:
                         kp_scale=cmd.kp_scale,
                         kd_scale=cmd.kd_scale,
                         tau_ff=tau_ff,
+                        d_ff=self._d_ff if self._feedforward else None,
                     )
                     ratio = float((np.abs(self._tau) * self._inv_torque_limit).max())
                 d.ctrl[:] = self._tau
@@ -247,7 +255,8 @@ class G1Sim:
                 tau_ff = self._inertial(segment_acceleration(s, h, segment[2]), tau_ff)
         return tick.tracking_tick(
             s, h, c0, c1, c2, c3, limit_step, step_hi, q_cmd, f.lower, f.upper, f.max_velocity,
-            q, dq, self._zero_tau if tau_ff is None else tau_ff, pd.kp, pd.kd, pd.torque_limit,
+            q, dq, self._zero_tau if tau_ff is None else tau_ff, self._d_ff, pd.kp, pd.kd,
+            pd.torque_limit,
             self._inv_torque_limit, pd.inv_speed, self._tau,
         )  # fmt: skip
 

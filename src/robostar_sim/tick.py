@@ -17,7 +17,7 @@ phase ``s`` and length ``h`` [s]:
     q* = q_cmd + clip(q* - q_cmd, -step, step)             per-period velocity limit (if dt > 0)
     q* = clip(q*, lower, upper);  q_cmd <- q*              joint limits
     dq* = clip(dq*, -vmax, vmax)
-    tau = kp (q* - q) + kd (dq* - dq) + tau_ff
+    tau = kp (q* - q) + kd (dq* - dq) + (tau_ff + d_ff dq*)
     tau = clip(tau, max(-tau_max, -tau_max (1 + dq / v_m)), min(tau_max, tau_max (1 - dq / v_m)))
 
 (the last line is the motors' torque-speed envelope, see :class:`~robostar_sim.controller.TorquePD`;
@@ -61,6 +61,7 @@ def _tracking_tick_py(
     q: np.ndarray,  # (n,) measured position [rad]
     dq: np.ndarray,  # (n,) measured velocity [rad/s]
     tau_ff: np.ndarray,  # (n,) feed-forward torque [N·m] (zeros for none)
+    d_ff: np.ndarray,  # (n,) damping compensated at the desired velocity [N·m·s/rad] (or zeros)
     kp: np.ndarray,  # (n,) [N·m/rad]
     kd: np.ndarray,  # (n,) [N·m·s/rad]
     tau_max: np.ndarray,  # (n,) torque limits [N·m]
@@ -83,7 +84,7 @@ def _tracking_tick_py(
         q_cmd[i] = q_des
         dq_des = min(max(dq_des, -vmax[i]), vmax[i])
         tau = kp[i] * (q_des - q[i]) + kd[i] * (dq_des - dq[i])
-        tau = tau + tau_ff[i]
+        tau = tau + (tau_ff[i] + d_ff[i] * dq_des)
         hi = min(tau_max[i], tau_max[i] * (1.0 - dq[i] * inv_speed[i]))
         lo = max(-tau_max[i], -tau_max[i] * (1.0 + dq[i] * inv_speed[i]))
         tau = min(max(tau, lo), hi)
@@ -127,5 +128,5 @@ def warm_up(n: int) -> None:
     z, one = np.zeros(n), np.ones(n)
     reference_acceleration(0.0, 1.0, z, z, z.copy())
     tracking_tick(
-        0.0, 1.0, z, z, z, z, False, z, z.copy(), z, z, z, z, z, z, z, z, one, one, z, z.copy()
+        0.0, 1.0, z, z, z, z, False, z, z.copy(), z, z, z, z, z, z, z, z, z, one, one, z, z.copy()
     )

@@ -185,3 +185,26 @@ def test_acceleration_feedforward_removes_most_of_the_tracking_lag() -> None:
         errors[ff] = np.degrees(np.abs(res.executed - res.reference))
     assert errors[True].mean() < 0.25 * errors[False].mean()
     assert errors[True].max() < 5.0
+
+
+def test_feedforward_compensates_the_fingers_joint_damping() -> None:
+    """A soft finger servo (kp 0.3) against the model's 0.005 N·m·s/rad of joint damping lags
+    D·v/kp behind a moving reference unless the feed-forward includes D·q̇*: 1 Hz, 0.5 rad
+    amplitude on the right hand's distal joints (measured: mean error 0.07 vs 1.8 deg)."""
+    path = default_model_path()
+    if not path.exists():
+        pytest.skip(f"project robot model not present: {path}")
+    model = build_sim_model(path)
+    names = [n for n in model.names if n.startswith("right_finger") and n.endswith("joint3")]
+    fps = 24.0
+    t = np.arange(48) / fps
+    ref = 0.6 + 0.5 * np.sin(2 * np.pi * t)[:, None] * np.ones(len(names))
+    vel = np.gradient(ref, 1 / fps, axis=0)
+    errors = {}
+    for compensate in (True, False):
+        sim = G1Sim(model)
+        if not compensate:
+            sim._d_ff[:] = 0.0  # the inertial feed-forward alone
+        res = sim.track(names, ref, fps, vel)
+        errors[compensate] = np.degrees(np.abs(res.executed - res.reference)).mean()
+    assert errors[True] < 0.2 * errors[False]

@@ -88,7 +88,7 @@ def test_tick_refuses_a_non_finite_state_and_changes_nothing() -> None:
     tau = np.full(n, 7.0)
     q = np.array([0.0, np.nan, 0.0, 0.0])
     ratio = tick.tracking_tick(
-        0.5, 0.04, ones, z, z, z, True, ones, q_cmd, -ones, ones, ones, q, z, z, ones, ones,
+        0.5, 0.04, ones, z, z, z, True, ones, q_cmd, -ones, ones, ones, q, z, z, z, ones, ones,
         ones, ones, z, tau,
     )  # fmt: skip
     assert ratio == -1.0
@@ -103,8 +103,8 @@ def test_tick_formula_on_one_joint() -> None:
     # q* = 0 + 0.5 * 1.0 = 0.5, step limit 0.1 -> 0.1, upper 0.08 -> 0.08; dq* = 1/0.04 = 25 -> 2
     ratio = tick.tracking_tick(
         0.5, 0.04, np.zeros(1), one, np.zeros(1), np.zeros(1), True, 0.1 * one, q_cmd,
-        -one, 0.08 * one, 2.0 * one, np.zeros(1), np.zeros(1), 0.5 * one, 10.0 * one,
-        0.5 * one, 3.0 * one, one / 3.0, np.zeros(1), tau,
+        -one, 0.08 * one, 2.0 * one, np.zeros(1), np.zeros(1), 0.5 * one, np.zeros(1),
+        10.0 * one, 0.5 * one, 3.0 * one, one / 3.0, np.zeros(1), tau,
     )  # fmt: skip
     assert q_cmd[0] == pytest.approx(0.08)
     # tau = 10 * 0.08 + 0.5 * 2 + 0.5 = 2.3 (inside 3)
@@ -120,6 +120,6 @@ def test_tick_applies_the_motor_speed_envelope() -> None:
     # q* = 1 far ahead: kp 10 asks for 10 N·m; limit 3; dq = 5 at v_m = 10 -> 3 (1 - 0.5) = 1.5
     tick.tracking_tick(
         0.0, 0.04, one, z, z, z, False, one, z.copy(), -2 * one, 2 * one, 100 * one, z,
-        5.0 * one, z, 10.0 * one, z, 3.0 * one, one / 3.0, 0.1 * one, tau,
+        5.0 * one, z, z, 10.0 * one, z, 3.0 * one, one / 3.0, 0.1 * one, tau,
     )  # fmt: skip
     assert tau[0] == pytest.approx(1.5)
