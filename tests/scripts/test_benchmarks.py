@@ -37,10 +37,15 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
     for key in ("elbow_cm", "wrist_cm", "wrist_orientation_deg", "joint_mae_deg"):
         assert 0 <= row["metrics"][key]["mean"] < 10  # cm / deg: a tracking robot, not a crash
     speeds = report["speeds_streaming_gt"]
-    assert speeds["control_steps"] > 500  # one sentence of a few seconds at 500 Hz
-    assert 0 < speeds["hands"]["peak_over_vendor_velocity"] < 2
-    assert "finger" in speeds["hands"]["peak_joint"]
-    assert "finger" not in speeds["arms_waist"]["peak_joint"]
+    slow, fast = speeds["tempo_1"], speeds["tempo_1.3"]
+    assert slow["control_steps"] > fast["control_steps"] > 500  # faster: fewer steps
+    assert slow["mean_tempo"] == 1.0 < fast["mean_tempo"] <= 1.3
+    for row in (slow, fast):
+        assert 0 < row["hands"]["peak_over_vendor_velocity"] < 2
+        assert "finger" in row["hands"]["peak_joint"]
+        assert "finger" not in row["arms_waist"]["peak_joint"]
+        assert 0 < row["joint_mae_rad"] < 0.05
+    assert speeds["mae_ratio_fast_over_1"] == fast["joint_mae_rad"] / slow["joint_mae_rad"]
     assert json.loads((tmp_path / "sim.json").read_text()) == report
 
 
