@@ -578,8 +578,8 @@ class TorquePD:
         kp = self.kp if kp_scale == 1.0 else kp_scale * self.kp  # skip no-op scalings at 500 Hz
         kd = self.kd if kd_scale == 1.0 else kd_scale * self.kd
         tau = kp * (q_des - q) + kd * (dq_des - dq)
-        if d_ff is not None:
-            tau += (np.zeros_like(tau) if tau_ff is None else tau_ff) + d_ff * dq_des
+        if d_ff is not None:  # (tau_ff + d_ff·dq*) summed first, as the compiled tick does
+            tau += d_ff * dq_des if tau_ff is None else tau_ff + d_ff * dq_des
         elif tau_ff is not None:
             tau += tau_ff
         tl, inv = self.torque_limit, self.inv_speed
