@@ -52,11 +52,6 @@ class TempoWarp:
         self._last_out: float | None = None  # input position of the newest output frame
 
     @property
-    def previous(self) -> np.ndarray | None:
-        """The newest input frame received (``None`` before any)."""
-        return None if self._buf is None else self._buf[-1]
-
-    @property
     def pending(self) -> np.ndarray | None:
         """The input frames (m, n) from the one at or before the newest output sample on (at
         least the newest input; ``None`` before any): the next output frames still interpolate
