@@ -25,6 +25,7 @@ from robostar_sim.controller import (
     segment_acceleration,
 )
 from robostar_sim.exceptions import ConfigError, InvalidReferenceError, ShapeMismatchError
+from robostar_sim.joints import group_of
 from robostar_sim.metrics import ExecutionMetrics, execution_metrics
 from robostar_sim.model import SimModel, SimModelConfig, build_sim_model
 from robostar_sim.robot_interface import JointStateSample
@@ -50,10 +51,14 @@ class SimConfig:
             what the model gets wrong (computed-torque control). Without it the arms lag their
             references by ~1 cm whenever they accelerate, and hands whose references pass 1 cm
             apart collide in the simulation.
-        motor_speed_limit: Give every motor a torque-speed envelope that reaches zero torque at
-            the joint-limit table's vendor ``velocity`` (:class:`TorquePD`; Isaac Lab's DC-motor
-            model): the simulated motor cannot outrun its rating on its own torque, as the real
-            one cannot; contacts and the links' coupling still can push a joint past it.
+        motor_speed_limit: Give the hands' finger motors a torque-speed envelope that reaches
+            zero torque at the joint-limit table's vendor ``velocity`` (:class:`TorquePD`; the
+            DC-motor model of Isaac Lab's ``isaaclab.actuators.DCMotor``): a finger cannot outrun
+            its rating on its own torque, as a real one cannot (contacts and the links' coupling
+            still can push it past). Not the G1 joints: Isaac Lab's own G1 configurations use
+            plain (implicit) PD actuators, the signing arms stay under 0.7 of their URDF velocity
+            limits, and an envelope at those limits halved the 5 N·m wrist motors' torque at
+            10 rad/s (4-5 deg of lag in fast passes, enough for the hands to meet).
         model: How the MJCF is turned into the simulation model.
         follower: Reference-following options (timeouts, ramps).
         compiled_tick: Run TRACKING periods through the compiled tick of :mod:`robostar_sim.tick`
@@ -131,9 +136,7 @@ class G1Sim:
             sm.torque_limit,
             kp_scale=self.config.kp_scale,
             kd_scale=self.config.kd_scale,
-            speed_limit=limit_vector(sm.names, "velocity")
-            if self.config.motor_speed_limit
-            else None,
+            speed_limit=_finger_speed_limits(sm.names) if self.config.motor_speed_limit else None,
         )
         # contiguous joints (the usual fixed-base case): slices are views, no fancy-index copies
         self._qadr = _as_slice(sm.qpos_adr)
@@ -377,6 +380,12 @@ class G1Sim:
         result = self.track(names, positions, fps, velocities)
         metrics = execution_metrics(self.sim_model, result.names, result.reference, result.executed)
         return metrics, result
+
+
+def _finger_speed_limits(names: Sequence[str]) -> np.ndarray:
+    """The vendor velocity of each finger joint [rad/s], inf elsewhere (no envelope)."""
+    fingers = np.array([group_of(n).startswith("finger") for n in names])
+    return np.where(fingers, limit_vector(list(names), "velocity"), np.inf)
 
 
 def _as_slice(adr: np.ndarray) -> slice | np.ndarray:

@@ -208,3 +208,19 @@ def test_feedforward_compensates_the_fingers_joint_damping() -> None:
         res = sim.track(names, ref, fps, vel)
         errors[compensate] = np.degrees(np.abs(res.executed - res.reference)).mean()
     assert errors[True] < 0.2 * errors[False]
+
+
+def test_the_motor_envelope_is_on_the_finger_motors_only() -> None:
+    path = default_model_path()
+    if not path.exists():
+        pytest.skip(f"project robot model not present: {path}")
+    sim = G1Sim(build_sim_model(path))
+    fingers = np.array(["finger" in n for n in sim.names])
+    from robostar_core.robot import limit_vector
+
+    np.testing.assert_allclose(
+        sim.pd.inv_speed[fingers], 1.0 / limit_vector(list(sim.names), "velocity")[fingers]
+    )
+    assert np.all(sim.pd.inv_speed[~fingers] == 0.0)  # G1 joints: the plain torque clip
+    off = G1Sim(build_sim_model(path), config=SimConfig(motor_speed_limit=False))
+    assert np.all(off.pd.inv_speed == 0.0)
