@@ -219,11 +219,6 @@ def stream_execute(
     }
 
 
-def streaming_speeds(sim_model, motions, **kwargs) -> np.ndarray:
-    """The ``speeds`` of :func:`stream_execute`."""
-    return stream_execute(sim_model, motions, **kwargs)["speeds"]
-
-
 def speed_rows(sim_model, motions, *, max_tempo: float) -> dict:
     """Per tempo (1.0 and `max_tempo`, the same sentences): control steps with a joint over its
     vendor velocity, the peak, the joint MAE, hands and arms apart; and the MAE ratio."""

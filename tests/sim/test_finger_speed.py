@@ -3,7 +3,7 @@
 Retargeted SynthSign test sentences (the streaming retargeter, chunked as the graph decodes
 them), timed and differentiated by the graph's ``ReferenceScheduler``, executed by ``G1Sim``
 with every contact on; the joint velocity is read at every control step, as ``/joint_states``
-reports it (``scripts/bench_sim.py``'s ``streaming_speeds``, the bench's own measurement).
+reports it (``scripts/bench_sim.py``'s ``stream_execute``, the bench's own measurement).
 Before the hands' command-velocity headroom, their damping, the inverse-dynamics feed-forward
 and the motors' torque-speed envelope, ~4 % of the control steps had a finger over its vendor
 maximum (peak 3.4x) on these sentences.
@@ -24,7 +24,7 @@ from tests.script_loader import load_script
 def executed() -> dict[str, np.ndarray]:
     bench = load_script("bench_sim")  # the measurement scripts/bench_sim.py reports
     sm = build_sim_model(EMBEDDED_SCENE)
-    v = bench.streaming_speeds(sm, SynthSign(seed=0).split("test")[:4])
+    v = bench.stream_execute(sm, SynthSign(seed=0).split("test")[:4])["speeds"]
     fingers = np.array(["finger" in n for n in sm.names])
     return {"fingers": v[:, fingers], "body": v[:, ~fingers]}
 
