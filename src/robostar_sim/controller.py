@@ -336,7 +336,7 @@ class JointReferenceFollower:
                 self._stale_since = now
             else:
                 s, h, coeffs = self._segment_at(t_play)
-                q_des, dq_des = self._interpolate(t_play)
+                q_des, dq_des = _interpolate(s, h, coeffs)
                 cmd = self._limited(q_des, dq_des, dt, 1.0)
                 return replace(cmd, ddq=segment_acceleration(s, h, coeffs))
         return self._stale(now)
@@ -432,14 +432,6 @@ class JointReferenceFollower:
         b = buf[1]
         h = b.stamp - a.stamp
         return (t - a.stamp) / h, h, self._segment_coefficients(a, b, h)
-
-    def _interpolate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Reference at playback time t: cubic Hermite if both ends have velocities, else linear
-        (the compiled tick of :mod:`robostar_sim.tick` evaluates the same two lines)."""
-        s, h, (c0, c1, c2, c3) = self._segment_at(t)
-        q = c0 + s * (c1 + s * (c2 + s * c3))  # Horner
-        dq = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) / h
-        return q, dq
 
     def _segment_coefficients(self, a: _Sample, b: _Sample, h: float) -> tuple[np.ndarray, ...]:
         """q(s) = c0 + c1 s + c2 s² + c3 s³ on s ∈ [0, 1] between samples a and b (cached).
@@ -586,6 +578,18 @@ class TorquePD:
         hi = np.minimum(tl, tl * (1.0 - dq * inv))
         lo = np.maximum(-tl, -tl * (1.0 + dq * inv))
         return _clip(tau, lo, hi)
+
+
+def _interpolate(
+    s: float, h: float, coeffs: tuple[np.ndarray, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reference position [rad] and velocity [rad/s] at phase s of a segment of length h [s]:
+    cubic Hermite if both ends have velocities, else linear (the compiled tick of
+    :mod:`robostar_sim.tick` evaluates the same two lines)."""
+    c0, c1, c2, c3 = coeffs
+    q = c0 + s * (c1 + s * (c2 + s * c3))  # Horner
+    dq = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) / h
+    return q, dq
 
 
 def segment_acceleration(s: float, h: float, coeffs: tuple[np.ndarray, ...]) -> np.ndarray:
