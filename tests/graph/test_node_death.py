@@ -27,7 +27,10 @@ pytest.importorskip("mujoco")
 
 
 class JointStateWatch:
-    """Collects (receive time, positions, velocities) of /joint_states in a thread."""
+    """Collects (receive time, header stamp, positions, velocities) of /joint_states in a thread.
+
+    /joint_states is reliable with a history of 10: a watcher starved of CPU for longer than
+    that loses samples, so motion between samples is judged per second of header stamp."""
 
     def __init__(self) -> None:
         import rclpy
@@ -38,7 +41,7 @@ class JointStateWatch:
 
         rclpy.init()
         self.node = Node("death_watch")
-        self.samples: list[tuple[float, np.ndarray, np.ndarray, list[str]]] = []
+        self.samples: list[tuple[float, float, np.ndarray, np.ndarray, list[str]]] = []
         self.node.create_subscription(
             JointState, T.JOINT_STATES, self._on_state, T.qos_profile(T.JOINT_STATES)
         )
@@ -47,9 +50,9 @@ class JointStateWatch:
         self._thread.start()
 
     def _on_state(self, msg) -> None:
-        self.samples.append(
-            (time.monotonic(), np.array(msg.position), np.array(msg.velocity), list(msg.name))
-        )
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        q, dq = np.array(msg.position), np.array(msg.velocity)
+        self.samples.append((time.monotonic(), stamp, q, dq, list(msg.name)))
 
     def _spin(self) -> None:
         import rclpy
@@ -57,10 +60,12 @@ class JointStateWatch:
         while not self._stop.is_set():
             rclpy.spin_once(self.node, timeout_sec=0.05)
 
-    def window(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    def window(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """(stamps [s], positions [rad], velocities [rad/s], names) received in [t0, t1)."""
         rows = [s for s in self.samples if t0 <= s[0] < t1]
         assert rows, f"no /joint_states between {t0:.2f} and {t1:.2f}"
-        return np.stack([r[1] for r in rows]), np.stack([r[2] for r in rows]), rows[-1][3]
+        stamps = np.array([r[1] for r in rows])
+        return stamps, np.stack([r[2] for r in rows]), np.stack([r[3] for r in rows]), rows[-1][4]
 
     def close(self) -> None:
         import rclpy
@@ -117,11 +122,20 @@ def test_retarget_killed_mid_sentence_stops_safely_and_recovers(
         t_kill = time.monotonic()
         launch.wait_for(r"\[retarget\] started \(pid \d+, start #2\)", 30)
         time.sleep(max(0.0, t_kill + settle + 1.0 - time.monotonic()))
-        _, dq_end, names = watch.window(t_kill + settle, t_kill + settle + 1.0)
-        q_all, _, _ = watch.window(t_kill, t_kill + settle + 1.0)
+        _, _, dq_end, names = watch.window(t_kill + settle, t_kill + settle + 1.0)
+        stamps, q_all, _, _ = watch.window(t_kill, t_kill + settle + 1.0)
         assert np.isfinite(q_all).all()
-        # safe stop: no joint races (damped), nothing jumps between samples
-        assert np.abs(np.diff(q_all, axis=0)).max() < 0.1, "a joint jumped after the kill"
+        # safe stop: no joint races (damped), nothing jumps between samples. The rate is over
+        # the stamps, at least one publish period (10 ms) apart, so samples a starved watcher
+        # lost are not a jump: 10 rad/s = 0.1 rad between two samples at 100 Hz.
+        dt = np.maximum(np.diff(stamps), 0.01)
+        rate = np.abs(np.diff(q_all, axis=0)) / dt[:, None]
+        i, j = np.unravel_index(rate.argmax(), rate.shape)
+        assert rate[i, j] < 10.0, (
+            f"{names[j]} jumped after the kill: {rate[i, j]:.1f} rad/s "
+            f"({q_all[i + 1, j] - q_all[i, j]:+.3f} rad in {stamps[i + 1] - stamps[i]:.3f} s, "
+            f"{len(stamps)} samples in {stamps[-1] - stamps[0]:.2f} s)"
+        )
         arm = [i for i, n in enumerate(names) if "shoulder" in n or "elbow" in n]
         assert np.abs(dq_end[:, arm]).max() < 0.3, f"the arms still move {settle} s after the kill"
         # the respawned node subscribes (and is matched), then the next sentence is signed
