@@ -130,6 +130,21 @@ def alive(pid: int) -> bool:
         return False
 
 
+def _streamed_at_tempo(detail: str) -> tuple[int, float, float]:
+    """(frames, lowest, highest tempo) of a retarget FINISHED event's detail, "56 frames streamed
+    at tempo 1.00; ..." or "... at tempo 1.04-1.30; ..." (what :class:`RetargetService` reports,
+    to two decimals)."""
+    import re
+
+    m = re.match(r"(\d+) frames streamed at tempo ([\d.]+)(?:-([\d.]+))?", detail)
+    assert m, detail
+    lo = float(m[2])
+    hi = float(m[3]) if m[3] else lo
+    # two decimals (and a range narrower than 0.005 printed as one value): widen by that; a
+    # tempo is never below 1
+    return int(m[1]), max(1.0, lo - 0.005), hi + 0.005
+
+
 def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> None:
     import torch
 
@@ -159,6 +174,7 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> Non
     complete = [m.message for m in by_topic["/robostar/sign_tokens"] if m.message.complete]
     decoded = {m.message.utterance_id: m.message for m in by_topic["/robostar/motion_decoded"]}
     refs = by_topic["/robostar/joint_reference"]
+    events = [m.message for m in by_topic["/robostar/events"]]
     assert len(complete) == len(sentences)
     first_chunk: dict[str, float] = {}  # the lag policy counts from text_received
     for m in by_topic["/robostar/sign_tokens"]:
@@ -180,7 +196,21 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> Non
             np.asarray(clip.data).reshape(clip.num_frames, 133), frames, atol=1e-4
         )
         mine = [r for r in refs if r.message.header.frame_id == st.utterance_id]
-        assert len(mine) == clip.num_frames  # one reference per decoded frame (same fps)
+        # the bag holds every reference the retarget stage says it streamed; at tempo 1 that is
+        # one per decoded frame (same fps). A loaded machine can put a sentence behind its
+        # speaker, and the lag policy then re-times it faster (fewer references, first and last
+        # pose kept), as its FINISHED event says.
+        [done] = [
+            e.detail
+            for e in events
+            if e.stage == "retarget" and e.state == 2 and e.utterance_id == st.utterance_id
+        ]  # 2 = PipelineEvent.FINISHED
+        streamed, lo, hi = _streamed_at_tempo(done)
+        assert len(mine) == streamed, done
+        # TempoWarp: output samples r_k apart in [lo, hi] input frames from frame 0 while inside
+        # the N input frames, then the last input frame if no sample hit it
+        n_in = clip.num_frames
+        assert (n_in - 1) / hi - 1 < len(mine) - 1 <= (n_in - 1) / lo + 1, (done, n_in)
         stamps = [r.message.header.stamp.sec + 1e-9 * r.message.header.stamp.nanosec for r in mine]
         # the scheduler's contract: frames 1/fps apart, except where decoding fell behind
         # (a stall: the rest of the sentence is delayed, never squeezed or skipped)
