@@ -430,7 +430,7 @@ class Study:
                     "variant": f"tokenizer_{kind}",
                     "seed": seed,
                     "type": "tokenizer",
-                    "checkpoint": str(given),
+                    "checkpoint": _portable(given),
                     "provenance": dict(getattr(tok, "provenance", {}) or {}),
                     "metrics": self._tokenizer_metrics(tok),
                     "curve": [],
@@ -812,3 +812,13 @@ class Study:
                 if any(BY_NAME[v].tokenizer == kind for v in cfg.variants):
                     self.tokenizer(kind, seed)
         return self.store.rows()
+
+
+def _portable(path: str | Path) -> str:
+    """``path`` relative to the working directory (the checkout) when it lies inside it: a
+    results row names a checkpoint the way another checkout finds it, not this machine's path."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)

@@ -195,9 +195,10 @@ def test_bad_options_raise(tmp_path) -> None:
         StudyConfig(tokenizers={"rvq": str(tmp_path)})
 
 
-def test_a_given_tokenizer_is_used_as_it_is(done, tmp_path) -> None:
+def test_a_given_tokenizer_is_used_as_it_is(done, tmp_path, monkeypatch) -> None:
     """``tokenizers={"fsq": path}``: the checkpoint is scored and used, never retrained; its
-    content is in the fingerprint; a checkpoint of the other quantizer is refused."""
+    content is in the fingerprint; a checkpoint of the other quantizer is refused; a checkpoint
+    inside the checkout is recorded relative to it (no machine path in a committed row)."""
     study, _, _ = done
     fsq_path = tmp_path / "fsq.pt"
     study.tokenizer("fsq", 0).save(fsq_path)
@@ -216,6 +217,11 @@ def test_a_given_tokenizer_is_used_as_it_is(done, tmp_path) -> None:
                   toy_corpus())  # fmt: skip
     with pytest.raises(BaselineConfigError, match="is a fsq tokenizer"):
         wrong.tokenizer("vq", 0)
+    monkeypatch.chdir(tmp_path)  # the checkout, as the study script runs from its root
+    inside = Study(replace(cfg, out_dir=str(tmp_path / "in"), tokenizers={"fsq": str(fsq_path)}),
+                   toy_corpus())  # fmt: skip
+    inside.tokenizer("fsq", 0)
+    assert inside.store.get("tokenizer_fsq/seed0")["checkpoint"] == "fsq.pt"
 
 
 def test_schedules_keep_their_shape_over_the_study_budget(done, tmp_path) -> None:
