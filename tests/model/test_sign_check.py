@@ -84,7 +84,7 @@ def test_nothing_goes_before_the_published_tokens_or_into_the_closing_rest(
 
 
 def test_streaming_with_the_check_keeps_the_first_chunks_and_extends_them(generator, check) -> None:
-    text = "Beach snow break gift police."  # the default leaves SNOW out
+    text = "Fish son bread chair cookie."  # the default leaves SON out (by the check)
     plain = list(token_stream(generator, text, known=known_word_test(generator)))
     seen: list = []
     checked = list(
