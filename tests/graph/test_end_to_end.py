@@ -149,6 +149,7 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> Non
     import torch
 
     from robostar_core.bag import read_bag
+    from robostar_core.events import EventState
     from robostar_generator.tokenizer import MotionTokenizer, StreamingDecoder
 
     msgs = list(read_bag(bag))
@@ -203,8 +204,10 @@ def check_bag(bag: Path, ckpt: Path, sentences: list[str], log: str = "") -> Non
         [done] = [
             e.detail
             for e in events
-            if e.stage == "retarget" and e.state == 2 and e.utterance_id == st.utterance_id
-        ]  # 2 = PipelineEvent.FINISHED
+            if e.stage == "retarget"
+            and e.state == EventState.FINISHED
+            and e.utterance_id == st.utterance_id
+        ]
         streamed, lo, hi = _streamed_at_tempo(done)
         assert len(mine) == streamed, done
         # TempoWarp: output samples r_k apart in [lo, hi] input frames from frame 0 while inside
