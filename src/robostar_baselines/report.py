@@ -112,6 +112,16 @@ def claim_check(key: str, agg: Mapping[str, Any]) -> str:
             return f"*Check*: not run (needs `{better}` and `{worse}`)."
         wins = [m for m in GEOMETRY if agg[better][m][0] < agg[worse][m][0]]
         verdict = "agrees" if len(wins) == 4 else ("partly agrees" if wins else "disagrees")
+        from robostar_baselines.claims import MIN_RELATIVE, NOISE_SIGMAS, seed_spread
+
+        spread = seed_spread(agg)
+        bars = {
+            m: NOISE_SIGMAS * spread[m]
+            if spread.get(m, 0.0) > 0
+            else MIN_RELATIVE * max(abs(agg[better][m][0]), abs(agg[worse][m][0]))
+            for m in GEOMETRY
+        }
+        clear = [m for m in wins if agg[worse][m][0] - agg[better][m][0] > bars[m]]
         extra = ""
         if key == "quantizer" and "tokenizer_fsq" in agg and "tokenizer_vq" in agg:
             vq_rec = agg["tokenizer_vq"]["norm_mae"][0] < agg["tokenizer_fsq"]["norm_mae"][0]
@@ -121,7 +131,9 @@ def claim_check(key: str, agg: Mapping[str, Any]) -> str:
         label = dict((v, lab) for lab, v in TABLES[key][1])[better]
         return (
             f"*Check*: paper: {paper}. Here *{label}* is lower on "
-            f"{len(wins)}/4 ({', '.join(wins) or 'none'}): {verdict}.{extra}"
+            f"{len(wins)}/4 ({', '.join(wins) or 'none'}): {verdict}; by more than the seed "
+            f"noise on {len(clear)}/4 ({', '.join(clear) or 'none'}; the claims table's "
+            f"verdict).{extra}"
         )
     if key == "sc_gcc":
         names = ["neither", "gcc_only", "sc_only", "ours"]

@@ -146,6 +146,7 @@ class Trainer:
         self.bad_evals = 0
         self.history: list[dict] = []
         self._curves: CurveLog | None = None
+        self._resumed_step: int | None = None  # the step of last.pt this run resumed from
         rank = self.info.rank
         self.rng = random.Random(config.seed + rank)
         self.torch_gen = torch.Generator().manual_seed(config.seed + rank)
@@ -289,8 +290,11 @@ class Trainer:
 
     # --- persistence ---------------------------------------------------------------------
     def _log(self, row: dict) -> None:
-        if self._curves is None:  # appends: a resumed run continues its curve
-            self._curves = CurveLog(self.out / "log.jsonl", resume=True)
+        if self._curves is None:  # a resumed run continues its curve from its checkpoint's step
+            resumed = self._resumed_step is not None
+            self._curves = CurveLog(
+                self.out / "log.jsonl", resume=resumed, upto_step=self._resumed_step
+            )
         self._curves.write(row)
 
     def _save_state(self) -> None:
@@ -317,6 +321,7 @@ class Trainer:
         except (ResumeError, KeyError, RuntimeError, OSError) as exc:
             raise TrainError(f"cannot resume from {self.out / 'last.pt'}: {exc}") from None
         self.step, self.best = int(state["step"]), float(state["best"])
+        self._resumed_step = self.step
         self.bad_evals, self.history = int(state["bad_evals"]), list(state["history"])
         self.rng.setstate(state["rng"])
         self.torch_gen.set_state(state["torch_gen"])

@@ -22,15 +22,23 @@ class CurveLog:
     Args:
         path: the file (its folder is created); ``None`` keeps rows in memory only.
         resume: keep the rows already in the file (a resumed run) instead of starting anew.
+        upto_step: with ``resume``, the step the run resumes from: rows of later steps (logged
+            after the checkpoint the run resumes from was saved, and about to be logged again)
+            are dropped from the file, so a resumed curve has each step once.
     """
 
-    def __init__(self, path: str | Path | None, *, resume: bool = False) -> None:
+    def __init__(
+        self, path: str | Path | None, *, resume: bool = False, upto_step: int | None = None
+    ) -> None:
         self.path = None if path is None else Path(path)
         self.rows: list[dict[str, Any]] = []
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if resume and self.path.is_file():
                 self.rows = self.read(self.path)
+                if upto_step is not None:
+                    self.rows = [r for r in self.rows if r.get("step", upto_step) <= upto_step]
+                self.path.write_text("".join(json.dumps(r) + "\n" for r in self.rows))
             else:
                 self.path.write_text("")
 

@@ -94,6 +94,21 @@ def test_resume_continues_from_the_last_state(tmp_path, toy_data) -> None:
     assert t.fit()["step"] == 3
 
 
+def test_a_resumed_curve_has_each_step_once(tmp_path, toy_data) -> None:
+    """Rows a killed run logged after its last checkpoint are logged again on resume, not
+    kept twice."""
+    train, _ = toy_data
+    log = tmp_path / "run" / "log.jsonl"
+    Trainer(tiny_sign_generator(), train, [], _config(tmp_path, max_updates=4, log_every=2)).fit()
+    with open(log, "a") as f:  # logged at step 6, then killed before its checkpoint
+        f.write(json.dumps({"step": 6, "loss": -1.0}) + "\n")
+    cfg = _config(tmp_path, max_updates=8, log_every=2)
+    Trainer(tiny_sign_generator(), train, [], cfg).fit()
+    rows = [json.loads(x) for x in log.read_text().splitlines()]
+    assert [r["step"] for r in rows] == [1, 2, 4, 6, 8]
+    assert all(r["loss"] > 0 for r in rows)
+
+
 @pytest.mark.parametrize("offset", [0, 2000])
 def test_schedule_offset_moves_the_corruption_ramps_not_the_updates(
     tmp_path, toy_data, offset: int
