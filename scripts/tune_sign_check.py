@@ -9,6 +9,10 @@ its own distractor draw) and, on the val split, by DTW-JPE against its ground tr
 sign put in costs where the model had it right). Also counted: signs put in for words the model
 had already signed by that metric (a word then signed twice). Prints one JSON row per setting.
 
+``--oracle`` adds a row for a check that puts in exactly the words the metric finds missing
+(its own query and distractors; placement as the check's): what splicing dictionary signs can
+at best do for recall and costs in DTW-JPE, whatever the detector.
+
 Example:
     .venv/bin/python scripts/tune_sign_check.py --n 40 --distractors 12 20 30 --tolerance 0 1
 """
@@ -16,11 +20,14 @@ Example:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
 
 import torch
+
+from robostar_generator.sign_check import SignCheck
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,6 +38,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tolerance", type=int, nargs="+", default=[0, 1])
     p.add_argument("--synth-cache", type=Path, default=Path("outputs/cache/synthsign"))
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument(
+        "--oracle", action="store_true", help="also the check that knows the metric's misses"
+    )
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
 
@@ -42,7 +52,6 @@ def main(argv: list[str] | None = None) -> int:
     from robostar_eval.word_recall import WordRecall
     from robostar_generator.assets import default_generator
     from robostar_generator.model import SignGenerator
-    from robostar_generator.sign_check import SignCheck
 
     corpus = SynthSign.cached(args.synth_cache, 0)
     recall = WordRecall.from_lexicon(LexiconConcatenation.from_synthsign(corpus))
@@ -68,6 +77,18 @@ def main(argv: list[str] | None = None) -> int:
             {"check": None} | {k: round(s.recall, 4) for k, s in base.items()} | jpe(plain["val"])
         )
     )
+    if args.oracle:
+        row = {"check": "oracle"}
+        for k, texts in sets.items():
+            missed = set(base[k].missed)
+            motions = []
+            for i, t in enumerate(texts):
+                oracle = _Oracle(gen.tokenizer, gen.retriever, {w for j, w in missed if j == i})
+                motions.append(product_motion(gen, t, check=oracle))
+            row[k] = round(recall.score(motions, texts).recall, 4)
+            if k == "val":
+                row |= jpe(motions)
+        print(json.dumps(row), flush=True)
     for n in args.distractors:
         for tol in args.tolerance:
             check = SignCheck(gen.tokenizer, gen.retriever, n_distractors=n, tolerance=tol)
@@ -88,6 +109,18 @@ def main(argv: list[str] | None = None) -> int:
                     row |= jpe(motions)
             print(json.dumps(row), flush=True)
     return 0
+
+
+class _Oracle(SignCheck):
+    """A sign check whose detector is the metric: ``missing`` are the words it puts in."""
+
+    def __init__(self, tokenizer, retriever, missing: set[str]) -> None:
+        super().__init__(tokenizer, retriever)
+        self.missing = missing
+
+    def find(self, motion, text):
+        found = super().find(motion, text)
+        return [dataclasses.replace(m, signed=m.key not in self.missing) for m in found]
 
 
 class _Recording:
