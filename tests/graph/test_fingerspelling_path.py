@@ -131,3 +131,19 @@ def test_tokens_carry_the_plan_and_the_decoded_motion_spells_fifty_random_words(
     assert sz.spelled[0][0] == "ß"
     # without the plan nothing is spelled: the stream carries no words
     assert all(c.spelled == () for c in token_stream(generator, "my name Zoe", chunk_tokens=3))
+
+
+def test_the_embedded_dictionary_spells_only_the_names_of_synthsign_sentences() -> None:
+    """English forms the dictionary signs under their lemma (HAS -> HAVE, HIM -> HE,
+    CHILDREN -> CHILD) are signed, not fingerspelled: only the corpus' names are spelled."""
+    from robostar_data.synth import SynthSign
+    from robostar_generator.assets import default_generator
+
+    dictionary = SignRetriever.load(default_generator() / "retrieval.json")
+    known = lambda w: dictionary.lookup(w) is not None  # noqa: E731
+    corpus = SynthSign(0, n_sentences=400)
+    spelled = {w for t in corpus.sentences("train") for w, _ in plan_spelling(t, known).words}
+    assert spelled, "SynthSign's names are spelled"
+    assert all(w[:1].isupper() for w in spelled), sorted(w for w in spelled if w[:1].islower())
+    for word, lemma in (("has", "HAVE"), ("him", "HE"), ("children", "CHILD"), ("men", "MAN")):
+        assert dictionary.lookup(word) == lemma

@@ -21,6 +21,9 @@ def test_lemma_candidates() -> None:
     assert "WALK" in lemma_candidates("WALKED")
     assert "HOUSE" in lemma_candidates("HOUSES")
     assert lemma_candidates("IS") == []  # too short to strip
+    # irregular forms the suffix rules cannot reach, before any suffix candidate
+    assert lemma_candidates("HAS")[0] == "HAVE" and lemma_candidates("HIM") == ["HE"]
+    assert lemma_candidates("CHILDREN")[0] == "CHILD" and lemma_candidates("WENT") == ["GO"]
 
 
 def test_exact_match_wins_over_lemma_and_order_dedupe_first_three() -> None:

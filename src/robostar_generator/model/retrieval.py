@@ -7,8 +7,10 @@ floor(t L / 10), which shrinks and stretches alike). Retrieval is lookup, not em
 
 1. the sentence is split on whitespace; each word becomes its uppercase alphanumeric form
    (``"don't," -> "DONT"``);
-2. a word missing from the dictionary falls back to suffix lemmas (``-IES -> -Y``, ``-ING``,
-   ``-ED``, ``-ES``, ``-S``, doubled final consonants, ...), first hit wins;
+2. a word missing from the dictionary falls back to its lemma: an irregular English form first
+   (:data:`IRREGULAR_FORMS`: ``HAS -> HAVE``, ``HIM -> HE``, ``CHILDREN -> CHILD``,
+   ``WENT -> GO``, ...), then suffix lemmas (``-IES -> -Y``, ``-ING``, ``-ED``, ``-ES``, ``-S``,
+   doubled final consonants, ...), first hit wins;
 3. matches are kept in sentence order, duplicates removed, the first K = 3 kept.
 
 The cues are serialised into the text prompt (``serialise``); in training they are dropped per
@@ -48,6 +50,34 @@ SUFFIX_RULES: tuple[tuple[str, str], ...] = (
     ("EST", ""),
     ("LY", ""),
 )
+IRREGULAR_FORMS: dict[str, str] = {
+    # object pronouns (glossed as the subject pronoun's sign)
+    "ME": "I", "HIM": "HE", "US": "WE", "THEM": "THEY",
+    # irregular present third person
+    "HAS": "HAVE", "DOES": "DO", "GOES": "GO",
+    # irregular plurals
+    "CHILDREN": "CHILD", "MEN": "MAN", "WOMEN": "WOMAN", "PEOPLE": "PERSON", "MICE": "MOUSE",
+    "KNIVES": "KNIFE", "WIVES": "WIFE", "FEET": "FOOT", "TEETH": "TOOTH", "GEESE": "GOOSE",
+    # irregular past tense and past participle
+    "HAD": "HAVE", "DID": "DO", "DONE": "DO", "WENT": "GO", "GONE": "GO", "CAME": "COME",
+    "SAW": "SEE", "SEEN": "SEE", "BOUGHT": "BUY", "ATE": "EAT", "EATEN": "EAT",
+    "DRANK": "DRINK", "DRUNK": "DRINK", "WROTE": "WRITE", "WRITTEN": "WRITE", "MADE": "MAKE",
+    "FOUND": "FIND", "LOST": "LOSE", "BROUGHT": "BRING", "TOOK": "TAKE", "TAKEN": "TAKE",
+    "GAVE": "GIVE", "GIVEN": "GIVE", "KNEW": "KNOW", "KNOWN": "KNOW",
+    "UNDERSTOOD": "UNDERSTAND", "FORGOT": "FORGET", "FORGOTTEN": "FORGET", "TAUGHT": "TEACH",
+    "MET": "MEET", "DREW": "DRAW", "DRAWN": "DRAW", "BUILT": "BUILD", "BROKE": "BREAK",
+    "BROKEN": "BREAK", "SENT": "SEND", "THREW": "THROW", "THROWN": "THROW", "CAUGHT": "CATCH",
+    "HELD": "HOLD", "CHOSE": "CHOOSE", "CHOSEN": "CHOOSE", "PAID": "PAY", "KEPT": "KEEP",
+    "TOLD": "TELL", "HEARD": "HEAR", "FELT": "FEEL", "HID": "HIDE", "HIDDEN": "HIDE",
+    "WORE": "WEAR", "WORN": "WEAR", "SLEPT": "SLEEP", "RAN": "RUN", "SWAM": "SWIM",
+    "SWUM": "SWIM", "SANG": "SING", "SUNG": "SING", "SAT": "SIT", "STOOD": "STAND",
+    "DROVE": "DRIVE", "DRIVEN": "DRIVE", "FLEW": "FLY", "FLOWN": "FLY", "FELL": "FALL",
+    "FALLEN": "FALL", "LEFT": "LEAVE", "WON": "WIN", "THOUGHT": "THINK", "SOLD": "SELL",
+    "BEGAN": "BEGIN", "BEGUN": "BEGIN", "SAID": "SAY", "SPOKE": "SPEAK", "SPOKEN": "SPEAK",
+}  # fmt: skip
+"""Irregular English forms and their lemma (uppercase), tried before the suffix rules. Only
+used when the dictionary lacks the form itself (a dictionary with a sign for ``LEFT`` or
+``SAW`` keeps it)."""
 SEPARATOR = " [SIGNS]"
 MAX_NATIVE_TOKENS = 32  # cap of a native-length prototype [finest tokens] (4 frames each)
 SPELL_TAG = "SPELL"
@@ -79,12 +109,13 @@ FUNCTION_WORDS = frozenset(
 
 
 def lemma_candidates(word: str) -> list[str]:
-    """Suffix-stripped candidates of a normalised word, most specific first.
+    """Lemma candidates of a normalised word, most specific first: its irregular lemma
+    (:data:`IRREGULAR_FORMS`), then the suffix-stripped forms.
 
     A doubled final consonant left by stripping (``RUNNING -> RUNN``) also yields the
-    single-consonant form (``RUN``). Candidates shorter than 2 characters are skipped.
+    single-consonant form (``RUN``). Suffix candidates shorter than 2 characters are skipped.
     """
-    out: list[str] = []
+    out: list[str] = [IRREGULAR_FORMS[word]] if word in IRREGULAR_FORMS else []
     for suffix, repl in SUFFIX_RULES:
         if word.endswith(suffix) and len(word) > len(suffix) + 1:
             stem = word[: -len(suffix)] + repl
