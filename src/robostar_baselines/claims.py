@@ -28,6 +28,7 @@ __all__ = [
     "MetricCheck",
     "Verdict",
     "check_claim",
+    "noise_bar",
     "seed_spread",
     "verdict_table",
 ]
@@ -141,6 +142,14 @@ def seed_spread(agg: Mapping[str, Mapping[str, tuple[float, float, int]]]) -> di
     return out
 
 
+def noise_bar(metric: str, a: float, b: float, spread: Mapping[str, float]) -> float:
+    """How far two rows' ``metric`` values ``a``, ``b`` must differ to count: ``NOISE_SIGMAS``
+    seed spreads, or without a repeated seed ``MIN_RELATIVE`` of the larger value."""
+    if spread.get(metric, 0.0) > 0:
+        return NOISE_SIGMAS * spread[metric]
+    return MIN_RELATIVE * max(abs(a), abs(b), 1e-12)
+
+
 def check_claim(
     claim: Claim,
     agg: Mapping[str, Mapping[str, tuple[float, float, int]]],
@@ -157,12 +166,8 @@ def check_claim(
             continue
         b, w = agg[claim.better][m][0], agg[claim.worse][m][0]
         margin = _goodness(m, b, gt) - _goodness(m, w, gt)
-        if m in spread and spread[m] > 0:
-            noise: float | None = NOISE_SIGMAS * spread[m]
-            bar = noise
-        else:
-            noise = None
-            bar = MIN_RELATIVE * max(abs(b), abs(w), 1e-12)
+        noise = NOISE_SIGMAS * spread[m] if spread.get(m, 0.0) > 0 else None
+        bar = noise_bar(m, b, w, spread)
         call = "noise" if abs(margin) <= bar else ("agrees" if margin > 0 else "disagrees")
         checks.append(MetricCheck(m, b, w, margin, noise, call))
     calls = [c.call for c in checks]

@@ -112,16 +112,11 @@ def claim_check(key: str, agg: Mapping[str, Any]) -> str:
             return f"*Check*: not run (needs `{better}` and `{worse}`)."
         wins = [m for m in GEOMETRY if agg[better][m][0] < agg[worse][m][0]]
         verdict = "agrees" if len(wins) == 4 else ("partly agrees" if wins else "disagrees")
-        from robostar_baselines.claims import MIN_RELATIVE, NOISE_SIGMAS, seed_spread
+        from robostar_baselines.claims import noise_bar, seed_spread
 
         spread = seed_spread(agg)
-        bars = {
-            m: NOISE_SIGMAS * spread[m]
-            if spread.get(m, 0.0) > 0
-            else MIN_RELATIVE * max(abs(agg[better][m][0]), abs(agg[worse][m][0]))
-            for m in GEOMETRY
-        }
-        clear = [m for m in wins if agg[worse][m][0] - agg[better][m][0] > bars[m]]
+        b, w = agg[better], agg[worse]
+        clear = [m for m in wins if w[m][0] - b[m][0] > noise_bar(m, b[m][0], w[m][0], spread)]
         extra = ""
         if key == "quantizer" and "tokenizer_fsq" in agg and "tokenizer_vq" in agg:
             vq_rec = agg["tokenizer_vq"]["norm_mae"][0] < agg["tokenizer_fsq"]["norm_mae"][0]

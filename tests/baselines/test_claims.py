@@ -56,3 +56,12 @@ def test_missing_rows_are_not_run_and_the_table_has_a_row_per_claim() -> None:
     assert len(rows) == len(CLAIMS)
     assert "**reproduced**" in rows[0] and "3.96, 1.52, 3.87, 5.34" in rows[0]
     assert sum("**not run**" in r for r in rows) == len(CLAIMS) - 1
+
+
+def test_a_table_s_one_line_check_names_what_is_beyond_the_seed_noise() -> None:
+    from robostar_baselines.report import claim_check
+
+    agg = {"ours": geo(3.0, 0.05, 2), "single_scale": geo(3.5, 0.05, 2)}
+    agg["ours"]["pa_hand"] = (3.48, 0.05, 2)  # lower, but inside 2 seed spreads
+    line = claim_check("scale", agg)
+    assert "lower on 4/4" in line and "seed noise on 3/4 (pa_body, jpe_body, jpe_hand;" in line
