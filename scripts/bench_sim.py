@@ -19,6 +19,8 @@
   the MAE ratio of the two tempos on the same sentences.
 
     .venv/bin/python scripts/bench_sim.py --sequences 15 --out runs/bench_sim.json
+    .venv/bin/python scripts/bench_sim.py --what speeds --split val --sequences 30 \
+        --hand-margin 0.004 --arm-min-distance 0.015   # other retargeter clearances
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import mujoco  # noqa: E402
@@ -152,12 +155,19 @@ def execution_rows(sim_model, retargeter, motions, label: str) -> dict:
 
 
 def stream_execute(
-    sim_model, motions, *, max_tempo: float = 1.0, chunk: int = 8, lead: float = 0.1
+    sim_model,
+    motions,
+    *,
+    max_tempo: float = 1.0,
+    chunk: int = 8,
+    lead: float = 0.1,
+    config=None,
 ) -> dict[str, np.ndarray]:
     """Motions sent the way the graph sends them and executed: the streaming retargeter in
     `chunk`-frame calls (a decoded chunk), each chunk pushed to the graph's ReferenceScheduler
     (its timing, velocities and, above tempo 1, the lag policy at `max_tempo` with each chunk's
-    tempo capped by `command_velocity`), executed by G1Sim with every contact on.
+    tempo capped by `command_velocity`), executed by G1Sim with every contact on. `config`: the
+    retargeter's :class:`~robostar_retarget.retargeter.RetargetConfig` (default: its defaults).
 
     Returns ``speeds``: |joint velocity| / vendor velocity at every control step (what
     ``/joint_states`` reports), (steps, n) in the simulator's joint order; ``errors``: |executed
@@ -169,7 +179,7 @@ def stream_execute(
     from robostar_retarget.schedule import ReferenceScheduler
     from robostar_sim.sim import G1Sim
 
-    rt = Retargeter()
+    rt = Retargeter(config=config)
     sim = G1Sim(sim_model)
     names = list(sim.names)
     order = [list(rt.spec.joint_names).index(n) for n in names]
@@ -219,14 +229,14 @@ def stream_execute(
     }
 
 
-def speed_rows(sim_model, motions, *, max_tempo: float) -> dict:
+def speed_rows(sim_model, motions, *, max_tempo: float, config=None) -> dict:
     """Per tempo (1.0 and `max_tempo`, the same sentences): control steps with a joint over its
     vendor velocity, the peak, the joint MAE, hands and arms apart; and the MAE ratio."""
     fingers = np.array(["finger" in n for n in sim_model.names])
     out: dict = {}
     for tempo in (1.0, max_tempo):
         run = stream_execute(sim_model, tqdm(motions, desc=f"tempo {tempo}", unit="seq"),
-                             max_tempo=tempo)  # fmt: skip
+                             max_tempo=tempo, config=config)  # fmt: skip
         v, e = run["speeds"], run["errors"]
         row: dict = {"control_steps": len(v), "mean_tempo": float(run["tempo"].mean()),
                      "joint_mae_rad": float(e.mean())}  # fmt: skip
@@ -259,25 +269,54 @@ def main(argv: list[str] | None = None) -> int:
         help="streaming section: the fast tempo compared with 1.0 (the retarget node's default)",
     )  # fmt: skip
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    parser.add_argument(
+        "--what", choices=("all", "speeds"), default="all",
+        help="'speeds': only the streaming joint speeds (speeds_streaming_gt)",
+    )  # fmt: skip
+    parser.add_argument("--split", default="test", help="SynthSign split of the sentences")
+    parser.add_argument("--offset", type=int, default=0, help="first sentence of the split")
+    parser.add_argument(
+        "--hand-margin", type=float, default=None,
+        help="retargeter: hand self-collision clearance [m] (default: its default)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--arm-min-distance", type=float, default=None,
+        help="retargeter: arm QP collision margin between proxies [m] (default: its default)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
 
     from robostar_data.synth import SynthSign
-    from robostar_retarget.retargeter import Retargeter
+    from robostar_retarget.retargeter import RetargetConfig, Retargeter
     from robostar_sim.model import build_sim_model, default_model_path
 
     sim_model = build_sim_model(args.model or default_model_path())
-    motions = SynthSign(seed=args.seed).split("test")[: args.sequences]
-    retargeter = Retargeter()
+    first = args.offset
+    motions = SynthSign(seed=args.seed).split(args.split)[first : first + args.sequences]
+    config = RetargetConfig()
+    if args.hand_margin is not None:
+        config = replace(config, hand=replace(config.hand, collision_margin=args.hand_margin))
+    if args.arm_min_distance is not None:
+        config = replace(config, arm=replace(config.arm, minimum_distance=args.arm_min_distance))
     report: dict = {
         "model": str(args.model or default_model_path()),
         "load_average_1min": os.getloadavg()[0],
         "cpus": os.cpu_count(),
-        "rtf": rtf(sim_model, retargeter.retarget(motions[0]), args.rtf_repeats),
-        "bridge_cpu": bridge_costs(sim_model),
-        "execution": {"GT (SynthSign test)": execution_rows(sim_model, retargeter, motions, "GT")},
-        "speeds_streaming_gt": speed_rows(sim_model, motions, max_tempo=args.max_tempo),
+        "sentences": {"split": args.split, "offset": args.offset, "n": len(motions)},
+        "retarget": {
+            "hand_margin_m": config.hand.collision_margin,
+            "arm_min_distance_m": config.arm.minimum_distance,
+        },
     }
-    if args.generator is not None:
+    if args.what == "all":
+        retargeter = Retargeter(config=config)
+        report["rtf"] = rtf(sim_model, retargeter.retarget(motions[0]), args.rtf_repeats)
+        report["bridge_cpu"] = bridge_costs(sim_model)
+        label = f"GT (SynthSign {args.split})"
+        report["execution"] = {label: execution_rows(sim_model, retargeter, motions, "GT")}
+    report["speeds_streaming_gt"] = speed_rows(
+        sim_model, motions, max_tempo=args.max_tempo, config=config
+    )
+    if args.generator is not None and args.what == "all":
         from robostar_generator.assets import resolve
         from robostar_generator.model import SignGenerator
 

@@ -49,6 +49,16 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "sim.json").read_text()) == report
 
 
+def test_bench_sim_speeds_only_with_other_retargeter_clearances() -> None:
+    report = _run("bench_sim.py", "--what", "speeds", "--split", "val", "--offset", "3",
+                  "--sequences", "1", "--hand-margin", "0.004",
+                  "--arm-min-distance", "0.015")  # fmt: skip
+    assert "rtf" not in report and "execution" not in report
+    assert report["sentences"] == {"split": "val", "offset": 3, "n": 1}
+    assert report["retarget"] == {"hand_margin_m": 0.004, "arm_min_distance_m": 0.015}
+    assert report["speeds_streaming_gt"]["tempo_1"]["control_steps"] > 500
+
+
 def test_bench_anchor_compares_with_plain_mink_and_a_bare_step() -> None:
     """The anchor bench runs end to end; the embedded robot stands in for the public G1 model
     (not shipped), which has the same arm body names."""
