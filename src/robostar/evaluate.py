@@ -135,6 +135,11 @@ def build_parser() -> argparse.ArgumentParser:
         "sign check on (generator sign_check:=true)",
     )  # fmt: skip
     p.add_argument("--workers", type=int, default=1, help="processes for the geometric metrics")
+    p.add_argument(
+        "--threads", type=int, default=1,
+        help="torch CPU threads for generation (1: beside another CPU-bound job, more threads "
+        "than free cores make generation many times slower; 0: torch's default)",
+    )  # fmt: skip
     p.add_argument("--json", type=Path, default=Path("outputs/eval/results.json"))
     p.add_argument("--markdown", type=Path, help="also write the table to this file")
     p.add_argument("--details", action="store_true", help="per-sequence scores in the JSON")
@@ -232,6 +237,16 @@ def embodiment_metrics(obj: dict) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    threads = torch.get_num_threads()
+    if args.threads > 0:
+        torch.set_num_threads(args.threads)
+    try:
+        return _evaluate(args)
+    finally:
+        torch.set_num_threads(threads)  # the caller's setting (main may run in-process)
+
+
+def _evaluate(args: argparse.Namespace) -> int:
     gt = _load_split(args, args.split)[: args.max_seqs]
     stats = [m.data for m in _load_split(args, args.stats_split)]
     skeleton = None

@@ -109,3 +109,14 @@ def test_checkpoint_rows_decode_with_their_own_guidance(evaluate, tmp_path, monk
     assert spelled[4:] == [(False, True), (True, False)]  # the named ones
     with pytest.raises(SystemExit, match="unknown methods"):
         mod.main([*args, "--method-guidance", "C=2"])
+
+
+def test_threads_apply_during_the_run_and_are_restored(evaluate, monkeypatch) -> None:
+    mod, _ = evaluate
+    seen: list[int] = []
+    monkeypatch.setattr(mod, "_evaluate", lambda args: seen.append(torch.get_num_threads()) or 0)
+    before = torch.get_num_threads()
+    assert mod.main(["--synth", "--threads", "1"]) == 0 and seen == [1]
+    assert torch.get_num_threads() == before
+    mod.main(["--synth", "--threads", "0"])  # 0: torch's own setting, untouched
+    assert seen[-1] == before
