@@ -79,11 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     if args.oracle:
         row = {"check": "oracle"}
+        oracle = _Oracle(gen.tokenizer, gen.retriever)  # one instance: its sign queries cached
         for k, texts in sets.items():
             missed = set(base[k].missed)
             motions = []
             for i, t in enumerate(texts):
-                oracle = _Oracle(gen.tokenizer, gen.retriever, {w for j, w in missed if j == i})
+                oracle.missing = {w for j, w in missed if j == i}
                 motions.append(product_motion(gen, t, check=oracle))
             row[k] = round(recall.score(motions, texts).recall, 4)
             if k == "val":
@@ -114,9 +115,9 @@ def main(argv: list[str] | None = None) -> int:
 class _Oracle(SignCheck):
     """A sign check whose detector is the metric: ``missing`` are the words it puts in."""
 
-    def __init__(self, tokenizer, retriever, missing: set[str]) -> None:
+    def __init__(self, tokenizer, retriever) -> None:
         super().__init__(tokenizer, retriever)
-        self.missing = missing
+        self.missing: set[str] = set()  # set per sentence
 
     def find(self, motion, text):
         found = super().find(motion, text)
