@@ -195,6 +195,18 @@ def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list
     return [g for g in ids if model.geom_contype[g] or model.geom_conaffinity[g]]
 
 
+_UNIT_X = np.array([1.0, 0.0, 0.0])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (P, 3) arrays (np.cross without its axis handling)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 class DisplacementCollisionLimit(mink.Limit):
     """mink's CollisionAvoidanceLimit with its bound expressed on the QP's displacement.
 
@@ -218,26 +230,65 @@ class DisplacementCollisionLimit(mink.Limit):
     ) -> None:
         self.inner = inner
         self.max_separation = max_separation
+        model = inner.model
+        pairs = np.array(inner.geom_id_pairs, dtype=int).reshape(-1, 2)
+        self._g1, self._g2 = pairs[:, 0], pairs[:, 1]
+        self._b1, self._b2 = model.geom_bodyid[self._g1], model.geom_bodyid[self._g2]
+        self._g1l, self._g2l = self._g1.tolist(), self._g2.tolist()
+        # broadphase on bounding spheres, as mink's (its radii cached here too: ArmIK resizes
+        # its hand envelopes within the bound it gave them); unbounded geoms always pass
+        rb = model.geom_rbound
+        reach = rb[self._g1] + rb[self._g2] + inner.collision_detection_distance
+        self._reach2 = np.where((rb[self._g1] > 0) & (rb[self._g2] > 0), reach * reach, np.inf)
         self._fromto = np.zeros(6)
+        self._jacp = np.zeros((model.nbody, 3, model.nv))
+        self._jacr = np.zeros((model.nbody, 3, model.nv))
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
+        """Rows ``sign * n^T (J(p2) - J(p1)) dq <= max(gain (d - d_min), -max_separation) +
+        relaxation`` for every pair within the detection distance, ``d`` the signed distance
+        and ``p1``, ``p2`` the closest points (``mj_geomDistance``), ``n`` from p1 to p2, sign
+        -1 for ``d >= 0``: mink's CollisionAvoidanceLimit at ``dt = 1`` with the separation
+        demand above. The point Jacobians come from one body Jacobian per body involved,
+        ``J(p) = J_o + [J_r] x (p - x_body)`` (``tests/retarget/test_arm.py`` checks the rows
+        against mink's own)."""
         del dt  # the bound is on the displacement, independent of the step duration
         inner = self.inner
-        c = inner.compute_qp_inequalities(configuration, 1.0)
-        active = np.isfinite(c.h)  # pairs beyond the detection distance give h = inf
-        if not active.any():
+        model, data = configuration.model, configuration.data
+        distmax = inner.collision_detection_distance
+        diff = data.geom_xpos[self._g1] - data.geom_xpos[self._g2]
+        near = np.flatnonzero((diff * diff).sum(axis=1) <= self._reach2)
+        fromto = self._fromto
+        hits = []  # (pair index, signed distance, closest points p1 | p2)
+        for idx in near.tolist():
+            d = mujoco.mj_geomDistance(model, data, self._g1l[idx], self._g2l[idx], distmax, fromto)
+            if abs(d - distmax) >= 1e-12:  # else beyond the detection distance
+                hits.append((idx, d, fromto.copy()))
+        if not hits:
             return mink.Constraint()
-        h = c.h.copy()
-        close = np.flatnonzero(active & (h <= inner.bound_relaxation))  # d <= d_min
-        for idx in close:
-            g1, g2 = inner.geom_id_pairs[idx]
-            d = mujoco.mj_geomDistance(
-                configuration.model, configuration.data, g1, g2,
-                inner.collision_detection_distance, self._fromto,
-            )  # fmt: skip
-            demand = inner.gain * (d - inner.minimum_distance_from_collisions)
-            h[idx] = max(demand, -self.max_separation) + inner.bound_relaxation
-        return mink.Constraint(G=c.G[active], h=h[active])
+        idx = np.array([hit[0] for hit in hits])
+        d = np.array([hit[1] for hit in hits])
+        ft = np.array([hit[2] for hit in hits])
+        p1, p2 = ft[:, :3], ft[:, 3:]
+        b1, b2 = self._b1[idx], self._b2[idx]
+        jacp, jacr = self._jacp, self._jacr
+        for b in set(b1.tolist()) | set(b2.tolist()):
+            mujoco.mj_jacBody(model, data, jacp[b], jacr[b], b)
+        n = p2 - p1
+        norm = np.sqrt((n * n).sum(axis=1))
+        if norm.min() < mujoco.mjMINVAL:  # as mju_normalize3: coincident points give +x
+            n[norm < mujoco.mjMINVAL] = _UNIT_X
+            norm[norm < mujoco.mjMINVAL] = 1.0
+        n /= norm[:, None]
+        xpos = data.xpos
+        # n . (J_o + J_r x r) for each end point = n J_o + (r x n) J_r, in one batched product
+        coef = np.concatenate([n, _cross(p2 - xpos[b2], n), _cross(n, p1 - xpos[b1])], axis=1)
+        jac = np.concatenate([jacp[b2] - jacp[b1], jacr[b2], jacr[b1]], axis=1)  # (P, 9, nv)
+        row = np.matmul(coef[:, None, :], jac)[:, 0]
+        row[d >= 0] *= -1.0
+        demand = inner.gain * (d - inner.minimum_distance_from_collisions)
+        h = np.maximum(demand, -self.max_separation) + inner.bound_relaxation
+        return mink.Constraint(G=row, h=h)
 
 
 @dataclass

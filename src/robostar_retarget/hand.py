@@ -167,6 +167,19 @@ class HandModel:
         """
         q = np.asarray(q, dtype=float).reshape(-1, N_FINGERS, N_FINGER_JOINTS)
         B = q.shape[0]
+        if hand_kernel.AVAILABLE:  # compiled, the same chain (tests compare both)
+            shape = (B, N_FINGERS, N_FINGER_JOINTS, 3)
+            points, origins, axes = np.empty(shape), np.empty(shape), np.empty(shape)
+            hand_kernel.forward(
+                np.ascontiguousarray(q), self._pos, self._rot, self._axis, self._tip,
+                points, origins, axes,
+            )  # fmt: skip
+            return {"points": points, "origins": origins, "axes": axes}
+        return self._forward_numpy(q)
+
+    def _forward_numpy(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`forward` in numpy, (B, 5, 4) joint angles."""
+        B = q.shape[0]
         s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
         Rq = np.eye(3) + s * self._K + (1.0 - c) * self._K2  # (B, 5, 4, 3, 3)
         R = np.broadcast_to(np.eye(3), (B, N_FINGERS, 3, 3))
@@ -190,7 +203,11 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """Angle from unit vectors ``a`` to ``b`` about ``axis`` [rad] (broadcasting, last dim 3)."""
-    return np.arctan2(np.sum(np.cross(a, b) * axis, axis=-1), np.sum(a * b, axis=-1))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    triple = (a1 * b2 - a2 * b1) * axis[..., 0] + (a2 * b0 - a0 * b2) * axis[..., 1]
+    triple = triple + (a0 * b1 - a1 * b0) * axis[..., 2]  # (a x b) . axis, as np.cross would
+    return np.arctan2(triple, a0 * b0 + a1 * b1 + a2 * b2)
 
 
 def human_phalanx_directions(hand_kp: np.ndarray) -> np.ndarray:

@@ -364,3 +364,67 @@ def _gauss_newton_py(
 gauss_newton = (
     numba.njit(cache=True, fastmath=False)(_gauss_newton_py) if AVAILABLE else _gauss_newton_py
 )
+
+
+def _forward_py(
+    q: np.ndarray,  # (B, 5, 4) joint angles [rad]
+    pos: np.ndarray,  # (5, 4, 3) body offsets
+    rot: np.ndarray,  # (5, 4, 3, 3) body rotations
+    axis: np.ndarray,  # (5, 4, 3) unit joint axes (local)
+    tip: np.ndarray,  # (5, 3) tip offsets in link4
+    points: np.ndarray,  # out (B, 5, 4, 3): base, link3 origin, link4 origin, tip
+    origins: np.ndarray,  # out (B, 5, 4, 3) joint origins
+    axes: np.ndarray,  # out (B, 5, 4, 3) joint axes (palm frame)
+) -> None:
+    """``HandModel.forward`` per frame: the same chain (origin += R pos; R_b = R rot; axis =
+    R_b a; R = R_b Rodrigues(a, q)), written into the output arrays."""
+    B = q.shape[0]
+    R = np.zeros((3, 3))
+    Rb = np.zeros((3, 3))
+    Rq = np.zeros((3, 3))
+    o = np.zeros(3)
+    for b in range(B):
+        for f in range(5):
+            for i in range(3):
+                o[i] = 0.0
+                for j in range(3):
+                    R[i, j] = 1.0 if i == j else 0.0
+            for k in range(4):
+                for i in range(3):
+                    o[i] += R[i, 0] * pos[f, k, 0] + R[i, 1] * pos[f, k, 1] + R[i, 2] * pos[f, k, 2]
+                for i in range(3):
+                    for j in range(3):
+                        Rb[i, j] = (
+                            R[i, 0] * rot[f, k, 0, j]
+                            + R[i, 1] * rot[f, k, 1, j]
+                            + R[i, 2] * rot[f, k, 2, j]
+                        )
+                a0, a1, a2 = axis[f, k, 0], axis[f, k, 1], axis[f, k, 2]
+                for i in range(3):
+                    origins[b, f, k, i] = o[i]
+                    axes[b, f, k, i] = Rb[i, 0] * a0 + Rb[i, 1] * a1 + Rb[i, 2] * a2
+                s, c = np.sin(q[b, f, k]), np.cos(q[b, f, k])
+                t = 1.0 - c
+                # Rodrigues: I + s K + (1 - c) K^2, K = [a]x
+                Rq[0, 0] = 1.0 + t * (-a2 * a2 - a1 * a1)
+                Rq[0, 1] = -s * a2 + t * a0 * a1
+                Rq[0, 2] = s * a1 + t * a0 * a2
+                Rq[1, 0] = s * a2 + t * a0 * a1
+                Rq[1, 1] = 1.0 + t * (-a2 * a2 - a0 * a0)
+                Rq[1, 2] = -s * a0 + t * a1 * a2
+                Rq[2, 0] = -s * a1 + t * a0 * a2
+                Rq[2, 1] = s * a0 + t * a1 * a2
+                Rq[2, 2] = 1.0 + t * (-a1 * a1 - a0 * a0)
+                for i in range(3):
+                    for j in range(3):
+                        R[i, j] = Rb[i, 0] * Rq[0, j] + Rb[i, 1] * Rq[1, j] + Rb[i, 2] * Rq[2, j]
+            for i in range(3):
+                points[b, f, 0, i] = origins[b, f, 0, i]
+                points[b, f, 1, i] = origins[b, f, 2, i]
+                points[b, f, 2, i] = origins[b, f, 3, i]
+                points[b, f, 3, i] = (
+                    o[i] + R[i, 0] * tip[f, 0] + R[i, 1] * tip[f, 1] + R[i, 2] * tip[f, 2]
+                )
+
+
+forward = numba.njit(cache=True, fastmath=False)(_forward_py) if AVAILABLE else _forward_py

@@ -140,3 +140,41 @@ def test_solver_is_selectable_and_unknown_solver_is_named(spec):
 def test_bad_config_raises(field, value):
     with pytest.raises(ConfigError, match=field):
         ArmIKConfig(**{field: value})
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_collision_rows_equal_minks_own_limit(spec, seed):
+    """The vectorised collision rows are mink's CollisionAvoidanceLimit at dt = 1 (row for
+    row, same order) with the separation demand on pairs closer than d_min, on random arm
+    poses that bring hands and torso within the detection distance."""
+    from robostar_retarget.arm import DisplacementCollisionLimit
+
+    ik = ArmIK(spec)
+    limit = next(lim for lim in ik.limits if isinstance(lim, DisplacementCollisionLimit))
+    inner = limit.inner
+    rng = np.random.default_rng(seed)
+    checked_close = 0
+    for _ in range(40):
+        q = rng.uniform(ik.lower, ik.upper)
+        ik.configuration.update(ik._qpos(q))
+        got = limit.compute_qp_inequalities(ik.configuration, DT)
+        ref = inner.compute_qp_inequalities(ik.configuration, 1.0)
+        active = np.isfinite(ref.h)
+        if not active.any():
+            assert got.inactive
+            continue
+        h = ref.h[active].copy()
+        close = h <= inner.bound_relaxation
+        d = np.array(
+            [
+                mujoco.mj_geomDistance(ik.model, ik.configuration.data, *inner.geom_id_pairs[i],
+                                       inner.collision_detection_distance, np.zeros(6))
+                for i in np.flatnonzero(active)
+            ]
+        )  # fmt: skip
+        demand = inner.gain * (d - inner.minimum_distance_from_collisions)
+        h[close] = np.maximum(demand, -limit.max_separation)[close] + inner.bound_relaxation
+        checked_close += int(close.sum())
+        np.testing.assert_allclose(got.G, ref.G[active], atol=1e-9)
+        np.testing.assert_allclose(got.h, h, atol=1e-12)
+    assert checked_close > 0  # the poses did exercise the separation demand
