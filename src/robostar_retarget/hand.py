@@ -307,9 +307,12 @@ class HandRetargeter:
             raise ConfigError(f"select must be 'iterate' or 'evaluate', got {select!r}")
         if select == "evaluate" and len(starts) > 1:
             lo, hi = self.hand.lower, self.hand.upper
-            c0 = self._gauss_newton(tgt, np.clip(starts[0], lo, hi), prev, iterations=0)[1]
-            c1 = self._gauss_newton(tgt, np.clip(starts[1], lo, hi), prev, iterations=0)[1]
-            starts = [np.where((c1 < c0)[:, None], starts[1], starts[0])]
+            both = {k: np.concatenate([v, v]) for k, v in tgt.items()}  # both starts, one call
+            c = self._gauss_newton(
+                both, np.clip(np.concatenate(starts), lo, hi), np.concatenate([prev, prev]),
+                iterations=0,
+            )[1]  # fmt: skip
+            starts = [np.where((c[B:] < c[:B])[:, None], starts[1], starts[0])]
         best_q, best_cost = None, None
         for start in starts:
             q, cost = self._gauss_newton(

@@ -279,6 +279,8 @@ def _gauss_newton_py(
                     break  # no step helps: a local minimum within the bounds
             if it == iterations:
                 break
+            if cost_acc == 0.0:
+                break  # every residual and term is zero: so is the step (a clear pose to keep)
             if accepted:
                 # Jacobian: point m of finger f depends on joints k < m + 2 of that finger
                 for f in range(5):
