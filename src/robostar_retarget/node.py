@@ -14,10 +14,13 @@ Parameters:
     tokenizer (str): explicit tokenizer checkpoint (overrides ``checkpoint``).
     robot_model (str): robot MJCF; "" = the embedded G1 + Wuji-style hands.
     reference_rate_hz (float): reference rate; 0 = the default motion fps (24).
-    lead_s (float): publish each reference this long before its stamp [s] (0.1: the
-        robot's first motion comes 0.1 s after its first reference is ready; measured with
-        0.25 before: text to first motion p50 0.50 -> 0.34 s, the same stalls; transport
-        to the simulator or the bridge takes ~1-20 ms).
+    lead_s (float): publish each reference this long before its stamp [s] whenever it is
+        ready that early (transport to the simulator or the bridge takes ~1-20 ms).
+    start_delay_s (float): the least time from scheduling a frame to its stamp [s] (<=
+        lead_s): a sentence on an idle robot starts this long after its first frames are
+        retarget-ready, and they go out at once (the worker wakes the node; no timer tick
+        to wait for). It was lead_s (0.1) until 2026-12-24; 0.03 leaves the first
+        reference 20+ ms to reach the controller before it is due.
     gap_s (float): pause between consecutive sentences [s].
     max_buffer_s (float): most motion scheduled ahead [s] (all sentences together); a sentence
         that does not fit whole is refused with a FAILED event before any of it plays.
@@ -90,6 +93,9 @@ PARAMETERS: dict[str, Param] = {
     "robot_model": Param("", "robot MJCF path; empty = the embedded G1 + Wuji hands"),
     "reference_rate_hz": Param(0.0, "0 = motion fps [Hz]", min=0.0),
     "lead_s": Param(0.1, "publish lead [s]", min=0.0),
+    "start_delay_s": Param(
+        0.03, "least time from scheduling a frame to its stamp; <= lead_s [s]", min=0.0
+    ),
     "gap_s": Param(0.3, "pause between sentences [s]", min=0.0),
     "max_buffer_s": Param(300.0, "most motion scheduled ahead [s]", positive=True),
     "token_timeout_s": Param(10.0, "fail a sentence whose tokens stop short [s]", positive=True),
@@ -150,6 +156,7 @@ class RetargetNode(Node):
             scheduler=ReferenceScheduler(
                 rate,
                 lead=float(p["lead_s"]),
+                start_delay=min(float(p["start_delay_s"]), float(p["lead_s"])),
                 gap=float(p["gap_s"]),
                 max_frames=max(1, round(rate * float(p["max_buffer_s"]))),
                 policy=policy,
@@ -160,7 +167,11 @@ class RetargetNode(Node):
             clock=self._now,
             token_timeout=float(p["token_timeout_s"]),
             first_frames=int(p["first_frames"]),
+            on_scheduled=lambda: self._wake.trigger(),
         )
+        # frames already due when the worker schedules them go out at once: the worker wakes
+        # the executor, which runs _tick on this node's thread (not at the next timer tick)
+        self._wake = self.create_guard_condition(self._tick)
         self.service.start()
         self._pub_ref = self.create_publisher(
             JointState, T.JOINT_REFERENCE, T.qos_profile(T.JOINT_REFERENCE)

@@ -8,7 +8,8 @@ interpolate towards.
 
 Rules (tested):
 
-- an utterance starts at ``max(now + lead, end of the previous utterance + gap)``: sentences
+- an utterance starts at ``max(now + start_delay, end of the previous utterance + gap)``
+  (``start_delay`` <= ``lead``, by default equal): sentences
   never overlap and keep their order;
 - if frames arrive late (the decoder fell behind the schedule), the rest of the utterance is
   shifted later by the delay, so spacing stays exactly ``1 / fps`` (a stall, never a jump);
@@ -116,6 +117,12 @@ class ReferenceScheduler:
     Args:
         fps: reference rate [frames/s] (the motion fps).
         lead: publish each frame this long before its stamp [s].
+        start_delay: the least time from scheduling a frame to its stamp [s], at most
+            ``lead`` (default: ``lead``): an utterance starts ``start_delay`` after it is
+            admitted on an idle schedule, and a frame that comes later than that is late (the
+            rest of its utterance shifts, a stall). Below ``lead``, a new sentence's first
+            frames go out at once and the robot starts sooner; later frames still go out
+            ``lead`` ahead whenever they are ready in time.
         gap: pause between consecutive utterances [s].
         max_frames: bound on buffered frames (all utterances together). An utterance that
             announces its length at ``begin`` reserves that many frames: it is refused whole
@@ -132,6 +139,7 @@ class ReferenceScheduler:
         fps: float,
         *,
         lead: float = 0.1,
+        start_delay: float | None = None,
         gap: float = 0.3,
         max_frames: int = 24 * 300,
         policy: LagPolicy | None = None,
@@ -141,6 +149,9 @@ class ReferenceScheduler:
             raise ValueError(f"fps must be > 0, got {fps}")
         self.fps = float(fps)
         self.lead = float(lead)
+        self.start_delay = self.lead if start_delay is None else float(start_delay)
+        if not 0.0 <= self.start_delay <= self.lead:
+            raise ValueError(f"start_delay must be in [0, lead = {lead}], got {start_delay}")
         self.gap = float(gap)
         self.max_frames = int(max_frames)
         self.policy = policy
@@ -182,7 +193,7 @@ class ReferenceScheduler:
     def _next_start(self, now: float, gap: float) -> float:
         """Earliest start of a new utterance: after everything scheduled or reserved."""
         busy = self._end_of_schedule + self._outstanding() / self.fps
-        return max(now + self.lead, busy + gap)
+        return max(now + self.start_delay, busy + gap)
 
     def begin(self, utterance_id: str, now: float, *, expected_frames: int | None = None) -> float:
         """Open an utterance without an arrival time (no lag bound); returns its start [s].
@@ -342,7 +353,8 @@ class ReferenceScheduler:
             if not (sp.closed and sp.start - self.lead > now) or other in self._open:
                 t_free = sp.end  # playing or still streaming: stays where it is
                 continue
-            earliest = now + self.lead if t_free is None else max(now + self.lead, t_free + sp.gap)
+            soonest = now + self.start_delay
+            earliest = soonest if t_free is None else max(soonest, t_free + sp.gap)
             shift = min(0.0, earliest - sp.start)
             if shift < 0:
                 self._queue = deque(
@@ -389,10 +401,10 @@ class ReferenceScheduler:
         ripple) and make the fingers overshoot their references' speed less."""
         t_start, k = self._open[uid]
         stamp = t_start + k / self.fps
-        if stamp - self.lead < now:  # late: shift the rest of the utterance (a stall)
-            shift = now + self.lead - stamp
+        if stamp - self.start_delay < now:  # late: shift the rest of the utterance (a stall)
+            shift = now + self.start_delay - stamp
             t_start += shift
-            stamp = now + self.lead
+            stamp = now + self.start_delay
             if k > 0:  # the first frame's delay is the start, not a stall in the motion
                 total, count = self._stalls.get(uid, (0.0, 0))
                 self._stalls[uid] = (total + shift, count + 1)

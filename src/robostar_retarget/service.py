@@ -146,6 +146,9 @@ class RetargetService:
         first_frames: an utterance's first this many frames are retargeted and scheduled on
             their own before the rest of its first chunk, so its first reference goes out
             sooner (0 = the whole chunk at once).
+        on_scheduled: called on the worker after each batch of frames is scheduled, so the
+            node can hand out what is already due at once instead of at its next timer tick
+            (it must only wake the node's own thread: :meth:`tick` stays the one reader).
     """
 
     def __init__(
@@ -160,6 +163,7 @@ class RetargetService:
         speller: Fingerspeller | None = None,
         token_timeout: float = 10.0,
         first_frames: int = 4,
+        on_scheduled: Callable[[], None] | None = None,
     ) -> None:
         if not token_timeout > 0:
             raise ValueError(f"token_timeout must be > 0 [s], got {token_timeout}")
@@ -171,6 +175,7 @@ class RetargetService:
         self.scheduler = scheduler
         self._on_event = on_event
         self._on_decoded = on_decoded
+        self._on_scheduled = on_scheduled
         self._clock = clock
         self._lock = threading.Lock()
         self._work: queue.Queue[tuple | None] = queue.Queue()
@@ -311,6 +316,8 @@ class RetargetService:
         q = self._retarget(motion, first)
         with self._lock:
             self.scheduler.push(utt.uid, q, self._clock())
+        if self._on_scheduled is not None:
+            self._on_scheduled()
         if admission is not None:
             for d in admission.dropped:
                 self._failed.add(d.utterance_id)  # its frames are gone: no FINISHED

@@ -340,3 +340,30 @@ def test_the_first_frames_are_retargeted_and_scheduled_before_the_rest() -> None
     want = [t for t in [3, 1, 4, 1, 5, 9] for _ in range(4)]
     assert [round(f.positions[0] * 100) for f in out] == want
     assert "first 4 frames scheduled" in events[0][3]
+
+
+def test_on_scheduled_fires_when_frames_are_scheduled_and_they_are_due_at_once() -> None:
+    """The node's wake-up: the worker calls on_scheduled after each scheduled batch; with a
+    start delay below the lead the first frames are already due when it fires (no tick to wait
+    for), and every frame is handed out exactly once."""
+    events, decoded, due_at_wake = [], [], []
+    svc: RetargetService | None = None
+
+    def woke() -> None:
+        due_at_wake.append(svc.tick())
+
+    sched = ReferenceScheduler(240.0, lead=0.1, start_delay=0.01, gap=0.0)
+    svc = make(events, decoded, scheduler=sched, on_scheduled=woke)
+    finest = [3, 1, 4, 1, 5, 9, 2, 6]
+    for c in chunks("u1", finest, [4, 8]):
+        svc.submit_tokens(c)
+    assert wait_for(lambda: any(e[0] == 1 for e in events))  # STARTED
+    first_batch = due_at_wake[0]
+    assert len(first_batch) > 0 and first_batch[0].index == 0
+    assert wait_for(lambda: len(decoded) == 1)  # the worker has scheduled the whole pyramid
+    out = [f for batch in due_at_wake for f in batch]
+    out += run_until(svc, 32 - len(out))
+    svc.stop()
+    out += svc.tick()
+    assert [f.index for f in out] == list(range(32))
+    assert out[-1].last

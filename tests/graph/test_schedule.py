@@ -126,3 +126,32 @@ def test_unannounced_pushes_cannot_take_reserved_frames() -> None:
     with pytest.raises(ScheduleError, match="buffer full"):
         s.push("clip", frames(11), now=0.0)  # only 10 are not reserved by "a"
     s.push("clip", frames(10), now=0.0)
+
+
+def test_a_start_delay_below_the_lead_starts_sooner_and_releases_the_first_frames_at_once() -> None:
+    """start_delay 0.03 with lead 0.25: on an idle schedule the first frame is stamped 0.03 s
+    after admission and is due at once, with every frame whose stamp is within the lead; the
+    rest still goes out 0.25 s before its stamp, and a frame that comes too late for the start
+    delay stalls the utterance by exactly its lateness."""
+    s = ReferenceScheduler(24.0, lead=0.25, start_delay=0.03)
+    assert s.begin("a", now=10.0) == pytest.approx(10.03)
+    s.push("a", frames(20), now=10.0)
+    now = s.due(10.0)
+    assert [f.index for f in now] == list(range(6))  # stamps 10.03 .. 10.24: within 0.25
+    assert now[0].stamp == pytest.approx(10.03)
+    later = s.due(10.03 + 6 / 24 - 0.25 + 1e-9)
+    assert [f.index for f in later] == [6]
+    # the next frames come 0.2 s after their stamp minus the start delay: a 0.2 s stall
+    t_late = 10.03 + 19 / 24 - 0.03 + 0.2
+    s.push("a", frames(3), now=t_late)
+    s.end("a", now=t_late)
+    rest = drain(s, 10.4, 12.0)
+    assert rest[-1].stalls == 1
+    assert rest[-1].stall_s == pytest.approx(0.2, abs=1e-9)
+    stamps = [f.stamp for f in [*now, *later, *rest]]
+    assert np.all(np.diff(stamps) >= 1 / 24.0 - 1e-9)
+
+
+def test_start_delay_above_the_lead_is_refused() -> None:
+    with pytest.raises(ValueError, match="start_delay"):
+        ReferenceScheduler(24.0, lead=0.1, start_delay=0.2)
