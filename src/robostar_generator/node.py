@@ -8,6 +8,10 @@ Thin ROS shell over :class:`robostar_generator.service.GeneratorService` (queue 
 Parameters (declared read-only with descriptions and constraints, see ``PARAMETERS``):
     checkpoint (str): generator checkpoint directory; "" = the embedded default model.
     device (str): torch device, "cpu" or "cuda[:n]".
+    torch_threads (int): torch CPU threads of this node (1; 0 = torch's default, one per
+        core). The graph's nodes share the cores: on this project's 2-core machine with one
+        core busy, two threads made the first chunk 226 ms instead of 52 ms (median of 10
+        sentences), and in the live graph the first chunk took ~110 ms against ~46 ms alone.
     max_length (int): cap on the finest-scale length L_M [tokens]; 0 = the model's maximum.
     retrieval (bool): serialise dictionary sign cues into the prompt (paper appendix A.2).
     fingerspell (bool): words the sign dictionary lacks (names, numbers) are fingerspelled:
@@ -70,6 +74,7 @@ def default_checkpoint() -> Path:
 PARAMETERS: dict[str, Param] = {
     "checkpoint": Param("", "generator checkpoint dir; empty = the embedded default"),
     "device": Param("cpu", "torch device"),
+    "torch_threads": Param(1, "torch CPU threads; 0 = torch's default (one per core)", min=0),
     "max_length": Param(0, "cap on L_M [tokens], 0 = none", min=0),
     "retrieval": Param(True, "dictionary sign cues"),
     "fingerspell": Param(True, "fingerspell words the dictionary lacks"),
@@ -95,8 +100,12 @@ class GeneratorNode(Node):
         super().__init__("robostar_generator")
         p = declare_parameters(self, PARAMETERS)
 
+        import torch
+
         from robostar_generator.model import SignGenerator
 
+        if p["torch_threads"] > 0:
+            torch.set_num_threads(int(p["torch_threads"]))
         ckpt = Path(p["checkpoint"]) if p["checkpoint"] else default_checkpoint()
         self.generator = SignGenerator.load(ckpt, device=p["device"])
         self.known = known_word_test(self.generator) if p["fingerspell"] else None

@@ -39,6 +39,8 @@ Parameters:
     first_frames (int): a sentence's first this many frames are retargeted and scheduled before
         the rest of its first chunk, so its first reference goes out sooner (0 = whole chunk).
     device (str): torch device of the token decoder.
+    torch_threads (int): torch CPU threads of the token decoder (1; 0 = torch's default, one
+        per core): the graph's nodes share the cores (see the generator node's parameter).
     blend_from_measured (bool): subscribe /joint_states and start each sentence from the
         measured pose (the retargeter blends from it), so the controller's safety ramp-in
         has almost nothing left to do.
@@ -108,6 +110,7 @@ PARAMETERS: dict[str, Param] = {
     "min_gap_s": Param(0.1, "pause before a sentence at max_tempo [s]", min=0.0),
     "first_frames": Param(4, "frames retargeted and scheduled first, alone", min=0),
     "device": Param("cpu", "token decoder device"),
+    "torch_threads": Param(1, "token decoder CPU threads; 0 = torch's default", min=0),
     "blend_from_measured": Param(
         True, "start each sentence from the measured pose on /joint_states"
     ),
@@ -211,6 +214,10 @@ class RetargetNode(Node):
                 "(motion clips on /robostar/motion still play)"
             )
             return None
+        if p["torch_threads"] > 0:
+            import torch
+
+            torch.set_num_threads(int(p["torch_threads"]))
         factory, self.tokenizer_vocab = load_stream_decoder(path, device=p["device"])
         self.get_logger().info(f"token decoder from {path}")
         return factory
