@@ -460,6 +460,10 @@ class HandRetargeter:
                     pinch_boost=0.0,
                     neutral_weight=0.0,
                     temporal_weight=cfg.separation_weight,
+                    # to convergence: at the frame solver's tolerance a separation stopped
+                    # with fingers still up to 6 mm inside each other (measured on SynthSign)
+                    iterations=max(cfg.iterations, 50),
+                    tolerance=min(cfg.tolerance, 1e-9),
                 ),
             )
         start = np.clip(q, lo, hi)

@@ -118,6 +118,9 @@ def test_separate_moves_colliding_poses_only_and_within_bounds(rt):
     np.testing.assert_array_equal(out[clear], q[clear])
     after = np.minimum(*(c.min(axis=1) for c in col.clearances(segments(hm.forward(out)))))
     assert np.median(after[~clear]) > -5e-4 and after.min() > before.min()
+    # run to convergence: every pose ends within 0.15 mm of the margin (1.27 mm when the
+    # separation stopped at the solver's frame tolerance)
+    assert after[~clear].min() > hr.config.collision_margin - 1.5e-4
     step = 0.05
     boxed = hr.separate(q, lower=q - step, upper=q + step)
     assert np.all(np.abs(boxed - q) <= step + 1e-12)
@@ -150,7 +153,9 @@ def test_retargeted_hands_do_not_interpenetrate(rt, mode):
             depths.append(min(d, default=0.0))
     depths = np.array(depths)
     assert (depths < -1e-3).mean() < 0.02
-    assert depths.min() > -0.008
+    # the output stage's separation runs to convergence (it stopped early, leaving up to
+    # 5.7 mm (batch) and 4.2 mm (stream) on these sentences)
+    assert depths.min() > -0.003
 
 
 def test_arm_qp_hand_envelopes_follow_the_hand_pose(rt):
