@@ -19,6 +19,7 @@ the hand apart from each other and from the palm.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 from typing import Final
 
@@ -65,6 +66,14 @@ class HandRetargetConfig:
         separation_weight: weight of the squared joint change when a pose that the output
             stage (smoothing, velocity limits) moved into self-collision is separated again
             (:meth:`HandRetargeter.separate`) [1/rad^2].
+        sweep_samples: interior points at which the straight joint-space path between two
+            consecutive output poses (what a follower plays between two references) is
+            checked for self-collision (:meth:`HandRetargeter.path_clearance`); 0 turns the
+            check and the planning around (:meth:`HandRetargeter.plan_step`) off.
+        sweep_depth: a path counts as cutting through where it goes deeper than this into
+            the hand [m] (shallower passes are left to the finger's compliance).
+        route_samples: random waypoints (besides the structured ones) of a route around.
+        route_seed: seed of those waypoints (a route is reproducible).
         compiled: use the numba kernel (:mod:`hand_kernel`) when numba is installed (same
             result as the numpy path, about 10x faster); False forces numpy.
     """
@@ -84,6 +93,10 @@ class HandRetargetConfig:
     collision_weight: float = 1000.0
     collision_margin: float = 0.002
     separation_weight: float = 1.0
+    sweep_samples: int = 3
+    sweep_depth: float = 0.003
+    route_samples: int = 12
+    route_seed: int = 0
     compiled: bool = True
 
 
@@ -428,14 +441,20 @@ class HandRetargeter:
         return dc
 
     def separate(
-        self, q: np.ndarray, *, lower: np.ndarray | None = None, upper: np.ndarray | None = None
+        self,
+        q: np.ndarray,
+        *,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+        iterations: int | None = None,
     ) -> np.ndarray:
         """Move (B, 20) hand poses [rad] the least so that no checked pair is closer than
         ``collision_margin`` (:mod:`hand_collision`), within ``lower``/``upper`` ((20,) or
         (B, 20) [rad]; default the joint limits; a caller passes its velocity-limited box).
 
         The objective is the self-collision hinges plus ``separation_weight`` times the
-        squared change [1/rad^2]; poses already clear are returned unchanged.
+        squared change [1/rad^2]; poses already clear are returned unchanged. It runs to
+        convergence unless ``iterations`` caps the Levenberg-Marquardt steps.
         """
         q = np.atleast_2d(np.asarray(q, dtype=float))
         cfg = self.config
@@ -467,7 +486,140 @@ class HandRetargeter:
                 ),
             )
         start = np.clip(q, lo, hi)
-        return self._separator._gauss_newton(tgt, start, q, bounds=(lo, hi))[0]
+        return self._separator._gauss_newton(tgt, start, q, bounds=(lo, hi), iterations=iterations)[
+            0
+        ]
+
+    def clearance(self, q: np.ndarray) -> np.ndarray:
+        """Smallest self-collision clearance [m] of (B, 20) poses [rad], (B,) (``inf`` when
+        no pair is checked)."""
+        seg = segments(self.hand.forward(q))
+        col = self.hand.collision
+        if hand_kernel.AVAILABLE:  # compiled: the same distances, reduced in place
+            out = np.empty(seg.shape[0])
+            hand_kernel.min_clearance(
+                np.ascontiguousarray(seg), col.pairs, col.palm_points, col.palm_s,
+                col.palm_center, col.palm_rotation, col.palm_half, col.radii, out,
+            )  # fmt: skip
+            return out
+        pair_c, palm_c = col.clearances(seg)
+        return np.minimum(pair_c.min(axis=1, initial=np.inf), palm_c.min(axis=1, initial=np.inf))
+
+    def path_clearance(
+        self, q0: np.ndarray, q1: np.ndarray, *, samples: int | None = None
+    ) -> np.ndarray:
+        """Smallest self-collision clearance [m] on (B, 20) straight joint-space paths from
+        ``q0`` to ``q1`` [rad], at ``samples`` (default ``sweep_samples``) evenly spaced
+        interior points, (B,); ``inf`` with no interior point or no checked pair."""
+        q0, q1 = np.atleast_2d(q0), np.atleast_2d(q1)
+        B = max(q0.shape[0], q1.shape[0])
+        S = self.config.sweep_samples if samples is None else samples
+        if S <= 0 or self.hand.collision.n_rows == 0:
+            return np.full(B, np.inf)
+        s = np.arange(1, S + 1) / (S + 1)
+        q = (q0[:, None] + s[None, :, None] * (q1 - q0)[:, None]).reshape(-1, 20)
+        return self.clearance(q).reshape(B, S).min(axis=1)
+
+    def plan_step(
+        self,
+        prev: np.ndarray,
+        q: np.ndarray,
+        *,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The next output pose from ``prev`` (20,) toward ``q`` (20,) [rad] that does not
+        cut through the hand on the way.
+
+        Two clear consecutive poses can still have a finger pass through another between
+        them (a thumb crossing the fingertips while the fingers curl, at the thumb's speed
+        limit): a follower, and the real hand, would jam there. Where the straight path goes
+        deeper than ``sweep_depth`` into the hand (:meth:`path_clearance`; shallower passes
+        are left to the fingers' compliance), a route is planned on a small roadmap: the
+        two poses, the combinations of the thumb and of the fingers at ``prev``, at ``q`` and
+        straight (neutral), and ``route_samples`` random poses near the midpoint pushed clear
+        (:meth:`separate`); edges are the clear straight paths (checked at twice the
+        ``sweep_samples``), the shortest route in joint distance wins. The pose returned lies
+        on the route's first edge, as far as ``lower``/``upper`` (the caller's velocity box,
+        default the joint limits) allow; the next call plans again from there. With no route,
+        or where ``prev`` itself is not clear, ``q`` is returned (nothing better is known).
+        """
+        prev = np.asarray(prev, dtype=float).reshape(20)
+        q = np.asarray(q, dtype=float).reshape(20)
+        depth = self.config.sweep_depth
+        if self.config.sweep_samples <= 0 or self.path_clearance(prev, q)[0] >= -depth:
+            return q.copy()
+        margin = self.config.collision_margin
+        if self.clearance(prev[None])[0] < 0.5 * margin:
+            return q.copy()
+        thumb = slice(0, N_FINGER_JOINTS)
+        fingers = slice(N_FINGER_JOINTS, 20)
+        nodes = [prev, q]
+        for t_src in (prev, q, self.hand.neutral):
+            for f_src in (prev, q, self.hand.neutral):
+                v = np.empty(20)
+                v[thumb], v[fingers] = t_src[thumb], f_src[fingers]
+                nodes.append(v)
+        rng = np.random.default_rng(self.config.route_seed)
+        mid = 0.5 * (prev + q)
+        spread = 0.5 * np.abs(q - prev) + 0.1
+        if self.config.route_samples > 0:
+            near = mid + rng.normal(size=(self.config.route_samples, 20)) * spread
+            near = np.clip(near, self.hand.lower, self.hand.upper)
+            nodes += list(self.separate(near, iterations=5))  # roughly: unclear ones dropped
+        V = np.clip(np.stack(nodes), self.hand.lower, self.hand.upper)
+        ok = self.clearance(V) >= 0.5 * margin
+        ok[:2] = True
+        V = V[ok]
+        route = self._route(V, samples=2 * self.config.sweep_samples)
+        if route is None:
+            return q.copy()
+        first = route[1]
+        d = V[first] - prev
+        lo = self.hand.lower if lower is None else np.maximum(lower, self.hand.lower)
+        hi = self.hand.upper if upper is None else np.minimum(upper, self.hand.upper)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(d > 0, (hi - prev) / d, np.where(d < 0, (lo - prev) / d, np.inf))
+        s = float(np.clip(room.min(initial=1.0), 0.0, 1.0))
+        return prev + s * d
+
+    def _route(self, V: np.ndarray, *, samples: int) -> list[int] | None:
+        """Shortest route (node indices) from node 0 to node 1 of the roadmap ``V`` (N, 20)
+        whose straight edges are clear; lazily: the shortest route in joint distance is
+        found, its unchecked edges checked in order, a blocked edge removed and the search
+        repeated (edges are checked only where a route needs them). None: no route."""
+        N = len(V)
+        W = np.linalg.norm(V[:, None] - V[None], axis=-1)
+        np.fill_diagonal(W, np.inf)
+        checked = np.zeros((N, N), bool)
+        while True:
+            dist, back, done = np.full(N, np.inf), np.full(N, -1), np.zeros(N, bool)
+            dist[0] = 0.0
+            while True:  # Dijkstra on the dense graph
+                u = int(np.argmin(np.where(done, np.inf, dist)))
+                if done[u] or not np.isfinite(dist[u]) or u == 1:
+                    break
+                done[u] = True
+                alt = dist[u] + W[u]
+                better = alt < dist
+                dist[better], back[better] = alt[better], u
+            if not np.isfinite(dist[1]):
+                return None
+            route = [1]
+            while route[-1] != 0:
+                route.append(int(back[route[-1]]))
+            route.reverse()
+            blocked = False
+            for u, v in itertools.pairwise(route):
+                if checked[u, v]:
+                    continue
+                checked[u, v] = checked[v, u] = True
+                if self.path_clearance(V[u], V[v], samples=samples)[0] < 0.0:
+                    W[u, v] = W[v, u] = np.inf
+                    blocked = True
+                    break
+            if not blocked:
+                return route
 
     def _gauss_newton(self, tgt, q, prev, *, iterations: int | None = None, bounds=None):
         """Bounded damped Gauss-Newton from (B, 20) ``q``; returns (q, objective (B,)).

@@ -430,3 +430,81 @@ def _forward_py(
 
 
 forward = numba.njit(cache=True, fastmath=False)(_forward_py) if AVAILABLE else _forward_py
+
+
+def _min_clearance_py(
+    seg: np.ndarray,  # (B, 5, 4, 2, 3) phalanx segment end points [m] (hand_collision.segments)
+    pairs: np.ndarray,  # (P, 4) int [f, i, g, j]
+    palm_pts: np.ndarray,  # (Q, 2) int [f, i]
+    palm_s: np.ndarray,  # (Q,)
+    palm_c: np.ndarray,  # (3,)
+    palm_R: np.ndarray,  # (3, 3) box axes (columns)
+    palm_h: np.ndarray,  # (3,)
+    radii: np.ndarray,  # (5, 4)
+    out: np.ndarray,  # out (B,) smallest clearance [m] (inf with no pair or point)
+) -> None:
+    """``HandCollisionModel.clearances`` reduced to its minimum per pose: the same segment
+    distance (Ericson 2005) and signed palm-box distance, without the (B, P) arrays."""
+    B = seg.shape[0]
+    pl = np.zeros(3)
+    for b in range(B):
+        best = np.inf
+        for p_ in range(pairs.shape[0]):
+            f, i, g, j = pairs[p_, 0], pairs[p_, 1], pairs[p_, 2], pairs[p_, 3]
+            a_ = 0.0
+            e_ = 0.0
+            f_ = 0.0
+            c_ = 0.0
+            b_ = 0.0
+            for x in range(3):
+                d1 = seg[b, f, i, 1, x] - seg[b, f, i, 0, x]
+                d2 = seg[b, g, j, 1, x] - seg[b, g, j, 0, x]
+                rr = seg[b, f, i, 0, x] - seg[b, g, j, 0, x]
+                a_ += d1 * d1
+                e_ += d2 * d2
+                f_ += d2 * rr
+                c_ += d1 * rr
+                b_ += d1 * d2
+            a_ = max(a_, 1e-18)
+            e_ = max(e_, 1e-18)
+            den = a_ * e_ - b_ * b_
+            s_ = min(max((b_ * f_ - c_ * e_) / max(den, 1e-30), 0.0), 1.0) if den > 1e-14 else 0.0
+            t_ = (b_ * s_ + f_) / e_
+            if t_ < 0.0:
+                s_ = min(max(-c_ / a_, 0.0), 1.0)
+            elif t_ > 1.0:
+                s_ = min(max((b_ - c_) / a_, 0.0), 1.0)
+            t_ = min(max(t_, 0.0), 1.0)
+            dist = 0.0
+            for x in range(3):
+                pa = seg[b, f, i, 0, x] + s_ * (seg[b, f, i, 1, x] - seg[b, f, i, 0, x])
+                pb = seg[b, g, j, 0, x] + t_ * (seg[b, g, j, 1, x] - seg[b, g, j, 0, x])
+                dist += (pa - pb) ** 2
+            clr = np.sqrt(dist) - radii[f, i] - radii[g, j]
+            if clr < best:
+                best = clr
+        for p_ in range(palm_pts.shape[0]):
+            f, i, sq = palm_pts[p_, 0], palm_pts[p_, 1], palm_s[p_]
+            for x in range(3):
+                pl[x] = 0.0
+            for y in range(3):
+                py = (1.0 - sq) * seg[b, f, i, 0, y] + sq * seg[b, f, i, 1, y] - palm_c[y]
+                for x in range(3):
+                    pl[x] += palm_R[y, x] * py
+            outside = 0.0
+            depth = np.inf
+            for x in range(3):
+                cl = min(max(pl[x], -palm_h[x]), palm_h[x])
+                outside += (pl[x] - cl) ** 2
+                depth = min(depth, palm_h[x] - abs(pl[x]))
+            outside = np.sqrt(outside)
+            d = outside if outside > 1e-12 else -depth
+            clr = d - radii[f, i]
+            if clr < best:
+                best = clr
+        out[b] = best
+
+
+min_clearance = (
+    numba.njit(cache=True, fastmath=False)(_min_clearance_py) if AVAILABLE else _min_clearance_py
+)

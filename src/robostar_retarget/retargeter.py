@@ -334,7 +334,12 @@ class Retargeter:
         seg = self._hand_segments(q)  # every frame's fingers at once
         for t in range(T):
             if valid[t]:
-                self._fit_envelopes(q[t], {side: s[t] for side, s in seg.items()})
+                # the envelopes cover the hand's motion into this frame (from the last one)
+                self._fit_envelopes(
+                    q[t],
+                    {side: s[t] for side, s in seg.items()},
+                    also={side: s[max(t - 1, 0)] for side, s in seg.items()},
+                )
                 sol = self._solve_arm(
                     targets.elbow[t], targets.wrist[t], targets.wrist_rotation[t], fps
                 )
@@ -462,7 +467,12 @@ class Retargeter:
             hands = self._solve_hands(tg.hand[t : t + 1], q_prev=prev, select="evaluate")
             for side, (q_h, _) in hands.items():
                 q[self.hand_index[side]] = q_h[0]
-            self._fit_envelopes(q)
+            seg = self._hand_segments(np.stack([q, self._q]))  # this frame and the last output
+            self._fit_envelopes(
+                q,
+                {side: s[0] for side, s in seg.items()},
+                also={side: s[1] for side, s in seg.items()},
+            )
         sol = self._solve_arm(tg.elbow[t], tg.wrist[t], tg.wrist_rotation[t], fps)
         q[self.arm.spec_index] = sol.q
         self._q_solved = q
@@ -517,14 +527,26 @@ class Retargeter:
             for side, solver in self.hands.items()
         }
 
-    def _fit_envelopes(self, q: np.ndarray, seg: dict[str, np.ndarray] | None = None) -> None:
+    def _fit_envelopes(
+        self,
+        q: np.ndarray,
+        seg: dict[str, np.ndarray] | None = None,
+        *,
+        also: dict[str, np.ndarray] | None = None,
+    ) -> None:
         """Resize the arm QP's hand proxies to the hand joints of the (n,) pose ``q`` (or to
-        its precomputed (5, 4, 2, 3) segments ``seg`` per side)."""
+        its precomputed (5, 4, 2, 3) segments ``seg`` per side), and to cover the segments
+        ``also`` as well (the hand's pose a frame earlier: the fingers move on the way, and
+        the output stage may take the hand around rather than straight, see
+        :meth:`HandRetargeter.plan_step`)."""
         if seg is None:
             seg = {side: s[0] for side, s in self._hand_segments(q[None]).items()}
         for side, solver in self.hands.items():
             radius = float(solver.hand.collision.radii.max())
-            self.arm.set_hand_envelope(side, seg[side][1:, 1:], seg[side][0, 1:], radius)
+            poses = [seg[side]] + ([also[side]] if also is not None else [])
+            fingers = np.concatenate([p[1:, 1:].reshape(-1, 3) for p in poses])
+            thumb = np.concatenate([p[0, 1:].reshape(-1, 3) for p in poses])
+            self.arm.set_hand_envelope(side, fingers, thumb, radius)
 
     def _separate_hands(self, q: np.ndarray, prev: np.ndarray, step: np.ndarray) -> np.ndarray:
         """(B, n) output poses whose hands the output stage moved into self-collision ->
@@ -533,7 +555,10 @@ class Retargeter:
         for side, solver in self.hands.items():
             idx = self.hand_index[side]
             p = np.asarray(prev)[..., idx]
-            q[:, idx] = solver.separate(q[:, idx], lower=p - step[idx], upper=p + step[idx])
+            lo, hi = p - step[idx], p + step[idx]
+            q[:, idx] = solver.separate(q[:, idx], lower=lo, upper=hi)
+            if q.shape[0] == 1 and np.ndim(p) == 1:  # one output frame: keep its path clear
+                q[0, idx] = solver.plan_step(p, q[0, idx], lower=lo, upper=hi)
         return q
 
 

@@ -127,6 +127,86 @@ def test_separate_moves_colliding_poses_only_and_within_bounds(rt):
     assert np.all((boxed >= hm.lower) & (boxed <= hm.upper))
 
 
+def test_compiled_clearance_is_the_numpy_one(rt):
+    """``HandRetargeter.clearance`` (numba kernel when installed) against the numpy
+    clearances of every pair and palm point, reduced here."""
+    hr = rt.hands["right"]
+    q = np.random.default_rng(3).uniform(hr.hand.lower, hr.hand.upper, (500, 20))
+    pair_c, palm_c = hr.hand.collision.clearances(segments(hr.hand.forward(q)))
+    expected = np.minimum(pair_c.min(axis=1), palm_c.min(axis=1))
+    assert (expected < 0).any() and (expected > 0).any()
+    np.testing.assert_allclose(hr.clearance(q), expected, rtol=0, atol=1e-12)
+
+
+def test_path_clearance_is_its_worst_interior_sample(rt):
+    hr = rt.hands["right"]
+    rng = np.random.default_rng(7)
+    a, b = rng.uniform(hr.hand.lower, hr.hand.upper, (2, 16, 20))
+    np.testing.assert_allclose(hr.path_clearance(a, a), hr.clearance(a))
+    for S in (1, 3, 6):
+        inner = [hr.clearance(a + k / (S + 1) * (b - a)) for k in range(1, S + 1)]
+        np.testing.assert_allclose(hr.path_clearance(a, b, samples=S), np.min(inner, axis=0))
+
+
+def _cut_through_pairs(hr, n=4000, seed=11):
+    """Clear pose pairs half a random step apart, and which of their straight paths cut
+    through the hand."""
+    margin = hr.config.collision_margin
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(hr.hand.lower, hr.hand.upper, (n, 20))
+    q = q[hr.clearance(q) > margin]
+    m = len(q) // 2
+    prev, nxt = q[:m], q[:m] + 0.5 * (q[m : 2 * m] - q[:m])
+    keep = hr.clearance(nxt) > margin
+    prev, nxt = prev[keep], nxt[keep]
+    return prev, nxt, hr.path_clearance(prev, nxt) < -hr.config.sweep_depth
+
+
+def test_plan_step_goes_around_and_arrives(rt):
+    """Two clear poses whose straight path cuts through the hand (deeper than
+    ``sweep_depth``): each planned step is clear (checked at four times the samples of the
+    check), stays in the caller's box, and the hand reaches the target within a few frames;
+    clear paths are left alone."""
+    hr = rt.hands["right"]
+    prev, nxt, through = _cut_through_pairs(hr)
+    assert through.sum() >= 10 and (~through).any()
+    for k in np.flatnonzero(~through)[:10]:
+        np.testing.assert_array_equal(hr.plan_step(prev[k], nxt[k]), nxt[k])
+    box = 0.3  # [rad] per frame
+    depth = hr.config.sweep_depth
+    arrived = 0
+    for k in np.flatnonzero(through):
+        cur = prev[k]
+        for _ in range(12):
+            # as the output stage: the step velocity-limited and separated, then planned
+            lo, hi = cur - box, cur + box
+            goal = hr.separate(np.clip(nxt[k], lo, hi)[None], lower=lo, upper=hi)[0]
+            out = hr.plan_step(cur, goal, lower=lo, upper=hi)
+            if np.array_equal(out, goal) and hr.path_clearance(cur, out)[0] < -depth:
+                break  # no route: the step as planned (counted as not arrived)
+            assert np.all(np.abs(out - cur) <= box + 1e-9)
+            assert hr.path_clearance(cur, out, samples=12)[0] > -depth - 1e-3
+            cur = out
+            if np.abs(cur - nxt[k]).max() < 1e-3:
+                arrived += 1
+                break
+    assert arrived >= 0.8 * through.sum(), (arrived, int(through.sum()))
+
+
+def test_streamed_hands_do_not_cut_through_themselves_between_frames(rt):
+    """Validation sentence 13 of SynthSign: in one frame the right thumb crosses the middle
+    fingertip while the fingers curl; both frames are clear, the straight path between them
+    went 15 mm through (the simulated thumb jammed there)."""
+    from robostar_data.synth.corpus import SynthSign
+
+    m = SynthSign(seed=0).split("val")[13]
+    rt.reset()
+    P = np.stack([r.positions for r in rt.retarget_frames(m.data, fps=m.fps)])
+    for side, hr in rt.hands.items():
+        q = P[:, rt.hand_index[side]]
+        assert hr.path_clearance(q[:-1], q[1:]).min() > -1e-3
+
+
 @pytest.mark.parametrize("mode", ["batch", "stream"])
 def test_retargeted_hands_do_not_interpenetrate(rt, mode):
     """MuJoCo's collision (not ours) on SynthSign test sentences: without the hinges 56-63 %
@@ -183,4 +263,29 @@ def test_arm_qp_hand_envelopes_follow_the_hand_pose(rt):
     assert np.ptp(np.array(centres), axis=0).max() > 0.01  # the thumb proxy moved
     g = arm._envelopes[(side, "thumb")]
     assert arm.model.geom_rbound[g] >= np.linalg.norm(arm.model.geom_size[g])
+    rt.reset()
+
+
+def test_streamed_hand_envelopes_cover_the_motion_into_the_frame(rt):
+    """While streaming, the arm QP's proxies of a hand hold its fingers of the last output
+    frame as well as those of the frame being solved: the fingers move on the way between the
+    two (and may be taken around, not straight), and the other arm must keep clear of all of
+    it."""
+    from robostar_data.synth.corpus import SynthSign
+
+    m = SynthSign(seed=0).split("val")[13]
+    rt.reset()
+    arm = rt.arm
+    for t in range(40):
+        before = rt._q.copy()
+        rt.retarget_frame(m.data[t], fps=m.fps)
+        for side, hr in rt.hands.items():
+            radius = float(hr.hand.collision.radii.max())
+            seg = segments(hr.hand.forward(before[rt.hand_index[side]][None]))[0]
+            for part, pts in (("fingers", seg[1:, 1:]), ("thumb", seg[0, 1:])):
+                g = arm._envelopes[(side, part)]
+                lo = arm.model.geom_pos[g] - arm.model.geom_size[g]
+                hi = arm.model.geom_pos[g] + arm.model.geom_size[g]
+                pts = pts.reshape(-1, 3)
+                assert np.all(pts - radius >= lo - 1e-9) and np.all(pts + radius <= hi + 1e-9)
     rt.reset()
