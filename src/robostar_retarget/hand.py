@@ -486,9 +486,10 @@ class HandRetargeter:
                 ),
             )
         start = np.clip(q, lo, hi)
-        return self._separator._gauss_newton(tgt, start, q, bounds=(lo, hi), iterations=iterations)[
-            0
-        ]
+        out, _ = self._separator._gauss_newton(
+            tgt, start, q, bounds=(lo, hi), iterations=iterations
+        )
+        return out
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """Smallest self-collision clearance [m] of (B, 20) poses [rad], (B,) (``inf`` when
