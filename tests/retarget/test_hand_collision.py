@@ -238,6 +238,17 @@ def test_retargeted_hands_do_not_interpenetrate(rt, mode):
     assert depths.min() > -0.003
 
 
+def _assert_in_envelopes(arm, side, seg, radius):
+    """Every phalanx capsule of one hand's (5, 4, 2, 3) segments lies in the arm QP's proxies
+    of that hand (fingers 2-5 box, thumb box)."""
+    for part, pts in (("fingers", seg[1:, 1:]), ("thumb", seg[0, 1:])):
+        g = arm._envelopes[(side, part)]
+        lo = arm.model.geom_pos[g] - arm.model.geom_size[g]
+        hi = arm.model.geom_pos[g] + arm.model.geom_size[g]
+        pts = pts.reshape(-1, 3)
+        assert np.all(pts - radius >= lo - 1e-9) and np.all(pts + radius <= hi + 1e-9)
+
+
 def test_arm_qp_hand_envelopes_follow_the_hand_pose(rt):
     """The arm QP's proxies of each hand are refitted to the frame's fingers and thumb: every
     phalanx capsule lies inside them, and a folded thumb moves its proxy out of the palm."""
@@ -252,13 +263,7 @@ def test_arm_qp_hand_envelopes_follow_the_hand_pose(rt):
         q = rt.neutral.copy()
         q[rt.hand_index[side]] = q_h
         rt._fit_envelopes(q)
-        seg = segments(hm.forward(q_h[None]))[0]
-        for part, pts in (("fingers", seg[1:, 1:]), ("thumb", seg[0, 1:])):
-            g = arm._envelopes[(side, part)]
-            lo = arm.model.geom_pos[g] - arm.model.geom_size[g]
-            hi = arm.model.geom_pos[g] + arm.model.geom_size[g]
-            pts = pts.reshape(-1, 3)
-            assert np.all(pts - radius >= lo - 1e-9) and np.all(pts + radius <= hi + 1e-9)
+        _assert_in_envelopes(arm, side, segments(hm.forward(q_h[None]))[0], radius)
         centres.append(arm.model.geom_pos[arm._envelopes[(side, "thumb")]].copy())
     assert np.ptp(np.array(centres), axis=0).max() > 0.01  # the thumb proxy moved
     g = arm._envelopes[(side, "thumb")]
@@ -282,10 +287,5 @@ def test_streamed_hand_envelopes_cover_the_motion_into_the_frame(rt):
         for side, hr in rt.hands.items():
             radius = float(hr.hand.collision.radii.max())
             seg = segments(hr.hand.forward(before[rt.hand_index[side]][None]))[0]
-            for part, pts in (("fingers", seg[1:, 1:]), ("thumb", seg[0, 1:])):
-                g = arm._envelopes[(side, part)]
-                lo = arm.model.geom_pos[g] - arm.model.geom_size[g]
-                hi = arm.model.geom_pos[g] + arm.model.geom_size[g]
-                pts = pts.reshape(-1, 3)
-                assert np.all(pts - radius >= lo - 1e-9) and np.all(pts + radius <= hi + 1e-9)
+            _assert_in_envelopes(arm, side, seg, radius)
     rt.reset()
