@@ -39,6 +39,41 @@ _normal_rate = (
 )
 
 
+def _closest_params_py(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Parameters ``s, t`` in [0, 1] of the closest points of segments ``a`` and ``b`` (each
+    (2, 3): start, end; positive length), as ``hand_collision.closest_parameters`` (Ericson,
+    *Real-Time Collision Detection*, 2005, 5.1.9) for one pair."""
+    a_ = 0.0
+    e_ = 0.0
+    f_ = 0.0
+    c_ = 0.0
+    b_ = 0.0
+    for x in range(3):
+        d1 = a[1, x] - a[0, x]
+        d2 = b[1, x] - b[0, x]
+        rr = a[0, x] - b[0, x]
+        a_ += d1 * d1
+        e_ += d2 * d2
+        f_ += d2 * rr
+        c_ += d1 * rr
+        b_ += d1 * d2
+    a_ = max(a_, 1e-18)
+    e_ = max(e_, 1e-18)
+    den = a_ * e_ - b_ * b_
+    s_ = min(max((b_ * f_ - c_ * e_) / den, 0.0), 1.0) if den > 1e-14 else 0.0
+    t_ = (b_ * s_ + f_) / e_
+    if t_ < 0.0:
+        s_ = min(max(-c_ / a_, 0.0), 1.0)
+    elif t_ > 1.0:
+        s_ = min(max((b_ - c_) / a_, 0.0), 1.0)
+    return s_, min(max(t_, 0.0), 1.0)
+
+
+_closest_params = (
+    numba.njit(cache=True, fastmath=False)(_closest_params_py) if AVAILABLE else _closest_params_py
+)
+
+
 def _gauss_newton_py(
     targets: np.ndarray,  # (B, 5, 3, 3) point targets (link3, link4, tip) [m]
     pinch: np.ndarray,  # (B, 4, 3) thumb-to-fingertip target vectors [m]
@@ -187,30 +222,7 @@ def _gauss_newton_py(
                 if dm > reach * reach:
                     r[57 + p_] = 0.0
                     continue
-                a_ = 0.0
-                e_ = 0.0
-                f_ = 0.0
-                c_ = 0.0
-                b_ = 0.0
-                for x in range(3):
-                    d1 = seg[f, i, 1, x] - seg[f, i, 0, x]
-                    d2 = seg[gg, j, 1, x] - seg[gg, j, 0, x]
-                    rr = seg[f, i, 0, x] - seg[gg, j, 0, x]
-                    a_ += d1 * d1
-                    e_ += d2 * d2
-                    f_ += d2 * rr
-                    c_ += d1 * rr
-                    b_ += d1 * d2
-                a_ = max(a_, 1e-18)
-                e_ = max(e_, 1e-18)
-                den = a_ * e_ - b_ * b_
-                s_ = min(max((b_ * f_ - c_ * e_) / den, 0.0), 1.0) if den > 1e-14 else 0.0
-                t_ = (b_ * s_ + f_) / e_
-                if t_ < 0.0:
-                    s_ = min(max(-c_ / a_, 0.0), 1.0)
-                elif t_ > 1.0:
-                    s_ = min(max((b_ - c_) / a_, 0.0), 1.0)
-                t_ = min(max(t_, 0.0), 1.0)
+                s_, t_ = _closest_params(seg[f, i], seg[gg, j])
                 dist = 0.0
                 for x in range(3):
                     hit_a[p_, x] = seg[f, i, 0, x] + s_ * (seg[f, i, 1, x] - seg[f, i, 0, x])
@@ -451,30 +463,7 @@ def _min_clearance_py(
         best = np.inf
         for p_ in range(pairs.shape[0]):
             f, i, g, j = pairs[p_, 0], pairs[p_, 1], pairs[p_, 2], pairs[p_, 3]
-            a_ = 0.0
-            e_ = 0.0
-            f_ = 0.0
-            c_ = 0.0
-            b_ = 0.0
-            for x in range(3):
-                d1 = seg[b, f, i, 1, x] - seg[b, f, i, 0, x]
-                d2 = seg[b, g, j, 1, x] - seg[b, g, j, 0, x]
-                rr = seg[b, f, i, 0, x] - seg[b, g, j, 0, x]
-                a_ += d1 * d1
-                e_ += d2 * d2
-                f_ += d2 * rr
-                c_ += d1 * rr
-                b_ += d1 * d2
-            a_ = max(a_, 1e-18)
-            e_ = max(e_, 1e-18)
-            den = a_ * e_ - b_ * b_
-            s_ = min(max((b_ * f_ - c_ * e_) / max(den, 1e-30), 0.0), 1.0) if den > 1e-14 else 0.0
-            t_ = (b_ * s_ + f_) / e_
-            if t_ < 0.0:
-                s_ = min(max(-c_ / a_, 0.0), 1.0)
-            elif t_ > 1.0:
-                s_ = min(max((b_ - c_) / a_, 0.0), 1.0)
-            t_ = min(max(t_, 0.0), 1.0)
+            s_, t_ = _closest_params(seg[b, f, i], seg[b, g, j])
             dist = 0.0
             for x in range(3):
                 pa = seg[b, f, i, 0, x] + s_ * (seg[b, f, i, 1, x] - seg[b, f, i, 0, x])
