@@ -283,6 +283,11 @@ def main(argv: list[str] | None = None) -> int:
         "--arm-min-distance", type=float, default=None,
         help="retargeter: arm QP collision margin between proxies [m] (default: its default)",
     )  # fmt: skip
+    parser.add_argument(
+        "--two-hand-distance", type=float, default=None,
+        help="retargeter: arm QP clearance between the two hands' phalanges [m] "
+        "(default: its default)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
 
     from robostar_data.synth import SynthSign
@@ -297,6 +302,10 @@ def main(argv: list[str] | None = None) -> int:
         config = replace(config, hand=replace(config.hand, collision_margin=args.hand_margin))
     if args.arm_min_distance is not None:
         config = replace(config, arm=replace(config.arm, minimum_distance=args.arm_min_distance))
+    if args.two_hand_distance is not None:
+        config = replace(
+            config, arm=replace(config.arm, two_hand_minimum_distance=args.two_hand_distance)
+        )
     report: dict = {
         "model": str(args.model or default_model_path()),
         "load_average_1min": os.getloadavg()[0],
@@ -305,6 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         "retarget": {
             "hand_margin_m": config.hand.collision_margin,
             "arm_min_distance_m": config.arm.minimum_distance,
+            "two_hand_min_distance_m": config.arm.two_hand_minimum_distance,
         },
     }
     if args.what == "all":

@@ -37,6 +37,7 @@ from robostar_retarget.robot import (
     compile_mjspec,
     load_mjspec,
 )
+from robostar_retarget.two_hand import TwoHandLimit
 
 # Nominal signing posture [rad]: upper arms slightly forward and out, elbows bent ~70 deg.
 DEFAULT_POSTURE = {
@@ -72,6 +73,19 @@ class ArmIKConfig:
         minimum_distance: collision margin between geoms [m].
         detection_distance: distance below which a geom pair becomes a constraint [m].
         collision_gain: fraction of the remaining gap a QP iteration may close (0-1].
+        two_hand_phalanges: between the two hands, check the phalanx capsules and palm boxes
+            the hand retargeter gives (:class:`~robostar_retarget.two_hand.TwoHandLimit`,
+            via :meth:`ArmIK.set_hand_segments`) instead of the hand envelopes (the boxes
+            stay against the other forearm and the torso); False: boxes everywhere.
+        two_hand_minimum_distance: clearance kept between the two hands' phalanges and
+            palms by those rows [m].
+        two_hand_sweep: the two-hand rows also hold at the middle of the path from the last
+            frame (:meth:`TwoHandLimit.set_start`); False: only at the frames.
+        near_hands_distance: where the two hands' phalanges start a frame closer than this
+            [m], the frame is solved in ``near_hands_iterations`` smaller steps (trust region
+            ``near_hands_max_step`` [rad]): the rows are linear in the joints, and a full
+            ``max_step`` at the shoulders moves a fingertip off its linear prediction by
+            ~``0.6 m * max_step**2 / 2`` (7 mm at 0.15 rad), enough to go through the margin.
         velocity_limit: enable the VelocityLimit (spec velocity limits).
         max_step: trust region of one QP iteration per dof [rad] (folded into the velocity
             limit box); keeps each linearised step small enough for the collision
@@ -94,6 +108,12 @@ class ArmIKConfig:
     minimum_distance: float = 0.01
     detection_distance: float = 0.12
     collision_gain: float = 0.85
+    two_hand_phalanges: bool = True
+    two_hand_sweep: bool = True
+    two_hand_minimum_distance: float = 0.025
+    near_hands_distance: float = 0.04
+    near_hands_max_step: float = 0.05
+    near_hands_iterations: int = 6
     velocity_limit: bool = True
     max_step: float = 0.15
     posture: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_POSTURE))
@@ -108,6 +128,7 @@ class ArmIKConfig:
             "temporal_cost",
             "damping",
             "minimum_distance",
+            "two_hand_minimum_distance",
             "detection_distance",
             "max_step",
         ):
@@ -360,29 +381,51 @@ class ArmIK:
         # Limits: configuration, then the per-iteration box (velocity limit x dt, tightened
         # to the max_step trust region; built per dt), then collision avoidance.
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model)]
-        self._box_limits: dict[float, mink.Limit] = {}
+        self._box_limits: dict[tuple[float, float], mink.Limit] = {}
         self._box_slot = None
         if cfg.velocity_limit or cfg.max_step > 0:
             self._box_slot = len(self.limits)
             self.limits.append(self._box_limit(1.0 / 24.0))
         self.collision_pairs: list[tuple[list[int], list[int]]] = []
+        self.two_hand: TwoHandLimit | None = None
+        self._collision_slot: int | None = None
+        self._collision_variants: dict[bool, mink.Limit] = {}
         if cfg.collision_avoidance:
             body = _collision_geoms(model, "torso_link", subtree=False)
             arms = [
                 _collision_geoms(model, f"{side}_shoulder_yaw_link", subtree=True) for side in SIDES
             ]
             self.collision_pairs = [(arms[0], arms[1]), (arms[0], body), (arms[1], body)]
-            self.limits.append(
-                DisplacementCollisionLimit(
-                    mink.CollisionAvoidanceLimit(
-                        model,
-                        geom_pairs=self.collision_pairs,
-                        minimum_distance_from_collisions=cfg.minimum_distance,
-                        collision_detection_distance=cfg.detection_distance,
-                        gain=cfg.collision_gain,
-                    )
+            self._collision_slot = len(self.limits)
+            self._collision_variants[False] = self._collision_limit(self.collision_pairs)
+            self.limits.append(self._collision_variants[False])
+            proxies = [[g for g in arm if model.geom(g).name.endswith("_ik_proxy")] for arm in arms]
+            if cfg.two_hand_phalanges and all(proxies):
+                # between the hands: real geoms with mink (palm-palm included), the phalanges
+                # with TwoHandLimit; the envelopes only against the other forearm and torso
+                palms = [
+                    _collision_geoms(model, f"{side}_palm_link", subtree=False) for side in SIDES
+                ]
+                real = [[g for g in a if g not in p] for a, p in zip(arms, proxies, strict=True)]
+                not_hand = [
+                    [g for g in r if g not in pl] for r, pl in zip(real, palms, strict=True)
+                ]
+                pairs = [
+                    (real[0], real[1]),
+                    (proxies[0], not_hand[1]),
+                    (proxies[1], not_hand[0]),
+                    (arms[0], body),
+                    (arms[1], body),
+                ]
+                self._collision_variants[True] = self._collision_limit(pairs)
+                self.two_hand = TwoHandLimit(
+                    model,
+                    n_parts=10,
+                    sweep=cfg.two_hand_sweep,
+                    minimum_distance=cfg.two_hand_minimum_distance,
+                    detection_distance=cfg.detection_distance,
+                    gain=cfg.collision_gain,
                 )
-            )
         self._envelopes = {
             (side, part): g
             for side in SIDES
@@ -391,6 +434,7 @@ class ArmIK:
             >= 0
         }
         self.q = q_nom.copy()
+        self._has_start = False
         self.configuration.update(self._qpos(self.q))
         self._fk_data = mujoco.MjData(model)  # scratch data of frames()
         self._fk_sites = {
@@ -399,9 +443,45 @@ class ArmIK:
             for k in ("elbow", "wrist")
         }  # fmt: skip
 
-    def _box_limit(self, dt: float) -> mink.Limit:
-        """mink VelocityLimit for iteration step ``dt`` [s] with ``|dq| <= max_step``."""
-        key = round(dt, 9)
+    def _collision_limit(self, pairs: list[tuple[list[int], list[int]]]) -> mink.Limit:
+        cfg = self.config
+        return DisplacementCollisionLimit(
+            mink.CollisionAvoidanceLimit(
+                self.model,
+                geom_pairs=pairs,
+                minimum_distance_from_collisions=cfg.minimum_distance,
+                collision_detection_distance=cfg.detection_distance,
+                gain=cfg.collision_gain,
+            )
+        )
+
+    def set_hand_segments(
+        self,
+        side: str,
+        seg: np.ndarray,
+        radii: np.ndarray,
+        part: np.ndarray,
+        primary: np.ndarray | None = None,
+    ) -> bool:
+        """Give one hand's phalanx capsules for the check between the hands
+        (:class:`~robostar_retarget.two_hand.TwoHandLimit`): axes ``seg`` (N, 2, 3) in that
+        hand's palm frame [m], radii (N,) [m], finger ``part`` (N,) 0-4. Once both hands are
+        given, the QP checks them instead of the envelopes between the hands.
+
+        Returns:
+            False when the QP has no such check (``two_hand_phalanges`` off, no hand
+            proxies, or no collision avoidance).
+        """
+        if self.two_hand is None:
+            return False
+        self.two_hand.set_hand(side, seg, radii, part, primary)
+        return True
+
+    def _box_limit(self, dt: float, max_step: float | None = None) -> mink.Limit:
+        """mink VelocityLimit for iteration step ``dt`` [s] with ``|dq| <= max_step``
+        (default ``config.max_step``)."""
+        max_step = self.config.max_step if max_step is None else max_step
+        key = (round(dt, 9), max_step)
         if key not in self._box_limits:
             cfg = self.config
             vel = (
@@ -409,8 +489,8 @@ class ArmIK:
                 if cfg.velocity_limit
                 else np.full(len(self.joint_names), np.inf)
             )
-            if cfg.max_step > 0:
-                vel = np.minimum(vel, cfg.max_step / dt)
+            if max_step > 0:
+                vel = np.minimum(vel, max_step / dt)
             self._box_limits[key] = mink.VelocityLimit(
                 self.model, dict(zip(self.joint_names, vel, strict=True))
             )
@@ -447,6 +527,31 @@ class ArmIK:
             done = True
         return done
 
+    def _hands_near(self) -> bool:
+        """True when the two hands' phalanges are within ``near_hands_distance`` at the
+        configuration the QP starts from."""
+        th = self.two_hand
+        if th is None or not th.active or self.limits[-1] is not th:
+            return False
+        return float(th.closest(self.configuration.data)[0].min()) < self.config.near_hands_distance
+
+    def _hands_inside(self) -> bool:
+        """True when a pair of the two hands is over 1 mm inside the margin now."""
+        th = self.two_hand
+        clearance = float(th.closest(self.configuration.data)[0].min())
+        return clearance < th.minimum_distance - 1e-3
+
+    def _select_collision(self) -> None:
+        """Envelopes between the hands until both hands' phalanges are given, then those."""
+        if self._collision_slot is None:
+            return
+        exact = self.two_hand is not None and self.two_hand.active
+        limits = [lim for lim in self.limits if not isinstance(lim, TwoHandLimit)]
+        limits[self._collision_slot] = self._collision_variants[exact]
+        if exact:
+            limits.append(self.two_hand)
+        self.limits = limits
+
     def clamp(self, q: np.ndarray) -> np.ndarray:
         """Clip (..., 17) arm joint angles to their limits [rad]."""
         return np.clip(q, self.lower, self.upper)
@@ -460,6 +565,7 @@ class ArmIK:
         """Set the warm start / temporal reference (default: the nominal posture)."""
         self.q = self.clamp(self.nominal if q is None else np.asarray(q, float)).copy()
         self.configuration.update(self._qpos(self.q))
+        self._has_start = False  # the first frame of a sentence has no path into it
 
     def solve(
         self,
@@ -496,21 +602,25 @@ class ArmIK:
         iterations = 0
         try:
             n_iter = cfg.max_iterations if max_iterations is None else max(1, max_iterations)
+            max_step = cfg.max_step
+            self._select_collision()
+            if self.two_hand is not None:  # its swept-path margin starts at the last frame
+                self.two_hand.set_start(self.configuration.data if self._has_start else None)
+                self._has_start = True
+            near = max_iterations is None and self._hands_near()
+            if near:
+                n_iter = max(n_iter, cfg.near_hands_iterations)
+                max_step = min(max_step, cfg.near_hands_max_step) if max_step > 0 else 0.0
             sub_dt = dt / n_iter  # the velocity limit then bounds the whole frame's motion
             if self._box_slot is not None:
-                self.limits[self._box_slot] = self._box_limit(sub_dt)
+                self.limits[self._box_slot] = self._box_limit(sub_dt, max_step)
             for _ in range(n_iter):
-                v = mink.solve_ik(
-                    self.configuration,
-                    self.tasks,
-                    sub_dt,
-                    cfg.solver,
-                    damping=cfg.damping,
-                    limits=self.limits,
-                )
+                v = self._step(sub_dt)
                 self.configuration.integrate_inplace(v, sub_dt)
                 iterations += 1
-                if np.max(np.abs(v)) * sub_dt < cfg.tolerance:
+                if np.max(np.abs(v)) * sub_dt < cfg.tolerance and not (
+                    near and self._hands_inside()
+                ):  # near the other hand: go on while inside its margin
                     break
             q = self.configuration.q[self.qpos_adr]
             if not np.all(np.isfinite(q)):
@@ -520,6 +630,63 @@ class ArmIK:
             return ArmSolution(q=q_prev, iterations=iterations, failed=True, message=str(exc))
         self.q = self.clamp(q)
         return ArmSolution(q=self.q.copy(), iterations=iterations, failed=False)
+
+    def _step(self, dt: float) -> np.ndarray:
+        """One QP iteration's velocity. Where the two-hand rows make it infeasible (their
+        separation demands can conflict, e.g. a finger of the last pose and of this one inside
+        the other hand from opposite sides), the iteration is solved again with the rows of
+        the pose sent only, then with those only keeping pairs from getting closer, then
+        without them."""
+        cfg = self.config
+        th = self.two_hand if self.two_hand is not None and self.two_hand.active else None
+        for relax in (None, "primary", "hold", "off") if th is not None else (None,):
+            if th is not None:
+                th.relax = relax
+            try:
+                return mink.solve_ik(
+                    self.configuration,
+                    self.tasks,
+                    dt,
+                    cfg.solver,
+                    damping=cfg.damping,
+                    limits=self.limits,
+                )
+            except mink.NoSolutionFound:
+                if th is None or relax == "off":
+                    break
+            finally:
+                if th is not None:
+                    th.relax = None
+        # last: the full trust region (a near-hands frame's smaller one can leave no room
+        # for the collision rows' separation demands), and no pair asked to separate, only
+        # not to get closer: then standing still is feasible
+        box = self.limits[self._box_slot] if self._box_slot is not None else None
+        if box is not None:
+            self.limits[self._box_slot] = self._box_limit(dt)
+        pairs = self.limits[self._collision_slot] if self._collision_slot is not None else None
+        if pairs is None and th is None:
+            raise mink.NoSolutionFound(cfg.solver)
+        separation = pairs.max_separation if pairs is not None else 0.0
+        if pairs is not None:
+            pairs.max_separation = 0.0
+        if th is not None:
+            th.relax = "hold"
+        try:
+            return mink.solve_ik(
+                self.configuration,
+                self.tasks,
+                dt,
+                cfg.solver,
+                damping=cfg.damping,
+                limits=self.limits,
+            )
+        finally:
+            if box is not None:
+                self.limits[self._box_slot] = box
+            if pairs is not None:
+                pairs.max_separation = separation
+            if th is not None:
+                th.relax = None
 
     def frames(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """Task-space FK of (T, 17) arm joint angles.

@@ -462,12 +462,16 @@ class Retargeter:
             return FrameResult(out, np.zeros_like(out), False, False, "non-finite frame held",
                                nan2, nan2.copy(), nan2.copy())  # fmt: skip
         q = self._q_solved.copy()
+        hands_out = None
         if tg.hand is not None and self.hands:  # hands first: the arm QP sees their pose
             prev = {s: self._q_solved[self.hand_index[s]] for s in self.hands}
             hands = self._solve_hands(tg.hand[t : t + 1], q_prev=prev, select="evaluate")
             for side, (q_h, _) in hands.items():
                 q[self.hand_index[side]] = q_h[0]
-            seg = self._hand_segments(np.stack([q, self._q]))  # this frame and the last output
+            # the output stage's fingers (they do not depend on the arms): the arm QP keeps
+            # the other hand off the fingers that are sent, and off the last ones sent
+            hands_out = self._output_hands(q, fps)
+            seg = self._hand_segments(np.stack([hands_out, self._q]))
             self._fit_envelopes(
                 q,
                 {side: s[0] for side, s in seg.items()},
@@ -478,7 +482,7 @@ class Retargeter:
         self._q_solved = q
         had_pose = self._has_pose
         prev = self._q.copy()
-        out = self._emit(q, fps)
+        out = self._emit(q, fps, hands=hands_out)
         if not had_pose:
             prev = out  # no pose before the first frame: report zero velocity
         fr = self.arm.frames(out[self.arm.spec_index][None])
@@ -502,21 +506,39 @@ class Retargeter:
             )
         return self.arm.solve(elbow, wrist, rotation, 1.0 / fps)
 
-    def _emit(self, q: np.ndarray, fps: float) -> np.ndarray:
-        """Causal output stage: blend, clamp, velocity-limit, separate the fingers; updates the
-        output state."""
-        if not self._has_pose:  # nothing known before the first frame: no rate limit
-            self._q = self.spec.clamp(q)
-            self._has_pose = True
+    def _rate_limited(self, q: np.ndarray, fps: float, prev: np.ndarray) -> np.ndarray:
+        """Output stage without the finger separation: blend, clamp, velocity-limit from
+        ``prev`` (no state change)."""
         if self._blend_left > 0:
             k = self._blend_total - self._blend_left + 1
             s = float(_smoothstep(np.array(k / self._blend_total)))
             q = self._blend_from + s * (q - self._blend_from)
-            self._blend_left -= 1
         q = self.spec.clamp(q)
         step = self.spec.velocity_limits / fps
-        out = self.spec.clamp(self._q + np.clip(q - self._q, -step, step))
-        out = self._separate_hands(out[None], self._q, step)[0]
+        return self.spec.clamp(prev + np.clip(q - prev, -step, step))
+
+    def _output_hands(self, q: np.ndarray, fps: float) -> np.ndarray:
+        """The pose whose hand joints are what :meth:`_emit` will send for ``q``'s hands (its
+        other joints are not: the arms are solved after)."""
+        prev = self._q if self._has_pose else self.spec.clamp(q)
+        out = self._rate_limited(q, fps, prev)
+        return self._separate_hands(out[None], prev, self.spec.velocity_limits / fps)[0]
+
+    def _emit(self, q: np.ndarray, fps: float, *, hands: np.ndarray | None = None) -> np.ndarray:
+        """Causal output stage: blend, clamp, velocity-limit, separate the fingers (or take
+        the hand joints of ``hands``, :meth:`_output_hands` of the same ``q``); updates the
+        output state."""
+        if not self._has_pose:  # nothing known before the first frame: no rate limit
+            self._q = self.spec.clamp(q)
+            self._has_pose = True
+        out = self._rate_limited(q, fps, self._q)
+        if hands is None:
+            out = self._separate_hands(out[None], self._q, self.spec.velocity_limits / fps)[0]
+        else:
+            for idx in self.hand_index.values():
+                out[idx] = hands[idx]
+        if self._blend_left > 0:
+            self._blend_left -= 1
         self._q = out
         return out.copy()
 
@@ -547,6 +569,15 @@ class Retargeter:
             fingers = np.concatenate([p[1:, 1:].reshape(-1, 3) for p in poses])
             thumb = np.concatenate([p[0, 1:].reshape(-1, 3) for p in poses])
             self.arm.set_hand_envelope(side, fingers, thumb, radius)
+            radii = solver.hand.collision.radii  # (5, 4)
+            # between the hands: every phalanx of both poses; a part is one finger in one pose
+            self.arm.set_hand_segments(
+                side,
+                np.concatenate([p.reshape(-1, 2, 3) for p in poses]),
+                np.tile(radii.reshape(-1), len(poses)),
+                np.repeat(np.arange(5 * len(poses)), radii.shape[1]),
+                np.arange(radii.size * len(poses)) < radii.size,  # the pose sent
+            )
 
     def _separate_hands(self, q: np.ndarray, prev: np.ndarray, step: np.ndarray) -> np.ndarray:
         """(B, n) output poses whose hands the output stage moved into self-collision ->

@@ -1,0 +1,358 @@
+"""Collision avoidance between the two hands in the arm QP: phalanx capsules and palm boxes.
+
+The arm QP (:mod:`robostar_retarget.arm`) moves the waist and arms; the fingers are given
+(the hand retargeter solves them first). Against the other forearm and the torso a hand is
+represented by two boxes over its fingers (:meth:`ArmIK.set_hand_envelope`), which is cheap
+and conservative. *Between the two hands* the boxes are too conservative: on the first 30
+validation sentences, streamed, the QP saw the two hands' boxes within its 1 cm margin in 12 %
+of the frames while the simulator's collision capsules were a median 33 mm apart (the boxes
+bound curled and spread fingers alike); where the QP could not push the boxes apart in time,
+the real phalanges ended up to 11.8 mm inside each other.
+
+This limit checks what the simulator collides, in the same QP form as mink's
+CollisionAvoidanceLimit (with the bound on the displacement, see
+:class:`~robostar_retarget.arm.DisplacementCollisionLimit`):
+
+- each hand is given as capsules in its palm frame [m] (``{side}_palm_link``): the phalanx
+  segments of :func:`~robostar_retarget.hand_collision.segments` with their radii, usually of
+  two poses (the last output's and this frame's: the fingers move between them), each segment
+  tagged with its finger (``part`` 0-4);
+- the palms are the palm bodies' collision boxes of the QP model; a segment is checked against
+  the other palm at ``PALM_SAMPLES`` points (sphere-box distance minus the radius, as
+  :mod:`robostar_retarget.hand_collision` does within one hand); palm against palm stays with
+  mink's geom pairs (both are real geoms);
+- of every pair of parts (finger or palm of the left hand, finger or palm of the right one)
+  only the closest pair within ``detection_distance`` becomes a row (at most 35 rows, as
+  mink makes one row per geom pair): ``-n^T (J_R(p_R) - J_L(p_L)) dq <= max(gain (d - d_min),
+  -max_separation)`` with ``d`` the clearance, ``p_L``, ``p_R`` the closest points and ``n``
+  the unit vector from ``p_L`` to ``p_R``.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import mink
+import mujoco
+import numpy as np
+
+from robostar_retarget.hand_kernel import AVAILABLE, _closest_params, numba
+from robostar_retarget.robot import SIDES
+
+PALM_SAMPLES: Final = (0.0, 0.5, 1.0)  # positions along a segment checked against a palm box
+N_PARTS: Final = 20  # default: every phalanx (5 fingers x 4 segments) is a part
+
+
+def _point_box(
+    p: np.ndarray, c: np.ndarray, R: np.ndarray, h: np.ndarray, out_c: np.ndarray
+) -> tuple[float, int]:
+    """Signed distance [m] of point ``p`` (world) to the box (centre ``c``, axes the columns
+    of ``R``, half sizes ``h``); writes the box point nearest ``p`` into ``out_c``. Returns
+    ``(distance, axis)``: ``axis`` -1 outside, else the axis of the nearest face (inside)."""
+    loc = np.zeros(3)
+    for x in range(3):
+        acc = 0.0
+        for y in range(3):
+            acc += R[y, x] * (p[y] - c[y])
+        loc[x] = acc
+    outside = 0.0
+    depth = np.inf
+    k = 0
+    cl = np.zeros(3)
+    for x in range(3):
+        cl[x] = min(max(loc[x], -h[x]), h[x])
+        outside += (loc[x] - cl[x]) ** 2
+        dx = h[x] - abs(loc[x])
+        if dx < depth:
+            depth, k = dx, x
+    outside = np.sqrt(outside)
+    axis = -1
+    if outside <= 1e-12:  # inside: the nearest face point
+        cl[k] = h[k] if loc[k] >= 0 else -h[k]
+        axis = k
+    for y in range(3):
+        acc = c[y]
+        for x in range(3):
+            acc += R[y, x] * cl[x]
+        out_c[y] = acc
+    return (outside if axis < 0 else -depth), axis
+
+
+def _closest_parts_py(
+    seg_l: np.ndarray,  # (N, 2, 3) left capsule axes, world [m]
+    rad_l: np.ndarray,  # (N,)
+    part_l: np.ndarray,  # (N,) int part 0..P-1
+    seg_r: np.ndarray,
+    rad_r: np.ndarray,
+    part_r: np.ndarray,
+    box_l: np.ndarray,  # (5, 3): centre, the rotation's 3 rows, half sizes (world)
+    box_r: np.ndarray,
+    samples: np.ndarray,  # (S,) positions along a segment checked against a palm
+    out_d: np.ndarray,  # out (P+1, P+1) clearance of the closest pair per part pair (inf: none)
+    out_pl: np.ndarray,  # out (P+1, P+1, 3) its point on the left hand
+    out_pr: np.ndarray,  # out (P+1, P+1, 3) its point on the right hand
+    out_n: np.ndarray,  # out (P+1, P+1, 3) unit vector from the left point to the right one
+) -> None:
+    """Closest pair per (left part, right part); part P is the palm (palm-palm not filled)."""
+    out_d[:] = np.inf
+    palm = out_d.shape[0] - 1
+    diff = np.zeros(3)
+    cbox = np.zeros(3)
+    p = np.zeros(3)
+    for i in range(seg_l.shape[0]):
+        for j in range(seg_r.shape[0]):
+            s_, t_ = _closest_params(seg_l[i], seg_r[j])
+            dist = 0.0
+            for x in range(3):
+                a = seg_l[i, 0, x] + s_ * (seg_l[i, 1, x] - seg_l[i, 0, x])
+                b = seg_r[j, 0, x] + t_ * (seg_r[j, 1, x] - seg_r[j, 0, x])
+                diff[x] = b - a
+                dist += diff[x] ** 2
+            dist = np.sqrt(dist)
+            d = dist - rad_l[i] - rad_r[j]
+            fl, fr = part_l[i], part_r[j]
+            if d < out_d[fl, fr] and dist > 1e-9:
+                out_d[fl, fr] = d
+                for x in range(3):
+                    out_pl[fl, fr, x] = seg_l[i, 0, x] + s_ * (seg_l[i, 1, x] - seg_l[i, 0, x])
+                    out_pr[fl, fr, x] = seg_r[j, 0, x] + t_ * (seg_r[j, 1, x] - seg_r[j, 0, x])
+                    out_n[fl, fr, x] = diff[x] / dist
+    # a segment of one hand against the other hand's palm box
+    for side in range(2):
+        seg = seg_l if side == 0 else seg_r
+        rad = rad_l if side == 0 else rad_r
+        part = part_l if side == 0 else part_r
+        box = box_r if side == 0 else box_l
+        R = box[1:4].T.copy()  # columns are the box axes
+        for i in range(seg.shape[0]):
+            for sq in samples:
+                for x in range(3):
+                    p[x] = (1.0 - sq) * seg[i, 0, x] + sq * seg[i, 1, x]
+                sd, axis = _point_box(p, box[0], R, box[4], cbox)
+                d = sd - rad[i]
+                fl, fr = (part[i], palm) if side == 0 else (palm, part[i])
+                if d >= out_d[fl, fr]:
+                    continue
+                # n: outward box normal (from the box to the point), then left -> right
+                norm = 0.0
+                for x in range(3):
+                    diff[x] = p[x] - cbox[x]
+                    norm += diff[x] ** 2
+                norm = np.sqrt(norm)
+                if axis >= 0 or norm < 1e-12:  # inside or on the surface: the face normal
+                    k = max(axis, 0)
+                    sgn = 1.0
+                    loc_k = 0.0
+                    for y in range(3):
+                        loc_k += R[y, k] * (p[y] - box[0, y])
+                    if loc_k < 0:
+                        sgn = -1.0
+                    for x in range(3):
+                        diff[x] = sgn * R[x, k]
+                    norm = 1.0
+                out_d[fl, fr] = d
+                flip = -1.0 if side == 0 else 1.0  # side 0: point on the left, box on the right
+                for x in range(3):
+                    out_n[fl, fr, x] = flip * diff[x] / norm
+                    if side == 0:
+                        out_pl[fl, fr, x], out_pr[fl, fr, x] = p[x], cbox[x]
+                    else:
+                        out_pl[fl, fr, x], out_pr[fl, fr, x] = cbox[x], p[x]
+
+
+if AVAILABLE:
+    _point_box = numba.njit(cache=True, fastmath=False)(_point_box)
+    closest_parts = numba.njit(cache=True, fastmath=False)(_closest_parts_py)
+else:  # pragma: no cover
+    closest_parts = _closest_parts_py
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+class TwoHandLimit(mink.Limit):
+    """Phalanges and palms of one hand against those of the other (module docstring).
+
+    Until both hands are given (:meth:`set_hand`) it adds no rows.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        *,
+        minimum_distance: float = 0.01,
+        detection_distance: float = 0.12,
+        gain: float = 0.85,
+        max_separation: float = 0.01,
+        n_parts: int = N_PARTS,
+        sweep: bool = True,
+    ) -> None:
+        """Args:
+        model: the QP model; it must hold ``left_palm_link`` and ``right_palm_link`` with
+            one collision box each.
+        minimum_distance: clearance kept between the hands [m].
+        detection_distance: clearance below which a pair becomes a row [m].
+        gain: fraction of the gap above ``minimum_distance`` one QP step may close.
+        max_separation: most a pair closer than ``minimum_distance`` must separate per
+            step [m] (keeps the QP feasible within its trust region).
+        n_parts: how many parts a hand's capsules are tagged with (:meth:`set_hand`); each
+            pair of parts of the two hands gives at most one row.
+        sweep: check the middle of each step's path too (:meth:`set_start`).
+        """
+        self.model = model
+        self.minimum_distance = float(minimum_distance)
+        self.detection_distance = float(detection_distance)
+        self.gain = float(gain)
+        self.max_separation = float(max_separation)
+        self.bodies: list[int] = []
+        self.boxes: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # palm frame
+        for side in SIDES:
+            b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{side}_palm_link")
+            box = [
+                g
+                for g in range(model.ngeom)
+                if model.geom_bodyid[g] == b
+                and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
+                and (model.geom_contype[g] or model.geom_conaffinity[g])
+                and not model.geom(g).name.endswith("_ik_proxy")
+            ]
+            if b < 0 or not box:
+                raise ValueError(f"the QP model has no {side}_palm_link with a collision box")
+            mat = np.empty(9)
+            mujoco.mju_quat2Mat(mat, model.geom_quat[box[0]])
+            self.bodies.append(b)
+            self.boxes.append(
+                (model.geom_pos[box[0]].copy(), mat.reshape(3, 3), model.geom_size[box[0]].copy())
+            )
+        self._hands: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._primary: dict[str, tuple[np.ndarray, ...]] = {}
+        self._samples = np.array(PALM_SAMPLES)
+        self.n_parts = int(n_parts)
+        self._d = np.empty((self.n_parts + 1, self.n_parts + 1))
+        self._pl = np.empty((self.n_parts + 1, self.n_parts + 1, 3))
+        self._pr = np.empty_like(self._pl)
+        self._n = np.empty_like(self._pl)
+        self.sweep = bool(sweep)
+        self._start: np.ndarray | None = None  # qpos where the step starts (set_start)
+        self._mid = mujoco.MjData(model)
+        self._jacp = np.zeros((2, 3, model.nv))
+        self._jacr = np.zeros((2, 3, model.nv))
+        # None: the rows above; "primary": only the capsules of the pose sent; "hold": those,
+        # and pairs inside the margin may only not get closer; "off": no rows (ArmIK._step's
+        # fallbacks, in this order, where the QP is infeasible)
+        self.relax: str | None = None
+
+    def set_hand(
+        self,
+        side: str,
+        seg: np.ndarray,
+        radii: np.ndarray,
+        part: np.ndarray,
+        primary: np.ndarray | None = None,
+    ) -> None:
+        """Give one hand's capsules: axes ``seg`` (N, 2, 3) in its palm frame [m], radii
+        (N,) [m], ``part`` (N,) 0..n_parts-1; ``primary`` (N,) bool marks the capsules of the
+        pose that is sent (default: all), the ones kept in the ``"primary"`` fallback."""
+        seg = np.ascontiguousarray(seg, dtype=float).reshape(-1, 2, 3)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        part = np.ascontiguousarray(part, dtype=np.int64).reshape(-1)
+        primary = np.ones(len(seg), bool) if primary is None else np.asarray(primary, bool)
+        if not (len(seg) == len(radii) == len(part) == len(primary)) or not np.isfinite(seg).all():
+            raise ValueError("set_hand needs finite (N, 2, 3) segments with N radii and parts")
+        if len(part) and (part.min() < 0 or part.max() >= self.n_parts):
+            raise ValueError(f"parts must be 0-{self.n_parts - 1}")
+        self._hands[side] = (seg, radii, part)
+        self._primary[side] = tuple(np.ascontiguousarray(a[primary]) for a in (seg, radii, part))
+
+    def set_start(self, data: mujoco.MjData | None) -> None:
+        """Where the step starts (the last frame's solution; None: nowhere). The rows then
+        also hold at the middle of the straight joint-space path from there to the
+        configuration solved (a pair can end clear on both frames and pass through each
+        other in between when the arms swing the hands past each other): the middle moves
+        half as far as the end for a QP step, so its rows carry half the Jacobian. The robot
+        follows a smooth curve through the frames, close to but not on that path."""
+        if data is None or not self.sweep:
+            self._start = None
+            return
+        self._start = data.qpos.copy()
+
+    def clear(self) -> None:
+        """Forget both hands (no rows until they are given again)."""
+        self._hands.clear()
+        self._primary.clear()
+
+    @property
+    def active(self) -> bool:
+        """True once both hands are given."""
+        return all(s in self._hands for s in SIDES)
+
+    def closest(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The closest pair per part pair at ``data``'s kinematics: clearance (6, 6) [m]
+        (inf: no pair; palm-palm always inf), left point, right point (6, 6, 3) [m, world]
+        and the unit vector from left to right (6, 6, 3)."""
+        world = []
+        boxes = []
+        hands = self._primary if self.relax in ("primary", "hold") else self._hands
+        for k, side in enumerate(SIDES):
+            seg, radii, part = hands[side]
+            b = self.bodies[k]
+            R, x = data.xmat[b].reshape(3, 3), data.xpos[b]
+            world.append((np.ascontiguousarray(seg @ R.T + x), radii, part))
+            c, Rb, h = self.boxes[k]
+            Rw = R @ Rb
+            boxes.append(np.concatenate([(R @ c + x)[None], Rw.T, h[None]]))
+        (sl, rl, pl), (sr, rr, pr) = world
+        closest_parts(
+            sl, rl, pl, sr, rr, pr, boxes[0], boxes[1], self._samples,
+            self._d, self._pl, self._pr, self._n,
+        )  # fmt: skip
+        return self._d, self._pl, self._pr, self._n
+
+    def _rows(
+        self, model: mujoco.MjData, data: mujoco.MjData, scale: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(G, h) of the closest pairs at ``data``'s kinematics, ``scale`` times the QP step
+        moving them (1 at the end of the step, 1/2 at its middle)."""
+        d, p_l, p_r, n = self.closest(data)
+        near = d < self.detection_distance
+        if not near.any():
+            return None
+        d, p_l, p_r, n = d[near], p_l[near], p_r[near], n[near]
+        for k, b in enumerate(self.bodies):
+            mujoco.mj_jacBody(model, data, self._jacp[k], self._jacr[k], b)
+        x_l, x_r = data.xpos[self.bodies[0]], data.xpos[self.bodies[1]]
+        # n . (v_R(p_R) - v_L(p_L)), v(p) = J_o dq + w x (p - x_body)
+        rate = (
+            n @ (self._jacp[1] - self._jacp[0])
+            + _cross(p_r - x_r, n) @ self._jacr[1]
+            - _cross(p_l - x_l, n) @ self._jacr[0]
+        )
+        demand = self.gain * (d - self.minimum_distance)
+        floor = 0.0 if self.relax == "hold" else -self.max_separation
+        return -scale * rate, np.maximum(demand, floor)
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float):
+        """The rows of the module docstring (bound on the displacement: ``dt`` unused), at
+        the configuration and, after :meth:`set_start`, at the middle of the path to it."""
+        del dt
+        if not self.active or self.relax == "off":
+            return mink.Constraint()
+        model, data = configuration.model, configuration.data
+        rows = [self._rows(model, data, 1.0)]
+        if self._start is not None and self.relax is None:
+            mid = self._mid
+            mid.qpos[:] = 0.5 * (self._start + data.qpos)  # hinge joints only
+            mujoco.mj_kinematics(model, mid)
+            mujoco.mj_comPos(model, mid)  # mj_jacBody reads cdof
+            rows.append(self._rows(model, mid, 0.5))
+        rows = [r for r in rows if r is not None]
+        if not rows:
+            return mink.Constraint()
+        return mink.Constraint(
+            G=np.concatenate([r[0] for r in rows]), h=np.concatenate([r[1] for r in rows])
+        )
