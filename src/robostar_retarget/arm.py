@@ -533,7 +533,7 @@ class ArmIK:
         th = self.two_hand
         if th is None or not th.active or self.limits[-1] is not th:
             return False
-        return float(th.closest(self.configuration.data)[0].min()) < self.config.near_hands_distance
+        return th.start_clearance < self.config.near_hands_distance
 
     def _hands_inside(self) -> bool:
         """True when a pair of the two hands is over 1 mm inside the margin now."""
@@ -605,7 +605,7 @@ class ArmIK:
             max_step = cfg.max_step
             self._select_collision()
             if self.two_hand is not None:  # its swept-path margin starts at the last frame
-                self.two_hand.set_start(self.configuration.data if self._has_start else None)
+                self.two_hand.set_start(self.configuration.data, sweep=self._has_start)
                 self._has_start = True
             near = max_iterations is None and self._hands_near()
             if near:

@@ -78,29 +78,85 @@ def _point_box(
     return (outside if axis < 0 else -depth), axis
 
 
+def _to_world(seg: np.ndarray, R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(N, 2, 3) points in a body frame -> world, the body at rotation ``R``, origin ``x``."""
+    out = np.empty_like(seg)
+    for i in range(seg.shape[0]):
+        for e in range(2):
+            for y in range(3):
+                acc = x[y]
+                for k in range(3):
+                    acc += R[y, k] * seg[i, e, k]
+                out[i, e, y] = acc
+    return out
+
+
+def _box_world(box: np.ndarray, R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A (5, 3) box (centre, rotation's 3 rows, half sizes) in a body frame -> world."""
+    out = np.empty_like(box)
+    for y in range(3):
+        acc = x[y]
+        for k in range(3):
+            acc += R[y, k] * box[0, k]
+        out[0, y] = acc
+    for a in range(3):  # row a of (R Rb)^T = column a of R Rb = R times column a of Rb
+        for y in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += R[y, k] * box[1 + a, k]
+            out[1 + a, y] = acc
+    out[4] = box[4]
+    return out
+
+
 def _closest_parts_py(
-    seg_l: np.ndarray,  # (N, 2, 3) left capsule axes, world [m]
+    seg_pl: np.ndarray,  # (N, 2, 3) left capsule axes, left palm frame [m]
     rad_l: np.ndarray,  # (N,)
     part_l: np.ndarray,  # (N,) int part 0..P-1
-    seg_r: np.ndarray,
+    seg_pr: np.ndarray,
     rad_r: np.ndarray,
     part_r: np.ndarray,
-    box_l: np.ndarray,  # (5, 3): centre, the rotation's 3 rows, half sizes (world)
-    box_r: np.ndarray,
+    box_pl: np.ndarray,  # (5, 3): centre, the rotation's 3 rows, half sizes (palm frame)
+    box_pr: np.ndarray,
+    R_l: np.ndarray,  # (3, 3) left palm rotation (world from palm)
+    x_l: np.ndarray,  # (3,) left palm origin [m, world]
+    R_r: np.ndarray,
+    x_r: np.ndarray,
     samples: np.ndarray,  # (S,) positions along a segment checked against a palm
+    dmax: float,  # pairs further apart than this [m] need not be found
     out_d: np.ndarray,  # out (P+1, P+1) clearance of the closest pair per part pair (inf: none)
     out_pl: np.ndarray,  # out (P+1, P+1, 3) its point on the left hand
     out_pr: np.ndarray,  # out (P+1, P+1, 3) its point on the right hand
     out_n: np.ndarray,  # out (P+1, P+1, 3) unit vector from the left point to the right one
 ) -> None:
-    """Closest pair per (left part, right part); part P is the palm (palm-palm not filled)."""
+    """Closest pair per (left part, right part) within ``dmax``; part P is the palm (palm-palm
+    not filled). A pair whose bounding spheres are further apart than ``dmax`` and than the
+    best pair of its parts so far is skipped."""
+    seg_l, seg_r = _to_world(seg_pl, R_l, x_l), _to_world(seg_pr, R_r, x_r)
+    box_l, box_r = _box_world(box_pl, R_l, x_l), _box_world(box_pr, R_r, x_r)
     out_d[:] = np.inf
     palm = out_d.shape[0] - 1
     diff = np.zeros(3)
     cbox = np.zeros(3)
     p = np.zeros(3)
-    for i in range(seg_l.shape[0]):
-        for j in range(seg_r.shape[0]):
+    n_l, n_r = seg_l.shape[0], seg_r.shape[0]
+    c_l, c_r = np.empty((n_l, 3)), np.empty((n_r, 3))
+    b_l, b_r = np.empty(n_l), np.empty(n_r)  # bounding sphere radii
+    for seg, c, bnd, rad, n in ((seg_l, c_l, b_l, rad_l, n_l), (seg_r, c_r, b_r, rad_r, n_r)):
+        for i in range(n):
+            h2 = 0.0
+            for x in range(3):
+                c[i, x] = 0.5 * (seg[i, 0, x] + seg[i, 1, x])
+                h2 += (0.5 * (seg[i, 1, x] - seg[i, 0, x])) ** 2
+            bnd[i] = np.sqrt(h2) + rad[i]
+    for i in range(n_l):
+        for j in range(n_r):
+            fl, fr = part_l[i], part_r[j]
+            cc = 0.0
+            for x in range(3):
+                cc += (c_l[i, x] - c_r[j, x]) ** 2
+            if np.sqrt(cc) - b_l[i] - b_r[j] >= min(dmax, out_d[fl, fr]):
+                continue
             s_, t_ = _closest_params(seg_l[i], seg_r[j])
             dist = 0.0
             for x in range(3):
@@ -110,7 +166,6 @@ def _closest_parts_py(
                 dist += diff[x] ** 2
             dist = np.sqrt(dist)
             d = dist - rad_l[i] - rad_r[j]
-            fl, fr = part_l[i], part_r[j]
             if d < out_d[fl, fr] and dist > 1e-9:
                 out_d[fl, fr] = d
                 for x in range(3):
@@ -124,13 +179,18 @@ def _closest_parts_py(
         part = part_l if side == 0 else part_r
         box = box_r if side == 0 else box_l
         R = box[1:4].T.copy()  # columns are the box axes
+        box_bound = np.sqrt(box[4, 0] ** 2 + box[4, 1] ** 2 + box[4, 2] ** 2)
         for i in range(seg.shape[0]):
+            fl, fr = (part[i], palm) if side == 0 else (palm, part[i])
             for sq in samples:
+                cc = 0.0
                 for x in range(3):
                     p[x] = (1.0 - sq) * seg[i, 0, x] + sq * seg[i, 1, x]
+                    cc += (p[x] - box[0, x]) ** 2
+                if np.sqrt(cc) - box_bound - rad[i] >= min(dmax, out_d[fl, fr]):
+                    continue
                 sd, axis = _point_box(p, box[0], R, box[4], cbox)
                 d = sd - rad[i]
-                fl, fr = (part[i], palm) if side == 0 else (palm, part[i])
                 if d >= out_d[fl, fr]:
                     continue
                 # n: outward box normal (from the box to the point), then left -> right
@@ -162,6 +222,8 @@ def _closest_parts_py(
 
 if AVAILABLE:
     _point_box = numba.njit(cache=True, fastmath=False)(_point_box)
+    _to_world = numba.njit(cache=True, fastmath=False)(_to_world)
+    _box_world = numba.njit(cache=True, fastmath=False)(_box_world)
     closest_parts = numba.njit(cache=True, fastmath=False)(_closest_parts_py)
 else:  # pragma: no cover
     closest_parts = _closest_parts_py
@@ -229,6 +291,8 @@ class TwoHandLimit(mink.Limit):
             self.boxes.append(
                 (model.geom_pos[box[0]].copy(), mat.reshape(3, 3), model.geom_size[box[0]].copy())
             )
+        # the palm boxes as (5, 3): centre, rotation rows (axes), half sizes (palm frame)
+        self._boxes = [np.concatenate([c[None], Rb.T, h[None]]) for c, Rb, h in self.boxes]
         self._hands: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._primary: dict[str, tuple[np.ndarray, ...]] = {}
         self._samples = np.array(PALM_SAMPLES)
@@ -239,6 +303,7 @@ class TwoHandLimit(mink.Limit):
         self._n = np.empty_like(self._pl)
         self.sweep = bool(sweep)
         self._start: np.ndarray | None = None  # qpos where the step starts (set_start)
+        self.start_clearance = np.inf  # the hands' clearance there [m]
         self._mid = mujoco.MjData(model)
         self._jacp = np.zeros((2, 3, model.nv))
         self._jacr = np.zeros((2, 3, model.nv))
@@ -269,14 +334,18 @@ class TwoHandLimit(mink.Limit):
         self._hands[side] = (seg, radii, part)
         self._primary[side] = tuple(np.ascontiguousarray(a[primary]) for a in (seg, radii, part))
 
-    def set_start(self, data: mujoco.MjData | None) -> None:
-        """Where the step starts (the last frame's solution; None: nowhere). The rows then
+    def set_start(self, data: mujoco.MjData | None, *, sweep: bool = True) -> None:
+        """Where the step starts (the last frame's solution; None: nowhere; ``sweep`` False:
+        there, but no path into it, e.g. a sentence's first frame). The rows then
         also hold at the middle of the straight joint-space path from there to the
         configuration solved (a pair can end clear on both frames and pass through each
         other in between when the arms swing the hands past each other): the middle moves
         half as far as the end for a QP step, so its rows carry half the Jacobian. The robot
         follows a smooth curve through the frames, close to but not on that path."""
-        if data is None or not self.sweep:
+        self.start_clearance = (
+            float(self.closest(data)[0].min()) if data is not None and self.active else np.inf
+        )
+        if data is None or not (self.sweep and sweep):
             self._start = None
             return
         self._start = data.qpos.copy()
@@ -295,21 +364,13 @@ class TwoHandLimit(mink.Limit):
         """The closest pair per part pair at ``data``'s kinematics: clearance (6, 6) [m]
         (inf: no pair; palm-palm always inf), left point, right point (6, 6, 3) [m, world]
         and the unit vector from left to right (6, 6, 3)."""
-        world = []
-        boxes = []
         hands = self._primary if self.relax in ("primary", "hold") else self._hands
-        for k, side in enumerate(SIDES):
-            seg, radii, part = hands[side]
-            b = self.bodies[k]
-            R, x = data.xmat[b].reshape(3, 3), data.xpos[b]
-            world.append((np.ascontiguousarray(seg @ R.T + x), radii, part))
-            c, Rb, h = self.boxes[k]
-            Rw = R @ Rb
-            boxes.append(np.concatenate([(R @ c + x)[None], Rw.T, h[None]]))
-        (sl, rl, pl), (sr, rr, pr) = world
+        (sl, rl, pl), (sr, rr, pr) = hands["left"], hands["right"]
+        bl, br = self.bodies
         closest_parts(
-            sl, rl, pl, sr, rr, pr, boxes[0], boxes[1], self._samples,
-            self._d, self._pl, self._pr, self._n,
+            sl, rl, pl, sr, rr, pr, self._boxes[0], self._boxes[1],
+            data.xmat[bl].reshape(3, 3), data.xpos[bl], data.xmat[br].reshape(3, 3), data.xpos[br],
+            self._samples, self.detection_distance, self._d, self._pl, self._pr, self._n,
         )  # fmt: skip
         return self._d, self._pl, self._pr, self._n
 
@@ -343,8 +404,15 @@ class TwoHandLimit(mink.Limit):
         if not self.active or self.relax == "off":
             return mink.Constraint()
         model, data = configuration.model, configuration.data
-        rows = [self._rows(model, data, 1.0)]
-        if self._start is not None and self.relax is None:
+        end = self._rows(model, data, 1.0)
+        rows = [end]
+        # the middle: unless the hands are beyond the detection distance at both ends (a
+        # frame's motion cannot take them through each other and back out that far)
+        if (
+            self._start is not None
+            and self.relax is None
+            and (end is not None or self.start_clearance < self.detection_distance)
+        ):
             mid = self._mid
             mid.qpos[:] = 0.5 * (self._start + data.qpos)  # hinge joints only
             mujoco.mj_kinematics(model, mid)

@@ -1,0 +1,178 @@
+"""The two hands in the arm QP: capsule geometry against MuJoCo's, the rows' Jacobian, and the
+streamed output kept apart at the frames and between them."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from robostar_data.synth import SynthSign
+from robostar_retarget import Retargeter
+from robostar_retarget.retargeter import RetargetConfig
+from robostar_retarget.two_hand import TwoHandLimit
+
+# "Is the chef easy today?": the hands meet (the boxes-only QP left them 11.8 mm inside)
+SENTENCE = ("val", 19)
+
+
+@pytest.fixture(scope="module")
+def rt() -> Retargeter:
+    return Retargeter()
+
+
+@pytest.fixture(scope="module")
+def streamed(rt):
+    split, idx = SENTENCE
+    m = SynthSign(seed=0).split(split)[idx]
+    rt.reset()
+    out = np.stack([r.positions for r in rt.retarget_frames(m.data, fps=m.fps)])
+    return m, out
+
+
+def _hand_geoms(model: mujoco.MjModel, side: str) -> list[int]:
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{side}_palm_link")
+    out = []
+    for g in range(model.ngeom):
+        b = model.geom_bodyid[g]
+        while b > 0 and b != palm:
+            b = model.body_parentid[b]
+        if b == palm and (model.geom_contype[g] or model.geom_conaffinity[g]):
+            out.append(g)
+    return out
+
+
+class _Clearance:
+    """MuJoCo's smallest distance between the two hands' collision geoms of the full model."""
+
+    def __init__(self, rt: Retargeter) -> None:
+        self.model, self.spec = rt.model, rt.spec
+        self.data = mujoco.MjData(self.model)
+        self.adr = np.array(
+            [self.model.joint(n).qposadr[0] for n in self.spec.joint_names], dtype=int
+        )
+        self.left, self.right = _hand_geoms(self.model, "left"), _hand_geoms(self.model, "right")
+
+    def __call__(self, q: np.ndarray) -> float:
+        self.data.qpos[:] = self.model.qpos0
+        self.data.qpos[self.adr] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        ft = np.zeros(6)
+        return min(
+            mujoco.mj_geomDistance(self.model, self.data, a, b, 0.2, ft)
+            for a in self.left
+            for b in self.right
+        )
+
+
+def _limit_at(rt: Retargeter, q: np.ndarray) -> tuple[TwoHandLimit, mujoco.MjData]:
+    """The arm QP's two-hand limit given the hands of the full pose ``q`` and its data at it."""
+    lim = rt.arm.two_hand
+    seg = rt._hand_segments(q[None])
+    for side in ("left", "right"):
+        radii = rt.hands[side].hand.collision.radii
+        lim.set_hand(
+            side, seg[side][0].reshape(-1, 2, 3), radii.reshape(-1), np.repeat(range(5), 4)
+        )
+    data = mujoco.MjData(rt.arm.model)
+    data.qpos[rt.arm.qpos_adr] = q[rt.arm.spec_index]
+    mujoco.mj_kinematics(rt.arm.model, data)
+    mujoco.mj_comPos(rt.arm.model, data)
+    return lim, data
+
+
+def test_clearance_is_mujocos_between_the_hand_geoms(rt, streamed):
+    """On the frames where the hands are within 3 cm, the limit's closest pair is MuJoCo's
+    (capsule-capsule exact; capsule-palm checked at 3 points along a phalanx)."""
+    _, out = streamed
+    mj = _Clearance(rt)
+    diffs = []
+    for q in out:
+        ref = mj(q)
+        if ref > 0.03:
+            continue
+        lim, data = _limit_at(rt, q)
+        diffs.append(float(lim.closest(data)[0].min()) - ref)
+    diffs = np.abs(diffs)
+    assert len(diffs) >= 20
+    assert np.median(diffs) < 1e-4 and diffs.max() < 2e-3
+
+
+def test_rows_predict_the_clearance_change(rt, streamed):
+    """Each row's G is minus the clearance's derivative: a small random step changes every
+    near pair's clearance by -G dq to first order."""
+    _, out = streamed
+    mj = _Clearance(rt)
+    q = min(out, key=mj)  # the closest frame
+    lim, data = _limit_at(rt, q)
+    model = rt.arm.model
+    conf = type("C", (), {"model": model, "data": data})()
+    lim.set_start(None)  # rows at the frame only
+    rows = lim._rows(model, data, 1.0)
+    d0 = lim.closest(data)[0].copy()
+    near = d0 < lim.detection_distance
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        dq = rng.normal(0.0, 1e-4, model.nv)
+        moved = mujoco.MjData(model)
+        moved.qpos[:] = data.qpos
+        mujoco.mj_integratePos(model, moved.qpos, dq, 1.0)
+        mujoco.mj_kinematics(model, moved)
+        d1 = lim.closest(moved)[0][near]
+        np.testing.assert_allclose(d1 - d0[near], -rows[0] @ dq, atol=3e-6)
+    assert lim.compute_qp_inequalities(conf, 1.0).G.shape == rows[0].shape
+
+
+def test_streamed_hands_stay_apart_at_and_between_frames(rt, streamed):
+    """The QP keeps the hands' real geometry apart (the margin less a few mm of linearisation)
+    and the straight path between consecutive frames clear, where the boxes-only QP left the
+    hands inside each other."""
+    _, out = streamed
+    mj = _Clearance(rt)
+    margin = rt.config.arm.two_hand_minimum_distance
+    at_frames = np.array([mj(q) for q in out])
+    assert at_frames.min() > margin - 0.006
+    near = np.flatnonzero(np.minimum(at_frames[:-1], at_frames[1:]) < 0.06)
+    assert len(near) > 10  # the sentence does bring the hands together
+    between = [mj(0.5 * (out[t] + out[t + 1])) for t in near]
+    assert min(between) > 0.0
+
+    boxes = Retargeter(
+        config=replace(
+            RetargetConfig(), arm=replace(RetargetConfig().arm, two_hand_phalanges=False)
+        )
+    )
+    m, _ = streamed
+    boxed = np.stack([r.positions for r in boxes.retarget_frames(m.data, fps=m.fps)])
+    assert min(mj(q) for q in boxed) < 0.0  # what this replaced
+
+
+def test_the_qp_sees_the_fingers_that_are_sent(rt, streamed):
+    """The streamed step decides the output fingers before the arm QP: the capsules the QP
+    checked are those of the hand joints sent (and of the frame before)."""
+    m, _ = streamed
+    rt.reset()
+    prev = None
+    for frame in m.data[40:52]:
+        sent = rt.retarget_frame(frame, fps=m.fps).positions
+        seg = rt._hand_segments(np.stack([sent] + ([prev] if prev is not None else [])))
+        for side in ("left", "right"):
+            got = rt.arm.two_hand._hands[side][0].reshape(-1, 5, 4, 2, 3)
+            np.testing.assert_allclose(got[0], seg[side][0], atol=1e-12)
+            if prev is not None:
+                np.testing.assert_allclose(got[1], seg[side][1], atol=1e-12)
+        prev = sent
+
+
+def test_bad_hand_input_is_refused(rt):
+    lim = TwoHandLimit(rt.arm.model)
+    seg = np.zeros((4, 2, 3))
+    with pytest.raises(ValueError, match="segments"):
+        lim.set_hand("left", seg, np.ones(3), np.zeros(4, int))
+    with pytest.raises(ValueError, match="segments"):
+        lim.set_hand("left", np.full((4, 2, 3), np.nan), np.ones(4), np.zeros(4, int))
+    with pytest.raises(ValueError, match="parts"):
+        lim.set_hand("left", seg, np.ones(4), np.full(4, 99))
+    assert not lim.active  # nothing was taken
