@@ -16,7 +16,8 @@
   tempo 1.0 and at `--max-tempo` (the lag policy's tempo, each chunk capped by
   `command_velocity`), executed with every contact on; per tempo the share of control steps
   with a joint over its vendor velocity, the peak and the joint MAE, hands and arms apart, and
-  the MAE ratio of the two tempos on the same sentences.
+  the MAE ratio of the two tempos on the same sentences; with `--generator` also for the
+  generator's motion of those sentences (`speeds_streaming_generated`: what the graph streams).
 
     .venv/bin/python scripts/bench_sim.py --sequences 15 --out runs/bench_sim.json
     .venv/bin/python scripts/bench_sim.py --what speeds --split val --sequences 30 \
@@ -271,7 +272,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     parser.add_argument(
         "--what", choices=("all", "speeds"), default="all",
-        help="'speeds': only the streaming joint speeds (speeds_streaming_gt)",
+        help="'speeds': only the streaming joint speeds (speeds_streaming_gt, and with "
+        "--generator speeds_streaming_generated)",
     )  # fmt: skip
     parser.add_argument("--split", default="test", help="SynthSign split of the sentences")
     parser.add_argument("--offset", type=int, default=0, help="first sentence of the split")
@@ -287,6 +289,10 @@ def main(argv: list[str] | None = None) -> int:
         "--two-hand-distance", type=float, default=None,
         help="retargeter: arm QP clearance between the two hands' phalanges [m] "
         "(default: its default)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--two-hand-approach", type=float, default=None,
+        help="retargeter: most of the two hands' gap one frame may close (default: its default)",
     )  # fmt: skip
     args = parser.parse_args(argv)
 
@@ -306,6 +312,10 @@ def main(argv: list[str] | None = None) -> int:
         config = replace(
             config, arm=replace(config.arm, two_hand_minimum_distance=args.two_hand_distance)
         )
+    if args.two_hand_approach is not None:
+        config = replace(
+            config, arm=replace(config.arm, two_hand_approach_gain=args.two_hand_approach)
+        )
     report: dict = {
         "model": str(args.model or default_model_path()),
         "load_average_1min": os.getloadavg()[0],
@@ -315,6 +325,7 @@ def main(argv: list[str] | None = None) -> int:
             "hand_margin_m": config.hand.collision_margin,
             "arm_min_distance_m": config.arm.minimum_distance,
             "two_hand_min_distance_m": config.arm.two_hand_minimum_distance,
+            "two_hand_approach_gain": config.arm.two_hand_approach_gain,
         },
     }
     if args.what == "all":
@@ -326,7 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     report["speeds_streaming_gt"] = speed_rows(
         sim_model, motions, max_tempo=args.max_tempo, config=config
     )
-    if args.generator is not None and args.what == "all":
+    if args.generator is not None:
         from robostar_generator.assets import resolve
         from robostar_generator.model import SignGenerator
 
@@ -334,7 +345,13 @@ def main(argv: list[str] | None = None) -> int:
         generator = SignGenerator.load(ckpt)
         report["generator"] = str(ckpt)
         generated = [g.motion for g in generator.generate([m.text for m in motions])]
-        report["execution"]["generated"] = execution_rows(sim_model, retargeter, generated, "gen")
+        if args.what == "all":
+            rows = execution_rows(sim_model, retargeter, generated, "gen")
+            report["execution"]["generated"] = rows
+        # what the graph streams: the generator's motion of the same sentences
+        report["speeds_streaming_generated"] = speed_rows(
+            sim_model, generated, max_tempo=args.max_tempo, config=config
+        )
     text = json.dumps(report, indent=2)
     print(text)
     if args.out is not None:

@@ -79,6 +79,10 @@ class ArmIKConfig:
             stay against the other forearm and the torso); False: boxes everywhere.
         two_hand_minimum_distance: clearance kept between the two hands' phalanges and
             palms by those rows [m].
+        two_hand_approach_gain: most of the gap between the two hands (above that clearance)
+            one frame may close, all QP iterations together: the hands slow down as they
+            near each other, so that the robot, which lags its reference, does not run one
+            hand into the other (1: only the per-iteration ``collision_gain``).
         two_hand_sweep: the two-hand rows also hold at the middle of the path from the last
             frame (:meth:`TwoHandLimit.set_start`); False: only at the frames.
         near_hands_distance: where the two hands' phalanges start a frame closer than this
@@ -111,6 +115,7 @@ class ArmIKConfig:
     two_hand_phalanges: bool = True
     two_hand_sweep: bool = True
     two_hand_minimum_distance: float = 0.025
+    two_hand_approach_gain: float = 0.5
     near_hands_distance: float = 0.04
     near_hands_max_step: float = 0.05
     near_hands_iterations: int = 6
@@ -401,27 +406,17 @@ class ArmIK:
             self.limits.append(self._collision_variants[False])
             proxies = [[g for g in arm if model.geom(g).name.endswith("_ik_proxy")] for arm in arms]
             if cfg.two_hand_phalanges and all(proxies):
-                # between the hands: real geoms with mink (palm-palm included), the phalanges
-                # with TwoHandLimit; the envelopes only against the other forearm and torso
-                palms = [
-                    _collision_geoms(model, f"{side}_palm_link", subtree=False) for side in SIDES
-                ]
+                # between the arms: the real geoms with mink (palm-palm included), the
+                # phalanges against the other hand and arm with TwoHandLimit; the envelopes
+                # only against the torso
                 real = [[g for g in a if g not in p] for a, p in zip(arms, proxies, strict=True)]
-                not_hand = [
-                    [g for g in r if g not in pl] for r, pl in zip(real, palms, strict=True)
-                ]
-                pairs = [
-                    (real[0], real[1]),
-                    (proxies[0], not_hand[1]),
-                    (proxies[1], not_hand[0]),
-                    (arms[0], body),
-                    (arms[1], body),
-                ]
+                pairs = [(real[0], real[1]), (arms[0], body), (arms[1], body)]
                 self._collision_variants[True] = self._collision_limit(pairs)
                 self.two_hand = TwoHandLimit(
                     model,
                     n_parts=10,
                     sweep=cfg.two_hand_sweep,
+                    approach_gain=cfg.two_hand_approach_gain,
                     minimum_distance=cfg.two_hand_minimum_distance,
                     detection_distance=cfg.detection_distance,
                     gain=cfg.collision_gain,

@@ -32,20 +32,28 @@ def streamed(rt):
     return m, out
 
 
-def _hand_geoms(model: mujoco.MjModel, side: str) -> list[int]:
-    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{side}_palm_link")
+def _collision_geoms(model: mujoco.MjModel, root: str, *, below: str | None = None) -> list[int]:
+    """Collision geoms of the subtree of body ``root`` (without the subtree of ``below``)."""
+    top = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root)
+    cut = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, below) if below else -2
     out = []
     for g in range(model.ngeom):
-        b = model.geom_bodyid[g]
-        while b > 0 and b != palm:
-            b = model.body_parentid[b]
-        if b == palm and (model.geom_contype[g] or model.geom_conaffinity[g]):
+        chain, b = set(), int(model.geom_bodyid[g])
+        while b > 0:
+            chain.add(b)
+            b = int(model.body_parentid[b])
+        if (
+            top in chain
+            and cut not in chain
+            and (model.geom_contype[g] or model.geom_conaffinity[g])
+        ):
             out.append(g)
     return out
 
 
 class _Clearance:
-    """MuJoCo's smallest distance between the two hands' collision geoms of the full model."""
+    """MuJoCo's smallest distance, in the full model, between one hand's phalanges and the other
+    hand (phalanges, palm) and arm (its capsules below the shoulder): what TwoHandLimit checks."""
 
     def __init__(self, rt: Retargeter) -> None:
         self.model, self.spec = rt.model, rt.spec
@@ -53,7 +61,16 @@ class _Clearance:
         self.adr = np.array(
             [self.model.joint(n).qposadr[0] for n in self.spec.joint_names], dtype=int
         )
-        self.left, self.right = _hand_geoms(self.model, "left"), _hand_geoms(self.model, "right")
+        m = self.model
+        parts = {}
+        for side in ("left", "right"):
+            hand = _collision_geoms(m, f"{side}_palm_link")
+            fingers = [g for g in hand if "finger" in m.body(m.geom_bodyid[g]).name]
+            arm = _collision_geoms(m, f"{side}_shoulder_yaw_link", below=f"{side}_palm_link")
+            links = [g for g in arm if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
+            parts[side] = (fingers, [g for g in hand if g not in fingers] + links)
+        (fl, ol), (fr, orr) = parts["left"], parts["right"]
+        self.pairs = [(a, b) for a in fl for b in fr + orr] + [(a, b) for a in ol for b in fr]
 
     def __call__(self, q: np.ndarray) -> float:
         self.data.qpos[:] = self.model.qpos0
@@ -61,9 +78,7 @@ class _Clearance:
         mujoco.mj_kinematics(self.model, self.data)
         ft = np.zeros(6)
         return min(
-            mujoco.mj_geomDistance(self.model, self.data, a, b, 0.2, ft)
-            for a in self.left
-            for b in self.right
+            mujoco.mj_geomDistance(self.model, self.data, a, b, 0.2, ft) for a, b in self.pairs
         )
 
 
@@ -85,7 +100,8 @@ def _limit_at(rt: Retargeter, q: np.ndarray) -> tuple[TwoHandLimit, mujoco.MjDat
 
 def test_clearance_is_mujocos_between_the_hand_geoms(rt, streamed):
     """On the frames where the hands are within 3 cm, the limit's closest pair is MuJoCo's
-    (capsule-capsule exact; capsule-palm checked at 3 points along a phalanx)."""
+    (capsule-capsule exact; capsule-palm checked at 3 points along a phalanx), the other
+    arm's capsules included."""
     _, out = streamed
     mj = _Clearance(rt)
     diffs = []
@@ -159,7 +175,8 @@ def test_the_qp_sees_the_fingers_that_are_sent(rt, streamed):
         sent = rt.retarget_frame(frame, fps=m.fps).positions
         seg = rt._hand_segments(np.stack([sent] + ([prev] if prev is not None else [])))
         for side in ("left", "right"):
-            got = rt.arm.two_hand._hands[side][0].reshape(-1, 5, 4, 2, 3)
+            capsules, *_, link = rt.arm.two_hand._hands[side]
+            got = capsules[~link].reshape(-1, 5, 4, 2, 3)
             np.testing.assert_allclose(got[0], seg[side][0], atol=1e-12)
             if prev is not None:
                 np.testing.assert_allclose(got[1], seg[side][1], atol=1e-12)
