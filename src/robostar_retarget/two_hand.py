@@ -1,31 +1,36 @@
-"""Collision avoidance between the two hands in the arm QP: phalanx capsules and palm boxes.
+"""Collision avoidance between the two hands in the arm QP: the simulator's own geometry.
 
 The arm QP (:mod:`robostar_retarget.arm`) moves the waist and arms; the fingers are given
-(the hand retargeter solves them first). Against the other forearm and the torso a hand is
-represented by two boxes over its fingers (:meth:`ArmIK.set_hand_envelope`), which is cheap
-and conservative. *Between the two hands* the boxes are too conservative: on the first 30
-validation sentences, streamed, the QP saw the two hands' boxes within its 1 cm margin in 12 %
-of the frames while the simulator's collision capsules were a median 33 mm apart (the boxes
-bound curled and spread fingers alike); where the QP could not push the boxes apart in time,
-the real phalanges ended up to 11.8 mm inside each other.
+(the hand retargeter solves them first). Against the torso a hand is represented by two boxes
+over its fingers (:meth:`ArmIK.set_hand_envelope`), which is cheap and conservative. *Between
+the two arms* the boxes are too conservative: on the first 30 validation sentences, streamed,
+the QP saw the two hands' boxes within its 1 cm margin in 12 % of the frames while the
+simulator's collision capsules were a median 33 mm apart (the boxes bound curled and spread
+fingers alike); where the QP could not push the boxes apart in time, the real phalanges ended
+up to 11.8 mm inside each other.
 
 This limit checks what the simulator collides, in the same QP form as mink's
 CollisionAvoidanceLimit (with the bound on the displacement, see
 :class:`~robostar_retarget.arm.DisplacementCollisionLimit`):
 
-- each hand is given as capsules in its palm frame [m] (``{side}_palm_link``): the phalanx
-  segments of :func:`~robostar_retarget.hand_collision.segments` with their radii, usually of
-  two poses (the last output's and this frame's: the fingers move between them), each segment
-  tagged with its finger (``part`` 0-4);
-- the palms are the palm bodies' collision boxes of the QP model; a segment is checked against
-  the other palm at ``PALM_SAMPLES`` points (sphere-box distance minus the radius, as
-  :mod:`robostar_retarget.hand_collision` does within one hand); palm against palm stays with
-  mink's geom pairs (both are real geoms);
-- of every pair of parts (finger or palm of the left hand, finger or palm of the right one)
-  only the closest pair within ``detection_distance`` becomes a row (at most 35 rows, as
-  mink makes one row per geom pair): ``-n^T (J_R(p_R) - J_L(p_L)) dq <= max(gain (d - d_min),
-  -max_separation)`` with ``d`` the clearance, ``p_L``, ``p_R`` the closest points and ``n``
-  the unit vector from ``p_L`` to ``p_R``.
+- each hand is given as capsules in its palm frame [m] (``{side}_palm_link``,
+  :meth:`TwoHandLimit.set_hand`): the phalanx segments of
+  :func:`~robostar_retarget.hand_collision.segments` with their radii, usually of two poses
+  (the last one sent and this frame's: the fingers move between them), each tagged with a
+  ``part`` (the retargeter's: one finger in one pose);
+- they are checked against the other hand's phalanges, its palm box (at ``PALM_SAMPLES``
+  points along a phalanx: sphere-box distance minus the radius, as
+  :mod:`robostar_retarget.hand_collision` does within one hand) and the other arm's collision
+  capsules below the shoulder (each a part of its own, on its own body); link against link,
+  link against palm and palm against palm stay with mink's geom pairs (all real geoms);
+- of every pair of parts only the closest pair within ``detection_distance`` becomes a row,
+  as mink makes one row per geom pair: ``-n^T (J_R(p_R) - J_L(p_L)) dq <= max(gain (d -
+  d_min), -max_separation)`` with ``d`` the clearance, ``p_L``, ``p_R`` the closest points and
+  ``n`` the unit vector from ``p_L`` to ``p_R``;
+- after :meth:`TwoHandLimit.set_start` (the frame's starting configuration) the same rows also
+  hold at the middle of the straight path from there (half the Jacobian), and a frame may
+  close at most ``approach_gain`` of each pair's gap: the hands slow down as they near each
+  other.
 """
 
 from __future__ import annotations
