@@ -291,6 +291,11 @@ def main(argv: list[str] | None = None) -> int:
         "(default: its default)",
     )  # fmt: skip
     parser.add_argument(
+        "--sweep-depth", type=float, default=None,
+        help="retargeter: how deep a hand's straight path may cut through before it is "
+        "planned around [m] (default: its default)",
+    )  # fmt: skip
+    parser.add_argument(
         "--two-hand-approach", type=float, default=None,
         help="retargeter: most of the two hands' gap one frame may close (default: its default)",
     )  # fmt: skip
@@ -312,6 +317,8 @@ def main(argv: list[str] | None = None) -> int:
         config = replace(
             config, arm=replace(config.arm, two_hand_minimum_distance=args.two_hand_distance)
         )
+    if args.sweep_depth is not None:
+        config = replace(config, hand=replace(config.hand, sweep_depth=args.sweep_depth))
     if args.two_hand_approach is not None:
         config = replace(
             config, arm=replace(config.arm, two_hand_approach_gain=args.two_hand_approach)
@@ -323,6 +330,7 @@ def main(argv: list[str] | None = None) -> int:
         "sentences": {"split": args.split, "offset": args.offset, "n": len(motions)},
         "retarget": {
             "hand_margin_m": config.hand.collision_margin,
+            "sweep_depth_m": config.hand.sweep_depth,
             "arm_min_distance_m": config.arm.minimum_distance,
             "two_hand_min_distance_m": config.arm.two_hand_minimum_distance,
             "two_hand_approach_gain": config.arm.two_hand_approach_gain,
