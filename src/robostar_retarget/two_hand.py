@@ -468,10 +468,11 @@ class TwoHandLimit(mink.Limit):
         d, p_l, p_r, n, b_l, b_r = (a[near] for a in (d, p_l, p_r, n, b_l, b_r))
         demand = self.gain * (d - self.minimum_distance)
         if scale == 1.0 and self._d_start is not None and self.approach_gain < 1.0:
-            # the frame may close at most approach_gain of each pair's gap at its start
-            start = self._d_start[near]
+            # the frame may close at most approach_gain of each pair's gap at its start (a pair
+            # beyond the detection distance there was at least that far apart)
+            start = np.minimum(self._d_start[near], self.detection_distance)
             target = (1.0 - self.approach_gain) * start + self.approach_gain * self.minimum_distance
-            demand = np.where(np.isfinite(start), np.minimum(demand, d - target), demand)
+            demand = np.minimum(demand, d - target)
         for side in SIDES:
             jp, jr = self._jac[side]
             for k, b in enumerate(self.bodies[side]):

@@ -14,6 +14,8 @@ from robostar_retarget import Retargeter
 from robostar_retarget.retargeter import RetargetConfig
 from robostar_retarget.two_hand import TwoHandLimit
 
+DT = 1.0 / 24.0
+
 # "Is the chef easy today?": the hands meet (the boxes-only QP left them 11.8 mm inside)
 SENTENCE = ("val", 19)
 
@@ -193,3 +195,51 @@ def test_bad_hand_input_is_refused(rt):
     with pytest.raises(ValueError, match="parts"):
         lim.set_hand("left", seg, np.ones(4), np.full(4, 99))
     assert not lim.active  # nothing was taken
+
+
+def _give_hands(rt: Retargeter, q: np.ndarray) -> None:
+    """The arm QP's two-hand rows get the hands of ``q`` (as the retargeter gives them)."""
+    seg = rt._hand_segments(q[None])
+    for side in ("left", "right"):
+        radii = rt.hands[side].hand.collision.radii
+        rt.arm.set_hand_segments(
+            side, seg[side][0].reshape(-1, 2, 3), radii.reshape(-1), np.repeat(range(5), 4)
+        )
+
+
+@pytest.mark.parametrize("gain", [0.5, 1.0])
+def test_hands_slow_down_as_they_near_each_other(gain):
+    """Wrist targets that cross at 2 m/s (a generated sign in the soak closed 17 cm in two
+    frames): the hands stop at the margin, and with an approach gain no frame closes more than
+    that share of the gap above it (1.0: one frame may close most of it)."""
+    cfg = RetargetConfig()
+    rt = Retargeter(config=replace(cfg, arm=replace(cfg.arm, two_hand_approach_gain=gain)))
+    ik = rt.arm
+    q = rt.neutral.copy()
+    _give_hands(rt, q)
+    lim, margin = ik.two_hand, ik.config.two_hand_minimum_distance
+    fr = ik.frames(ik.nominal[None])
+    elbow, R = fr["elbow"][0], fr["wrist_rotation"][0]
+    apart = np.array([[0.30, 0.18, 0.95], [0.30, -0.18, 0.95]])
+    crossed = np.array([[0.30, -0.02, 0.95], [0.30, 0.02, 0.95]])
+    ik.reset()
+    for _ in range(5):  # settle apart
+        ik.solve(elbow, apart, R, DT)
+    gaps = []
+    for t in range(16):  # each wrist target at 1 m/s toward the other side (2 m/s closing)
+        target = apart + min(1.0, (t + 1) * DT / 0.2) * (crossed - apart)
+        sol = ik.solve(elbow, target, R, DT)
+        assert not sol.failed
+        data = mujoco.MjData(ik.model)
+        data.qpos[ik.qpos_adr] = sol.q
+        mujoco.mj_kinematics(ik.model, data)
+        gaps.append(float(lim.closest(data)[0].min()) - margin)
+    gaps = np.array(gaps)
+    assert gaps.min() > -0.004  # stopped at the margin (a few mm of linearisation)
+    # share of each frame's starting gap that the frame closed (while the gap was > 1 cm)
+    closed = (gaps[:-1] - gaps[1:]) / gaps[:-1]
+    closed = closed[gaps[:-1] > 0.01]
+    if gain < 1.0:
+        assert closed.max() <= gain + 0.05
+    else:
+        assert closed.max() > 0.7  # without the bound a frame closes most of the gap
