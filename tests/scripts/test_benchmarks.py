@@ -52,10 +52,17 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
 def test_bench_sim_speeds_only_with_other_retargeter_clearances() -> None:
     report = _run("bench_sim.py", "--what", "speeds", "--split", "val", "--offset", "3",
                   "--sequences", "1", "--hand-margin", "0.004",
-                  "--arm-min-distance", "0.015")  # fmt: skip
+                  "--arm-min-distance", "0.015", "--two-hand-distance", "0.03",
+                  "--two-hand-approach", "0.4", "--sweep-depth", "0.002")  # fmt: skip
     assert "rtf" not in report and "execution" not in report
     assert report["sentences"] == {"split": "val", "offset": 3, "n": 1}
-    assert report["retarget"] == {"hand_margin_m": 0.004, "arm_min_distance_m": 0.015}
+    assert report["retarget"] == {
+        "hand_margin_m": 0.004,
+        "sweep_depth_m": 0.002,
+        "arm_min_distance_m": 0.015,
+        "two_hand_min_distance_m": 0.03,
+        "two_hand_approach_gain": 0.4,
+    }
     assert report["speeds_streaming_gt"]["tempo_1"]["control_steps"] > 500
 
 
