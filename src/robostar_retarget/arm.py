@@ -460,8 +460,9 @@ class ArmIK:
     ) -> bool:
         """Give one hand's phalanx capsules for the check between the hands
         (:class:`~robostar_retarget.two_hand.TwoHandLimit`): axes ``seg`` (N, 2, 3) in that
-        hand's palm frame [m], radii (N,) [m], finger ``part`` (N,) 0-4. Once both hands are
-        given, the QP checks them instead of the envelopes between the hands.
+        hand's palm frame [m], radii (N,) [m], ``part`` (N,) 0-9 (the retargeter: one finger
+        in one of two poses), ``primary`` (N,) bool the capsules of the pose sent. Once both
+        hands are given, the QP checks them instead of the envelopes between the arms.
 
         Returns:
             False when the QP has no such check (``two_hand_phalanges`` off, no hand
