@@ -635,18 +635,18 @@ class ArmIK:
         without them."""
         cfg = self.config
         th = self.two_hand if self.two_hand is not None and self.two_hand.active else None
+
+        def solve() -> np.ndarray:
+            return mink.solve_ik(
+                self.configuration, self.tasks, dt, cfg.solver, damping=cfg.damping,
+                limits=self.limits,
+            )  # fmt: skip
+
         for relax in (None, "primary", "hold", "off") if th is not None else (None,):
             if th is not None:
                 th.relax = relax
             try:
-                return mink.solve_ik(
-                    self.configuration,
-                    self.tasks,
-                    dt,
-                    cfg.solver,
-                    damping=cfg.damping,
-                    limits=self.limits,
-                )
+                return solve()
             except mink.NoSolutionFound:
                 if th is None or relax == "off":
                     break
@@ -668,14 +668,7 @@ class ArmIK:
         if th is not None:
             th.relax = "hold"
         try:
-            return mink.solve_ik(
-                self.configuration,
-                self.tasks,
-                dt,
-                cfg.solver,
-                damping=cfg.damping,
-                limits=self.limits,
-            )
+            return solve()
         finally:
             if box is not None:
                 self.limits[self._box_slot] = box
