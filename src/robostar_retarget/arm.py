@@ -37,7 +37,7 @@ from robostar_retarget.robot import (
     compile_mjspec,
     load_mjspec,
 )
-from robostar_retarget.two_hand import TwoHandLimit
+from robostar_retarget.two_hand import TwoHandLimit, cross_rows
 
 # Nominal signing posture [rad]: upper arms slightly forward and out, elbows bent ~70 deg.
 DEFAULT_POSTURE = {
@@ -224,15 +224,6 @@ def _collision_geoms(model: mujoco.MjModel, body: str, *, subtree: bool) -> list
 _UNIT_X = np.array([1.0, 0.0, 0.0])
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (P, 3) arrays (np.cross without its axis handling)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
-
-
 class DisplacementCollisionLimit(mink.Limit):
     """mink's CollisionAvoidanceLimit with its bound expressed on the QP's displacement.
 
@@ -308,7 +299,9 @@ class DisplacementCollisionLimit(mink.Limit):
         n /= norm[:, None]
         xpos = data.xpos
         # n . (J_o + J_r x r) for each end point = n J_o + (r x n) J_r, in one batched product
-        coef = np.concatenate([n, _cross(p2 - xpos[b2], n), _cross(n, p1 - xpos[b1])], axis=1)
+        coef = np.concatenate(
+            [n, cross_rows(p2 - xpos[b2], n), cross_rows(n, p1 - xpos[b1])], axis=1
+        )
         jac = np.concatenate([jacp[b2] - jacp[b1], jacr[b2], jacr[b1]], axis=1)  # (P, 9, nv)
         row = np.matmul(coef[:, None, :], jac)[:, 0]
         row[d >= 0] *= -1.0

@@ -259,7 +259,8 @@ def _arm_capsules(model: mujoco.MjModel, side: str, palm: int) -> list[int]:
     return out
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (P, 3) arrays (np.cross without its axis handling)."""
     out = np.empty_like(a)
     out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
     out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
@@ -483,8 +484,8 @@ class TwoHandLimit(mink.Limit):
         # n . (v_R(p_R) - v_L(p_L)), v(p) = J_o dq + w x (p - x_body)
         rate = (
             np.einsum("pi,piv->pv", n, jp_r[b_r] - jp_l[b_l])
-            + np.einsum("pi,piv->pv", _cross(p_r - x_r, n), jr_r[b_r])
-            - np.einsum("pi,piv->pv", _cross(p_l - x_l, n), jr_l[b_l])
+            + np.einsum("pi,piv->pv", cross_rows(p_r - x_r, n), jr_r[b_r])
+            - np.einsum("pi,piv->pv", cross_rows(p_l - x_l, n), jr_l[b_l])
         )
         floor = 0.0 if self.relax == "hold" else -self.max_separation
         return -scale * rate, np.maximum(demand, floor)
