@@ -505,12 +505,22 @@ class TorquePD:
     never stronger than the plain clip, and its own torque cannot drive it past v_m. A joint
     without a speed limit gets the plain clip ``[-tau_max, tau_max]``.
 
+    The optional speed guard (``guard_speed`` v_g, ``guard_gain`` k_g > 0 per joint) is the
+    controller's own speed limit on top of the motor's: above v_g the torque may only brake,
+    with at least k_g·(|dq| - v_g), and below it the torque that would accelerate a joint
+    beyond v_g is cut to k_g·(v_g - |dq|):
+
+    hi = max(min(hi, k_g·(v_g - dq)), -tau_max);  lo = min(max(lo, -k_g·(v_g + dq)), tau_max)
+
     Args:
         kp: Stiffness per joint [N·m/rad], shape (n,).
         kd: Damping per joint [N·m·s/rad], shape (n,).
         torque_limit: Symmetric torque limit per joint [N·m], shape (n,), > 0.
         speed_limit: Motor speed limit per joint [rad/s], shape (n,), > 0 (``inf`` for none);
             default: no envelope.
+        guard_speed: Speed guard per joint [rad/s], shape (n,) (ignored where the gain is 0);
+            with ``guard_gain``, default none.
+        guard_gain: Speed-guard gain per joint [N·m·s/rad], shape (n,), >= 0 (0: no guard).
     """
 
     def __init__(
@@ -519,6 +529,9 @@ class TorquePD:
         kd: np.ndarray,
         torque_limit: np.ndarray,
         speed_limit: np.ndarray | None = None,
+        *,
+        guard_speed: np.ndarray | None = None,
+        guard_gain: np.ndarray | None = None,
     ) -> None:
         self.kp = np.asarray(kp, dtype=np.float64).reshape(-1)
         n = self.kp.shape[0]
@@ -535,6 +548,16 @@ class TorquePD:
             if np.any(v <= 0):
                 raise ConfigError(f"speed limits must be > 0, got {v.tolist()}")
             self.inv_speed = 1.0 / v  # 0 where inf: the plain clip
+        if (guard_speed is None) != (guard_gain is None):
+            raise ConfigError("guard_speed and guard_gain go together")
+        if guard_speed is None:
+            self.guard_speed, self.guard_gain = np.zeros(n), np.zeros(n)
+        else:
+            self.guard_speed = _vector(guard_speed, n, "guard_speed")
+            self.guard_gain = _vector(guard_gain, n, "guard_gain")
+            if np.any(self.guard_gain < 0) or np.any(self.guard_speed[self.guard_gain > 0] <= 0):
+                raise ConfigError("guard gains must be >= 0 and guarded speeds > 0")
+        self._guarded = bool(np.any(self.guard_gain > 0))
 
     @classmethod
     def from_names(
@@ -545,13 +568,18 @@ class TorquePD:
         kp_scale: float = 1.0,
         kd_scale: float = 1.0,
         speed_limit: np.ndarray | None = None,
+        guard_speed: np.ndarray | None = None,
+        guard_gain: np.ndarray | None = None,
     ) -> TorquePD:
-        """PD with the per-group default gains of :mod:`robostar_sim.joints`, scaled."""
+        """PD with the per-group default gains of :mod:`robostar_sim.joints`, scaled (the
+        envelope and the speed guard as in the constructor)."""
         return cls(
             kp_scale * group_values(names, "kp"),
             kd_scale * group_values(names, "kd"),
             torque_limit,
             speed_limit,
+            guard_speed=guard_speed,
+            guard_gain=guard_gain,
         )
 
     def compute(
@@ -577,6 +605,11 @@ class TorquePD:
         tl, inv = self.torque_limit, self.inv_speed
         hi = np.minimum(tl, tl * (1.0 - dq * inv))
         lo = np.maximum(-tl, -tl * (1.0 + dq * inv))
+        if self._guarded:  # the speed guard, where its gain is > 0 (as the compiled tick)
+            g, vg = self.guard_gain, self.guard_speed
+            on = g > 0
+            hi = np.where(on, np.maximum(np.minimum(hi, g * (vg - dq)), -tl), hi)
+            lo = np.where(on, np.minimum(np.maximum(lo, -g * (vg + dq)), tl), lo)
         return _clip(tau, lo, hi)
 
 

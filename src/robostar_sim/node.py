@@ -52,6 +52,12 @@ PARAMETERS: dict[str, Param] = {
     "model_path": Param("", "robot MJCF; empty = the project robot scene"),
     "publish_rate_hz": Param(100.0, "/joint_states publish rate [Hz]", positive=True),
     "gravity_compensation": Param(True, "add gravity/Coriolis bias torques as feed-forward"),
+    "finger_speed_guard": Param(
+        0.9,
+        "finger servos brake above this fraction of their vendor velocity; 0 = off",
+        min=0.0,
+        max=1.0,
+    ),
     **TRACKING_PARAMETERS,
 }
 
@@ -67,6 +73,7 @@ class SimNode(Node):
             kp_scale=p["kp_scale"],
             kd_scale=p["kd_scale"],
             gravity_compensation=bool(p["gravity_compensation"]),
+            speed_guard=float(p["finger_speed_guard"]),
             follower=follower,
         )
         model = p["model_path"] or str(default_model_path())

@@ -59,6 +59,20 @@ class SimConfig:
             plain (implicit) PD actuators, the signing arms stay under 0.7 of their URDF velocity
             limits, and an envelope at those limits halved the 5 N·m wrist motors' torque at
             10 rad/s (4-5 deg of lag in fast passes, enough for the hands to meet).
+        speed_guard: The finger servos' speed guard, as a fraction of each finger joint's vendor
+            ``velocity`` (0 = off): above it a finger's servo may only brake, with
+            ``speed_guard_gain`` x I / T times the overspeed (I the joint's inertia, the mass
+            matrix's diagonal at the model's reference pose, armature included; T the control
+            period), as far as the torque limit allows. A project choice standing in for the
+            speed limit of a servo's own loop (the Wuji firmware's is not public): the envelope
+            above leaves a finger free to drift past its rating when the wrist's motion or a
+            contact with the other fingers drives it (up to 1.18x on the streamed test
+            sentences, `scripts/bench_sim.py --what speeds --generator default`), the guard
+            brakes it back within a control period. 0.9 sits above the references' own limit
+            (``command_velocity``, 0.8), so a finger tracking its reference never meets it.
+        speed_guard_gain: Gain of the guard as a fraction of the one that removes an
+            overspeed in one control period (1: dead-beat on the joint's own inertia; above 1
+            the explicit loop would overshoot into braking, at 2 it rings).
         model: How the MJCF is turned into the simulation model.
         follower: Reference-following options (timeouts, ramps).
         compiled_tick: Run TRACKING periods through the compiled tick of :mod:`robostar_sim.tick`
@@ -72,9 +86,17 @@ class SimConfig:
     gravity_compensation: bool = True
     acceleration_feedforward: bool = True
     motor_speed_limit: bool = True
+    speed_guard: float = 0.9
+    speed_guard_gain: float = 1.0
     model: SimModelConfig = field(default_factory=SimModelConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
     compiled_tick: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.speed_guard <= 1.0:
+            raise ConfigError(f"speed_guard must be in [0, 1], got {self.speed_guard!r}")
+        if not 0.0 <= self.speed_guard_gain <= 1.0:
+            raise ConfigError(f"speed_guard_gain must be in [0, 1], got {self.speed_guard_gain!r}")
 
 
 @dataclass(frozen=True)
@@ -137,6 +159,7 @@ class G1Sim:
             kp_scale=self.config.kp_scale,
             kd_scale=self.config.kd_scale,
             speed_limit=_finger_speed_limits(sm.names) if self.config.motor_speed_limit else None,
+            **self._speed_guard(),
         )
         # contiguous joints (the usual fixed-base case): slices are views, no fancy-index copies
         self._qadr = _as_slice(sm.qpos_adr)
@@ -260,8 +283,26 @@ class G1Sim:
             s, h, c0, c1, c2, c3, limit_step, step_hi, q_cmd, f.lower, f.upper, f.max_velocity,
             q, dq, self._zero_tau if tau_ff is None else tau_ff, self._d_ff, pd.kp, pd.kd,
             pd.torque_limit,
-            self._inv_torque_limit, pd.inv_speed, self._tau,
+            self._inv_torque_limit, pd.inv_speed, pd.guard_speed, pd.guard_gain, self._tau,
         )  # fmt: skip
+
+    def _speed_guard(self) -> dict[str, np.ndarray | None]:
+        """TorquePD's speed-guard arguments: the finger joints at ``speed_guard`` of their vendor
+        velocity, gain ``speed_guard_gain`` x I / T (I the joint's diagonal of the mass matrix
+        at the model's reference pose, armature included; T the control period): 1 removes an
+        overspeed in one period where the torque limit allows."""
+        cfg, sm = self.config, self.sim_model
+        if cfg.speed_guard <= 0 or cfg.speed_guard_gain <= 0:
+            return {"guard_speed": None, "guard_gain": None}
+        limit = _finger_speed_limits(sm.names)
+        fingers = np.isfinite(limit)
+        d = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, d)
+        full = np.zeros((self.model.nv, self.model.nv))
+        mujoco.mj_fullM(self.model, d, full)
+        inertia = np.diag(full)[sm.dof_adr]
+        gain = np.where(fingers, cfg.speed_guard_gain * inertia / self.control_period, 0.0)
+        return {"guard_speed": np.where(fingers, cfg.speed_guard * limit, 0.0), "guard_gain": gain}
 
     def _inertial(self, ddq: np.ndarray | None, tau_ff: np.ndarray | None) -> np.ndarray:
         """``tau_ff + M(q) · ddq`` on the actuated joints [N·m] (M from the current `mj_step1`;

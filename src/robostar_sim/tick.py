@@ -21,7 +21,9 @@ phase ``s`` and length ``h`` [s]:
     tau = clip(tau, max(-tau_max, -tau_max (1 + dq / v_m)), min(tau_max, tau_max (1 - dq / v_m)))
 
 (the last line is the motors' torque-speed envelope, see :class:`~robostar_sim.controller.TorquePD`;
-``inv_speed = 1 / v_m``, 0 for a joint without one: then it is the plain torque clip)
+``inv_speed = 1 / v_m``, 0 for a joint without one: then it is the plain torque clip; where
+``guard_gain`` k_g > 0, the speed guard at ``guard_speed`` v_g narrows both bounds first:
+``hi = max(min(hi, k_g (v_g - dq)), -tau_max)``, ``lo = min(max(lo, -k_g (v_g + dq)), tau_max)``)
 
 and it returns ``max_i |tau_i| / tau_max_i``, or -1 without touching anything when the
 measured state is not finite (the numpy path then raises its named error).
@@ -67,6 +69,8 @@ def _tracking_tick_py(
     tau_max: np.ndarray,  # (n,) torque limits [N·m]
     inv_tau_max: np.ndarray,  # (n,) 1 / tau_max
     inv_speed: np.ndarray,  # (n,) 1 / motor speed limit [s/rad], 0 = no torque-speed envelope
+    guard_speed: np.ndarray,  # (n,) speed guard [rad/s] (any value where guard_gain is 0)
+    guard_gain: np.ndarray,  # (n,) speed guard gain [N·m·s/rad], 0 = no guard
     tau_out: np.ndarray,  # (n,) output torques [N·m]
 ) -> float:
     n = q_cmd.shape[0]
@@ -87,6 +91,9 @@ def _tracking_tick_py(
         tau = tau + (tau_ff[i] + d_ff[i] * dq_des)
         hi = min(tau_max[i], tau_max[i] * (1.0 - dq[i] * inv_speed[i]))
         lo = max(-tau_max[i], -tau_max[i] * (1.0 + dq[i] * inv_speed[i]))
+        if guard_gain[i] > 0.0:
+            hi = max(min(hi, guard_gain[i] * (guard_speed[i] - dq[i])), -tau_max[i])
+            lo = min(max(lo, -guard_gain[i] * (guard_speed[i] + dq[i])), tau_max[i])
         tau = min(max(tau, lo), hi)
         tau_out[i] = tau
         r = abs(tau) * inv_tau_max[i]
@@ -128,5 +135,28 @@ def warm_up(n: int) -> None:
     z, one = np.zeros(n), np.ones(n)
     reference_acceleration(0.0, 1.0, z, z, z.copy())
     tracking_tick(
-        0.0, 1.0, z, z, z, z, False, z, z.copy(), z, z, z, z, z, z, z, z, z, one, one, z, z.copy()
+        0.0,
+        1.0,
+        z,
+        z,
+        z,
+        z,
+        False,
+        z,
+        z.copy(),
+        z,
+        z,
+        z,
+        z,
+        z,
+        z,
+        z,
+        z,
+        z,
+        one,
+        one,
+        z,
+        z,
+        z,
+        z.copy(),
     )

@@ -11,7 +11,12 @@ from robostar_sim.controller import (
     JointReferenceFollower,
     TorquePD,
 )
-from robostar_sim.exceptions import InvalidReferenceError, ShapeMismatchError, UnknownJointError
+from robostar_sim.exceptions import (
+    ConfigError,
+    InvalidReferenceError,
+    ShapeMismatchError,
+    UnknownJointError,
+)
 
 NAMES = ("left_elbow_joint", "left_wrist_roll_joint")
 LOWER = np.array([-1.0, -2.0])
@@ -239,6 +244,32 @@ def test_torque_pd_speed_envelope() -> None:
     np.testing.assert_allclose(tau, [-2.0, -2.0, -2.0])  # braking: the full limit
     plain = TorquePD(np.full(3, 100.0), np.zeros(3), np.full(3, 2.0))
     np.testing.assert_allclose(plain.compute(q, np.full(3, 50.0), want, np.zeros(3)), 2.0)
+
+
+def test_torque_pd_speed_guard() -> None:
+    """Speed guard at 5 rad/s, gain 0.1: below it the accelerating torque is cut to
+    0.1 (5 - |dq|), above it the torque must brake by at least 0.1 (|dq| - 5), never past the
+    torque limit; a joint with gain 0 keeps the plain clip."""
+    pd = TorquePD(
+        np.full(2, 100.0),
+        np.zeros(2),
+        np.full(2, 2.0),
+        guard_speed=np.array([5.0, 5.0]),
+        guard_gain=np.array([0.1, 0.0]),
+    )
+    q, z = np.zeros(2), np.zeros(2)
+    ahead, behind = np.ones(2), -np.ones(2)  # the PD asks for +100 / -100 N·m
+    np.testing.assert_allclose(pd.compute(q, np.full(2, 4.0), ahead, z), [0.1, 2.0])
+    np.testing.assert_allclose(pd.compute(q, np.full(2, 6.0), ahead, z), [-0.1, 2.0])
+    np.testing.assert_allclose(pd.compute(q, np.full(2, 80.0), ahead, z), [-2.0, 2.0])
+    np.testing.assert_allclose(pd.compute(q, np.full(2, -6.0), behind, z), [0.1, -2.0])
+    # braking from +6: at most what would reach -5 (0.1 (-5 - 6)), the other bound of the guard
+    np.testing.assert_allclose(pd.compute(q, np.full(2, 6.0), behind, z), [-1.1, -2.0])
+    np.testing.assert_allclose(pd.compute(q, z, ahead, z), [0.5, 2.0])  # 0.1 * 5 at rest
+    with pytest.raises(ConfigError, match="together"):
+        TorquePD(np.ones(1), np.ones(1), np.ones(1), guard_speed=np.ones(1))
+    with pytest.raises(ConfigError, match="guard"):
+        TorquePD(np.ones(1), np.ones(1), np.ones(1), guard_speed=z[:1], guard_gain=np.ones(1))
 
 
 def test_torque_pd_default_gains_follow_groups() -> None:

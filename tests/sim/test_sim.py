@@ -224,3 +224,42 @@ def test_the_motor_envelope_is_on_the_finger_motors_only() -> None:
     assert np.all(sim.pd.inv_speed[~fingers] == 0.0)  # G1 joints: the plain torque clip
     off = G1Sim(build_sim_model(path), config=SimConfig(motor_speed_limit=False))
     assert np.all(off.pd.inv_speed == 0.0)
+
+
+def test_the_speed_guard_brakes_a_finger_a_push_drives_past_its_rating() -> None:
+    """A finger flexing at its command velocity, pushed on by 0.1 N·m (half its torque limit, as
+    a contact with the thumb would) for 80 ms: the motor envelope alone lets it run past its
+    vendor velocity; the guard (default 0.9) brakes it back below."""
+    path = default_model_path()
+    if not path.exists():
+        pytest.skip(f"project robot model not present: {path}")
+    from robostar_core.robot import limit_vector
+
+    model = build_sim_model(path)
+    names = list(model.names)
+    j = names.index("right_finger2_joint3")
+    vendor = limit_vector(names, "velocity")[j]
+    command = limit_vector(names, "command_velocity")[j]
+    fps = 50.0
+    t = np.arange(50) / fps
+    ref = np.zeros((len(t), len(names)))
+    lo, hi = model.lower[j] + 0.05, model.upper[j] - 0.05
+    ref[:, j] = np.clip(lo + command * (t - 0.1), lo, hi)
+    vel = np.gradient(ref, 1 / fps, axis=0)
+    peaks = {}
+    for guard in (0.0, 0.9):
+        sim = G1Sim(model, config=SimConfig(speed_guard=guard))
+        sim.reset(dict(zip(names, ref[0], strict=True)))
+        for k in range(len(t)):
+            sim.add_reference(t[k], names, ref[k], vel[k])
+        dof = model.dof_adr[j]
+        peak = 0.0
+        while sim.time < t[-1]:
+            sim.data.qfrc_applied[dof] = 0.1 if 0.12 <= sim.time < 0.2 else 0.0
+            sim.step()
+            peak = max(peak, abs(float(sim.data.qvel[dof])) / vendor)
+        peaks[guard] = peak
+    assert peaks[0.0] > 1.05
+    assert peaks[0.9] < 0.97
+    with pytest.raises(ConfigError, match="speed_guard"):
+        SimConfig(speed_guard=1.5)

@@ -38,10 +38,16 @@ def _scenario(sim: G1Sim, rng: np.random.Generator) -> tuple[np.ndarray, np.ndar
     return np.asarray(taus), np.asarray(qs), states
 
 
-@pytest.mark.parametrize("gravity_compensation", [True, False])
-def test_compiled_tick_is_bit_identical_to_numpy(test_sim_model, gravity_compensation) -> None:
+@pytest.mark.parametrize(
+    ("gravity_compensation", "speed_guard"), [(True, 0.9), (False, 0.9), (True, 0.2)]
+)
+def test_compiled_tick_is_bit_identical_to_numpy(
+    test_sim_model, gravity_compensation, speed_guard
+) -> None:
+    """(A speed guard at 0.2 of the fingers' vendor velocity is met in the scenario.)"""
     cfg = SimConfig(
         gravity_compensation=gravity_compensation,
+        speed_guard=speed_guard,
         follower=FollowerConfig(reference_timeout_s=0.2, hold_s=0.3, stop_ramp_s=0.3),
     )
     runs = {}
@@ -89,7 +95,7 @@ def test_tick_refuses_a_non_finite_state_and_changes_nothing() -> None:
     q = np.array([0.0, np.nan, 0.0, 0.0])
     ratio = tick.tracking_tick(
         0.5, 0.04, ones, z, z, z, True, ones, q_cmd, -ones, ones, ones, q, z, z, z, ones, ones,
-        ones, ones, z, tau,
+        ones, ones, z, z, z, tau,
     )  # fmt: skip
     assert ratio == -1.0
     assert np.all(q_cmd == 0.25) and np.all(tau == 7.0)
@@ -104,7 +110,7 @@ def test_tick_formula_on_one_joint() -> None:
     ratio = tick.tracking_tick(
         0.5, 0.04, np.zeros(1), one, np.zeros(1), np.zeros(1), True, 0.1 * one, q_cmd,
         -one, 0.08 * one, 2.0 * one, np.zeros(1), np.zeros(1), 0.5 * one, np.zeros(1),
-        10.0 * one, 0.5 * one, 3.0 * one, one / 3.0, np.zeros(1), tau,
+        10.0 * one, 0.5 * one, 3.0 * one, one / 3.0, np.zeros(1), np.zeros(1), np.zeros(1), tau,
     )  # fmt: skip
     assert q_cmd[0] == pytest.approx(0.08)
     # tau = 10 * 0.08 + 0.5 * 2 + 0.5 = 2.3 (inside 3)
@@ -120,6 +126,18 @@ def test_tick_applies_the_motor_speed_envelope() -> None:
     # q* = 1 far ahead: kp 10 asks for 10 N·m; limit 3; dq = 5 at v_m = 10 -> 3 (1 - 0.5) = 1.5
     tick.tracking_tick(
         0.0, 0.04, one, z, z, z, False, one, z.copy(), -2 * one, 2 * one, 100 * one, z,
-        5.0 * one, z, z, 10.0 * one, z, 3.0 * one, one / 3.0, 0.1 * one, tau,
+        5.0 * one, z, z, 10.0 * one, z, 3.0 * one, one / 3.0, 0.1 * one, z, z, tau,
     )  # fmt: skip
     assert tau[0] == pytest.approx(1.5)
+
+
+def test_tick_applies_the_speed_guard() -> None:
+    """Past the guard the torque must brake (the numpy TorquePD's guard, same formula)."""
+    one, z = np.ones(1), np.zeros(1)
+    tau = np.zeros(1)
+    # kp 10 asks for +10 N·m, limit 3; dq 6 past the 5 rad/s guard, gain 0.5 -> -0.5
+    tick.tracking_tick(
+        0.0, 0.04, one, z, z, z, False, one, z.copy(), -2 * one, 2 * one, 100 * one, z,
+        6.0 * one, z, z, 10.0 * one, z, 3.0 * one, one / 3.0, z, 5.0 * one, 0.5 * one, tau,
+    )  # fmt: skip
+    assert tau[0] == pytest.approx(-0.5)
