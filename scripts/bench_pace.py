@@ -5,9 +5,10 @@ Starts the graph with scripts/launch.py (simulated G1) and feeds it one sentence
 ``--interval`` seconds (uniform +- ``--jitter``) for ``--duration`` seconds: typed on
 /robostar/text (``--via text``: a plain RELIABLE / VOLATILE publisher) or spoken by espeak-ng
 and streamed in real time as 0.1 s chunks on /robostar/audio through the ASR node
-(``--via asr``; launch.py --input speech). Sentences are SynthSign test sentences (what the
-default model and the ASR's domain language model know). It follows /robostar/text,
-/robostar/events, /robostar/joint_reference and /joint_states and prints one JSON object:
+(``--via asr``; launch.py --input speech). Sentences are SynthSign test sentences (``--split
+val`` for validation ones; what the default model and the ASR's domain language model know).
+It follows /robostar/text, /robostar/events, /robostar/joint_reference and /joint_states and
+prints one JSON object:
 
 - ``sentences``: published (spoken), heard (a /robostar/text message), ``signed`` (retarget
   FINISHED), ``dropped`` by stage and reason (digits masked), ``failed``, ``unaccounted``
@@ -62,11 +63,11 @@ from robostar_core import topics as T  # noqa: E402
 from robostar_core.events import EventState  # noqa: E402
 
 
-def test_sentences(n: int, seed: int) -> list[str]:
-    """``n`` SynthSign test sentences (cycled), shuffled with ``seed``."""
+def corpus_sentences(n: int, seed: int, split: str = "test") -> list[str]:
+    """``n`` SynthSign sentences of ``split`` (cycled), shuffled with ``seed``."""
     from robostar_data.synth import SynthSign
 
-    texts = [s.text for s in SynthSign(0).sentence_objects("test")]
+    texts = [s.text for s in SynthSign(0).sentence_objects(split)]
     random.Random(seed).shuffle(texts)
     return [texts[i % len(texts)] for i in range(n)]
 
@@ -255,6 +256,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="30 s (a smoke run)")
     ap.add_argument("--fast", type=float, default=1.2, help="tempo of the 'fast' group")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--split", choices=("test", "val"), default="test",
+        help="SynthSign split the sentences come from (val to tune, test to report)",
+    )  # fmt: skip
     ap.add_argument("--settle", type=float, default=30.0, help="[s] to wait after the last")
     add_graph_arguments(ap)
     ap.add_argument("--dump", type=Path, help="save references, joint states, events (npz)")
@@ -265,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     while t < duration:
         starts.append(t)
         t += args.interval + rng.uniform(-args.jitter, args.jitter)
-    texts = test_sentences(len(starts), args.seed)
+    texts = corpus_sentences(len(starts), args.seed, args.split)
 
     import rclpy
     from rclpy.node import Node
@@ -358,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
             tempi = sorted(tempo.values())
             out = {
                 "via": args.via,
+                "split": args.split,
                 "interval_s": args.interval,
                 "jitter_s": args.jitter,
                 "duration_s": duration,

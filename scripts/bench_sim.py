@@ -163,16 +163,20 @@ def stream_execute(
     chunk: int = 8,
     lead: float = 0.1,
     config=None,
+    corner_check: bool = True,
 ) -> dict[str, np.ndarray]:
     """Motions sent the way the graph sends them and executed: the streaming retargeter in
     `chunk`-frame calls (a decoded chunk), each chunk pushed to the graph's ReferenceScheduler
     (its timing, velocities and, above tempo 1, the lag policy at `max_tempo` with each chunk's
     tempo capped by `command_velocity`), executed by G1Sim with every contact on. `config`: the
-    retargeter's :class:`~robostar_retarget.retargeter.RetargetConfig` (default: its defaults).
+    retargeter's :class:`~robostar_retarget.retargeter.RetargetConfig` (default: its defaults);
+    `corner_check`: the scheduler's tempo warp checks its corner-cutting steps against the
+    hands' clearance, as the node's does.
 
     Returns ``speeds``: |joint velocity| / vendor velocity at every control step (what
     ``/joint_states`` reports), (steps, n) in the simulator's joint order; ``errors``: |executed
-    - reference| at every reference stamp [rad], (frames, n); ``tempo``: per reference frame.
+    - reference| at every reference stamp [rad], (frames, n); ``tempo``: per reference frame;
+    ``corner_frames``: output frames the tempo warp took at an input frame (its corner check).
     """
     from robostar_core.robot import limit_vector
     from robostar_retarget.lag import LagPolicy
@@ -186,6 +190,13 @@ def stream_execute(
     order = [list(rt.spec.joint_names).index(n) for n in names]
     vendor = limit_vector(names, "velocity")
     speeds, errors, tempo = [], [], []
+    corner_frames = 0
+
+    def clearance(q: np.ndarray) -> np.ndarray:  # the scheduler's frames are in sim order
+        full = np.zeros((len(q), rt.spec.n))
+        full[:, order] = q
+        return rt.hands_clearance(full)
+
     for k, m in enumerate(motions):
         rt.reset()
         if max_tempo > 1.0:  # a speaker far ahead: the policy's tempo is ~max_tempo
@@ -195,6 +206,7 @@ def stream_execute(
                 lead=lead,
                 policy=policy,
                 speed_limits=limit_vector(names, "command_velocity"),
+                clearance=clearance if corner_check else None,
             )
             sched.admit(f"s{k}", 0.0, text_time=-999.0)
         else:
@@ -206,6 +218,7 @@ def stream_execute(
             )
             sched.push(f"s{k}", q[:, order], now=0.0)
         sched.end(f"s{k}", now=0.0)
+        corner_frames += sched.corner_frames
         frames = sched.due(float("inf"))
         t0 = frames[0].stamp
         stamps = np.array([f.stamp - t0 for f in frames])
@@ -227,20 +240,25 @@ def stream_execute(
         "speeds": np.asarray(speeds),
         "errors": np.concatenate(errors),
         "tempo": np.asarray(tempo),
+        "corner_frames": corner_frames,
     }
 
 
-def speed_rows(sim_model, motions, *, max_tempo: float, config=None) -> dict:
+def speed_rows(
+    sim_model, motions, *, max_tempo: float, config=None, corner_check: bool = True
+) -> dict:
     """Per tempo (1.0 and `max_tempo`, the same sentences): control steps with a joint over its
     vendor velocity, the peak, the joint MAE, hands and arms apart; and the MAE ratio."""
     fingers = np.array(["finger" in n for n in sim_model.names])
     out: dict = {}
     for tempo in (1.0, max_tempo):
         run = stream_execute(sim_model, tqdm(motions, desc=f"tempo {tempo}", unit="seq"),
-                             max_tempo=tempo, config=config)  # fmt: skip
+                             max_tempo=tempo, config=config,
+                             corner_check=corner_check)  # fmt: skip
         v, e = run["speeds"], run["errors"]
         row: dict = {"control_steps": len(v), "mean_tempo": float(run["tempo"].mean()),
-                     "joint_mae_rad": float(e.mean())}  # fmt: skip
+                     "joint_mae_rad": float(e.mean()),
+                     "corner_frames": run["corner_frames"]}  # fmt: skip
         for part, mask in (("hands", fingers), ("arms_waist", ~fingers)):
             j = int(np.argmax(v[:, mask].max(axis=0)))
             row[part] = {
@@ -299,7 +317,13 @@ def main(argv: list[str] | None = None) -> int:
         "--two-hand-approach", type=float, default=None,
         help="retargeter: most of the two hands' gap one frame may close (default: its default)",
     )  # fmt: skip
+    parser.add_argument(
+        "--no-corner-check", action="store_true",
+        help="the tempo warp does not check its corner-cutting steps against the hands' "
+        "clearance (the node does)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    corner = not args.no_corner_check
 
     from robostar_data.synth import SynthSign
     from robostar_retarget.retargeter import RetargetConfig, Retargeter
@@ -334,6 +358,7 @@ def main(argv: list[str] | None = None) -> int:
             "arm_min_distance_m": config.arm.minimum_distance,
             "two_hand_min_distance_m": config.arm.two_hand_minimum_distance,
             "two_hand_approach_gain": config.arm.two_hand_approach_gain,
+            "tempo_corner_check": corner,
         },
     }
     if args.what == "all":
@@ -343,7 +368,7 @@ def main(argv: list[str] | None = None) -> int:
         label = f"GT (SynthSign {args.split})"
         report["execution"] = {label: execution_rows(sim_model, retargeter, motions, "GT")}
     report["speeds_streaming_gt"] = speed_rows(
-        sim_model, motions, max_tempo=args.max_tempo, config=config
+        sim_model, motions, max_tempo=args.max_tempo, config=config, corner_check=corner
     )
     if args.generator is not None:
         from robostar_generator.assets import resolve
@@ -358,7 +383,7 @@ def main(argv: list[str] | None = None) -> int:
             report["execution"]["generated"] = rows
         # what the graph streams: the generator's motion of the same sentences
         report["speeds_streaming_generated"] = speed_rows(
-            sim_model, generated, max_tempo=args.max_tempo, config=config
+            sim_model, generated, max_tempo=args.max_tempo, config=config, corner_check=corner
         )
     text = json.dumps(report, indent=2)
     print(text)

@@ -108,6 +108,12 @@ PARAMETERS: dict[str, Param] = {
     "catch_up_lag_s": Param(1.0, "lag below which the tempo is 1.0 [s]", min=0.0),
     "max_tempo": Param(1.3, "tempo at max_lag_s (joint speeds permitting)", min=1.0, max=3.0),
     "min_gap_s": Param(0.1, "pause before a sentence at max_tempo [s]", min=0.0),
+    "corner_margin_m": Param(
+        0.01,
+        "a faster tempo's step that cuts a corner this close to the other hand takes the "
+        "corner frame instead [m]; 0 = off",
+        min=0.0,
+    ),
     "first_frames": Param(4, "frames retargeted and scheduled first, alone", min=0),
     "device": Param("cpu", "token decoder device"),
     "torch_threads": Param(1, "token decoder CPU threads; 0 = torch's default", min=0),
@@ -164,6 +170,10 @@ class RetargetNode(Node):
                 max_frames=max(1, round(rate * float(p["max_buffer_s"]))),
                 policy=policy,
                 speed_limits=limit_vector(self.joint_names, "command_velocity"),
+                clearance=self.retargeter.hands_clearance
+                if float(p["corner_margin_m"]) > 0
+                else None,
+                corner_margin=float(p["corner_margin_m"]),
             ),
             on_event=self._publish_event,
             on_decoded=self._publish_decoded,

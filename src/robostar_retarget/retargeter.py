@@ -40,9 +40,17 @@ from robostar_retarget.hand import (
     select_branches,
 )
 from robostar_retarget.hand_collision import segments
-from robostar_retarget.robot import SIDES, RobotSpec, compile_mjspec, load_mjspec, load_robot
+from robostar_retarget.robot import (
+    N_FINGERS,
+    SIDES,
+    RobotSpec,
+    compile_mjspec,
+    load_mjspec,
+    load_robot,
+)
 from robostar_retarget.targets import ArmAnchors, HumanTargets, targets_from_fk
 from robostar_retarget.trajectory import JointTrajectory, RetargetReport
+from robostar_retarget.two_hand import TwoHandLimit
 
 
 @dataclass(frozen=True)
@@ -157,6 +165,7 @@ class Retargeter:
         )
         self.neutral = spec.clamp(np.zeros(spec.n))
         self.neutral[self.arm.spec_index] = self.arm.nominal
+        self._clearance: tuple[TwoHandLimit, mujoco.MjData] | None = None  # hands_clearance's
         self.reset()
 
     def _solve_hand_sequences(self, kp: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -578,6 +587,44 @@ class Retargeter:
                 np.repeat(np.arange(5 * len(poses)), radii.shape[1]),
                 np.arange(radii.size * len(poses)) < radii.size,  # the pose sent
             )
+
+    def hands_clearance(self, q: np.ndarray) -> np.ndarray:
+        """Smallest clearance [m] between the two hands of (B, n) poses [rad], (B,): each
+        hand's phalanges against the other's phalanges, palm box and arm capsules, as the arm
+        QP's :class:`~robostar_retarget.two_hand.TwoHandLimit` checks them (``inf``: nothing
+        within its detection distance, or no such check: one hand, or its config off)."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        th = self.arm.two_hand
+        out = np.full(len(q), np.inf)
+        if th is None or len(self.hands) < 2:
+            return out
+        if self._clearance is None:  # a limit of its own: the QP's keeps its hands and start
+            self._clearance = (
+                TwoHandLimit(
+                    self.arm.model,
+                    n_parts=N_FINGERS,
+                    sweep=False,
+                    approach_gain=1.0,
+                    minimum_distance=th.minimum_distance,
+                    detection_distance=th.detection_distance,
+                ),
+                mujoco.MjData(self.arm.model),
+            )
+        limit, data = self._clearance
+        seg = self._hand_segments(q)
+        for b in range(len(q)):
+            for side, solver in self.hands.items():
+                radii = solver.hand.collision.radii  # (5, 4)
+                limit.set_hand(
+                    side,
+                    seg[side][b].reshape(-1, 2, 3),
+                    radii.reshape(-1),
+                    np.repeat(np.arange(N_FINGERS), radii.shape[1]),
+                )
+            data.qpos[:] = self.arm._qpos(q[b, self.arm.spec_index])
+            mujoco.mj_kinematics(self.arm.model, data)
+            out[b] = float(limit.closest(data)[0].min())
+        return out
 
     def _separate_hands(self, q: np.ndarray, prev: np.ndarray, step: np.ndarray) -> np.ndarray:
         """(B, n) output poses whose hands the output stage moved into self-collision ->

@@ -25,6 +25,7 @@ Rules (tested):
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -132,6 +133,10 @@ class ReferenceScheduler:
         speed_limits: (n,) joint speed limits [rad/s] a faster tempo must respect (the one
             joint-limit table's ``command_velocity``: what the simulator and the bridge clamp
             a reference to); ``None``: the tempo is not capped by speed.
+        clearance: (B, n) poses -> (B,) clearance between the hands [m]: a faster tempo's
+            steps that cut an input frame's corner close to the other hand take that frame
+            instead (:class:`~robostar_retarget.tempo.TempoWarp`); ``None``: no such check.
+        corner_margin: how close to the other hand such a step may come [m].
     """
 
     def __init__(
@@ -144,6 +149,8 @@ class ReferenceScheduler:
         max_frames: int = 24 * 300,
         policy: LagPolicy | None = None,
         speed_limits: np.ndarray | None = None,
+        clearance: Callable[[np.ndarray], np.ndarray] | None = None,
+        corner_margin: float = 0.01,
     ) -> None:
         if not fps > 0:
             raise ValueError(f"fps must be > 0, got {fps}")
@@ -156,6 +163,9 @@ class ReferenceScheduler:
         self.max_frames = int(max_frames)
         self.policy = policy
         self.speed_limits = None if speed_limits is None else np.asarray(speed_limits, float)
+        self.clearance = clearance
+        self.corner_margin = float(corner_margin)
+        self.corner_frames = 0  # output frames the tempo warps took at an input frame
         self._queue: deque[ReferenceFrame] = deque()
         self._open: dict[str, tuple[float, int]] = {}  # uid -> (t_start, frames emitted)
         self._inputs: dict[str, int] = {}  # uid -> input frames pushed (before re-timing)
@@ -273,7 +283,7 @@ class ReferenceScheduler:
         self._inputs[utterance_id] = 0
         self._spans[utterance_id] = _Span(t_start, t_start, gap)
         self._tempo[utterance_id] = tempo
-        self._warp[utterance_id] = TempoWarp()
+        self._warp[utterance_id] = TempoWarp(self.clearance, path_margin=self.corner_margin)
         return Admission(
             t_start, None if text_time is None else t_start - text_time, tempo, gap, tuple(drops)
         )
@@ -294,8 +304,10 @@ class ReferenceScheduler:
             cap = tempo_cap(frames, self.fps, self.speed_limits)
             tempo = max(1.0, min(tempo, cap))
         self._inputs[utterance_id] += len(positions)
+        before = warp.snapped
         for q in warp.push(positions, tempo):
             self._append(utterance_id, q, now, tempo)
+        self.corner_frames += warp.snapped - before
 
     def end(self, utterance_id: str, now: float) -> None:
         """Close an utterance: its newest frame becomes the flagged last one."""

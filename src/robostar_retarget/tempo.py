@@ -10,9 +10,21 @@ last input frame exactly, so a sentence starts and ends on its own poses at any 
 Joint speeds scale by the tempo: :func:`tempo_cap` is the highest tempo at which a chunk's
 finite-difference speeds stay within a per-joint limit; a new chunk's tempo also plays the
 input frames still :attr:`TempoWarp.pending` from the chunk before, so its cap counts them.
+
+An output step that spans an input frame cuts its corner: the straight path between the two
+output frames is not on the input's path, and nothing upstream checked it. Where the two
+hands pass each other fast and close, that chord can go through the other hand although every
+input frame and input path is clear (a soak at tempo 1.3: 25.6 mm at the output frame, 8.6 mm
+through a quarter of the way to the next, the hands passing at ~3 m/s). Given a ``clearance``
+function (the retargeter's :meth:`~robostar_retarget.retargeter.Retargeter.hands_clearance`),
+the warp checks each corner-cutting step at ``path_samples`` interior points; where it comes
+closer than ``path_margin``, the output frame is taken at the spanned input frame instead
+(a step along the input's own path, locally slower, never faster) when that is clearer.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -44,12 +56,30 @@ class TempoWarp:
     ``_base`` the input index of ``_buf[0]``.
     """
 
-    def __init__(self) -> None:
+    def __init__(
+        self,
+        clearance: Callable[[np.ndarray], np.ndarray] | None = None,
+        *,
+        path_margin: float = 0.01,
+        path_samples: int = 3,
+    ) -> None:
+        """Args:
+        clearance: (B, n) poses -> (B,) clearance [m] (``inf``: nothing near); None: no
+            corner check.
+        path_margin: a corner-cutting step closer than this [m] is checked against the
+            step to the spanned input frame.
+        path_samples: interior points checked per step.
+        """
         self._buf: np.ndarray | None = None  # input frames from _base on, (m, n)
         self._base = 0
         self._received = 0
         self._pos = 0.0
         self._last_out: float | None = None  # input position of the newest output frame
+        self._last_q: np.ndarray | None = None  # the newest output frame
+        self.clearance = clearance
+        self.path_margin = float(path_margin)
+        self._s = np.arange(1, int(path_samples) + 1) / (int(path_samples) + 1)
+        self.snapped = 0  # output frames taken at an input frame by the corner check
 
     @property
     def pending(self) -> np.ndarray | None:
@@ -76,7 +106,13 @@ class TempoWarp:
             i = int(self._pos)
             a = self._pos - i
             lo = self._buf[i - self._base]
-            out.append(lo if a == 0 else (1.0 - a) * lo + a * self._buf[i + 1 - self._base])
+            q = lo if a == 0 else (1.0 - a) * lo + a * self._buf[i + 1 - self._base]
+            spans = a > 0 and self._last_out is not None and i > self._last_out  # frame i
+            if spans and self._corner_blocked(q, lo):
+                q, self._pos = lo, float(i)
+                self.snapped += 1
+            out.append(q)
+            self._last_q = q
             self._last_out = self._pos
             self._pos += tempo
         newest = self._last_out if self._last_out is not None else self._pos
@@ -84,6 +120,19 @@ class TempoWarp:
         self._buf = self._buf[keep:]
         self._base += keep
         return np.asarray(out).reshape(-1, frames.shape[1])
+
+    def _corner_blocked(self, q: np.ndarray, corner: np.ndarray) -> bool:
+        """True when the step from the last output frame to ``q`` comes closer than the
+        margin and the step to the spanned input frame ``corner`` is clearer."""
+        if self.clearance is None or self._last_q is None:
+            return False
+        a = self._last_q
+        s = self._s[:, None]
+        cut = float(np.min(self.clearance(a + s * (q - a))))
+        if cut >= self.path_margin:
+            return False
+        along = float(np.min(self.clearance(a + s * (corner - a))))
+        return along > cut
 
     def finish(self) -> np.ndarray:
         """The last input frame if no output frame sampled it yet, else nothing: (0 or 1, n)."""

@@ -118,6 +118,27 @@ def test_clearance_is_mujocos_between_the_hand_geoms(rt, streamed):
     assert np.median(diffs) < 1e-4 and diffs.max() < 2e-3
 
 
+def test_hands_clearance_is_mujocos_and_leaves_the_qp_alone(rt, streamed):
+    """Retargeter.hands_clearance (what the tempo warp checks its steps with) is MuJoCo's
+    distance between the hands where they are within 3 cm, inf where nothing is within the
+    detection distance, and does not touch the arm QP's own limit."""
+    _, out = streamed
+    mj = _Clearance(rt)
+    ref = np.array([mj(q) for q in out])
+    got = rt.hands_clearance(out)
+    near = ref < 0.03
+    assert near.sum() >= 20
+    assert np.abs(got[near] - ref[near]).max() < 2e-3
+    far = ~np.isfinite(got)
+    assert np.all(ref[far] > rt.arm.two_hand.detection_distance - 2e-3)
+    lim = rt.arm.two_hand
+    before = {s: [a.copy() for a in lim._hands[s]] for s in lim._hands}
+    rt.hands_clearance(out[:3])
+    for side, arrays in before.items():
+        for a, b in zip(arrays, lim._hands[side], strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_rows_predict_the_clearance_change(rt, streamed):
     """Each row's G is minus the clearance's derivative: a small random step changes every
     near pair's clearance by -G dq to first order."""

@@ -46,6 +46,8 @@ def test_bench_sim_reports_rtf_and_table6_rows(tmp_path: Path) -> None:
         assert "finger" not in row["arms_waist"]["peak_joint"]
         assert 0 < row["joint_mae_rad"] < 0.05
     assert speeds["mae_ratio_fast_over_1"] == fast["joint_mae_rad"] / slow["joint_mae_rad"]
+    assert slow["corner_frames"] == 0 <= fast["corner_frames"]  # no corners at tempo 1
+    assert report["retarget"]["tempo_corner_check"] is True
     assert json.loads((tmp_path / "sim.json").read_text()) == report
 
 
@@ -53,7 +55,8 @@ def test_bench_sim_speeds_only_with_other_retargeter_clearances() -> None:
     report = _run("bench_sim.py", "--what", "speeds", "--split", "val", "--offset", "3",
                   "--sequences", "1", "--hand-margin", "0.004",
                   "--arm-min-distance", "0.015", "--two-hand-distance", "0.03",
-                  "--two-hand-approach", "0.4", "--sweep-depth", "0.002")  # fmt: skip
+                  "--two-hand-approach", "0.4", "--sweep-depth", "0.002",
+                  "--no-corner-check")  # fmt: skip
     assert "rtf" not in report and "execution" not in report
     assert report["sentences"] == {"split": "val", "offset": 3, "n": 1}
     assert report["retarget"] == {
@@ -62,8 +65,11 @@ def test_bench_sim_speeds_only_with_other_retargeter_clearances() -> None:
         "arm_min_distance_m": 0.015,
         "two_hand_min_distance_m": 0.03,
         "two_hand_approach_gain": 0.4,
+        "tempo_corner_check": False,
     }
-    assert report["speeds_streaming_gt"]["tempo_1"]["control_steps"] > 500
+    speeds = report["speeds_streaming_gt"]
+    assert speeds["tempo_1"]["control_steps"] > 500
+    assert speeds["tempo_1"]["corner_frames"] == speeds["tempo_1.3"]["corner_frames"] == 0
 
 
 def test_bench_anchor_compares_with_plain_mink_and_a_bare_step() -> None:
