@@ -18,8 +18,8 @@ def test_readme_topic_table_matches_topics_module() -> None:
 
 
 def test_readme_pacing_table_gives_the_node_defaults() -> None:
-    """The "Keeping up with a speaker" table lists every lag-policy parameter of the retarget
-    node with its real default."""
+    """The "Keeping up with a speaker" table lists every lag-policy and tempo parameter of the
+    retarget node with its real default."""
     import pytest
 
     pytest.importorskip("rclpy")
@@ -27,7 +27,14 @@ def test_readme_pacing_table_gives_the_node_defaults() -> None:
 
     rows = re.findall(r"^\| `retarget\.(\w+)` \| `?([^|`]+)`? \|", README.read_text(), flags=re.M)
     table = {name: value.strip() for name, value in rows}
-    assert set(table) == {"max_lag_s", "drop", "catch_up_lag_s", "max_tempo", "min_gap_s"}
+    assert set(table) == {
+        "max_lag_s",
+        "drop",
+        "catch_up_lag_s",
+        "max_tempo",
+        "min_gap_s",
+        "corner_margin_m",
+    }
     for name, value in table.items():
         default = PARAMETERS[name].default
         assert (float(value) == default) if isinstance(default, float) else value == default
