@@ -578,15 +578,21 @@ class Retargeter:
             fingers = np.concatenate([p[1:, 1:].reshape(-1, 3) for p in poses])
             thumb = np.concatenate([p[0, 1:].reshape(-1, 3) for p in poses])
             self.arm.set_hand_envelope(side, fingers, thumb, radius)
-            radii = solver.hand.collision.radii  # (5, 4)
             # between the hands: every phalanx of both poses; a part is one finger in one pose
-            self.arm.set_hand_segments(
-                side,
-                np.concatenate([p.reshape(-1, 2, 3) for p in poses]),
-                np.tile(radii.reshape(-1), len(poses)),
-                np.repeat(np.arange(5 * len(poses)), radii.shape[1]),
-                np.arange(radii.size * len(poses)) < radii.size,  # the pose sent
-            )
+            self.arm.set_hand_segments(side, *self._capsules(side, poses))
+
+    def _capsules(self, side: str, poses: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+        """A hand's phalanx capsules of its (5, 4, 2, 3) segments ``poses`` as
+        :meth:`TwoHandLimit.set_hand` takes them: axes (N, 2, 3), radii (N,), part (N,) (one
+        finger in one pose), primary (N,) (the first pose's)."""
+        radii = self.hands[side].hand.collision.radii  # (5, 4)
+        k = len(poses)
+        return (
+            np.concatenate([p.reshape(-1, 2, 3) for p in poses]),
+            np.tile(radii.reshape(-1), k),
+            np.repeat(np.arange(N_FINGERS * k), radii.shape[1]),
+            np.arange(radii.size * k) < radii.size,
+        )
 
     def hands_clearance(self, q: np.ndarray) -> np.ndarray:
         """Smallest clearance [m] between the two hands of (B, n) poses [rad], (B,): each
@@ -613,14 +619,8 @@ class Retargeter:
         limit, data = self._clearance
         seg = self._hand_segments(q)
         for b in range(len(q)):
-            for side, solver in self.hands.items():
-                radii = solver.hand.collision.radii  # (5, 4)
-                limit.set_hand(
-                    side,
-                    seg[side][b].reshape(-1, 2, 3),
-                    radii.reshape(-1),
-                    np.repeat(np.arange(N_FINGERS), radii.shape[1]),
-                )
+            for side in self.hands:
+                limit.set_hand(side, *self._capsules(side, [seg[side][b]]))
             data.qpos[:] = self.arm._qpos(q[b, self.arm.spec_index])
             mujoco.mj_kinematics(self.arm.model, data)
             out[b] = float(limit.closest(data)[0].min())
